@@ -1,0 +1,129 @@
+"""Command line: ``ricecal run``, ``ricecal analyze``, ``ricecal measure``.
+
+Errors print one line and exit non-zero (2 bad input, 3 failed run); ``--debug``
+shows the traceback. No ``sys.exit`` below this module.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+from typing import Sequence
+
+from . import __version__
+from .errors import InputError, RicecalError
+
+log = logging.getLogger("ricecal")
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .config import load_design
+    from .launcher import Liggghts
+    from .runner import run_design, summarise
+    from .site import load_site
+
+    design = load_design(args.design)
+    site = load_site()
+    workers = args.workers or site.workers
+    engine = Liggghts(site)
+    if design.extra.get("campaign") is not None and not args.dry_run:
+        from .campaign import run_campaign  # the calibration chain (stage by stage)
+
+        return run_campaign(design, engine, workers, timeout_s=args.timeout or site.timeout_s,
+                            progress=not args.no_progress)
+    records = run_design(design, engine, workers, timeout_s=args.timeout or site.timeout_s,
+                         dry_run=args.dry_run, retry_failed=args.retry_failed, progress=not args.no_progress)
+    if args.dry_run:
+        for rec in records:
+            print(f"{rec.prepared.hash}  {rec.run_dir / 'in.deck'}  ({rec.prepared.derived.n_clumps} grains, "
+                  f"dt {rec.prepared.derived.dt_s:.3g} s)")
+        return 0
+    print(summarise(records))
+    print(f"results: {design.output_dir / 'results.csv'}")
+    bad = [r for r in records if (r.result or {}).get("status") in ("failed", "timeout")]
+    if bad:
+        first = bad[0].result or {}
+        print(f"ricecal: {len(bad)} run(s) failed; first: {bad[0].run_dir}: {first.get('error', '')}", file=sys.stderr)
+        return 3
+    return 0
+
+
+def _cmd_analyze(args: argparse.Namespace) -> int:
+    from .analysis import analyze_file
+
+    result = analyze_file(args.table, design=args.design, response=args.response)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        print(result.to_text())
+    return 0
+
+
+def _cmd_measure(args: argparse.Namespace) -> int:
+    from .measure import measure_command
+
+    return measure_command(args.paths, mm_per_px=args.mm_per_px, as_json=args.json, out_dir=args.out)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``ricecal`` command."""
+    p = argparse.ArgumentParser(prog="ricecal", description="Calibrate DEM parameters of grain from "
+                                "angle-of-repose tests with LIGGGHTS.")
+    p.add_argument("--version", action="version", version=f"ricecal {__version__}")
+    p.add_argument("--debug", action="store_true", help="show tracebacks and debug logging")
+    p.add_argument("-q", "--quiet", action="store_true", help="only warnings and errors")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("run", help="run the state points (or the campaign) of a design YAML")
+    r.add_argument("design", help="design YAML file")
+    r.add_argument("--workers", "-j", type=int, default=None, help="parallel runs (default: site setting, all cores)")
+    r.add_argument("--dry-run", action="store_true", help="render the decks, run nothing")
+    r.add_argument("--timeout", type=float, default=None, help="wall-time limit per run, s")
+    r.add_argument("--retry-failed", action="store_true", help="rerun runs recorded as failed or timeout")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.set_defaults(func=_cmd_run)
+
+    a = sub.add_parser("analyze", help="analyse a design table (Plackett-Burman or CCD) with statsmodels")
+    a.add_argument("table", help="CSV with factor columns X1..X9 (or factor names) and a response column")
+    a.add_argument("--design", choices=["pb", "ccd"], required=True)
+    a.add_argument("--response", required=True, help="response column, e.g. HWR")
+    a.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    a.set_defaults(func=_cmd_analyze)
+
+    m = sub.add_parser("measure", help="angle of repose from photographs or a recording folder")
+    m.add_argument("paths", nargs="+", help="photos, or one recording folder holding recording.yaml")
+    m.add_argument("--mm-per-px", type=float, default=None, help="image scale in the plane of the pile axis")
+    m.add_argument("--json", action="store_true")
+    m.add_argument("--out", default=None, help="folder for annotated images (default: next to the photos)")
+    m.set_defaults(func=_cmd_measure)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``ricecal`` console script; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    level = logging.DEBUG if args.debug else logging.WARNING if args.quiet else logging.INFO
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
+    try:
+        return int(args.func(args) or 0)
+    except RicecalError as err:
+        if args.debug:
+            raise
+        print(f"ricecal: {' '.join(str(err).split())}", file=sys.stderr)
+        return err.exit_code
+    except KeyboardInterrupt:
+        print("ricecal: interrupted; rerun the same command to continue where it stopped", file=sys.stderr)
+        return 130
+    except (OSError, ValueError) as err:
+        if args.debug:
+            raise
+        print(f"ricecal: {type(err).__name__}: {' '.join(str(err).split())}", file=sys.stderr)
+        return InputError.exit_code if isinstance(err, (FileNotFoundError, ValueError)) else 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

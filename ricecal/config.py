@@ -1,0 +1,418 @@
+"""Design YAML: load once, validate explicitly, return frozen dataclasses.
+
+A *design* names the sample, the rig, the fill mass, the nine factors, the contact
+model, the simulation and jam settings, seeds and the output folder, and either one
+run (the base factors) or a list of runs (``runs:``, each overriding some factors).
+How to launch LIGGGHTS is *not* part of a design: that is a site setting
+(:mod:`ricecal.site`).
+
+Example
+-------
+.. code-block:: yaml
+
+    name: single-hwr
+    output: ../runs            # relative to this file
+    sample:
+      label: HWR
+      grain: {length_mm: 6.83, width_mm: 1.98, thickness_mm: 1.70}   # or grains_csv: grains.csv
+      spheres_per_grain: 9
+    fill_mass_g: 40.0
+    rig: {outlet_diameter_mm: 15, tube_length_mm: 50, outlet_height_mm: 50}
+    factors: {friction_rr: 0.5, rolling_rr: 0.015}      # others: Table 3 means
+    contact: {rolling_friction: cdt}
+    seeds: [1, 2, 3]
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+from .errors import ConfigError, InputError
+from .factors import Factors
+from .geometry import RigSpec
+from .grain import GrainDims
+
+log = logging.getLogger(__name__)
+
+ROLLING_MODELS = ("cdt", "epsd2")
+COHESION_MODELS = ("sjkr", "sjkr2")
+
+
+def _mapping(value: Any, key: str, source: str | None) -> Mapping[str, Any]:
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ConfigError(key, f"must be a mapping, got {type(value).__name__}", source)
+    return value
+
+
+def _check_keys(data: Mapping[str, Any], allowed: set[str], prefix: str, source: str | None) -> None:
+    for k in data:
+        if k not in allowed:
+            raise ConfigError(f"{prefix}{k}", f"unknown key; allowed keys are {', '.join(sorted(allowed))}", source)
+
+
+def _number(data: Mapping[str, Any], name: str, default: float, key: str, source: str | None, *,
+            lo: float = 0.0, hi: float = math.inf, open_lo: bool = True, integer: bool = False) -> float:
+    value = data.get(name, default)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(key, f"must be a number, got {value!r}", source)
+    if integer and (not float(value).is_integer()):
+        raise ConfigError(key, f"must be a whole number, got {value!r}", source)
+    v = float(value)
+    if not math.isfinite(v) or (v <= lo if open_lo else v < lo) or v > hi:
+        bracket = "(" if open_lo else "["
+        raise ConfigError(key, f"must lie in {bracket}{lo:g}, {hi:g}], got {value!r}", source)
+    return int(v) if integer else v
+
+
+@dataclass(frozen=True)
+class SampleSpec:
+    """The grain sample: label, mean dimensions and clump resolution.
+
+    Parameters
+    ----------
+    label : str
+        Sample name (e.g. ``HWR``), a token of letters, digits, ``_`` and ``-``.
+    grain : GrainDims
+        Mean length, width and thickness, mm (from the YAML or a grains CSV).
+    spheres_per_grain : int
+        Number of spheres in the multisphere clump (paper: 9 for HWR, 7 for DWR).
+    grains_csv : str or None
+        Absolute path of the grains CSV if the dimensions came from one.
+    """
+
+    label: str
+    grain: GrainDims
+    spheres_per_grain: int
+    grains_csv: str | None = None
+
+
+@dataclass(frozen=True)
+class ContactSpec:
+    """Contact model options (YAML ``contact:``).
+
+    Parameters
+    ----------
+    rolling_friction : {"cdt", "epsd2"}
+        LIGGGHTS rolling-friction model; ``cdt`` (constant directional torque) is the
+        closest to EDEM's default model that the paper used.
+    cohesion : str or None
+        Optional cohesion model (``sjkr`` or ``sjkr2``), for moist grains.
+    cohesion_energy_density_rr, cohesion_energy_density_rs : float
+        Cohesion energy density, J/m^3, rice–rice and rice–steel.
+    """
+
+    rolling_friction: str = "cdt"
+    cohesion: str | None = None
+    cohesion_energy_density_rr: float = 0.0
+    cohesion_energy_density_rs: float = 0.0
+
+
+@dataclass(frozen=True)
+class SimSpec:
+    """Numerical settings (YAML ``simulation:``).
+
+    Parameters
+    ----------
+    dt_fraction : float
+        Time step as a fraction of the Rayleigh time of the smallest sphere.
+    settle_velocity_mm_s : float
+        The pile counts as settled when the mean translational kinetic energy per grain
+        is below that of a grain moving at this speed, mm/s.
+    check_interval_s : float
+        Simulated time between checks for settling and jams, s.
+    max_fill_time_s, max_discharge_time_s, max_settle_time_s : float
+        Upper bounds of the three stages, s of simulated time.
+    insertion_speed_m_s : float
+        Downward speed given to the grains when inserted above the funnel, m/s.
+    write_vtk : bool
+        Also write ``final.vtu`` for ParaView.
+    """
+
+    dt_fraction: float = 0.25
+    settle_velocity_mm_s: float = 5.0
+    check_interval_s: float = 0.02
+    max_fill_time_s: float = 2.0
+    max_discharge_time_s: float = 10.0
+    max_settle_time_s: float = 3.0
+    insertion_speed_m_s: float = 0.5
+    write_vtk: bool = False
+
+
+@dataclass(frozen=True)
+class JamSpec:
+    """Jam detection and remedy (YAML ``jam:``).
+
+    A jam is declared when grains remain in the funnel and none has left it for
+    ``stall_time_s``; the funnel is then tapped (moved ``tap_amplitude_mm`` sideways
+    and up and down for ``tap_cycles`` periods of ``tap_period_s``) up to ``max_taps``
+    times. A run still jammed after that is recorded as ``jammed``.
+    """
+
+    stall_time_s: float = 0.3
+    max_taps: int = 3
+    tap_amplitude_mm: float = 1.0
+    tap_period_s: float = 0.02
+    tap_cycles: int = 3
+
+
+@dataclass(frozen=True)
+class PostSpec:
+    """Post-processing settings (YAML ``post:``); they do not change a run's identity.
+
+    Parameters
+    ----------
+    window : tuple of float
+        Fraction of the pile height between which the flanks are fitted (excludes the
+        apex and the toe).
+    """
+
+    window: tuple[float, float] = (0.2, 0.8)
+
+
+@dataclass(frozen=True)
+class Design:
+    """A validated design: everything needed to build its state points.
+
+    ``runs`` holds one :class:`Factors` per run (at least one); each is simulated once
+    per seed in ``seeds``.
+    """
+
+    name: str
+    source: str | None
+    output_dir: Path
+    sample: SampleSpec
+    rig: RigSpec
+    fill_mass_g: float
+    factors: Factors
+    contact: ContactSpec
+    simulation: SimSpec
+    jam: JamSpec
+    post: PostSpec
+    seeds: tuple[int, ...]
+    runs: tuple[Factors, ...]
+    extra: Mapping[str, Any] = field(default_factory=dict, compare=False)
+
+
+TOP_KEYS = {"name", "output", "sample", "fill_mass_g", "rig", "factors", "contact", "simulation",
+            "jam", "post", "seeds", "runs", "campaign"}
+
+
+def _token(value: Any, key: str, source: str | None) -> str:
+    if not isinstance(value, str) or not value or not all(c.isalnum() or c in "_-." for c in value):
+        raise ConfigError(key, f"must be a name of letters, digits, '_', '-' or '.', got {value!r}", source)
+    return value
+
+
+def _sample(data: Mapping[str, Any], base: Path, source: str | None) -> SampleSpec:
+    _check_keys(data, {"label", "grain", "grains_csv", "spheres_per_grain"}, "sample.", source)
+    label = _token(data.get("label", "rice"), "sample.label", source)
+    if ("grain" in data) == ("grains_csv" in data):
+        raise ConfigError("sample", "give exactly one of sample.grain (mean L/B/T in mm) or sample.grains_csv", source)
+    csv_path = None
+    try:
+        if "grain" in data:
+            g = _mapping(data["grain"], "sample.grain", source)
+            _check_keys(g, {"length_mm", "width_mm", "thickness_mm"}, "sample.grain.", source)
+            missing = [k for k in ("length_mm", "width_mm", "thickness_mm") if k not in g]
+            if missing:
+                raise ConfigError(f"sample.grain.{missing[0]}", "is required (mean grain size, mm)", source)
+            for k in ("length_mm", "width_mm", "thickness_mm"):
+                _number(g, k, 0.0, f"sample.grain.{k}", source, hi=100.0)
+            dims = GrainDims(length_mm=float(g["length_mm"]), width_mm=float(g["width_mm"]),
+                             thickness_mm=float(g["thickness_mm"]))
+        else:
+            if not isinstance(data["grains_csv"], str):
+                raise ConfigError("sample.grains_csv", "must be a path to a CSV file", source)
+            p = (base / data["grains_csv"]).resolve()
+            if not p.is_file():
+                raise ConfigError("sample.grains_csv", f"file {p} does not exist", source)
+            csv_path = str(p)
+            dims = GrainDims.from_csv(p)
+    except ConfigError:
+        raise
+    except InputError as err:
+        raise ConfigError("sample.grain", str(err), source) from err
+    default_n = 9 if dims.length_mm / max(dims.short_axis_mm, 1e-9) > 3.0 else 7
+    n = _number(data, "spheres_per_grain", default_n, "sample.spheres_per_grain", source, lo=1, hi=64,
+                open_lo=False, integer=True)
+    return SampleSpec(label=label, grain=dims, spheres_per_grain=int(n), grains_csv=csv_path)
+
+
+def _contact(data: Mapping[str, Any], source: str | None) -> ContactSpec:
+    _check_keys(data, {"rolling_friction", "cohesion", "cohesion_energy_density_rr",
+                       "cohesion_energy_density_rs"}, "contact.", source)
+    model = data.get("rolling_friction", "cdt")
+    if model not in ROLLING_MODELS:
+        raise ConfigError("contact.rolling_friction", f"must be one of {', '.join(ROLLING_MODELS)}, got {model!r}", source)
+    coh = data.get("cohesion")
+    if coh is not None and coh not in COHESION_MODELS:
+        raise ConfigError("contact.cohesion", f"must be one of {', '.join(COHESION_MODELS)} or absent, got {coh!r}", source)
+    ced_rr = _number(data, "cohesion_energy_density_rr", 0.0, "contact.cohesion_energy_density_rr", source,
+                     hi=1e9, open_lo=False)
+    ced_rs = _number(data, "cohesion_energy_density_rs", 0.0, "contact.cohesion_energy_density_rs", source,
+                     hi=1e9, open_lo=False)
+    return ContactSpec(model, coh, ced_rr, ced_rs)
+
+
+def _simulation(data: Mapping[str, Any], source: str | None) -> SimSpec:
+    d = SimSpec()
+    _check_keys(data, set(d.__dataclass_fields__), "simulation.", source)
+    kw: dict[str, Any] = {}
+    limits = {"dt_fraction": (0.0, 1.0), "settle_velocity_mm_s": (0.0, 1000.0), "check_interval_s": (0.0, 1.0),
+              "max_fill_time_s": (0.0, 100.0), "max_discharge_time_s": (0.0, 1000.0),
+              "max_settle_time_s": (0.0, 100.0), "insertion_speed_m_s": (-1.0, 10.0)}
+    for name, (lo, hi) in limits.items():
+        kw[name] = _number(data, name, getattr(d, name), f"simulation.{name}", source, lo=lo, hi=hi,
+                           open_lo=name != "insertion_speed_m_s")
+    vtk = data.get("write_vtk", d.write_vtk)
+    if not isinstance(vtk, bool):
+        raise ConfigError("simulation.write_vtk", f"must be true or false, got {vtk!r}", source)
+    return SimSpec(write_vtk=vtk, **kw)
+
+
+def _jam(data: Mapping[str, Any], source: str | None) -> JamSpec:
+    d = JamSpec()
+    _check_keys(data, set(d.__dataclass_fields__), "jam.", source)
+    return JamSpec(
+        stall_time_s=_number(data, "stall_time_s", d.stall_time_s, "jam.stall_time_s", source, hi=100.0),
+        max_taps=int(_number(data, "max_taps", d.max_taps, "jam.max_taps", source, lo=0, hi=100, open_lo=False,
+                             integer=True)),
+        tap_amplitude_mm=_number(data, "tap_amplitude_mm", d.tap_amplitude_mm, "jam.tap_amplitude_mm", source, hi=20.0),
+        tap_period_s=_number(data, "tap_period_s", d.tap_period_s, "jam.tap_period_s", source, hi=1.0),
+        tap_cycles=int(_number(data, "tap_cycles", d.tap_cycles, "jam.tap_cycles", source, lo=1, hi=100,
+                               open_lo=False, integer=True)),
+    )
+
+
+def _post(data: Mapping[str, Any], source: str | None) -> PostSpec:
+    _check_keys(data, {"window"}, "post.", source)
+    w = data.get("window", PostSpec().window)
+    if (not isinstance(w, (list, tuple)) or len(w) != 2
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in w)
+            or not 0.0 <= float(w[0]) < float(w[1]) <= 1.0):
+        raise ConfigError("post.window", f"must be [lo, hi] with 0 <= lo < hi <= 1 (fractions of pile height), got {w!r}", source)
+    return PostSpec(window=(float(w[0]), float(w[1])))
+
+
+def _seeds(value: Any, source: str | None) -> tuple[int, ...]:
+    if value is None:
+        return (1,)
+    if isinstance(value, int) and not isinstance(value, bool):
+        value = [value]
+    if not isinstance(value, list) or not value:
+        raise ConfigError("seeds", f"must be a non-empty list of whole numbers, got {value!r}", source)
+    out = []
+    for i, s in enumerate(value):
+        if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s < 1_000_000:
+            raise ConfigError(f"seeds[{i}]", f"must be a whole number in [0, 999999], got {s!r}", source)
+        out.append(int(s))
+    if len(set(out)) != len(out):
+        raise ConfigError("seeds", f"contains duplicates: {out}", source)
+    return tuple(out)
+
+
+def design_from_mapping(data: Any, source: str | None = None, base_dir: Path | None = None) -> Design:
+    """Validate a parsed design mapping and build a :class:`Design`.
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed YAML.
+    source : str, optional
+        File name, used in error messages.
+    base_dir : Path, optional
+        Folder that relative paths are resolved against (the YAML's folder).
+
+    Raises
+    ------
+    ConfigError
+        For any invalid value; the message names the key.
+    """
+    if not isinstance(data, Mapping):
+        raise ConfigError("(top level)", "a design must be a YAML mapping of keys to values", source)
+    base = base_dir or Path.cwd()
+    _check_keys(data, TOP_KEYS, "", source)
+    name = _token(data.get("name", Path(source).stem if source else "design"), "name", source)
+    out = data.get("output", "runs")
+    if not isinstance(out, str) or not out.strip() or "\n" in out:
+        raise ConfigError("output", f"must be a folder path, got {out!r}", source)
+    if "sample" not in data:
+        raise ConfigError("sample", "is required: give sample.grain (L/B/T in mm) or sample.grains_csv", source)
+    sample = _sample(_mapping(data["sample"], "sample", source), base, source)
+    try:
+        rig = RigSpec.from_mapping(_mapping(data.get("rig"), "rig", source), source=source)
+    except ConfigError as err:
+        if err.source is None and source is not None:
+            raise ConfigError(err.key, err.problem, source) from err
+        raise
+    fill = _number(data, "fill_mass_g", 40.0, "fill_mass_g", source, hi=10_000.0)
+    try:
+        factors = Factors.from_mapping(_mapping(data.get("factors"), "factors", source))
+        runs_raw = data.get("runs")
+        if runs_raw is None:
+            runs = (factors,)
+        else:
+            if not isinstance(runs_raw, list) or not runs_raw:
+                raise ConfigError("runs", "must be a non-empty list of factor overrides", source)
+            runs = tuple(Factors.from_mapping(_mapping(r, f"runs[{i}]", source), where=f"runs[{i}]", base=factors)
+                         for i, r in enumerate(runs_raw))
+    except ConfigError as err:
+        raise ConfigError(err.key, err.problem, source) from err
+    design = Design(
+        name=name,
+        source=source,
+        output_dir=(base / out).resolve(),
+        sample=sample,
+        rig=rig,
+        fill_mass_g=fill,
+        factors=factors,
+        contact=_contact(_mapping(data.get("contact"), "contact", source), source),
+        simulation=_simulation(_mapping(data.get("simulation"), "simulation", source), source),
+        jam=_jam(_mapping(data.get("jam"), "jam", source), source),
+        post=_post(_mapping(data.get("post"), "post", source), source),
+        seeds=_seeds(data.get("seeds"), source),
+        runs=runs,
+        extra={"campaign": data["campaign"]} if "campaign" in data else {},
+    )
+    log.debug("design %s: %d runs x %d seeds", design.name, len(design.runs), len(design.seeds))
+    return design
+
+
+def load_design(path: str | Path) -> Design:
+    """Read and validate a design YAML file.
+
+    Raises
+    ------
+    InputError
+        If the file is missing or is not valid YAML.
+    ConfigError
+        If a key is unknown or a value invalid.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{p}: design file not found; give the path of a design YAML")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise InputError(f"{p}: cannot read the design ({err}); is it a UTF-8 text file?") from err
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(err, "problem", None) or "invalid syntax"
+        raise InputError(f"{p}: malformed YAML{where}: {problem}") from err
+    return design_from_mapping(data, source=str(p), base_dir=p.parent.resolve())
+
+
+def with_runs(design: Design, runs: list[Factors], seeds: tuple[int, ...] | None = None) -> Design:
+    """A copy of ``design`` with other runs (and seeds): used by campaign stages."""
+    return replace(design, runs=tuple(runs), seeds=seeds or design.seeds)

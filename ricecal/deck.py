@@ -1,0 +1,269 @@
+"""Deck rendering: a state point becomes a LIGGGHTS input deck and its input files.
+
+This is the 'writer' of ricecal's calculator triple (writer / launcher / reader). It
+derives the physics the template needs (clump, number of clumps from the fill mass,
+Rayleigh time step, insertion waves, jam and settle thresholds), writes the clump file
+and the rig meshes into the run directory, and renders ``templates/aor_funnel.lmp.j2``.
+
+Safety: every value that reaches the deck passes :func:`deck_value`, which accepts
+only finite numbers and plain tokens. A newline, ``$``, ``&``, ``#``, a quote or white
+space in a value is refused, so no value can add a command to the deck.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import jinja2
+import numpy as np
+
+from . import __version__
+from .errors import DeckError
+from .factors import FACTOR_BY_KEY, STEEL_POISSON, STEEL_SHEAR_MODULUS_PA, youngs_modulus
+from .geometry import write_rig_meshes
+from .grain import Clump, Ellipsoid, build_clump
+from .statepoint import StatePoint, identity, sha256_bytes
+
+log = logging.getLogger(__name__)
+
+TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "templates"
+TEMPLATE_NAME = "aor_funnel.lmp.j2"
+DECK_NAME = "in.deck"
+CLUMP_NAME = "clump.txt"
+FUNNEL_NAME = "funnel.stl"
+GATE_NAME = "gate.stl"
+
+#: Volume fraction of clump *bounding spheres* aimed for in one insertion wave.
+INSERT_FRACTION = 0.2
+#: Largest height of the insertion cylinder above the funnel, m.
+MAX_INSERT_HEIGHT_M = 0.06
+_TOKEN = re.compile(r"^[A-Za-z0-9_.+\-/]+$")
+
+
+def deck_value(value: Any) -> str:
+    """Format one value for the deck, refusing anything that could alter its commands.
+
+    Parameters
+    ----------
+    value : int, float or str
+        Numbers must be finite; strings must be plain tokens (letters, digits, ``_ . + - /``).
+
+    Raises
+    ------
+    DeckError
+        For booleans, None, non-finite numbers, or strings with any other character.
+    """
+    if isinstance(value, bool) or value is None:
+        raise DeckError(f"deck value {value!r} is not a number or a plain token; this is a ricecal bug or a bad design value")
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        if not math.isfinite(v):
+            raise DeckError(f"deck value {value!r} is not finite; check the design's numbers")
+        return repr(v)
+    if isinstance(value, str) and _TOKEN.match(value) and not value.startswith("-"):
+        return value
+    raise DeckError(
+        f"deck value {value!r} contains characters that could add a LIGGGHTS command "
+        "(newline, $, &, #, quote, space...); use plain numbers and names only")
+
+
+def _env() -> jinja2.Environment:
+    return jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(TEMPLATE_DIR)),
+        undefined=jinja2.StrictUndefined,
+        finalize=deck_value,
+        autoescape=False,
+        keep_trailing_newline=True,
+    )
+
+
+def _is_prime(n: int) -> bool:
+    if n < 2:
+        return False
+    for p in range(2, int(math.isqrt(n)) + 1):
+        if n % p == 0:
+            return False
+    return True
+
+
+def liggghts_seeds(seed: int, count: int = 4) -> list[int]:
+    """Distinct primes > 10000 derived from a run seed (LIGGGHTS requires prime seeds)."""
+    out = []
+    n = 10007 + 7919 * (count * int(seed))
+    while len(out) < count:
+        if _is_prime(n):
+            out.append(n)
+            n += 7919
+        n += 1
+    return out
+
+
+def rayleigh_time(radius_m: float, density_kg_m3: float, shear_modulus_pa: float, poisson: float) -> float:
+    """Rayleigh wave time of a sphere, s: π r sqrt(ρ/G) / (0.1631 ν + 0.8766)."""
+    return math.pi * radius_m * math.sqrt(density_kg_m3 / shear_modulus_pa) / (0.1631 * poisson + 0.8766)
+
+
+@dataclass(frozen=True)
+class DerivedRun:
+    """Quantities derived from a state point that the deck and the results need.
+
+    All lengths in m, times in s, masses in kg unless the name says otherwise.
+    """
+
+    clump: Clump
+    grain_mass_kg: float
+    n_clumps: int
+    r_min_m: float
+    r_bound_m: float
+    rayleigh_time_s: float
+    dt_s: float
+    check_steps: int
+    ke_settle_j: float
+
+
+def derive(sp: StatePoint) -> DerivedRun:
+    """Compute the clump, clump count, time step and thresholds of a state point."""
+    clump = build_clump(Ellipsoid.from_dims(sp.sample.grain), sp.sample.spheres_per_grain)
+    mass = clump.mass_kg(sp.factors.density_kg_m3)
+    n_clumps = max(1, int(round(sp.fill_mass_g * 1e-3 / mass)))
+    r_min = min(clump.radii_mm) * 1e-3
+    xs = np.asarray(clump.centres_mm)
+    r_bound = float(np.max(np.abs(xs - xs.mean()) + np.asarray(clump.radii_mm))) * 1e-3
+    t_r = rayleigh_time(r_min, sp.factors.density_kg_m3, sp.factors.shear_modulus_pa, sp.factors.poisson_ratio)
+    dt = float(f"{sp.simulation.dt_fraction * t_r:.3g}")
+    check_steps = max(1, int(round(sp.simulation.check_interval_s / dt)))
+    v = sp.simulation.settle_velocity_mm_s * 1e-3
+    return DerivedRun(clump, mass, n_clumps, r_min, r_bound, t_r, dt, check_steps, 0.5 * mass * v * v)
+
+
+def _context(sp: StatePoint, d: DerivedRun, sp_hash: str) -> dict[str, Any]:
+    rig, f, sim, jam = sp.rig, sp.factors, sp.simulation, sp.jam
+    for key, info in FACTOR_BY_KEY.items():  # defence in depth: the values were checked at load
+        info.check(getattr(f, key), f"factors.{key}")
+    top_r = rig.top_diameter_mm / 2e3
+    funnel_top = rig.funnel_top_z_mm * 1e-3
+    ins_r = top_r - d.r_bound_m - 1e-3
+    if ins_r <= d.r_bound_m:
+        raise DeckError(f"rig.top_diameter_mm = {rig.top_diameter_mm:g} is too small to insert grains of "
+                        f"{2e3 * d.r_bound_m:.1f} mm length; make the funnel top wider")
+    bound_vol = 4.0 / 3.0 * math.pi * d.r_bound_m ** 3
+    need_h = d.n_clumps * bound_vol / (INSERT_FRACTION * math.pi * ins_r ** 2) + 2.0 * d.r_bound_m
+    ins_h = min(max(need_h, 4.0 * d.r_bound_m), MAX_INSERT_HEIGHT_M)
+    per_wave = max(1, int(INSERT_FRACTION * math.pi * ins_r ** 2 * (ins_h - 2 * d.r_bound_m) / bound_vol))
+    n_waves = math.ceil(d.n_clumps / per_wave)
+    # a wave falls clear of the region: v0 t + g t^2 / 2 = height, plus a margin
+    v0 = sim.insertion_speed_m_s
+    t_clear = (-v0 + math.sqrt(v0 * v0 + 2 * 9.81 * ins_h)) / 9.81
+    wave_steps = max(1, int(math.ceil(1.3 * t_clear / d.dt_s)))
+    per_wave = min(per_wave, d.n_clumps)
+    zlo = funnel_top + 1e-3
+    zhi = zlo + ins_h
+    half = max(rig.plate_radius_mm * 1e-3, top_r + 0.01)
+    tap_steps = max(1, int(round(jam.tap_cycles * jam.tap_period_s / d.dt_s)))
+    gate_travel = rig.gate_diameter_mm * 1e-3 + rig.outlet_diameter_mm * 1e-3 + 0.01
+    gate_speed = 1.0
+    seeds = liggghts_seeds(sp.seed)
+    check_s = d.check_steps * d.dt_s
+    coh = None
+    if sp.contact.cohesion:
+        coh = {"model": sp.contact.cohesion, "rr": sp.contact.cohesion_energy_density_rr,
+               "rs": sp.contact.cohesion_energy_density_rs}
+    return {
+        "template_name": TEMPLATE_NAME,
+        "ricecal_version": __version__,
+        "statepoint_hash": sp_hash,
+        "f": {**f.to_dict(), "shear_modulus_pa": f.shear_modulus_pa},
+        "extra_variables": [],
+        "steel": {"youngs_modulus_pa": youngs_modulus(STEEL_SHEAR_MODULUS_PA, STEEL_POISSON),
+                  "poisson_ratio": STEEL_POISSON},
+        "dt_s": d.dt_s,
+        "dt_fraction": sp.simulation.dt_fraction,
+        "rayleigh_time_s": float(f"{d.rayleigh_time_s:.6g}"),
+        "r_min_m": float(f"{d.r_min_m:.6g}"),
+        "n_clumps": d.n_clumps,
+        "n_spheres_per_clump": d.clump.n_spheres,
+        "rig": {"outlet_z_m": rig.outlet_z_mm * 1e-3,
+                "funnel_region_zlo_m": rig.gate_z_mm * 1e-3 - 1e-4},
+        "check_steps": d.check_steps,
+        "thermo_steps": d.check_steps * 5,
+        "jam_checks": max(1, int(math.ceil(jam.stall_time_s / check_s))),
+        "max_taps": jam.max_taps,
+        "ke_settle_j": float(f"{d.ke_settle_j:.6g}"),
+        "fill_checks_max": max(1, int(math.ceil(sim.max_fill_time_s / check_s))),
+        "flow_checks_max": max(1, int(math.ceil(sim.max_discharge_time_s / check_s))),
+        "settle_checks_max": max(1, int(math.ceil(sim.max_settle_time_s / check_s))),
+        "box": {"xlo": -half, "xhi": half, "ylo": -half, "yhi": half, "zlo": -0.002, "zhi": zhi + 0.005},
+        "neighbor_skin_m": float(f"{max(0.5 * min(d.clump.radii_mm) * 1e-3, 2e-4):.4g}"),
+        "cohesion": coh,
+        "rolling_model": sp.contact.rolling_friction,
+        "funnel_file": FUNNEL_NAME,
+        "gate_file": GATE_NAME,
+        "templates": [{"seed": seeds[0], "n_spheres": d.clump.n_spheres, "file": CLUMP_NAME, "mass_fraction": 1.0}],
+        "seed_distribution": seeds[1],
+        "seed_insert": seeds[2],
+        "fill": {"radius_m": ins_r, "zlo_m": zlo, "zhi_m": zhi, "vz_m_s": -v0,
+                 "per_wave": per_wave, "wave_steps": wave_steps,
+                 "rate_per_s": per_wave / (wave_steps * d.dt_s),
+                 "end_step": (n_waves - 1) * wave_steps + 2, "n_waves": n_waves},
+        "gate": {"speed_m_s": gate_speed, "steps": max(1, int(math.ceil(gate_travel / gate_speed / d.dt_s)))},
+        "tap": {"amplitude_x_m": jam.tap_amplitude_mm * 1e-3, "amplitude_z_m": jam.tap_amplitude_mm * 1e-3,
+                "period_s": jam.tap_period_s, "steps": tap_steps},
+        "write_vtk": sim.write_vtk,
+    }
+
+
+@dataclass(frozen=True)
+class PreparedRun:
+    """A state point made concrete: identity, derived quantities and rendered deck text.
+
+    ``files`` maps file names in the run directory to their bytes (deck, clump, meshes).
+    """
+
+    statepoint: StatePoint
+    hash: str
+    identity: dict[str, Any]
+    derived: DerivedRun
+    files: dict[str, bytes]
+
+
+def prepare(sp: StatePoint, mesh_dir: Path) -> PreparedRun:
+    """Derive, fingerprint and render one state point (writes meshes into ``mesh_dir``).
+
+    Parameters
+    ----------
+    sp : StatePoint
+        The run.
+    mesh_dir : Path
+        Folder for the rig STL files (shared by runs with the same rig).
+    """
+    d = derive(sp)
+    meshes = write_rig_meshes(sp.rig, mesh_dir)
+    tmp = mesh_dir / f".clump-{sp.sample.label}-{d.clump.n_spheres}.txt"
+    d.clump.write_multisphere(tmp)
+    clump_bytes = tmp.read_bytes()
+    tmp.unlink()
+    env = _env()
+    template_bytes = (TEMPLATE_DIR / TEMPLATE_NAME).read_bytes()
+    fingerprints = {
+        "template": sha256_bytes(template_bytes),
+        "funnel": meshes.funnel_sha256,
+        "gate": meshes.gate_sha256,
+        "clump": sha256_bytes(clump_bytes),
+    }
+    doc, sp_hash = identity(sp.to_dict(), fingerprints)
+    deck = env.get_template(TEMPLATE_NAME).render(**_context(sp, d, sp_hash))
+    files = {
+        DECK_NAME: deck.encode("ascii"),
+        CLUMP_NAME: clump_bytes,
+        FUNNEL_NAME: Path(meshes.funnel_path).read_bytes(),
+        GATE_NAME: Path(meshes.gate_path).read_bytes(),
+    }
+    log.debug("prepared %s: %d clumps, dt %.3g s", sp_hash, d.n_clumps, d.dt_s)
+    return PreparedRun(sp, sp_hash, doc, d, files)

@@ -1,0 +1,551 @@
+"""Angle of repose from a front photograph of a pile (the paper's "AOR test").
+
+The paper photographs the still pile from the front, binarises the image, extracts the
+boundary and fits straight lines to the left and right flanks; AOR = atan(slope). This
+module does the same, robustly enough for ordinary lab photos:
+
+1. **Grey and denoise**: colour to grey, a median filter (kills salt-and-pepper and JPEG
+   ringing) then a small Gaussian.
+2. **Flatten the lighting**: the backdrop's brightness is modelled as exp(polynomial in
+   x, y) (degree up to 3), fitted by iteratively re-weighted least squares (Tukey) to
+   the log image on a thumbnail, started from the image border and with a shrinking
+   outlier cut, so the pile, the plate and clutter drop out of the fit. The image is
+   divided by it: the backdrop becomes 1 whatever the gradient or vignetting.
+3. **Threshold and polarity**: Otsu's threshold on the flattened image, computed over the
+   backdrop plus the darker (or brighter) side only, so a third grey (the plate edge, a
+   table) cannot pull it off. With ``polarity="auto"`` both polarities are tried and the
+   one that yields the larger valid pile wins.
+4. **Level the horizon**: the plate edge is the long near-horizontal straight line of
+   the scene: a Hough transform of horizontal Canny edges (within 15 degrees) finds it,
+   least squares on its edge pixels refines its angle, and the image is rotated so it
+   is horizontal (a camera rolled by a few degrees is corrected). Without such a line
+   the base of the pile gives the angle.
+5. **Pile and plate line**: after morphological opening/closing and hole filling, the
+   pile is the largest connected region that stands on the plate line and looks like a
+   heap (it narrows upward). The plate line is either the flat bottom of that region
+   (plate edge not in the foreground) or the level of the flat band it merges with
+   (plate edge in the foreground), or the user's ``plate_row_px``.
+6. **Boundary**: the upper envelope of the pile per column, refined to sub-pixel by
+   interpolating the threshold crossing, gives a :class:`~ricecal.pile.PileProfile`
+   in mm (in px if no scale is given: the angle is scale-free) with x = 0 on the pile
+   axis (the mid-point of the flanks at mid-height).
+7. **Slope fit**: :func:`ricecal.post.fit_flanks`, the same fit as for simulated piles.
+
+:func:`render_silhouette` draws a simulated pile (:class:`~ricecal.particles.Particles`)
+as such a photo, so both paths go through :func:`measure_photo`.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from ricecal.errors import InputError
+from ricecal.pile import PileProfile
+
+log = logging.getLogger(__name__)
+
+#: Minimum pile height, px, and as a fraction of the image height.
+MIN_PILE_PX, MIN_PILE_FRAC = 8, 0.03
+#: Minimum contrast of the pile against the backdrop, in backdrop noise standard deviations.
+MIN_CONTRAST = 4.0
+#: Minimum grey range (0-255 scale, 0.5-99.5 percentile) of a usable image.
+MIN_RANGE = 6.0
+_THUMB = 160
+_HOUGH_HALF_RANGE_DEG = 15.0
+
+
+@dataclass(frozen=True, eq=False)
+class PhotoMeasurement:
+    """Result of :func:`measure_photo`.
+
+    Parameters
+    ----------
+    profile : PileProfile
+        Upper boundary h(x) of the pile, mm (px if ``mm_per_px`` is None).
+    aor : ricecal.post.AORResult
+        Flank fits.
+    threshold : float
+        Threshold on the flattened image (backdrop = 1), dimensionless.
+    polarity : str
+        ``"dark"`` (pile darker than the backdrop) or ``"bright"``.
+    plate_row_px : float
+        Plate surface row in the levelled image (pixel-centre coordinates); equal to its
+        row at the centre column of the original image.
+    plate_tilt_deg : float
+        Angle by which the plate line descends to the right in the original image, deg.
+    plate_source : str
+        ``"given"``, ``"pile-base"`` (flat bottom of the pile region) or ``"plate-band"``.
+    mm_per_px : float or None
+        Scale used, mm/px.
+    axis_col_px : float
+        Pile axis column in the levelled image, px.
+    boundary_px : numpy.ndarray
+        (N, 2) upper boundary points (column, row) in the original image, px.
+    mask : numpy.ndarray
+        Boolean pile mask in the levelled image.
+    rotation : numpy.ndarray
+        2x3 affine transform from original to levelled image coordinates.
+    contrast : float
+        |pile - backdrop| / backdrop noise, dimensionless.
+    source : str
+        File name or ``"<array>"``.
+    image_shape : tuple
+        (rows, columns) of the image.
+    """
+
+    profile: PileProfile
+    aor: Any
+    threshold: float
+    polarity: str
+    plate_row_px: float
+    plate_tilt_deg: float
+    plate_source: str
+    mm_per_px: float | None
+    axis_col_px: float
+    boundary_px: np.ndarray
+    mask: np.ndarray
+    rotation: np.ndarray
+    contrast: float
+    source: str
+    image_shape: tuple
+
+    def to_dict(self) -> dict:
+        """Plain-type summary (no arrays) for JSON/CSV."""
+        aor = self.aor.to_dict() if hasattr(self.aor, "to_dict") else dict(vars(self.aor))
+        return {"source": self.source, "units": "mm" if self.mm_per_px else "px",
+                "mm_per_px": self.mm_per_px, "threshold": float(self.threshold),
+                "polarity": self.polarity, "plate_row_px": float(self.plate_row_px),
+                "plate_tilt_deg": float(self.plate_tilt_deg), "plate_source": self.plate_source,
+                "axis_col_px": float(self.axis_col_px), "contrast": float(self.contrast),
+                "image_rows": int(self.image_shape[0]), "image_cols": int(self.image_shape[1]),
+                **aor}
+
+
+# --------------------------------------------------------------------------- loading
+def _load_grey(image) -> tuple[np.ndarray, str]:
+    """Image file or array → float32 grey on the 0-255 scale, and a name for messages."""
+    if isinstance(image, (str, Path)):
+        name = str(image)
+        if not Path(name).is_file():
+            raise InputError(f"{name}: photo not found")
+        arr = cv2.imread(name, cv2.IMREAD_UNCHANGED)
+        if arr is None or arr.size == 0:
+            raise InputError(f"{name}: cannot read image (not an image format OpenCV can decode)")
+    else:
+        name, arr = "<array>", np.asarray(image)
+        if arr.ndim not in (2, 3) or arr.size == 0:
+            raise InputError(f"{name}: expected a 2-D grey or 3-D colour image, got shape {arr.shape}")
+    if arr.ndim == 3:
+        if arr.shape[2] == 1:
+            arr = arr[:, :, 0]
+        else:
+            arr = cv2.cvtColor(np.ascontiguousarray(arr[:, :, :3]), cv2.COLOR_BGR2GRAY)
+    if arr.dtype == np.uint8:
+        g = arr.astype(np.float32)
+    elif arr.dtype == np.uint16:
+        g = arr.astype(np.float32) / 257.0
+    else:
+        g = arr.astype(np.float32)
+        if not np.isfinite(g).all():
+            raise InputError(f"{name}: image has non-finite pixels")
+        if g.max() <= 1.0:
+            g = g * 255.0
+    return g, name
+
+
+def _denoise(g: np.ndarray, k: int) -> np.ndarray:
+    g8 = np.clip(np.round(g), 0, 255).astype(np.uint8)
+    d = cv2.medianBlur(g8, k).astype(np.float32)
+    return cv2.GaussianBlur(d, (0, 0), 0.8)
+
+
+# ------------------------------------------------------------------------- flattening
+def _design(xn: np.ndarray, yn: np.ndarray, deg: int) -> np.ndarray:
+    cols = [xn ** i * yn ** j for i in range(deg + 1) for j in range(deg + 1 - i)]
+    return np.stack(cols, axis=-1)
+
+
+def _wls(a: np.ndarray, y: np.ndarray, wgt: np.ndarray) -> np.ndarray:
+    """Weighted least squares by the (small) normal equations."""
+    aw = a * wgt[:, None]
+    return np.linalg.lstsq(aw.T @ a, aw.T @ y, rcond=None)[0]
+
+
+def _flatten(g: np.ndarray) -> tuple[np.ndarray, float]:
+    """Divide out the backdrop illumination; returns (flat image, backdrop noise sigma).
+
+    The backdrop is log I = polynomial(x, y), fitted with Tukey weights on a thumbnail;
+    sigma is the robust standard deviation of the backdrop in the flattened image.
+    """
+    h, w = g.shape
+    s = _THUMB / max(h, w)
+    small = cv2.resize(g, (max(8, int(w * s)), max(8, int(h * s))), interpolation=cv2.INTER_AREA)
+    sh, sw = small.shape
+    ly = np.log(np.maximum(small, 1.0)).ravel()
+    yy, xx = np.mgrid[0:sh, 0:sw]
+    xn, yn = (2.0 * xx / (sw - 1) - 1.0).ravel(), (2.0 * yy / (sh - 1) - 1.0).ravel()
+    border = np.zeros((sh, sw), bool)
+    border[:2, :] = True
+    border[: int(0.6 * sh), :2] = True
+    border[: int(0.6 * sh), -2:] = True
+    border = border.ravel()
+    a1 = _design(xn, yn, 1)
+    coef = _wls(a1[border], ly[border], np.ones(int(border.sum())))
+    model = a1 @ coef
+    fit_deg = 1
+    for deg, cut in ((1, 0.7), (2, 0.45), (2, 0.3), (3, 0.2), (3, 0.14), (3, 0.1), (3, 0.1)):
+        r = ly - model
+        inl = np.abs(r) < cut
+        sig = 1.4826 * np.median(np.abs(r[inl] - np.median(r[inl]))) if inl.sum() > 20 else cut
+        c = max(cut, 5.0 * sig)
+        wgt = np.clip(1.0 - (r / c) ** 2, 0.0, None) ** 2
+        if wgt.sum() < 10:
+            break
+        a = _design(xn, yn, deg)
+        coef = _wls(a, ly, wgt)
+        model, fit_deg = a @ coef, deg
+    # evaluate the same polynomial on the full-resolution grid (thumbnail coordinates)
+    fx = (np.arange(w, dtype=np.float32) + 0.5) * (sw / w) - 0.5
+    fy = (np.arange(h, dtype=np.float32) + 0.5) * (sh / h) - 0.5
+    fxn = (2.0 * fx / (sw - 1) - 1.0)[None, :]
+    fyn = (2.0 * fy / (sh - 1) - 1.0)[:, None]
+    bg = np.zeros((h, w), np.float32)
+    k = 0
+    for i in range(fit_deg + 1):
+        for j in range(fit_deg + 1 - i):
+            bg += np.float32(coef[k]) * (fxn ** i * fyn ** j)
+            k += 1
+    flat = g / np.exp(bg)
+    r = ly - model
+    inl = np.abs(r) < 0.1
+    sigma = 1.4826 * float(np.median(np.abs(r[inl] - np.median(r[inl])))) if inl.any() else 0.05
+    return flat.astype(np.float32), max(sigma, 1e-3)
+
+
+def _otsu(v: np.ndarray) -> float:
+    """Otsu's threshold of the values ``v`` (256-bin histogram)."""
+    lo, hi = float(np.min(v)), float(np.max(v))
+    if hi <= lo:
+        return lo
+    hist, edges = np.histogram(v, bins=256, range=(lo, hi))
+    p = hist.astype(float) / hist.sum()
+    centres = 0.5 * (edges[:-1] + edges[1:])
+    w0 = np.cumsum(p)
+    m0 = np.cumsum(p * centres)
+    mt = m0[-1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        between = (mt * w0 - m0) ** 2 / (w0 * (1.0 - w0))
+    between[~np.isfinite(between)] = 0.0
+    return float(edges[int(np.argmax(between)) + 1])
+
+
+def _threshold(flat: np.ndarray, polarity: str, sigma: float) -> tuple[float, float]:
+    """Otsu threshold for one polarity over backdrop + that side; returns (t, contrast)."""
+    v = flat[::2, ::2].ravel()
+    if polarity == "dark":
+        v = v[v < 1.0 + 3.0 * sigma]
+    else:
+        v = v[v > 1.0 - 3.0 * sigma]
+    if v.size < 16:
+        return 1.0, 0.0
+    t = _otsu(v)
+    fg = v[v < t] if polarity == "dark" else v[v > t]
+    contrast = abs(float(np.median(fg)) - 1.0) / sigma if fg.size else 0.0
+    return t, contrast
+
+
+# ----------------------------------------------------------------------------- tilt
+def _horizontal_edges(den: np.ndarray) -> np.ndarray:
+    """Canny edges whose gradient is within 15 degrees of vertical (horizontal edges)."""
+    g8 = np.clip(np.round(den), 0, 255).astype(np.uint8)
+    gx = cv2.Sobel(g8, cv2.CV_32F, 1, 0, ksize=3)
+    gy = cv2.Sobel(g8, cv2.CV_32F, 0, 1, ksize=3)
+    mag = np.hypot(gx, gy)
+    hi = max(float(np.percentile(mag, 97)), 20.0)
+    edges = cv2.Canny(g8, 0.4 * hi, hi, L2gradient=True) > 0
+    return edges & (np.abs(gy) > np.abs(gx) * math.tan(math.radians(90 - _HOUGH_HALF_RANGE_DEG)))
+
+
+def _tilt_from_lines(hedges: np.ndarray) -> float | None:
+    """Tilt (deg, plate descending to the right) of the strongest horizontal line, or None."""
+    h, w = hedges.shape
+    e8 = hedges.astype(np.uint8) * 255
+    half = math.radians(_HOUGH_HALF_RANGE_DEG)
+    lines = cv2.HoughLines(e8, 1, math.pi / 1800, max(30, int(0.2 * w)),
+                           min_theta=math.pi / 2 - half, max_theta=math.pi / 2 + half)
+    if lines is None:
+        return None
+    rho, theta = (float(v) for v in lines[0][0])
+    ys, xs = np.nonzero(hedges)
+    d = np.abs(xs * math.cos(theta) + ys * math.sin(theta) - rho)
+    slope = 0.0
+    for tol in (2.5, 1.5):
+        sel = d < tol
+        if sel.sum() < 20:
+            return None
+        slope, icpt = np.polyfit(xs[sel], ys[sel], 1)
+        d = np.abs(ys - (slope * xs + icpt)) / math.hypot(1.0, slope)
+    return math.degrees(math.atan(slope))
+
+
+# ----------------------------------------------------------------------------- pile
+def _fg(flat: np.ndarray, t: float, polarity: str) -> np.ndarray:
+    return flat < t if polarity == "dark" else flat > t
+
+
+def _clean(mask: np.ndarray, k: int) -> np.ndarray:
+    ker = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
+    m = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, ker)
+    m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, ker)
+    # fill holes: background components that do not touch the image border
+    inv = (1 - m).astype(np.uint8)
+    n, lab = cv2.connectedComponents(inv, connectivity=4)
+    edge = np.unique(np.concatenate([lab[0], lab[-1], lab[:, 0], lab[:, -1]]))
+    holes = ~np.isin(lab, edge) & (inv > 0)
+    return (m > 0) | holes
+
+
+def _widths(p: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Extent (last - first column + 1) of mask ``p`` on the given rows, px (0 if empty)."""
+    out = np.zeros(rows.size)
+    for i, r in enumerate(rows):
+        c = np.flatnonzero(p[int(r)])
+        out[i] = c[-1] - c[0] + 1 if c.size else 0
+    return out
+
+
+def _plate_from_component(comp: np.ndarray) -> tuple[float, str]:
+    """Plate surface row (continuous) under a candidate region, and how it was found.
+
+    Going down from the top, the region's fill fraction per row grows slowly along a
+    heap; a jump of more than 0.12 of its column span within two rows is the top of a
+    band that the heap stands on (plate edge in the foreground): ``"plate-band"``.
+    Otherwise the plate is the flat bottom of the region: ``"pile-base"``.
+    """
+    rows = np.flatnonzero(comp.any(axis=1))
+    cols = np.flatnonzero(comp.any(axis=0))
+    sub = comp[rows[0]:rows[-1] + 1, cols[0]:cols[-1] + 1]
+    frac = sub.sum(axis=1) / float(sub.shape[1])
+    if frac.size > 6:
+        jump = frac[2:] - frac[:-2]
+        cand = np.flatnonzero((jump > 0.12) & (frac[2:] > 0.6))
+        if cand.size:
+            i = int(cand[0])
+            j = i + int(np.argmax(jump[i:i + 3]))  # steepest rise near the first jump
+            r = j + 1 + (1 if frac[j + 2] - frac[j + 1] > frac[j + 1] - frac[j] else 0)
+            return float(rows[0] + r) - 0.5, "plate-band"
+    bottom = sub.shape[0] - 1 - sub[::-1].argmax(axis=0)
+    span = bottom.size
+    mid = slice(int(0.2 * span), max(int(0.8 * span), int(0.2 * span) + 1))
+    return float(rows[0] + np.median(bottom[mid])) + 0.5, "pile-base"
+
+
+def _pile_on_plate(comp: np.ndarray, plate_y: float, min_h: float) -> np.ndarray | None:
+    """The heap-shaped part of ``comp`` above ``plate_y`` touching it, or None."""
+    r_end = int(math.floor(plate_y + 0.5))  # first row at or below the plate surface
+    if r_end < 2:
+        return None
+    above = comp.copy()
+    above[r_end:] = False
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(above.astype(np.uint8), connectivity=8)
+    best, best_area = None, 0
+    for i in range(1, n):
+        y, hh, area = stats[i, cv2.CC_STAT_TOP], stats[i, cv2.CC_STAT_HEIGHT], stats[i, cv2.CC_STAT_AREA]
+        if y + hh < r_end - 3 or area <= best_area:
+            continue  # floats above the plate
+        best, best_area = i, area
+    if best is None:
+        return None
+    pile = lab == best
+    rows = np.flatnonzero(pile.any(axis=1))
+    height = plate_y - (rows[0] - 0.5)
+    if height < min_h:
+        return None
+    lv = plate_y - height * np.array([0.2, 0.5, 0.8])
+    w = _widths(pile, np.clip(np.round(lv), rows[0], rows[-1]))
+    if not (w[0] > 1.2 * w[2] and w[0] >= 0.5 * height and w[1] > 0):
+        return None
+    return pile
+
+
+def _find_pile(mask: np.ndarray, plate_y: float | None, min_h: float):
+    """Largest heap standing on the plate line: (pile mask, plate row, source) or None."""
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    order = np.argsort(-stats[1:, cv2.CC_STAT_AREA])[:6] + 1
+    for i in order:
+        if stats[i, cv2.CC_STAT_AREA] < 4 * min_h:
+            break
+        comp = lab == i
+        py, how = (plate_y, "given") if plate_y is not None else _plate_from_component(comp)
+        pile = _pile_on_plate(comp, py, min_h)
+        if pile is not None:
+            return pile, py, how
+    return None
+
+
+def _envelope(pile: np.ndarray, flat: np.ndarray, t: float, polarity: str):
+    """Sub-pixel top edge row per column of ``pile`` (NaN where empty)."""
+    score = flat if polarity == "bright" else -flat
+    tt = t if polarity == "bright" else -t
+    cols = np.flatnonzero(pile.any(axis=0))
+    y0 = pile[:, cols].argmax(axis=0)
+    top = np.full(pile.shape[1], np.nan)
+    f1 = score[y0, cols]
+    f0 = score[np.maximum(y0 - 1, 0), cols]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        frac = np.where((f1 > f0) & (y0 > 0), (f1 - tt) / (f1 - f0), 0.5)
+    top[cols] = y0 - np.clip(frac, 0.0, 1.0)
+    return top
+
+
+# --------------------------------------------------------------------------- public
+def measure_photo(image, mm_per_px: float | None = None, plate_row_px: float | None = None, *,
+                  plate_tilt_deg: float | None = None, polarity: str = "auto",
+                  threshold: float | None = None, window: tuple[float, float] | None = None,
+                  denoise_px: int | None = None) -> PhotoMeasurement:
+    """Measure the angle of repose of a pile on a front photograph.
+
+    Parameters
+    ----------
+    image : str, pathlib.Path or numpy.ndarray
+        Image file (anything OpenCV reads) or array (grey or BGR; uint8, uint16 or float).
+    mm_per_px : float, optional
+        Scale, mm per pixel. Without it the profile is in px (the angle is scale-free).
+    plate_row_px : float, optional
+        Row of the plate surface at the image's centre column, px; detected if None.
+    plate_tilt_deg : float, optional
+        Angle by which the plate line descends to the right, degrees; detected if None.
+    polarity : {"auto", "dark", "bright"}
+        Pile darker or brighter than the backdrop; ``"auto"`` decides.
+    threshold : float, optional
+        Threshold on the flattened image (backdrop = 1) instead of Otsu's.
+    window : (float, float), optional
+        Height window passed to :func:`ricecal.post.fit_flanks` (its default if None).
+    denoise_px : int, optional
+        Median filter size, px (odd); default scales with the image (3 px per 600 px).
+
+    Returns
+    -------
+    PhotoMeasurement
+
+    Raises
+    ------
+    InputError
+        Unreadable file, uniform image (no contrast), or no pile standing on a plate line.
+    """
+    from ricecal.post import fit_flanks  # deferred: post imports nothing from here
+
+    if polarity not in ("auto", "dark", "bright"):
+        raise ValueError(f"polarity must be 'auto', 'dark' or 'bright', not {polarity!r}")
+    g, name = _load_grey(image)
+    h, w = g.shape
+    k = denoise_px or max(3, 2 * int(round(min(h, w) / 1200.0)) + 3)
+    k = k + 1 - k % 2
+    den = _denoise(g, k)
+    lo, hi = np.percentile(den[::2, ::2], [0.5, 99.5])
+    if hi - lo < MIN_RANGE:
+        raise InputError(f"{name}: no contrast (grey range {hi - lo:.1f} of 255); "
+                         "check exposure and that the pile is in view")
+    flat, sigma = _flatten(den)
+    # level the horizon
+    if plate_tilt_deg is None:
+        tilt = _tilt_from_lines(_horizontal_edges(den))
+        tilt_src = "line" if tilt is not None else None
+    else:
+        tilt, tilt_src = float(plate_tilt_deg), "given"
+    min_h = max(MIN_PILE_PX, MIN_PILE_FRAC * h)
+    cands = ("dark", "bright") if polarity == "auto" else (polarity,)
+    best, contrasts = None, {}
+    for pol in cands:
+        t, con = _threshold(flat, pol, sigma)
+        if threshold is not None:
+            t = float(threshold)
+        contrasts[pol] = con
+        if con < MIN_CONTRAST and threshold is None:
+            continue
+        res = _measure_levelled(flat, t, pol, tilt or 0.0, plate_row_px, min_h, k)
+        if res is None:
+            continue
+        if tilt is None and res[4] == "pile-base":  # no plate line seen: level on the pile base
+            base_tilt = _base_tilt(res[0], res[1], res[5])
+            if abs(base_tilt) > 0.05:
+                res2 = _measure_levelled(flat, t, pol, base_tilt, plate_row_px, min_h, k)
+                res = res2 if res2 is not None else res
+        if best is None or res[0].sum() > best[1][0].sum():
+            best = (pol, res, t, con)
+    if best is None:
+        if max(contrasts.values(), default=0.0) < MIN_CONTRAST and threshold is None:
+            raise InputError(f"{name}: no contrast between pile and backdrop "
+                             f"({max(contrasts.values(), default=0.0):.1f} noise sd)")
+        raise InputError(f"{name}: no pile found standing on a plate line; check the framing "
+                         "or give plate_row_px")
+    pol, (pile, flat_l, m, plate_y, how, tilt_used), t, con = best
+    top = _envelope(pile, flat_l, t, pol)
+    hpx = plate_y - top
+    hpx[hpx <= 0] = np.nan
+    # axis: mid-point between the flanks at 30-70 % of the height
+    rows = np.flatnonzero(pile.any(axis=1))
+    height = plate_y - (rows[0] - 0.5)
+    mids = []
+    for r in range(int(plate_y - 0.7 * height), int(plate_y - 0.3 * height) + 1):
+        c = np.flatnonzero(pile[r])
+        if c.size:
+            mids.append(0.5 * (c[0] + c[-1]))
+    axis = float(np.mean(mids)) if mids else float(np.nanmean(np.flatnonzero(pile.any(axis=0))))
+    scale = float(mm_per_px) if mm_per_px else 1.0
+    cols = np.arange(w, dtype=float)
+    profile = PileProfile(x_mm=(cols - axis) * scale, h_mm=hpx * scale, source="photo",
+                          resolution_mm=scale, axis_x_mm=axis * scale,
+                          meta={"file": name, "path": name, "units": "mm" if mm_per_px else "px",
+                                "mm_per_px": mm_per_px, "threshold": t, "polarity": pol,
+                                "plate_row_px": plate_y, "plate_tilt_deg": tilt_used,
+                                "plate_source": how, "tilt_source": tilt_src or "pile-base"})
+    aor = fit_flanks(profile) if window is None else fit_flanks(profile, window=window)
+    ok = np.isfinite(top)
+    minv = cv2.invertAffineTransform(m)
+    pts = np.stack([cols[ok], top[ok], np.ones(ok.sum())], axis=1) @ minv.T
+    log.info("%s: AOR %.2f deg (left %.2f, right %.2f), %s pile, threshold %.3f, plate row %.1f "
+             "(%s), tilt %.2f deg", name, aor.aor_deg, aor.aor_left_deg, aor.aor_right_deg,
+             pol, t, plate_y, how, tilt_used)
+    return PhotoMeasurement(profile=profile, aor=aor, threshold=t, polarity=pol,
+                            plate_row_px=plate_y, plate_tilt_deg=tilt_used, plate_source=how,
+                            mm_per_px=mm_per_px, axis_col_px=axis, boundary_px=pts,
+                            mask=pile, rotation=m, contrast=con, source=name, image_shape=(h, w))
+
+
+def _rotation(shape, tilt_deg: float) -> np.ndarray:
+    h, w = shape
+    return cv2.getRotationMatrix2D((0.5 * (w - 1), 0.5 * (h - 1)), tilt_deg, 1.0)
+
+
+def _measure_levelled(flat, t, pol, tilt, plate_row_px, min_h, k):
+    """Level, binarise, find the pile: (pile, levelled flat, M, plate_y, how, tilt) or None."""
+    h, w = flat.shape
+    m = _rotation(flat.shape, tilt)
+    flat_l = flat if tilt == 0 else cv2.warpAffine(flat, m, (w, h), flags=cv2.INTER_LINEAR,
+                                                   borderMode=cv2.BORDER_REPLICATE)
+    plate_y = None
+    if plate_row_px is not None:
+        plate_y = float((m @ np.array([0.5 * (w - 1), float(plate_row_px), 1.0]))[1])
+    mask = _clean(_fg(flat_l, t, pol), k)
+    found = _find_pile(mask, plate_y, min_h)
+    if found is None:
+        return None
+    pile, py, how = found
+    return pile, flat_l, m, py, how, tilt
+
+
+def _base_tilt(pile: np.ndarray, flat_l: np.ndarray, tilt: float) -> float:
+    """Tilt from a line fit to the bottom edge of the pile's central 60 %, deg."""
+    cols = np.flatnonzero(pile.any(axis=0))
+    cols = cols[int(0.2 * cols.size): max(int(0.8 * cols.size), int(0.2 * cols.size) + 2)]
+    bottom = pile.shape[0] - 1 - pile[::-1, cols].argmax(axis=0)
+    slope = np.polyfit(cols, bottom, 1)[0]
+    return tilt + math.degrees(math.atan(slope))

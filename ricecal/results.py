@@ -1,0 +1,169 @@
+"""Reading a finished run (the 'reader' of writer / launcher / reader).
+
+Turns what LIGGGHTS left in a run directory (``engine_status.json`` written by the
+deck, ``final.dump``, ``discharge.txt``) into the ``result.json`` document: status,
+angle of repose from the front silhouette (and the azimuthal average), pile size,
+jam taps, discharged fraction, times.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .deck import PreparedRun
+from .errors import RicecalError
+from .launcher import LaunchResult
+from .particles import Particles
+from .post import azimuthal_profile, fit_flanks, profile_from_particles, read_dump
+
+log = logging.getLogger(__name__)
+
+STATUSES = ("ok", "jammed", "failed", "timeout")
+RESULT_KEYS = ("status", "aor_deg", "aor_left_deg", "aor_right_deg", "pile_height_mm", "base_radius_mm",
+               "n_grains", "n_spheres", "sim_time_s", "wall_time_s", "taps", "discharged_fraction",
+               "liggghts_version", "statepoint_hash")
+ENGINE_STATUS = "engine_status.json"
+FINAL_DUMP = "final.dump"
+DISCHARGE = "discharge.txt"
+
+
+def read_discharge(path: Path) -> np.ndarray:
+    """The deck's discharge log as an (n, 4) array: t_s, spheres in funnel, spheres, KE per grain (J)."""
+    try:
+        data = np.loadtxt(path, comments="t_s", ndmin=2)
+    except (OSError, ValueError):
+        return np.zeros((0, 4))
+    return data if data.shape[1] == 4 else np.zeros((0, 4))
+
+
+def _pile_only(p: Particles, z_max_m: float) -> Particles:
+    """Spheres below ``z_max_m`` (the grains still in the funnel are not the pile)."""
+    keep = p.positions_m[:, 2] < z_max_m
+    return Particles(p.positions_m[keep], p.radii_m[keep],
+                     None if p.mol is None else p.mol[keep],
+                     None if p.atom_type is None else p.atom_type[keep],
+                     None if p.velocities_m_s is None else p.velocities_m_s[keep],
+                     p.timestep, dict(p.meta))
+
+
+def _float(v: Any) -> float | None:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return None
+    return f if math.isfinite(f) else None
+
+
+def build_result(run_dir: Path, prep: PreparedRun, launch: LaunchResult, version: str,
+                 window: tuple[float, float]) -> dict[str, Any]:
+    """Assemble ``result.json`` for one run.
+
+    Parameters
+    ----------
+    run_dir : Path
+        The run directory.
+    prep : PreparedRun
+        What was rendered (identity and derived quantities).
+    launch : LaunchResult
+        The LIGGGHTS process outcome.
+    version : str
+        LIGGGHTS version string.
+    window : (float, float)
+        Flank-fit window as fractions of the pile height.
+    """
+    d = prep.derived
+    res: dict[str, Any] = {k: None for k in RESULT_KEYS}
+    res.update({
+        "statepoint_hash": prep.hash,
+        "liggghts_version": version,
+        "wall_time_s": round(launch.wall_time_s, 3),
+        "n_grains": d.n_clumps,
+        "n_spheres": d.n_clumps * d.clump.n_spheres,
+        "n_spheres_per_grain": d.clump.n_spheres,
+        "grain_mass_mg": d.grain_mass_kg * 1e6,
+        "clump_volume_error": d.clump.volume_error,
+        "dt_s": d.dt_s,
+        "dt_fraction": prep.statepoint.simulation.dt_fraction,
+        "rayleigh_time_s": d.rayleigh_time_s,
+        "taps": 0,
+        "window": list(window),
+    })
+    if launch.timed_out:
+        res.update(status="timeout", error=f"LIGGGHTS exceeded the time limit after {launch.wall_time_s:.0f} s",
+                   log_tail=launch.screen_tail)
+        return res
+    status_path = run_dir / ENGINE_STATUS
+    if launch.returncode != 0 or not status_path.is_file():
+        res.update(status="failed", error=launch.error_line() or f"LIGGGHTS exited with code {launch.returncode}",
+                   log_tail=launch.screen_tail)
+        return res
+    try:
+        eng = json.loads(status_path.read_text())
+    except (OSError, ValueError) as err:
+        res.update(status="failed", error=f"{ENGINE_STATUS} unreadable: {err}", log_tail=launch.screen_tail)
+        return res
+    n_sph = int(eng.get("n_spheres", 0))
+    n_inserted = int(eng.get("n_inserted", 0))
+    n_funnel = int(eng.get("n_funnel_spheres", 0))
+    inserted_spheres = n_inserted * d.clump.n_spheres
+    res.update({
+        "taps": int(eng.get("taps", 0)),
+        "sim_time_s": _float(eng.get("sim_time_s")),
+        "settled": bool(eng.get("settled", 0)),
+        "n_grains": n_inserted,
+        "n_grains_requested": d.n_clumps,
+        "n_spheres": n_sph,
+        "n_lost_grains": max(0, inserted_spheres - n_sph) // d.clump.n_spheres,
+        "t_gate_s": _float(eng.get("t_gate_s")),
+        "t_empty_s": _float(eng.get("t_empty_s")),
+        "discharge_time_s": None,
+        "discharged_fraction": (1.0 - n_funnel / inserted_spheres) if inserted_spheres else 0.0,
+        "ke_per_grain_j": _float(eng.get("ke_per_grain_j")),
+    })
+    if res["t_gate_s"] is not None and res["t_empty_s"] is not None:
+        res["discharge_time_s"] = res["t_empty_s"] - res["t_gate_s"]
+    if n_inserted < d.n_clumps:
+        log.warning("%s: only %d of %d grains could be inserted", prep.hash, n_inserted, d.n_clumps)
+    if int(eng.get("jammed", 0)):
+        res.update(status="jammed", error=f"outlet still jammed after {res['taps']} taps; "
+                   f"{100 * res['discharged_fraction']:.0f} % discharged")
+        return res
+    try:
+        particles = _pile_only(read_dump(run_dir / FINAL_DUMP), prep.statepoint.rig.gate_z_mm * 1e-3 - 1e-3)
+        front = fit_flanks(profile_from_particles(particles), window)
+        try:
+            azim = fit_flanks(azimuthal_profile(particles), window)
+            res["aor_azimuthal_deg"] = azim.aor_deg
+        except RicecalError as err:  # the front value stands on its own
+            res["aor_azimuthal_deg"] = None
+            log.warning("%s: azimuthal profile failed: %s", prep.hash, err)
+    except RicecalError as err:
+        res.update(status="failed", error=f"post-processing failed: {err}", log_tail=launch.screen_tail)
+        return res
+    fit = front.to_dict()
+    res.update({
+        "status": "ok",
+        "aor_deg": fit["aor_deg"],
+        "aor_left_deg": fit["aor_left_deg"],
+        "aor_right_deg": fit["aor_right_deg"],
+        "aor_stderr_deg": fit["stderr_deg"],
+        "r2_left": fit["r2_left"],
+        "r2_right": fit["r2_right"],
+        "pile_height_mm": fit["pile_height_mm"],
+        "base_radius_mm": fit["base_radius_mm"],
+        "fit_warnings": fit.get("warnings", []),
+    })
+    return res
+
+
+def validate_result(doc: Any, expected_hash: str) -> bool:
+    """True if ``doc`` is a complete result for ``expected_hash``."""
+    return (isinstance(doc, dict) and doc.get("statepoint_hash") == expected_hash
+            and doc.get("status") in STATUSES and all(k in doc for k in RESULT_KEYS)
+            and (doc["status"] != "ok" or isinstance(doc.get("aor_deg"), (int, float))))

@@ -1,0 +1,135 @@
+"""Run directories: one per state point, named by its hash (signac-style).
+
+``<output>/<hash>/`` holds ``statepoint.json``, the deck and its input files, the
+LIGGGHTS log and screen output, and ``result.json``. A run is *complete* when
+``result.json`` exists, validates, and names the same hash as its directory, whose
+``statepoint.json`` still hashes to that name. Files are written atomically
+(temporary file + rename), and a run directory is locked while it is being run, so
+two ``ricecal run`` on one campaign never run the same state point twice.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import json
+import logging
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any, Iterator
+
+from .errors import ResultError
+from .results import validate_result
+from .statepoint import HASH_LENGTH, canonical_json, sha256_bytes
+
+log = logging.getLogger(__name__)
+
+STATEPOINT_NAME = "statepoint.json"
+RESULT_NAME = "result.json"
+LOCK_NAME = ".lock"
+
+
+class RunBusy(Exception):
+    """Another process holds the lock of this run directory."""
+
+
+def atomic_write(path: Path, data: bytes | str) -> None:
+    """Write ``data`` to ``path`` so that readers see the old file or the whole new one."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    raw = data.encode("utf-8") if isinstance(data, str) else data
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(raw)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def write_json(path: Path, doc: Any) -> None:
+    """Atomically write ``doc`` as indented JSON."""
+    atomic_write(path, json.dumps(doc, indent=2, sort_keys=True, allow_nan=False) + "\n")
+
+
+class RunStore:
+    """The run directories under one output folder.
+
+    Parameters
+    ----------
+    root : Path
+        Output folder of a design (``output:``).
+    """
+
+    def __init__(self, root: Path):
+        self.root = Path(root)
+
+    def run_dir(self, sp_hash: str) -> Path:
+        """Directory of the run with this hash."""
+        return self.root / sp_hash
+
+    def integrity_problem(self, sp_hash: str) -> str | None:
+        """Why the directory cannot be trusted, or None if its statepoint matches its name."""
+        p = self.run_dir(sp_hash) / STATEPOINT_NAME
+        try:
+            doc = json.loads(p.read_text())
+        except FileNotFoundError:
+            return None
+        except (OSError, ValueError) as err:
+            return f"{p}: unreadable statepoint ({err})"
+        actual = sha256_bytes(canonical_json(doc).encode("utf-8"))[:HASH_LENGTH]
+        if actual != sp_hash:
+            return (f"{p} hashes to {actual}, not to its directory name {sp_hash}: the file was edited or "
+                    "copied; delete the directory to rerun it")
+        return None
+
+    def load_result(self, sp_hash: str) -> dict[str, Any] | None:
+        """The valid ``result.json`` of a complete run, else None.
+
+        Raises
+        ------
+        ResultError
+            If the run directory's statepoint does not match its hash (not trusted).
+        """
+        problem = self.integrity_problem(sp_hash)
+        if problem:
+            raise ResultError(problem)
+        p = self.run_dir(sp_hash) / RESULT_NAME
+        try:
+            doc = json.loads(p.read_text())
+        except (OSError, ValueError):
+            return None
+        return doc if validate_result(doc, sp_hash) else None
+
+    @contextlib.contextmanager
+    def locked(self, sp_hash: str) -> Iterator[Path]:
+        """Hold the exclusive lock of a run directory (raises :class:`RunBusy` if taken)."""
+        d = self.run_dir(sp_hash)
+        d.mkdir(parents=True, exist_ok=True)
+        fh = open(d / LOCK_NAME, "a+")
+        try:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise RunBusy(sp_hash) from None
+            yield d
+        finally:
+            fh.close()
+
+    def reset(self, sp_hash: str) -> Path:
+        """Remove every file of a partial run except the lock; returns the directory."""
+        d = self.run_dir(sp_hash)
+        for child in d.iterdir():
+            if child.name == LOCK_NAME:
+                continue
+            if child.is_dir():
+                shutil.rmtree(child)
+            else:
+                child.unlink()
+        return d
