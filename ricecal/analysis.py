@@ -16,11 +16,12 @@ Paper findings pinned by ``tests/test_analysis.py`` (Table 4 -> 5, 6, 8 -> 9, Eq
 * Table 9 / Eq. 8 DWR do not reproduce from the printed Table 8 (R^2 0.9675 vs 0.9671,
   X5 p 0.0503 vs 0.0494, so X5 is *not* significant at 0.05 on the printed data). Eq. 8's
   +2.133 X5^2 is what the data say (2.131). Changing DWR run 2 from 32.30 to 32.32
-  reproduces Eq. 8 and every DWR sum of squares of Table 9 except pure error.
+  reproduces Eq. 8 and Table 9's DWR SS except the lack-of-fit/pure-error split.
 """
 
 from __future__ import annotations
 
+import csv
 import itertools
 import json
 import logging
@@ -139,7 +140,7 @@ def _resolve(df, factors, levels, source, paper_levels: bool):
         if not sym.isidentifier():
             raise InputError(f"{_where(source)}factor column {sym!r} must be a plain name (letters, digits, _)")
         coded[sym] = x
-        facs.append(Factor(sym, key or f"{sym}_nat", pf.unit if pf else "-", *lowhigh,
+        facs.append(Factor(sym, key or f"{sym}_nat", pf.unit if pf else "", *lowhigh,
                            pf.description if pf else sym) if lowhigh else None)
     return pd.DataFrame(coded, index=df.index), facs
 
@@ -230,9 +231,9 @@ def analyze_pb(df: pd.DataFrame, response: str, factors=None, levels=None, sourc
     data = X.copy()
     data[response] = y
     formula = f"{_term_name(response)} ~ " + " + ".join(X.columns)
-    model = smf.ols(formula, data).fit()
-    if model.df_resid < 1 or np.linalg.matrix_rank(model.model.exog) < k + 1:
+    if np.linalg.matrix_rank(np.column_stack([np.ones(n), X.to_numpy()])) < k + 1:
         raise InputError(f"{_where(source)}the factor columns are collinear; cannot separate effects")
+    model = smf.ols(formula, data).fit()
     ss = sm.stats.anova_lm(model, typ=3)["sum_sq"]
     rows = []
     for c, f in zip(X.columns, facs):
@@ -371,22 +372,22 @@ class CCDResult:
     levels: pd.DataFrame | None = None
     model: Any = field(default=None, repr=False, compare=False)
 
-    def _to_coded(self, points, natural: bool) -> np.ndarray:
-        if isinstance(points, Mapping):
-            points = pd.DataFrame({k: np.atleast_1d(v) for k, v in points.items()})
-        if not isinstance(points, pd.DataFrame):
-            return np.atleast_2d(np.asarray(points, dtype=float))
-        if not natural:
-            return points[list(self.factors)].to_numpy(dtype=float)
+    def factor_levels(self) -> dict[str, Factor]:
+        """Symbol -> :class:`~ricecal.doe.Factor` (natural levels); InputError if unknown."""
         if self.levels is None:
-            raise InputError("predict: the fit has no natural levels; pass coded values")
-        lv = self.levels.set_index("symbol")
-        return np.column_stack([(points[lv.at[s, "key"]].to_numpy(float) - (lv.at[s, "low"] + lv.at[s, "high"]) / 2)
-                                / ((lv.at[s, "high"] - lv.at[s, "low"]) / 2) for s in self.factors])
+            raise InputError(f"{self.response} fit has no natural levels; give levels= to fit_ccd")
+        return {r.symbol: Factor(r.symbol, r.key, r.unit, r.low, r.high) for r in self.levels.itertuples()}
 
     def predict(self, points, natural: bool = False) -> np.ndarray:
-        """Model value at points (DataFrame/mapping by symbol, or by key if ``natural``)."""
-        return _poly(self.coefficients, self._to_coded(points, natural), self.factors)
+        """Model value at points: an (n, k) coded array, or a DataFrame/mapping by symbol
+        (coded) or, if ``natural``, by key (natural values)."""
+        if isinstance(points, Mapping):
+            points = pd.DataFrame({k: np.atleast_1d(v) for k, v in points.items()})
+        if isinstance(points, pd.DataFrame):
+            fl = self.factor_levels() if natural else None
+            points = np.column_stack([fl[s].to_coded(points[fl[s].key]) if natural else points[s].to_numpy(float)
+                                      for s in self.factors])
+        return _poly(self.coefficients, points, self.factors)
 
     def equation(self, digits: int = 3) -> str:
         """The model in the paper's form (coded): const, linear, squares, interactions."""
@@ -400,18 +401,15 @@ class CCDResult:
 
     def natural_coefficients(self) -> pd.DataFrame:
         """The same polynomial in natural units (``x = (u - centre) / half_range``)."""
-        if self.levels is None:
-            raise InputError("natural_coefficients: the fit has no natural levels")
-        lv = self.levels.set_index("symbol")
-        U = np.array(list(itertools.product(*[np.linspace(lv.at[s, "low"], lv.at[s, "high"], 3)
-                                             for s in self.factors])))
-        y = self.predict(pd.DataFrame(U, columns=list(lv.loc[list(self.factors), "key"])), natural=True)
+        fl = self.factor_levels()
+        U = np.array(list(itertools.product(*[np.linspace(fl[s].low, fl[s].high, 3) for s in self.factors])))
+        y = self.predict(pd.DataFrame(U, columns=[fl[s].key for s in self.factors]), natural=True)
         j = {s: i for i, s in enumerate(self.factors)}
         cols, names = [], []
         for r in self.coefficients.itertuples():
             vs = [v for v in (r.var1, r.var2) if isinstance(v, str)]
             cols.append(np.prod([U[:, j[v]] for v in vs], axis=0) if vs else np.ones(len(U)))
-            ks = [lv.at[v, "key"] for v in vs]
+            ks = [fl[v].key for v in vs]
             names.append("Intercept" if not ks else ks[0] if len(ks) == 1 else
                          f"{ks[0]}^2" if ks[0] == ks[1] else f"{ks[0]}*{ks[1]}")
         coef = np.linalg.lstsq(np.column_stack(cols), y, rcond=None)[0]
@@ -477,10 +475,11 @@ def fit_ccd(df: pd.DataFrame, response: str, factors=None, levels=None, source=N
     data = X.copy()
     data[response] = y
     formula = f"{_term_name(response)} ~ " + " + ".join(t for t, _, _ in terms)
-    model = smf.ols(formula, data).fit()
-    if np.linalg.matrix_rank(model.model.exog) < p:
+    M = [np.ones(n)] + [X[a].to_numpy() * (X[b].to_numpy() if b else 1.0) for _, a, b in terms]
+    if np.linalg.matrix_rank(np.column_stack(M)) < p:
         raise InputError(f"{_where(source)}the design cannot support a quadratic model "
                          "(each factor needs 3+ levels and the points must not be collinear)")
+    model = smf.ols(formula, data).fit()
     disp = {t: (a if b is None else f"{a}^2" if a == b else f"{a}{b}") for t, a, b in terms}
     coefs = [{"term": "Intercept", "var1": None, "var2": None}] + \
             [{"term": disp[t], "var1": a, "var2": b} for t, a, b in terms]
@@ -488,7 +487,6 @@ def fit_ccd(df: pd.DataFrame, response: str, factors=None, levels=None, source=N
         row.update(coef=float(model.params[name]), se=float(model.bse[name]), t=float(model.tvalues[name]),
                    p=float(model.pvalues[name]), flag=significance_flag(float(model.pvalues[name])))
     a3 = sm.stats.anova_lm(model, typ=3)
-    mse = float(model.mse_resid)
     rows = [{"source": "Model", "df": p - 1, "ss": float(model.ess), "F": float(model.fvalue),
              "p": float(model.f_pvalue)}]
     for t, _, _ in terms:
@@ -591,88 +589,69 @@ def solve_target(fit: CCDResult, target: float, bounds: Mapping | None = None, c
     s_ = solve_for or max(syms, key=lambda s: abs(lin[s]))
     if s_ not in syms:
         raise InputError(f"solve_target: solve_for {s_!r} is not one of {syms}")
-    free = [s for s in syms if s != s_]
+    js, lo, hi = syms.index(s_), *bnd[s_]
+    free = [j for j in range(len(syms)) if j != js]
     m = int(n_points) if len(free) == 1 else min(int(n_points), 41)
-    G = np.array(np.meshgrid(*[np.linspace(*bnd[s], m) for s in free], indexing="ij")).reshape(len(free), -1).T
+    G = np.array(np.meshgrid(*[np.linspace(*bnd[syms[j]], m) for j in free], indexing="ij")).reshape(len(free), -1).T
 
-    def at(v):
-        X = np.empty((len(G), len(syms)))
-        X[:, [syms.index(s) for s in free]] = G
-        X[:, syms.index(s_)] = v
-        return fit.predict(X)
-    f0, f1, fm = at(0.0), at(1.0), at(-1.0)
-    a, b, c = (f1 + fm) / 2 - f0, (f1 - fm) / 2, f0 - target
-    lo, hi = bnd[s_]
-    pts = []
-    with np.errstate(invalid="ignore", divide="ignore"):
-        quad = np.abs(a) > 1e-12 * np.maximum(1.0, np.abs(b))
-        sq = np.sqrt(b * b - 4 * a * c)
-        roots = [np.where(quad, np.minimum((-b - sq) / (2 * a), (-b + sq) / (2 * a)), -c / b),
-                 np.where(quad, np.maximum((-b - sq) / (2 * a), (-b + sq) / (2 * a)), np.nan)]
-    for br, r in enumerate(roots):
-        ok = np.isfinite(r) & (r >= lo - 1e-12) & (r <= hi + 1e-12)
-        for g, v in zip(G[ok], np.clip(r[ok], lo, hi)):
-            pts.append([br] + [g[free.index(s)] if s != s_ else v for s in syms])
+    def roots(Xf):  # the two roots in the solved factor (NaN if none inside its bounds)
+        X = np.zeros((len(Xf), len(syms)))
+        X[:, free] = Xf
+        f0, f1, fm = (fit.predict(np.where(np.arange(len(syms)) == js, v, X)) for v in (0.0, 1.0, -1.0))
+        a, b, c = (f1 + fm) / 2 - f0, (f1 - fm) / 2, f0 - target
+        with np.errstate(invalid="ignore", divide="ignore"):
+            sq, quad = np.sqrt(b * b - 4 * a * c), np.abs(a) > 1e-12 * np.maximum(1.0, np.abs(b))
+            r = np.where(quad, [np.minimum((-b - sq) / (2 * a), (-b + sq) / (2 * a)),
+                                np.maximum((-b - sq) / (2 * a), (-b + sq) / (2 * a))], [-c / b, np.nan * b])
+        return np.where((r >= lo - 1e-9) & (r <= hi + 1e-9), np.clip(r, lo, hi), np.nan)
+    R = roots(G)
+    pts = [[br, *np.insert(g, js, v)] for br in (0, 1) for g, v in zip(G, R[br]) if np.isfinite(v)]
     if not pts:
         Xg = np.array(np.meshgrid(*[np.linspace(*bnd[s], 41) for s in syms])).reshape(len(syms), -1).T
         yg = fit.predict(Xg)
         raise InputError(f"solve_target: {fit.response} = {target} has no solution inside the bounds "
                          f"(model spans about {yg.min():.3f} .. {yg.max():.3f} there)")
-    curve = pd.DataFrame(pts, columns=["branch"] + syms).sort_values(["branch"] + free, ignore_index=True)
-    lvl = fit.levels.set_index("symbol") if fit.levels is not None else None
+    curve = pd.DataFrame(pts, columns=["branch"] + syms).sort_values(
+        ["branch"] + [syms[j] for j in free], ignore_index=True)
+    fl = fit.factor_levels() if fit.levels is not None else {}
 
     def frame(X):
         d = pd.DataFrame(np.atleast_2d(X), columns=syms)
-        if lvl is not None:
-            for s in syms:
-                d[lvl.at[s, "key"]] = np.round((lvl.at[s, "low"] + lvl.at[s, "high"]) / 2
-                                               + d[s] * (lvl.at[s, "high"] - lvl.at[s, "low"]) / 2, 12) + 0.0
+        for s, f in fl.items():
+            d[f.key] = f.to_natural(d[s]) + 0.0
         d["predicted"] = fit.predict(np.atleast_2d(X))
         return d
     curve = pd.concat([curve[["branch"]], frame(curve[syms].to_numpy())], axis=1)
     X = curve[syms].to_numpy()
     ref, w = np.zeros(len(syms)), np.ones(len(syms))
     if minimise is not None:
-        g = minimise.predict if isinstance(minimise, CCDResult) else (lambda Z: np.asarray(minimise(pd.DataFrame(Z, columns=syms))))
+        g = minimise.predict if isinstance(minimise, CCDResult) else \
+            (lambda Z: np.asarray(minimise(pd.DataFrame(Z, columns=syms)), dtype=float))
         obj = lambda x: float(np.ravel(g(np.atleast_2d(x)))[0])  # noqa: E731
         vals = np.ravel(g(X))
         rule = f"minimum of {getattr(minimise, 'response', 'the given function')} on the curve"
     else:
+        rule = "closest to the design centre (coded Euclidean distance)"
         if closest_to:
             w[:] = 1e-6
+            keys = {f.key: s for s, f in fl.items()}
             for name, v in dict(closest_to).items():
-                if name in syms:
-                    j, cv = syms.index(name), float(v)
-                elif lvl is not None and name in set(lvl["key"]):
-                    s = lvl.index[lvl["key"] == name][0]
-                    j = syms.index(s)
-                    cv = (float(v) - (lvl.at[s, "low"] + lvl.at[s, "high"]) / 2) / ((lvl.at[s, "high"] - lvl.at[s, "low"]) / 2)
-                else:
+                if name not in syms and name not in keys:
                     raise InputError(f"solve_target: closest_to: unknown factor {name!r}")
-                ref[j], w[j] = cv, 1.0
+                j = syms.index(keys.get(name, name))
+                ref[j], w[j] = float(v) if name in syms else fl[keys[name]].to_coded(float(v)), 1.0
             rule = "closest to " + ", ".join(f"{k}={v}" for k, v in dict(closest_to).items()) + " (coded distance)"
-        else:
-            rule = "closest to the design centre (coded Euclidean distance)"
         obj = lambda x: float(np.sum(w * (np.asarray(x) - ref) ** 2))  # noqa: E731
         vals = ((X - ref) ** 2 * w).sum(axis=1)
-    x0 = X[int(np.argmin(vals))]
-    res = optimize.minimize(obj, x0, method="SLSQP", bounds=[bnd[s] for s in syms],
+    i0 = int(np.argmin(vals))
+    best = X[i0]
+    res = optimize.minimize(obj, best, method="SLSQP", bounds=[bnd[s] for s in syms],
                             constraints=[{"type": "eq", "fun": lambda x: fit.predict(np.atleast_2d(x))[0] - target}])
-    best = x0
-    if res.success:  # polish: put the solved factor exactly on the level set
-        x = np.array(res.x, dtype=float)
-        cand = []
-        for v in (0.0, 1.0, -1.0):
-            x[syms.index(s_)] = v
-            cand.append(fit.predict(np.atleast_2d(x))[0])
-        qa, qb, qc = (cand[1] + cand[2]) / 2 - cand[0], (cand[1] - cand[2]) / 2, cand[0] - target
-        rr = np.roots([qa, qb, qc] if abs(qa) > 1e-12 else [qb, qc])
-        rr = rr[np.isreal(rr)].real
-        rr = rr[(rr >= lo - 1e-9) & (rr <= hi + 1e-9)]
-        if rr.size:
-            x[syms.index(s_)] = rr[np.argmin(np.abs(rr - res.x[syms.index(s_)]))]
-            if obj(x) <= obj(x0) + 1e-12:
-                best = x
+    if res.success:  # polish: put the solved factor exactly back on the level set
+        r = roots(np.atleast_2d(res.x[free]))[:, 0]
+        if np.isfinite(r).any():
+            x = np.insert(res.x[free], js, r[np.nanargmin(np.abs(r - res.x[js]))])
+            best = x if obj(x) <= obj(best) + 1e-12 else best
     return TargetSolution(fit.response, float(target), curve, frame(best), rule, s_, bnd)
 
 
@@ -704,7 +683,7 @@ def analyze_file(path, design: str = "pb", response: str | None = None, factors=
         raise InputError(f"{p}: no such file")
     try:
         df = pd.read_csv(p, sep=None, engine="python", comment="#", skipinitialspace=True)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, OSError) as err:
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, csv.Error, UnicodeDecodeError, OSError) as err:
         raise InputError(f"{p}: cannot read the table: {err}") from None
     df.columns = [str(c).strip() for c in df.columns]
     if df.empty:

@@ -23,7 +23,6 @@ The paper's factors are in :data:`PAPER_FACTORS` (Table 3). Designs:
 
 from __future__ import annotations
 
-import itertools
 import logging
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -54,7 +53,7 @@ class Factor:
     key : str
         Natural-column name (the ricecal parameter key), e.g. ``"friction_rr"``.
     unit : str
-        Unit of the natural value (``"-"`` if dimensionless).
+        Unit of the natural value (``""`` if dimensionless, as in :mod:`ricecal.factors`).
     low, high : float
         Natural values at coded -1 and +1.
     description : str
@@ -103,20 +102,22 @@ class Factor:
 
 
 #: Table 3 of the paper: the nine DEM parameters and their PB levels (rr = rice-rice,
-#: rs = rice-stainless steel).
+#: rs = rice-stainless steel). The text gives 0.01-0.15 for X9; Table 3 (used) has 0.1.
 PAPER_FACTORS: tuple[Factor, ...] = (
-    Factor("X1", "poisson_ratio", "-", 0.2, 0.3, "Poisson's ratio of white rice"),
+    Factor("X1", "poisson_ratio", "", 0.2, 0.3, "Poisson's ratio of white rice"),
     Factor("X2", "density_kg_m3", "kg/m^3", 1350, 1550, "Density of white rice"),
     Factor("X3", "shear_modulus_mpa", "MPa", 1, 3.75, "Shear modulus of white rice"),
-    Factor("X4", "restitution_rr", "-", 0.25, 0.55, "Particle-particle restitution coefficient"),
-    Factor("X5", "friction_rr", "-", 0.45, 0.95, "Particle-particle static friction coefficient"),
-    Factor("X6", "rolling_rr", "-", 0.001, 0.15, "Particle-particle rolling friction coefficient"),
-    Factor("X7", "restitution_rs", "-", 0.3, 0.6, "Particle-stainless steel restitution coefficient"),
-    Factor("X8", "friction_rs", "-", 0.35, 0.55, "Particle-stainless steel static friction coefficient"),
-    Factor("X9", "rolling_rs", "-", 0.01, 0.1, "Particle-stainless steel rolling friction coefficient"),
+    Factor("X4", "restitution_rr", "", 0.25, 0.55, "Particle-particle restitution coefficient"),
+    Factor("X5", "friction_rr", "", 0.45, 0.95, "Particle-particle static friction coefficient"),
+    Factor("X6", "rolling_rr", "", 0.001, 0.15, "Particle-particle rolling friction coefficient"),
+    Factor("X7", "restitution_rs", "", 0.3, 0.6, "Particle-stainless steel restitution coefficient"),
+    Factor("X8", "friction_rs", "", 0.35, 0.55, "Particle-stainless steel static friction coefficient"),
+    Factor("X9", "rolling_rs", "", 0.01, 0.1, "Particle-stainless steel rolling friction coefficient"),
 )
 
-#: Table 7 of the paper: CCD levels (natural values at coded -1/+1) per rice variety.
+#: Table 7 of the paper: CCD levels (natural values at coded -1/+1) per rice variety, =
+#: steepest-ascent steps 1/3 (HWR) and 2/4 (DWR) of Table 6. The Conclusions' HWR
+#: rolling range "0 to 0.015" contradicts Table 7 and Table 6 (0 to 0.03).
 PAPER_CCD_LEVELS: dict[str, dict[str, tuple[float, float]]] = {
     "HWR": {"friction_rr": (0.45, 0.55), "rolling_rr": (0.0, 0.03)},
     "DWR": {"friction_rr": (0.5, 0.6), "rolling_rr": (0.015, 0.045)},
@@ -144,8 +145,8 @@ def as_factors(spec=None) -> tuple[Factor, ...]:
         ``None`` -> :data:`PAPER_FACTORS`; a sequence of :class:`Factor` or of paper
         keys/symbols (``"friction_rr"`` or ``"X5"``); or a mapping name -> ``(low, high)``
         or -> :class:`Factor`. A paper key/symbol keeps its paper symbol, key and unit
-        with the given levels; any other name becomes the key, with symbol ``X<i>``
-        (``i`` = 1-based position), or give a :class:`Factor` for full control.
+        with the given levels; any other name becomes the key, with the next free
+        symbol from ``X10`` on (never a paper symbol), or give a :class:`Factor`.
 
     Returns
     -------
@@ -158,8 +159,8 @@ def as_factors(spec=None) -> tuple[Factor, ...]:
     items = list(spec.items()) if isinstance(spec, Mapping) else [(s, None) for s in spec]
     if not items:
         raise InputError("factors: at least one factor is needed")
-    out = []
-    for i, (name, value) in enumerate(items, start=1):
+    out, extra = [], 10
+    for name, value in items:
         if isinstance(name, Factor):
             out.append(name)
             continue
@@ -180,7 +181,8 @@ def as_factors(spec=None) -> tuple[Factor, ...]:
         if base is not None:
             out.append(base.with_levels(low, high))
         else:
-            out.append(Factor(f"X{i}", str(name), "-", low, high, str(name)))
+            out.append(Factor(f"X{extra}", str(name), "", low, high, str(name)))
+            extra += 1
     for attr in ("symbol", "key"):
         names = [getattr(f, attr) for f in out]
         dup = sorted({n for n in names if names.count(n) > 1})

@@ -265,13 +265,15 @@ def _find_array(point_data: dict, key: str):
     return None
 
 
-def read_vtu(path: str | Path) -> Particles:
+def read_vtu(path: str | Path, file_format: str | None = None) -> Particles:
     """Read a VTK file written by LIGGGHTS ``dump custom/vtk`` (``.vtu`` or legacy ``.vtk``).
 
     Parameters
     ----------
     path : str or pathlib.Path
         VTU file, e.g. ``post/rice12000.vtu``.
+    file_format : {'vtu', 'vtk'}, optional
+        meshio format; default from the suffix (``.vtk`` -> legacy VTK, else VTU).
 
     Returns
     -------
@@ -288,9 +290,11 @@ def read_vtu(path: str | Path) -> Particles:
     import meshio  # local import: only needed for VTK output
 
     p = _check_file(path, "VTK file")
+    if file_format is None:
+        file_format = "vtk" if p.suffix.lower() == ".vtk" else "vtu"
     try:
-        mesh = meshio.read(p)
-    except Exception as exc:  # meshio raises many types for corrupt XML
+        mesh = meshio.read(p, file_format=file_format)
+    except (Exception, SystemExit) as exc:  # meshio raises many types, even SystemExit
         raise ResultError(f"{p}: cannot read as VTK ({type(exc).__name__}: {exc}); the "
                           "file is corrupt or truncated -- rerun or use an earlier dump"
                           ) from None
@@ -360,8 +364,10 @@ def read_particles(path: str | Path) -> Particles:
         head = fh.read(256).lstrip()
     if head.startswith(b"ITEM:"):
         return read_dump(p)
-    if head.startswith((b"<?xml", b"<VTKFile", b"# vtk")):
-        return read_vtu(p)
+    if head.startswith((b"<?xml", b"<VTKFile")):
+        return read_vtu(p, "vtu")
+    if head.startswith(b"# vtk"):
+        return read_vtu(p, "vtk")
     raise InputError(f"{p}: unknown particle file format (suffix {suffix or 'none'!r}); "
                      "expected a LIGGGHTS `dump custom` text file (.dump, .liggghts) or "
                      "`dump custom/vtk` output (.vtu)")

@@ -149,7 +149,8 @@ def _canonical(df: pd.DataFrame, where: str) -> pd.DataFrame:
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             cell = raw.iloc[i]
-            what = "is empty" if pd.isna(cell) or str(cell).strip() == "" else f"= {cell!r} is not a positive number"
+            empty = pd.isna(cell) or str(cell).strip() == ""
+            what = "is empty" if empty else f"= {cell!r} is not a positive number"
             raise InputError(f"{where}: column {found[0]!r}, data row {i + 1} {what}; "
                              f"every grain needs a positive {canon} in mm ({int(bad.sum())} bad cell(s))")
         out[canon] = vals.to_numpy()
@@ -256,11 +257,6 @@ class Ellipsoid:
         """Volume (4/3) pi a b^2, mm^3."""
         a, b = self.semi_axes_mm
         return 4.0 / 3.0 * math.pi * a * b * b
-
-    @property
-    def sphericity(self) -> float:
-        """S_p (Eq. 3) of the model itself, with B = T = D_S."""
-        return sphericity(self.long_axis_mm, self.short_axis_mm, self.short_axis_mm)
 
     def inscribed_radius_mm(self, x_mm):
         """Radius of the largest sphere centred on the axis at x that lies inside, mm.
@@ -373,7 +369,8 @@ class Clump:
 
     def principal_inertia_kg_m2(self, density_kg_m3: float) -> tuple[float, float, float]:
         """Principal moments of inertia (I_xx axial, I_yy, I_zz) about the centre of mass, kg m^2."""
-        rho = _number(density_kg_m3, "density_kg_m3", "Clump.principal_inertia_kg_m2", unit="density in kg/m^3")
+        rho = _number(density_kg_m3, "density_kg_m3", "Clump.principal_inertia_kg_m2",
+                      unit="density in kg/m^3")
         v0, v1, v2, v4 = self._moments()  # disc of radius^2 rho2: area pi rho2, polar moment pi rho2^2/2
         xc = v1 / v0
         i_axial = rho * math.pi * v4 / 2.0 * 1e-15
@@ -456,7 +453,8 @@ def build_clump(ellipsoid: Ellipsoid, n_spheres: int, *, max_volume_error: float
     if not isinstance(ellipsoid, Ellipsoid):
         raise InputError(f"build_clump: expected an Ellipsoid, got {type(ellipsoid).__name__}")
     if isinstance(n_spheres, bool) or not isinstance(n_spheres, (int, np.integer)) or n_spheres < 1:
-        raise InputError(f"build_clump: n_spheres = {n_spheres!r} must be an integer >= 1 (paper: HWR 9, DWR 7)")
+        raise InputError(f"build_clump: n_spheres = {n_spheres!r} must be an integer >= 1 "
+                         "(the paper uses HWR 9, DWR 7)")
     bound = _number(max_volume_error, "max_volume_error", "build_clump", unit="fraction (0.1 = 10 %)")
     n = int(n_spheres)
     a, _ = ellipsoid.semi_axes_mm

@@ -459,7 +459,7 @@ def _line_fit(x: np.ndarray, h: np.ndarray) -> tuple[float, float, float, float]
     return a, b, r2, se
 
 
-def fit_flanks(profile: PileProfile, window: tuple[float, float] = DEFAULT_WINDOW, *,
+def fit_flanks(profile: PileProfile, window: tuple[float, float] | None = DEFAULT_WINDOW, *,
                min_points: int = 5) -> AORResult:
     """Fit straight lines to the left (x < 0) and right (x > 0) flanks of a profile.
 
@@ -474,8 +474,9 @@ def fit_flanks(profile: PileProfile, window: tuple[float, float] = DEFAULT_WINDO
     ----------
     profile : PileProfile
         From a dump, an azimuthal average or a photo; x = 0 on the pile axis.
-    window : (float, float)
-        Fit window as fractions of the pile height, 0 <= lo < hi <= 1. Default (0.2, 0.8).
+    window : (float, float), optional
+        Fit window as fractions of the pile height, 0 <= lo < hi <= 1. Default (and
+        ``None``): :data:`DEFAULT_WINDOW` = (0.2, 0.8).
     min_points : int
         Minimum number of points per flank (>= 3).
 
@@ -491,6 +492,8 @@ def fit_flanks(profile: PileProfile, window: tuple[float, float] = DEFAULT_WINDO
         Empty profile, a flank with fewer than ``min_points`` points (pile too small), or
         a window with too few points and most points below it (outlier maximum).
     """
+    if window is None:
+        window = DEFAULT_WINDOW
     try:
         lo, hi = (float(w) for w in window)
     except (TypeError, ValueError):

@@ -148,7 +148,8 @@ def test_build_clump_rejects_bad_n(n):
 
 def test_union_volume_exact_cases():
     r1, r2, d = 1.0, 0.7, 1.2  # two overlapping spheres: V1 + V2 - lens
-    lens = math.pi * (r1 + r2 - d) ** 2 * (d * d + 2 * d * r2 - 3 * r2 ** 2 + 2 * d * r1 + 6 * r1 * r2 - 3 * r1 ** 2) / (12 * d)
+    lens = (math.pi * (r1 + r2 - d) ** 2
+            * (d * d + 2 * d * r2 - 3 * r2 ** 2 + 2 * d * r1 + 6 * r1 * r2 - 3 * r1 ** 2) / (12 * d))
     sph = lambda r: 4 / 3 * math.pi * r ** 3
     assert Clump((0.0, d), (r1, r2)).volume_mm3 == pytest.approx(sph(r1) + sph(r2) - lens, rel=1e-12)
     assert Clump((0.0, 5.0), (1.0, 2.0)).volume_mm3 == pytest.approx(sph(1) + sph(2), rel=1e-12)
@@ -204,7 +205,9 @@ def test_multisphere_round_trip_in_metres(tmp_path):
     lines = text.splitlines()
     comments = [ln for ln in lines if ln.startswith("#")]
     assert comments and all(ln.startswith("#") for ln in lines[: len(comments)])
-    assert not any(q in ln for ln in comments for q in "\"'") and not any(ln.rstrip().endswith("&") for ln in lines)
+    # LIGGGHTS treats quotes specially and joins a line ending in '&' with the next one
+    assert not any(q in ln for ln in comments for q in "\"'")
+    assert not any(ln.rstrip().endswith("&") for ln in lines)
     data = read_multisphere(path)
     assert data.shape == (9, 4)
     np.testing.assert_allclose(data[:, 0], np.array(clump.centres_mm) * 1e-3, rtol=1e-9)

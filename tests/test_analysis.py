@@ -1,0 +1,335 @@
+"""ricecal.analysis against the paper: Table 4 -> 5, Table 6 (Eq. 6), Table 8 -> 9, Eq. 7/8.
+
+Findings pinned here (see also the ricecal.analysis module docstring):
+
+* Table 5 HWR X2: printed p 0.3408 is a misprint of 0.3108 (its own effect and SS give
+  t = -1.0675 on 10 df); 0.3408 is no other p in Table 5 and would need |t| = 1.000.
+* Table 6 HWR step 4: 6.34 / 32.38 = 19.580 %, printed 19.57 (truncated, not rounded).
+* Table 9 HWR: the ** on X5^2 (p 0.0362) and X6^2 (p 0.0453) should be *; the mean-square
+  column is truncated in places (X5 2.34 for 2.347, lack of fit 0.16 for 0.167, pure
+  error 0.07 for 0.080).
+* Eq. 7 (HWR) = our coded fit except two signs: X6^2 +1.686 (printed -1.686) and X5X6
+  -0.0625 (printed +0.062).
+* Eq. 8 / Table 9 DWR are close to, not equal to, a fit of the printed Table 8; DWR run 2
+  = 32.32 instead of 32.30 reproduces Eq. 8 and the DWR SS of Table 9 except the
+  lack-of-fit / pure-error split (0.42 / 0.60 vs printed 0.43 / 0.61). Eq. 8's
+  +2.133 X5^2 is genuine (the data give +2.131).
+* Verification: the paper's DWR point (0.55, 0.0258) lies on the 33.46 curve; its HWR point
+  (0.5, 0.0146) does not lie on the 32.38 curve -- the model gives 33.38 there, and it is
+  the friction_rr = 0.5 solution for a target of 33.38. The printed HWR verification
+  errors (2.42, 1.67, 0.57 %) are relative to about 33.46, not to 32.38.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from ricecal import analysis as A
+from ricecal.doe import PAPER_CCD_LEVELS, PAPER_FACTORS, paper_ccd
+from ricecal.errors import InputError
+
+DATA = Path(__file__).parent / "data"
+T4, T6, T8 = DATA / "paper_table4.csv", DATA / "paper_table6.csv", DATA / "paper_table8.csv"
+SYMS = [f"X{i}" for i in range(1, 10)]
+
+# Table 5 as printed: effect, SS, p for X1..X9 (None = "<0.0001").
+TABLE5 = {
+    "HWR": {"effect": [0.706, -1.126, 1.296, 0.104, 4.946, 14.516, -0.084, 0.154, 0.424],
+            "ss": [2.49, 6.34, 8.40, 0.05, 122.31, 1053.57, 0.04, 0.12, 0.9],
+            "p": [0.5184, 0.3408, 0.2473, 0.9234, 0.0009, None, 0.9381, 0.8868, 0.6962]},
+    "DWR": {"effect": [-0.146, 1.006, 0.760, -0.790, 2.640, 15.040, 0.456, 0.990, -0.070],
+            "ss": [0.11, 5.06, 2.89, 3.12, 34.85, 1131.01, 1.04, 4.90, 0.02],
+            "p": [0.7725, 0.0678, 0.1530, 0.1390, 0.0003, None, 0.3753, 0.0716, 0.8895]},
+}
+
+HWR_TEXT = """\
+Plackett-Burman significance analysis: HWR (20 runs, 9 factors, residual df 10)
+Parameter Key                   Effect  Sum of squares     P value
+X1        poisson_ratio          0.706            2.49      0.5184
+X2        density_kg_m3         -1.126            6.34      0.3108
+X3        shear_modulus_mpa      1.296            8.40      0.2473
+X4        restitution_rr         0.104            0.05      0.9234
+X5        friction_rr            4.946          122.31    0.0009**
+X6        rolling_rr            14.516         1053.57   <0.0001**
+X7        restitution_rs        -0.084            0.04      0.9381
+X8        friction_rs            0.154            0.12      0.8868
+X9        rolling_rs             0.424            0.90      0.6962
+R^2 = 0.9555   MSE = 5.5631
+Note: ** P<0.01, * P<0.05"""
+
+
+@pytest.mark.parametrize("resp", ["HWR", "DWR"])
+def test_pb_reproduces_table5(resp):
+    r = A.analyze_file(T4, design="pb", response=resp)
+    t, exp = r.table, TABLE5[resp]
+    assert list(t.factor) == SYMS and list(t.key) == [f.key for f in PAPER_FACTORS]
+    np.testing.assert_array_equal(t.effect.round(3), exp["effect"])
+    np.testing.assert_array_equal(t.ss.round(2), exp["ss"])
+    np.testing.assert_allclose(t.coef, t.effect / 2)
+    np.testing.assert_allclose(t.ss, 20 * t.effect ** 2 / 4)  # orthogonal: SS = N e^2 / 4
+    for i, p in enumerate(exp["p"]):
+        if resp == "HWR" and i == 1:
+            continue  # misprint, see test_table5_hwr_x2_p_is_a_misprint
+        if p is None:
+            assert t.p[i] < 1e-4
+        else:
+            assert round(t.p[i], 4) == p
+    assert list(t.flag) == ["", "", "", "", "**", "**", "", "", ""]
+    assert r.significant() == ["X5", "X6"] and r.df_resid == 10
+
+
+def test_table5_hwr_x2_p_is_a_misprint():
+    t = A.analyze_file(T4, design="pb", response="HWR").table.set_index("factor")
+    assert t.at["X2", "t"] == pytest.approx(-1.0675, abs=1e-4)
+    assert round(t.at["X2", "p"], 4) == 0.3108  # printed 0.3408: one digit (1 -> 4) off
+    printed = [p for r in TABLE5.values() for p in r["p"] if p is not None]
+    assert printed.count(0.3408) == 1  # 0.3408 is not another factor's p
+    assert stats.t.isf(0.3408 / 2, 10) == pytest.approx(1.000, abs=1e-3)  # would need |t| = 1.000
+
+
+def test_pb_to_text_and_json():
+    r = A.analyze_file(T4, design="pb", response="HWR")
+    assert r.to_text() == HWR_TEXT
+    d = json.loads(json.dumps(r.to_dict()))
+    assert d["kind"] == "plackett_burman" and d["n_runs"] == 20
+    assert d["table"][5]["factor"] == "X6" and d["table"][5]["flag"] == "**"
+
+
+def test_pb_from_natural_columns_gives_the_same_result():
+    t4 = pd.read_csv(T4)
+    nat = pd.DataFrame({f.key: np.where(t4[f.symbol] > 0, f.high, f.low) for f in PAPER_FACTORS})
+    nat["HWR"] = t4.HWR
+    a, b = A.analyze_pb(nat, "HWR"), A.analyze_pb(t4, "HWR")
+    pd.testing.assert_frame_equal(a.table, b.table)
+    sub = A.analyze_pb(t4, "HWR", factors=["X5", "rolling_rr"])
+    assert list(sub.table.factor) == ["X5", "X6"] and sub.df_resid == 17
+
+
+def test_relative_error_eq6_and_table6():
+    t6 = pd.read_csv(T6)
+    for resp, alpha in (("HWR", 32.38), ("DWR", 33.46)):
+        y = A.relative_error(t6[resp], alpha) * 100
+        printed = t6[f"{resp}_Y_pct"].to_numpy()
+        np.testing.assert_allclose(y, printed, atol=0.0100001)
+        exact = np.round(y, 2) == printed
+        if resp == "HWR":  # 6.34 / 32.38 = 19.580 %, printed 19.57 (truncated)
+            assert list(np.flatnonzero(~exact)) == [3] and y[3] == pytest.approx(19.580, abs=1e-3)
+        else:
+            assert exact.all()
+    assert A.relative_error(30.15, 32.38) == pytest.approx(0.0689, abs=1e-4)
+    with pytest.raises(InputError, match="non-zero"):
+        A.relative_error(1.0, 0.0)
+
+
+def test_steepest_ascent_bracket_matches_paper_choice():
+    t6 = pd.read_csv(T6)
+    h = A.steepest_ascent_bracket(t6, 32.38, "HWR")
+    assert (h.best_step, h.low_step, h.high_step, h.bracketed) == (2, 1, 3, True)
+    d = A.steepest_ascent_bracket(t6, 33.46, "DWR")
+    assert (d.best_step, d.low_step, d.high_step) == (3, 2, 4)
+    for res, variety in ((h, "HWR"), (d, "DWR")):  # -> Table 7
+        lv = res.levels.set_index("factor")
+        for key, (lo, hi) in PAPER_CCD_LEVELS[variety].items():
+            assert (lv.at[key, "low"], lv.at[key, "high"]) == (lo, hi)
+    json.dumps(h.to_dict())
+    assert "CCD -1 = step 1, +1 = step 3" in h.to_text()
+    end = A.steepest_ascent_bracket(t6, 50.0, "HWR")
+    assert not end.bracketed and (end.low_step, end.high_step) == (5, 6)
+
+
+# Table 9 as printed: source -> (df, SS HWR, SS DWR, MS HWR, MS DWR, p HWR, p DWR).
+TABLE9 = {
+    "Model": (5, 32.38, 30.42, 6.48, 6.08, None, None),
+    "X5": (1, 2.35, 0.83, 2.34, 0.83, 0.0029, 0.0494),
+    "X6": (1, 29.24, 28.38, 29.24, 28.38, None, None),
+    "X5X6": (1, 0.02, 0.10, 0.02, 0.10, 0.7260, 0.4396),
+    "X5^2": (1, 0.78, 1.11, 0.78, 1.11, 0.0362, 0.0289),
+    "X6^2": (1, 0.69, 0.98, 0.69, 0.98, 0.0453, 0.0366),
+    "Residual": (7, 0.82, 1.03, 0.12, 0.15, np.nan, np.nan),
+    "Lack of fit": (3, 0.50, 0.43, 0.16, 0.14, 0.2432, 0.4990),
+    "Pure error": (4, 0.32, 0.61, 0.07, 0.15, np.nan, np.nan),
+    "Total": (12, 33.21, 31.45, np.nan, np.nan, np.nan, np.nan),
+}
+EQ7 = {"Intercept": 33.446, "X5": 0.722, "X6": 2.549, "X5^2": -1.794, "X6^2": -1.686, "X5X6": 0.062}
+EQ8 = {"Intercept": 34.327, "X5": 0.43, "X6": 2.511, "X5^2": 2.133, "X6^2": -2.007, "X5X6": 0.157}
+
+
+def _fit(resp, df=None):
+    df = pd.read_csv(T8) if df is None else df
+    return A.fit_ccd(df, resp, levels=PAPER_CCD_LEVELS[resp], source=str(T8))
+
+
+def test_ccd_hwr_reproduces_table9():
+    f = _fit("HWR")
+    a = f.anova.set_index("source")
+    assert list(a.index) == list(TABLE9)
+    for src, (dof, ss, _, ms, _, p, _) in TABLE9.items():
+        assert a.at[src, "df"] == dof
+        assert round(a.at[src, "ss"], 2) == ss
+        if np.isfinite(ms):  # MS partly truncated in print (X5, lack of fit, pure error)
+            assert a.at[src, "ms"] == pytest.approx(ms, abs=0.0101)
+        if p is None:
+            assert a.at[src, "p"] < 1e-4
+        elif np.isfinite(p):
+            assert round(a.at[src, "p"], 4) == p
+    assert round(f.r_squared, 4) == 0.9753
+    # paper flags X5^2 and X6^2 "**"; p > 0.01 means "*"
+    assert a.at["X5^2", "flag"] == "*" and a.at["X6^2", "flag"] == "*"
+    assert f.formula == "HWR ~ X5 + X6 + X5:X6 + I(X5 ** 2) + I(X6 ** 2)"
+
+
+def test_eq7_vs_fit_two_sign_misprints():
+    c = _fit("HWR").coefficients.set_index("term")["coef"]
+    for term, printed in EQ7.items():
+        if term in ("X6^2", "X5X6"):
+            assert round(c[term], 3) == pytest.approx(-printed, abs=0.001)  # sign differs
+        else:
+            assert round(c[term], 3) == printed
+    assert c["X6^2"] == pytest.approx(1.6863, abs=1e-4) and c["X5X6"] == pytest.approx(-0.0625)
+    assert _fit("HWR").equation() == ("HWR = 33.446 + 0.722 X5 + 2.549 X6 - 1.794 X5^2 + 1.686 X6^2"
+                                      " - 0.062 X5X6")
+
+
+def test_ccd_dwr_close_to_table9_and_eq8():
+    f = _fit("DWR")
+    a = f.anova.set_index("source")
+    for src, (dof, _, ss, _, ms, p, _) in TABLE9.items():
+        assert a.at[src, "df"] == dof and a.at[src, "ss"] == pytest.approx(ss, abs=0.1)
+    assert f.r_squared == pytest.approx(0.9671, abs=5e-4) and round(f.r_squared, 4) == 0.9675
+    assert round(a.at["X5", "p"], 4) == 0.0503  # printed 0.0494*: not significant on Table 8
+    assert round(a.at["Lack of fit", "p"], 4) == 0.5049  # printed 0.4990
+    c = f.coefficients.set_index("term")["coef"]
+    for term, printed in EQ8.items():
+        assert c[term] == pytest.approx(printed, abs=0.006)
+    assert c["X5^2"] == pytest.approx(2.1314, abs=1e-4)  # +2.133 X5^2 is what the data say
+
+
+def test_dwr_run2_32_32_reproduces_eq8_and_table9_ss():
+    t8 = pd.read_csv(T8)
+    t8.loc[t8.run == 2, "DWR"] = 32.32
+    f = _fit("DWR", t8)
+    c = f.coefficients.set_index("term")["coef"]
+    for term, printed in EQ8.items():
+        assert c[term] == pytest.approx(printed, abs=0.0031)
+    a = f.anova.set_index("source")
+    for src, (_, _, ss, *_rest) in TABLE9.items():
+        if src not in ("Lack of fit", "Pure error"):
+            assert round(a.at[src, "ss"], 2) == ss
+    # the residual 1.03 splits 0.42 + 0.60 here, printed 0.43 + 0.61
+    assert (round(a.at["Lack of fit", "ss"], 2), round(a.at["Pure error", "ss"], 2)) == (0.42, 0.60)
+
+
+def test_ccd_result_api():
+    f = _fit("HWR")
+    d = json.loads(json.dumps(f.to_dict()))
+    assert d["kind"] == "central_composite" and d["levels"][0]["key"] == "friction_rr"
+    assert "X6^2" in f.to_text() and "R^2 = 0.9753" in f.to_text()
+    t8 = pd.read_csv(T8)
+    np.testing.assert_allclose(f.predict(t8), f.model.fittedvalues)
+    nat = f.natural_coefficients().set_index("term")["coef"]
+    u = {"friction_rr": 0.52, "rolling_rr": 0.021}
+    by_hand = (nat["Intercept"] + nat["friction_rr"] * 0.52 + nat["rolling_rr"] * 0.021
+               + nat["friction_rr^2"] * 0.52 ** 2 + nat["rolling_rr^2"] * 0.021 ** 2
+               + nat["friction_rr*rolling_rr"] * 0.52 * 0.021)
+    assert f.predict(u, natural=True)[0] == pytest.approx(by_hand)
+    assert f.predict({"X5": 0.4, "X6": 0.4})[0] == pytest.approx(f.predict(u, natural=True)[0])
+    assert 0 < f.r_squared_pred < f.r_squared_adj < f.r_squared
+    # levels inferred from coded + natural columns side by side
+    both = paper_ccd("HWR").assign(HWR=t8.HWR)
+    g = A.fit_ccd(both, "HWR", factors=["X5", "X6"])
+    pd.testing.assert_frame_equal(g.levels, f.levels)
+
+
+def test_solve_target_hwr_paper_point_is_not_on_the_curve():
+    f = _fit("HWR")
+    s = A.solve_target(f, 32.38)
+    np.testing.assert_allclose(s.curve.predicted, 32.38, atol=1e-9)
+    assert s.curve.X5.between(-1, 1).all() and s.curve.X6.between(-1, 1).all()
+    assert {"branch", "X5", "X6", "friction_rr", "rolling_rr", "predicted"} <= set(s.curve.columns)
+    p = s.point.iloc[0]  # default rule: closest to the design centre
+    assert (round(p.friction_rr, 4), round(p.rolling_rr, 4)) == (0.4825, 0.0107)
+    assert p.predicted == pytest.approx(32.38)
+    paper = f.predict({"friction_rr": 0.5, "rolling_rr": 0.0146}, natural=True)[0]
+    assert paper == pytest.approx(33.38, abs=0.005)  # 1.00 deg above the 32.38 target
+    d = np.hypot(s.curve.X5 - 0.0, s.curve.X6 - (0.0146 - 0.015) / 0.015)
+    assert d.min() > 0.1  # coded distance from the paper's point to the 32.38 curve
+    with pytest.raises(InputError, match="no solution"):  # nothing at friction_rr = 0.5
+        A.solve_target(f, 32.38, bounds={"X5": (0, 0)})
+    near = A.solve_target(f, 32.38, closest_to={"friction_rr": 0.5}).point.iloc[0]
+    assert near.friction_rr == pytest.approx(0.4945, abs=1e-3) and near.rolling_rr < 0.005
+    # the paper's HWR point is the friction_rr = 0.5 solution for a target of 33.38
+    alt = A.solve_target(f, 33.38, closest_to={"friction_rr": 0.5}).point.iloc[0]
+    assert (alt.friction_rr, round(alt.rolling_rr, 4)) == (0.5, 0.0146)
+    json.dumps(s.to_dict())
+    assert "closest to the design centre" in s.to_text()
+
+
+def test_solve_target_dwr_paper_point_is_on_the_curve():
+    f = _fit("DWR")
+    assert f.predict({"friction_rr": 0.55, "rolling_rr": 0.0258}, natural=True)[0] == pytest.approx(33.46, abs=0.005)
+    p = A.solve_target(f, 33.46, closest_to={"friction_rr": 0.55}).point.iloc[0]
+    assert (p.friction_rr, round(p.rolling_rr, 4)) == (0.55, 0.0258)
+    c = A.solve_target(f, 33.46).point.iloc[0]
+    assert (round(c.friction_rr, 3), round(c.rolling_rr, 4)) == (0.549, 0.0258)
+    lo = A.solve_target(f, 33.46, minimise=lambda z: z["X6"]).point.iloc[0]
+    assert lo.predicted == pytest.approx(33.46) and lo.X6 == pytest.approx(-0.7989, abs=1e-3)
+    other = A.solve_target(f, 33.46, minimise=_fit("HWR"))
+    assert "minimum of HWR" in other.rule
+
+
+def test_verification_errors_in_paper_are_relative_to_33_46():
+    hwr, dwr = [32.64, 34.02, 33.27], [33.29, 32.70, 33.36]
+    e32 = A.relative_error(hwr, 32.38) * 100
+    e33 = A.relative_error(hwr, 33.46) * 100
+    np.testing.assert_allclose(e33, [2.42, 1.67, 0.57], atol=0.035)  # printed HWR errors
+    assert e32.max() > 3  # against its own 32.38 run 2 is 5.06 %, not < 3 %
+    np.testing.assert_allclose(A.relative_error(dwr, 33.46) * 100, [0.51, 2.25, 0.29], atol=0.025)
+
+
+def _csv(tmp_path, text):
+    p = tmp_path / "t.csv"
+    p.write_text(text)
+    return p
+
+
+def test_analyze_file_errors(tmp_path):
+    with pytest.raises(InputError, match="no such file"):
+        A.analyze_file(tmp_path / "none.csv", response="HWR")
+    with pytest.raises(InputError, match=r"paper_table4.csv: missing column 'AOR'"):
+        A.analyze_file(T4, response="AOR")
+    with pytest.raises(InputError, match="design"):
+        A.analyze_file(T4, design="bbd", response="HWR")
+    bad = pd.read_csv(T4).astype(object)
+    bad.loc[4, "X3"] = "high"
+    with pytest.raises(InputError, match=r"column 'X3', row 5: 'high' is not a number"):
+        A.analyze_file(_csv(tmp_path, bad.to_csv(index=False)), response="HWR")
+    with pytest.raises(InputError, match="too few runs: 8 runs for 9 factors"):
+        A.analyze_file(_csv(tmp_path, pd.read_csv(T4).head(8).to_csv(index=False)), response="HWR")
+    with pytest.raises(InputError, match=r"column 'X5', row 5: coded level -0.5 is not -1/\+1"):
+        A.analyze_file(T8, design="pb", response="HWR")
+    with pytest.raises(InputError, match="too few runs: 6 runs"):
+        A.analyze_file(_csv(tmp_path, pd.read_csv(T8).head(6).to_csv(index=False)), design="ccd", response="HWR")
+    with pytest.raises(InputError, match="no factor columns"):
+        A.analyze_file(_csv(tmp_path, "a,b\n1,2\n3,4\n"), response="b")
+    with pytest.raises(InputError, match="missing factor column 'X7'"):
+        A.analyze_file(T8, design="ccd", response="HWR", factors=["X5", "X7"])
+    nat = pd.DataFrame({"friction_rr": [0.45, 0.55], "HWR": [1, 2]})
+    with pytest.raises(InputError, match=r"'friction_rr' holds natural values; .*levels="):
+        A.fit_ccd(nat, "HWR")
+    with pytest.raises(InputError, match="cannot support a quadratic"):
+        A.fit_ccd(pd.read_csv(T4).assign(X9=1.0), "HWR", factors=["X1", "X2"])
+    with pytest.raises(InputError, match="cannot read|no rows|no factor"):
+        A.analyze_file(_csv(tmp_path, ""), response="HWR")
+
+
+def test_analyze_file_ccd_and_tab_separated(tmp_path):
+    r = A.analyze_file(T8, design="ccd", response="DWR")
+    assert round(r.r_squared, 4) == 0.9675 and r.levels is None
+    tsv = _csv(tmp_path, pd.read_csv(T4).to_csv(index=False, sep="\t"))
+    assert A.analyze_file(tsv, response="HWR").to_text() == HWR_TEXT
