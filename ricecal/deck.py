@@ -15,7 +15,9 @@ from __future__ import annotations
 import logging
 import math
 import re
+import tempfile
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +27,8 @@ import numpy as np
 from . import __version__
 from .errors import DeckError
 from .factors import FACTOR_BY_KEY, STEEL_POISSON, STEEL_SHEAR_MODULUS_PA, youngs_modulus
-from .geometry import write_rig_meshes
+from .config import SampleSpec
+from .geometry import RigMeshes, RigSpec, write_rig_meshes
 from .grain import Clump, Ellipsoid, build_clump
 from .statepoint import StatePoint, identity, sha256_bytes
 
@@ -128,9 +131,21 @@ class DerivedRun:
     ke_settle_j: float
 
 
+@lru_cache(maxsize=32)
+def clump_for(sample: SampleSpec) -> Clump:
+    """The multisphere clump of a sample (cached: every run of a batch shares it)."""
+    return build_clump(Ellipsoid.from_dims(sample.grain), sample.spheres_per_grain)
+
+
+@lru_cache(maxsize=32)
+def _clump_bytes(sample: SampleSpec) -> bytes:
+    with tempfile.TemporaryDirectory() as tmp:
+        return clump_for(sample).write_multisphere(Path(tmp) / CLUMP_NAME).read_bytes()
+
+
 def derive(sp: StatePoint) -> DerivedRun:
     """Compute the clump, clump count, time step and thresholds of a state point."""
-    clump = build_clump(Ellipsoid.from_dims(sp.sample.grain), sp.sample.spheres_per_grain)
+    clump = clump_for(sp.sample)
     mass = clump.mass_kg(sp.factors.density_kg_m3)
     n_clumps = max(1, int(round(sp.fill_mass_g * 1e-3 / mass)))
     r_min = min(clump.radii_mm) * 1e-3
@@ -233,6 +248,11 @@ class PreparedRun:
     files: dict[str, bytes]
 
 
+@lru_cache(maxsize=32)
+def _meshes(rig: RigSpec, mesh_dir: Path) -> RigMeshes:
+    return write_rig_meshes(rig, mesh_dir)
+
+
 def prepare(sp: StatePoint, mesh_dir: Path) -> PreparedRun:
     """Derive, fingerprint and render one state point (writes meshes into ``mesh_dir``).
 
@@ -244,11 +264,8 @@ def prepare(sp: StatePoint, mesh_dir: Path) -> PreparedRun:
         Folder for the rig STL files (shared by runs with the same rig).
     """
     d = derive(sp)
-    meshes = write_rig_meshes(sp.rig, mesh_dir)
-    tmp = mesh_dir / f".clump-{sp.sample.label}-{d.clump.n_spheres}.txt"
-    d.clump.write_multisphere(tmp)
-    clump_bytes = tmp.read_bytes()
-    tmp.unlink()
+    meshes = _meshes(sp.rig, Path(mesh_dir))
+    clump_bytes = _clump_bytes(sp.sample)
     env = _env()
     template_bytes = (TEMPLATE_DIR / TEMPLATE_NAME).read_bytes()
     fingerprints = {

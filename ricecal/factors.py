@@ -70,7 +70,7 @@ class FactorInfo:
 
 
 FACTOR_TABLE: tuple[FactorInfo, ...] = (
-    FactorInfo("X1", "poisson_ratio", "", 0.2, 0.3, 0.0, 0.5, True, "rice Poisson's ratio"),
+    FactorInfo("X1", "poisson_ratio", "", 0.2, 0.3, 0.0, 0.49, True, "rice Poisson's ratio"),
     FactorInfo("X2", "density_kg_m3", "kg/m^3", 1350.0, 1550.0, 100.0, 5000.0, False, "rice density"),
     FactorInfo("X3", "shear_modulus_mpa", "MPa", 1.0, 3.75, 0.0, 1.0e5, True, "rice shear modulus"),
     FactorInfo("X4", "restitution_rr", "", 0.25, 0.55, 0.0, 1.0, True, "rice-rice restitution coefficient"),

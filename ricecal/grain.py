@@ -23,7 +23,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy import optimize
 
 from ricecal.errors import InputError
 
@@ -472,6 +471,8 @@ def build_clump(ellipsoid: Ellipsoid, n_spheres: int, *, max_volume_error: float
         vols = [clump(s).volume_mm3 for s in grid]
         k = int(np.argmax(vols))
         lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+        from scipy import optimize  # imported here: keeps `ricecal run` start-up fast
+
         res = optimize.minimize_scalar(lambda s: -clump(s).volume_mm3, bounds=(lo, hi),
                                        method="bounded", options={"xatol": 1e-10 * a})
         best = clump(float(res.x)) if -res.fun >= vols[k] else clump(float(grid[k]))

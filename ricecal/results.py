@@ -20,7 +20,6 @@ from .deck import PreparedRun
 from .errors import RicecalError
 from .launcher import LaunchResult
 from .particles import Particles
-from .post import azimuthal_profile, fit_flanks, profile_from_particles, read_dump
 
 log = logging.getLogger(__name__)
 
@@ -77,6 +76,8 @@ def build_result(run_dir: Path, prep: PreparedRun, launch: LaunchResult, version
     window : (float, float)
         Flank-fit window as fractions of the pile height.
     """
+    from .post import azimuthal_profile, fit_flanks, profile_from_particles, read_dump  # scipy: import late
+
     d = prep.derived
     res: dict[str, Any] = {k: None for k in RESULT_KEYS}
     res.update({

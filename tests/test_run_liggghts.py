@@ -1,0 +1,97 @@
+"""End to end with the real LIGGGHTS at small particle counts, through the CLI.
+
+The small rig (campaigns/test-small.yaml, ~150 clumps, outlet 12 mm above the plate)
+checks the pipeline — fill, gate, discharge, jam handling, settle, AOR — not the
+paper's physics: a pile of 150 grains is a few grains high.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import time
+
+import pandas as pd
+import pytest
+
+from conftest import needs_liggghts, write_design
+
+pytestmark = [pytest.mark.liggghts, needs_liggghts]
+
+RICECAL = shutil.which("ricecal") or "ricecal"
+
+
+def _ricecal(*args: str, env: dict | None = None, timeout: float = 900) -> subprocess.CompletedProcess:
+    return subprocess.run([RICECAL, *args], capture_output=True, text=True, timeout=timeout,
+                          env={**os.environ, **(env or {})}, stdin=subprocess.DEVNULL)
+
+
+def test_small_funnel_two_seeds_then_rerun_runs_nothing(tmp_path):
+    design = write_design(tmp_path)
+    proc = _ricecal("run", str(design), "--workers", "2", "--no-progress")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    table = pd.read_csv(tmp_path / "out" / "results.csv")
+    assert len(table) == 2 and set(table["seed"]) == {1, 2}
+    for _, row in table.iterrows():
+        assert row["status"] == "ok"
+        assert row["discharged_fraction"] == 1.0          # the funnel drained
+        assert row["n_grains"] <= 150 and row["n_lost_grains"] == 0
+        assert row["pile_height_mm"] > 5.0                 # a pile exists: more than two grain thicknesses
+        assert row["base_radius_mm"] > 10.0
+        assert 15.0 <= row["aor_deg"] <= 60.0              # plausible angle of repose
+        assert bool(row["settled"])
+        assert row["liggghts_version"].startswith("LIGGGHTS")
+    spread = table["aor_deg"].max() - table["aor_deg"].min()
+    print(f"\nsmall rig AOR by seed: {dict(zip(table['seed'], table['aor_deg'].round(2)))}; "
+          f"seed-to-seed spread {spread:.2f} deg")
+    assert "seed spread over 2 seeds" in proc.stdout
+    for h in table["statepoint_hash"]:
+        run_dir = tmp_path / "out" / h
+        for name in ("statepoint.json", "in.deck", "log.liggghts", "result.json", "final.dump", "funnel.stl"):
+            assert (run_dir / name).is_file(), name
+        assert json.loads((run_dir / "result.json").read_text())["statepoint_hash"] == h
+
+    mtimes = {h: (tmp_path / "out" / h / "result.json").stat().st_mtime_ns for h in table["statepoint_hash"]}
+    t0 = time.monotonic()
+    again = _ricecal("run", str(design), "--no-progress")
+    elapsed = time.monotonic() - t0
+    assert again.returncode == 0, again.stderr
+    assert again.stdout.count("(done before)") == 2
+    assert "runs to do" not in again.stderr
+    assert all((tmp_path / "out" / h / "result.json").stat().st_mtime_ns == m for h, m in mtimes.items())
+    assert elapsed < 2.0, f"second call took {elapsed:.2f} s"
+
+
+def test_jammed_outlet_is_tapped_then_recorded_as_jammed(tmp_path):
+    design = write_design(tmp_path, rig={"outlet_diameter_mm": 8, "tube_length_mm": 10, "outlet_height_mm": 30,
+                                         "cone_half_angle_deg": 30, "top_diameter_mm": 60, "plate_radius_mm": 60},
+                          jam={"stall_time_s": 0.1, "max_taps": 1}, seeds=[1])
+    proc = _ricecal("run", str(design), "--no-progress")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    (row,) = pd.read_csv(tmp_path / "out" / "results.csv").to_dict("records")
+    assert row["status"] == "jammed"
+    assert row["taps"] == 1
+    assert 0.0 <= row["discharged_fraction"] < 1.0
+    assert pd.isna(row["aor_deg"])                         # never an AOR for a jammed run
+    assert "jammed" in proc.stdout
+
+
+def test_missing_binary_is_one_clear_error(tmp_path):
+    design = write_design(tmp_path, seeds=[7])
+    proc = _ricecal("run", str(design), env={"RICECAL_LIGGGHTS": "/nonexistent/liggghts"})
+    assert proc.returncode == 3
+    lines = proc.stderr.strip().splitlines()
+    assert lines[-1].startswith("ricecal: LIGGGHTS command") and "RICECAL_LIGGGHTS" in lines[-1]
+    assert "Traceback" not in proc.stderr
+
+
+def test_liggghts_failure_is_recorded_and_batch_goes_on(tmp_path):
+    # a command that exists but is not LIGGGHTS: every run fails, each is recorded with its log tail
+    design = write_design(tmp_path, seeds=[11, 12])
+    proc = _ricecal("run", str(design), "--no-progress", env={"RICECAL_LIGGGHTS": "false"})
+    assert proc.returncode == 3
+    table = pd.read_csv(tmp_path / "out" / "results.csv")
+    assert list(table["status"]) == ["failed", "failed"]
+    assert "run(s) failed" in proc.stderr.strip().splitlines()[-1]
