@@ -1,60 +1,59 @@
 """Angle of repose from a front photograph of a pile (the paper's "AOR test").
 
 The paper photographs the still pile from the front, binarises the image, extracts the
-boundary and fits straight lines to the left and right flanks; AOR = atan(slope). This
-module does the same, robustly enough for ordinary lab photos:
+boundary and fits straight lines to both flanks; AOR = atan(slope). Here:
 
-1. **Grey and denoise**: colour to grey, a median filter (kills salt-and-pepper and JPEG
-   ringing) then a small Gaussian.
-2. **Flatten the lighting**: the backdrop's brightness is modelled as exp(polynomial in
-   x, y) (degree up to 3), fitted by iteratively re-weighted least squares (Tukey) to
-   the log image on a thumbnail, started from the image border and with a shrinking
-   outlier cut, so the pile, the plate and clutter drop out of the fit. The image is
-   divided by it: the backdrop becomes 1 whatever the gradient or vignetting.
-3. **Threshold and polarity**: Otsu's threshold on the flattened image, computed over the
-   backdrop plus the darker (or brighter) side only, so a third grey (the plate edge, a
-   table) cannot pull it off. With ``polarity="auto"`` both polarities are tried and the
-   one that yields the larger valid pile wins.
-4. **Level the horizon**: the plate edge is the long near-horizontal straight line of
-   the scene: a Hough transform of horizontal Canny edges (within 15 degrees) finds it,
-   least squares on its edge pixels refines its angle, and the image is rotated so it
-   is horizontal (a camera rolled by a few degrees is corrected). Without such a line
-   the base of the pile gives the angle.
-5. **Pile and plate line**: after morphological opening/closing and hole filling, the
-   pile is the largest connected region that stands on the plate line and looks like a
-   heap (it narrows upward). The plate line is either the flat bottom of that region
-   (plate edge not in the foreground) or the level of the flat band it merges with
-   (plate edge in the foreground), or the user's ``plate_row_px``.
-6. **Boundary**: the upper envelope of the pile per column, refined to sub-pixel by
-   interpolating the threshold crossing, gives a :class:`~ricecal.pile.PileProfile`
-   in mm (in px if no scale is given: the angle is scale-free) with x = 0 on the pile
-   axis (the mid-point of the flanks at mid-height).
-7. **Slope fit**: :func:`ricecal.post.fit_flanks`, the same fit as for simulated piles.
+1. **Grey, denoise**: median filter (noise, JPEG ringing), then a small Gaussian.
+2. **Flatten the lighting**: the backdrop is exp(polynomial of degree <= 3 in x, y),
+   fitted to the log of a thumbnail by Tukey-weighted least squares started from the
+   image border with a shrinking outlier cut (pile, plate, clutter drop out); dividing
+   by it makes the backdrop 1 under any gradient or vignetting.
+3. **Threshold, polarity**: Otsu on the flattened image over the backdrop and one side
+   only (darker or brighter), so a third grey (plate edge, table) cannot pull it off.
+   ``polarity="auto"`` tries both; the larger valid pile wins.
+4. **Level**: the plate edge is the long near-horizontal line of the scene: Hough on
+   horizontal Canny edges (+-15 deg), refined by least squares on its edge pixels; the
+   image is rotated to make it horizontal (camera roll). Without a line the flat base
+   of the pile gives the angle.
+5. **Pile, plate line**: after opening, closing and hole filling, the pile is the
+   largest region that stands on the plate line and narrows upward. The plate line is
+   the flat bottom of that region, or the top of the band it merges with (plate edge
+   in the foreground), or the given ``plate_row_px``.
+6. **Boundary**: the upper envelope per column, placed to sub-pixel where the profile
+   crosses half-way between the local backdrop and the local pile (immune to residual
+   shading and blur), gives a :class:`~ricecal.pile.PileProfile` in mm (px without a
+   scale: the angle is scale-free), x = 0 on the axis (mid-point of the flanks).
+7. **Fit**: :func:`ricecal.post.fit_flanks`, the same fit as for simulated piles.
 
-:func:`render_silhouette` draws a simulated pile (:class:`~ricecal.particles.Particles`)
-as such a photo, so both paths go through :func:`measure_photo`.
+:func:`render_silhouette` draws simulated particles as such a photo, so dumps can go
+through :func:`measure_photo` too; :func:`annotate` draws the result on the photo.
 """
 
 from __future__ import annotations
 
 import logging
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import cv2
 import numpy as np
 
 from ricecal.errors import InputError
 from ricecal.pile import PileProfile
+from ricecal.post import AORResult, fit_flanks
+from ricecal.synthphoto import annotate, render_silhouette
+
+__all__ = ["PhotoMeasurement", "annotate", "measure_photo", "render_silhouette"]
 
 log = logging.getLogger(__name__)
 
 #: Minimum pile height, px, and as a fraction of the image height.
 MIN_PILE_PX, MIN_PILE_FRAC = 8, 0.03
-#: Minimum contrast of the pile against the backdrop, in backdrop noise standard deviations.
-MIN_CONTRAST = 4.0
+#: Minimum contrast of the pile against the backdrop, in backdrop noise standard deviations,
+#: and as a fraction of the backdrop brightness.
+MIN_CONTRAST, MIN_REL_CONTRAST = 4.0, 0.1
 #: Minimum grey range (0-255 scale, 0.5-99.5 percentile) of a usable image.
 MIN_RANGE = 6.0
 _THUMB = 160
@@ -76,8 +75,8 @@ class PhotoMeasurement:
     polarity : str
         ``"dark"`` (pile darker than the backdrop) or ``"bright"``.
     plate_row_px : float
-        Plate surface row in the levelled image (pixel-centre coordinates); equal to its
-        row at the centre column of the original image.
+        Plate surface row in the levelled image (the photo rotated by ``plate_tilt_deg``
+        about its centre), pixel-centre coordinates.
     plate_tilt_deg : float
         Angle by which the plate line descends to the right in the original image, deg.
     plate_source : str
@@ -91,17 +90,17 @@ class PhotoMeasurement:
     mask : numpy.ndarray
         Boolean pile mask in the levelled image.
     rotation : numpy.ndarray
-        2x3 affine transform from original to levelled image coordinates.
+        2x3 affine transform from photo to levelled image (of the roi) coordinates.
     contrast : float
         |pile - backdrop| / backdrop noise, dimensionless.
     source : str
         File name or ``"<array>"``.
     image_shape : tuple
-        (rows, columns) of the image.
+        (rows, columns) of the whole photo.
     """
 
     profile: PileProfile
-    aor: Any
+    aor: AORResult
     threshold: float
     polarity: str
     plate_row_px: float
@@ -118,14 +117,12 @@ class PhotoMeasurement:
 
     def to_dict(self) -> dict:
         """Plain-type summary (no arrays) for JSON/CSV."""
-        aor = self.aor.to_dict() if hasattr(self.aor, "to_dict") else dict(vars(self.aor))
-        return {"source": self.source, "units": "mm" if self.mm_per_px else "px",
+        return {**self.aor.to_dict(), "file": self.source, "units": "mm" if self.mm_per_px else "px",
                 "mm_per_px": self.mm_per_px, "threshold": float(self.threshold),
                 "polarity": self.polarity, "plate_row_px": float(self.plate_row_px),
                 "plate_tilt_deg": float(self.plate_tilt_deg), "plate_source": self.plate_source,
                 "axis_col_px": float(self.axis_col_px), "contrast": float(self.contrast),
-                "image_rows": int(self.image_shape[0]), "image_cols": int(self.image_shape[1]),
-                **aor}
+                "image_rows": int(self.image_shape[0]), "image_cols": int(self.image_shape[1])}
 
 
 # --------------------------------------------------------------------------- loading
@@ -142,21 +139,18 @@ def _load_grey(image) -> tuple[np.ndarray, str]:
         name, arr = "<array>", np.asarray(image)
         if arr.ndim not in (2, 3) or arr.size == 0:
             raise InputError(f"{name}: expected a 2-D grey or 3-D colour image, got shape {arr.shape}")
-    if arr.ndim == 3:
-        if arr.shape[2] == 1:
-            arr = arr[:, :, 0]
-        else:
-            arr = cv2.cvtColor(np.ascontiguousarray(arr[:, :, :3]), cv2.COLOR_BGR2GRAY)
-    if arr.dtype == np.uint8:
-        g = arr.astype(np.float32)
-    elif arr.dtype == np.uint16:
-        g = arr.astype(np.float32) / 257.0
-    else:
-        g = arr.astype(np.float32)
+    g = arr.astype(np.float32)
+    if g.ndim == 3:
+        g = g[:, :, 0] if g.shape[2] == 1 else cv2.cvtColor(np.ascontiguousarray(g[:, :, :3]),
+                                                            cv2.COLOR_BGR2GRAY)
+    if arr.dtype != np.uint8:  # 16-bit (maybe 12-bit data) or float: stretch to 0-255
         if not np.isfinite(g).all():
             raise InputError(f"{name}: image has non-finite pixels")
-        if g.max() <= 1.0:
-            g = g * 255.0
+        top = float(g.max())
+        if (arr.dtype == np.uint16 or top > 255.0) and top > 0:
+            g *= 255.0 / top
+        elif 0.0 < top <= 1.0:
+            g *= 255.0
     return g, name
 
 
@@ -199,7 +193,6 @@ def _flatten(g: np.ndarray) -> tuple[np.ndarray, float]:
     a1 = _design(xn, yn, 1)
     coef = _wls(a1[border], ly[border], np.ones(int(border.sum())))
     model = a1 @ coef
-    fit_deg = 1
     for deg, cut in ((1, 0.7), (2, 0.45), (2, 0.3), (3, 0.2), (3, 0.14), (3, 0.1), (3, 0.1)):
         r = ly - model
         inl = np.abs(r) < cut
@@ -210,18 +203,9 @@ def _flatten(g: np.ndarray) -> tuple[np.ndarray, float]:
             break
         a = _design(xn, yn, deg)
         coef = _wls(a, ly, wgt)
-        model, fit_deg = a @ coef, deg
-    # evaluate the same polynomial on the full-resolution grid (thumbnail coordinates)
-    fx = (np.arange(w, dtype=np.float32) + 0.5) * (sw / w) - 0.5
-    fy = (np.arange(h, dtype=np.float32) + 0.5) * (sh / h) - 0.5
-    fxn = (2.0 * fx / (sw - 1) - 1.0)[None, :]
-    fyn = (2.0 * fy / (sh - 1) - 1.0)[:, None]
-    bg = np.zeros((h, w), np.float32)
-    k = 0
-    for i in range(fit_deg + 1):
-        for j in range(fit_deg + 1 - i):
-            bg += np.float32(coef[k]) * (fxn ** i * fyn ** j)
-            k += 1
+        model = a @ coef
+    # the smooth model, resized with the same pixel-centre convention as INTER_AREA
+    bg = cv2.resize(model.reshape(sh, sw).astype(np.float32), (w, h), interpolation=cv2.INTER_LINEAR)
     flat = g / np.exp(bg)
     r = ly - model
     inl = np.abs(r) < 0.1
@@ -246,19 +230,23 @@ def _otsu(v: np.ndarray) -> float:
     return float(edges[int(np.argmax(between)) + 1])
 
 
-def _threshold(flat: np.ndarray, polarity: str, sigma: float) -> tuple[float, float]:
-    """Otsu threshold for one polarity over backdrop + that side; returns (t, contrast)."""
+def _threshold(flat: np.ndarray, polarity: str, sigma: float) -> tuple[float, float, float]:
+    """Otsu threshold for one polarity over backdrop + that side.
+
+    Returns (threshold, |median foreground - 1| relative to the backdrop, the same in
+    backdrop noise standard deviations).
+    """
     v = flat[::2, ::2].ravel()
     if polarity == "dark":
         v = v[v < 1.0 + 3.0 * sigma]
     else:
         v = v[v > 1.0 - 3.0 * sigma]
     if v.size < 16:
-        return 1.0, 0.0
+        return 1.0, 0.0, 0.0
     t = _otsu(v)
     fg = v[v < t] if polarity == "dark" else v[v > t]
-    contrast = abs(float(np.median(fg)) - 1.0) / sigma if fg.size else 0.0
-    return t, contrast
+    diff = abs(float(np.median(fg)) - 1.0) if fg.size else 0.0
+    return t, diff, diff / sigma
 
 
 # ----------------------------------------------------------------------------- tilt
@@ -280,7 +268,7 @@ def _tilt_from_lines(hedges: np.ndarray) -> float | None:
     half = math.radians(_HOUGH_HALF_RANGE_DEG)
     lines = cv2.HoughLines(e8, 1, math.pi / 1800, max(30, int(0.2 * w)),
                            min_theta=math.pi / 2 - half, max_theta=math.pi / 2 + half)
-    if lines is None:
+    if lines is None or len(lines) == 0:
         return None
     rho, theta = (float(v) for v in lines[0][0])
     ys, xs = np.nonzero(hedges)
@@ -312,15 +300,6 @@ def _clean(mask: np.ndarray, k: int) -> np.ndarray:
     return (m > 0) | holes
 
 
-def _widths(p: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """Extent (last - first column + 1) of mask ``p`` on the given rows, px (0 if empty)."""
-    out = np.zeros(rows.size)
-    for i, r in enumerate(rows):
-        c = np.flatnonzero(p[int(r)])
-        out[i] = c[-1] - c[0] + 1 if c.size else 0
-    return out
-
-
 def _plate_from_component(comp: np.ndarray) -> tuple[float, str]:
     """Plate surface row (continuous) under a candidate region, and how it was found.
 
@@ -338,7 +317,7 @@ def _plate_from_component(comp: np.ndarray) -> tuple[float, str]:
         cand = np.flatnonzero((jump > 0.12) & (frac[2:] > 0.6))
         if cand.size:
             i = int(cand[0])
-            j = i + int(np.argmax(jump[i:i + 3]))  # steepest rise near the first jump
+            j = min(i + int(np.argmax(jump[i:i + 3])), frac.size - 3)  # steepest rise nearby
             r = j + 1 + (1 if frac[j + 2] - frac[j + 1] > frac[j + 1] - frac[j] else 0)
             return float(rows[0] + r) - 0.5, "plate-band"
     bottom = sub.shape[0] - 1 - sub[::-1].argmax(axis=0)
@@ -347,8 +326,15 @@ def _plate_from_component(comp: np.ndarray) -> tuple[float, str]:
     return float(rows[0] + np.median(bottom[mid])) + 0.5, "pile-base"
 
 
-def _pile_on_plate(comp: np.ndarray, plate_y: float, min_h: float) -> np.ndarray | None:
-    """The heap-shaped part of ``comp`` above ``plate_y`` touching it, or None."""
+def _pile_on_plate(comp: np.ndarray, plate_y: float, min_h: float,
+                   flat_base: bool = False) -> np.ndarray | None:
+    """The heap-shaped part of ``comp`` above ``plate_y`` touching it, or None.
+
+    A heap is at least ``min_h`` px high and narrows upward: its width at 20 % of the
+    height exceeds 1.2 times that at 80 % (centrally symmetric shapes - discs,
+    rectangles, lines - fail). With ``flat_base`` its bottom edge must also be a
+    straight horizontal line (interquartile range <= max(3 px, 8 % of the height)).
+    """
     r_end = int(math.floor(plate_y + 0.5))  # first row at or below the plate surface
     if r_end < 2:
         return None
@@ -368,14 +354,31 @@ def _pile_on_plate(comp: np.ndarray, plate_y: float, min_h: float) -> np.ndarray
     height = plate_y - (rows[0] - 0.5)
     if height < min_h:
         return None
-    lv = plate_y - height * np.array([0.2, 0.5, 0.8])
-    w = _widths(pile, np.clip(np.round(lv), rows[0], rows[-1]))
+    w = []
+    for f in (0.2, 0.5, 0.8):
+        c = np.flatnonzero(pile[int(np.clip(round(plate_y - f * height), rows[0], rows[-1]))])
+        w.append(c[-1] - c[0] + 1 if c.size else 0)
     if not (w[0] > 1.2 * w[2] and w[0] >= 0.5 * height and w[1] > 0):
+        return None
+    if flat_base and not _flat_bottom(pile, min_h):
         return None
     return pile
 
 
-def _find_pile(mask: np.ndarray, plate_y: float | None, min_h: float):
+def _flat_bottom(region: np.ndarray, min_h: float) -> bool:
+    """True if the bottom edge of the central 60 % of ``region`` is a horizontal line.
+
+    Interquartile range of the bottom rows <= max(3 px, 8 % of the region's height).
+    """
+    rows = np.flatnonzero(region.any(axis=1))
+    cols = np.flatnonzero(region.any(axis=0))
+    cols = cols[int(0.2 * cols.size): max(int(0.8 * cols.size), int(0.2 * cols.size) + 1)]
+    bottom = region.shape[0] - 1 - region[::-1, cols].argmax(axis=0)
+    q1, q3 = np.percentile(bottom, [25, 75])
+    return bool(q3 - q1 <= max(3.0, 0.08 * max(rows[-1] - rows[0] + 1, min_h)))
+
+
+def _find_pile(mask: np.ndarray, plate_y: float | None, min_h: float, strict: bool = True):
     """Largest heap standing on the plate line: (pile mask, plate row, source) or None."""
     n, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
     order = np.argsort(-stats[1:, cv2.CC_STAT_AREA])[:6] + 1
@@ -384,24 +387,52 @@ def _find_pile(mask: np.ndarray, plate_y: float | None, min_h: float):
             break
         comp = lab == i
         py, how = (plate_y, "given") if plate_y is not None else _plate_from_component(comp)
-        pile = _pile_on_plate(comp, py, min_h)
+        if strict and how == "pile-base" and not _flat_bottom(comp, min_h):
+            continue
+        pile = _pile_on_plate(comp, py, min_h, flat_base=strict and how != "plate-band")
         if pile is not None:
             return pile, py, how
     return None
 
 
-def _envelope(pile: np.ndarray, flat: np.ndarray, t: float, polarity: str):
-    """Sub-pixel top edge row per column of ``pile`` (NaN where empty)."""
+def _envelope(pile: np.ndarray, flat: np.ndarray, t: float, polarity: str, reach: int):
+    """Sub-pixel top edge row per column of ``pile`` (NaN where empty).
+
+    The edge is where the column's profile crosses half-way between the local backdrop
+    (median of ``reach`` .. 3 ``reach`` px above the binary edge) and the local pile
+    (the same below, pile pixels only), interpolated linearly; so residual shading and
+    blur do not move it. Where that fails the global threshold ``t`` is used.
+    """
+    h = pile.shape[0]
     score = flat if polarity == "bright" else -flat
     tt = t if polarity == "bright" else -t
     cols = np.flatnonzero(pile.any(axis=0))
     y0 = pile[:, cols].argmax(axis=0)
     top = np.full(pile.shape[1], np.nan)
-    f1 = score[y0, cols]
-    f0 = score[np.maximum(y0 - 1, 0), cols]
+    offs = np.arange(-3 * reach, 3 * reach + 1)
+    rows = y0[:, None] + offs[None, :]
+    inside = (rows >= 0) & (rows < h)
+    rc = np.clip(rows, 0, h - 1)
+    win = score[rc, cols[:, None]].astype(float)
+    in_pile = pile[rc, cols[:, None]]
+    above = np.where(inside[:, : 2 * reach + 1] & ~in_pile[:, : 2 * reach + 1], win[:, : 2 * reach + 1], np.nan)
+    below = np.where(inside[:, -2 * reach - 1:] & in_pile[:, -2 * reach - 1:], win[:, -2 * reach - 1:], np.nan)
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN windows
+        lo, hi = np.nanmedian(above, axis=1), np.nanmedian(below, axis=1)
+    bg = 1.0 if polarity == "bright" else -1.0
+    ok = np.isfinite(lo) & np.isfinite(hi) & (hi - lo > 0.5 * abs(tt - bg))
+    level = np.where(ok, 0.5 * (lo + hi), tt)
+    # first crossing of the level going down through the central +-reach rows
+    c0 = 2 * reach
+    seg = win[:, c0: c0 + 2 * reach + 1]
+    hit = seg >= level[:, None]
+    j = np.where(hit.any(axis=1), hit.argmax(axis=1), reach)
+    f1 = seg[np.arange(seg.shape[0]), j]
+    f0 = win[np.arange(seg.shape[0]), c0 + j - 1]
     with np.errstate(divide="ignore", invalid="ignore"):
-        frac = np.where((f1 > f0) & (y0 > 0), (f1 - tt) / (f1 - f0), 0.5)
-    top[cols] = y0 - np.clip(frac, 0.0, 1.0)
+        frac = np.where(f1 > f0, (f1 - level) / (f1 - f0), 0.5)
+    top[cols] = y0 + (j - reach) - np.clip(frac, 0.0, 1.0)
     return top
 
 
@@ -409,7 +440,8 @@ def _envelope(pile: np.ndarray, flat: np.ndarray, t: float, polarity: str):
 def measure_photo(image, mm_per_px: float | None = None, plate_row_px: float | None = None, *,
                   plate_tilt_deg: float | None = None, polarity: str = "auto",
                   threshold: float | None = None, window: tuple[float, float] | None = None,
-                  denoise_px: int | None = None) -> PhotoMeasurement:
+                  denoise_px: int | None = None,
+                  roi: tuple[int, int, int, int] | None = None) -> PhotoMeasurement:
     """Measure the angle of repose of a pile on a front photograph.
 
     Parameters
@@ -425,11 +457,17 @@ def measure_photo(image, mm_per_px: float | None = None, plate_row_px: float | N
     polarity : {"auto", "dark", "bright"}
         Pile darker or brighter than the backdrop; ``"auto"`` decides.
     threshold : float, optional
-        Threshold on the flattened image (backdrop = 1) instead of Otsu's.
+        Threshold on the flattened image (backdrop = 1) instead of Otsu's; with
+        ``polarity="auto"`` a value below 1 means a dark pile, above 1 a bright one.
     window : (float, float), optional
         Height window passed to :func:`ricecal.post.fit_flanks` (its default if None).
     denoise_px : int, optional
         Median filter size, px (odd); default scales with the image (3 px per 600 px).
+    roi : (int, int, int, int), optional
+        Region (x0, y0, x1, y1) of the photo to measure, px, e.g. to leave out the funnel
+        or a ruler. ``plate_row_px`` (a whole-photo row, at the roi's centre column),
+        ``boundary_px`` and ``rotation`` refer to the whole photo; the levelled
+        quantities (``plate_row_px``, ``axis_col_px``, ``mask`` of the result) to the roi.
 
     Returns
     -------
@@ -440,11 +478,16 @@ def measure_photo(image, mm_per_px: float | None = None, plate_row_px: float | N
     InputError
         Unreadable file, uniform image (no contrast), or no pile standing on a plate line.
     """
-    from ricecal.post import fit_flanks  # deferred: post imports nothing from here
-
     if polarity not in ("auto", "dark", "bright"):
         raise ValueError(f"polarity must be 'auto', 'dark' or 'bright', not {polarity!r}")
     g, name = _load_grey(image)
+    shape, x0, y0 = g.shape, 0, 0
+    if roi is not None:
+        x0, y0, x1, y1 = (int(v) for v in roi)
+        if not (0 <= x0 < x1 <= g.shape[1] and 0 <= y0 < y1 <= g.shape[0]):
+            raise InputError(f"{name}: roi {tuple(roi)} is not inside the {g.shape[1]}x{g.shape[0]} image")
+        g = g[y0:y1, x0:x1]
+        plate_row_px = None if plate_row_px is None else plate_row_px - y0
     h, w = g.shape
     k = denoise_px or max(3, 2 * int(round(min(h, w) / 1200.0)) + 3)
     k = k + 1 - k % 2
@@ -461,33 +504,36 @@ def measure_photo(image, mm_per_px: float | None = None, plate_row_px: float | N
     else:
         tilt, tilt_src = float(plate_tilt_deg), "given"
     min_h = max(MIN_PILE_PX, MIN_PILE_FRAC * h)
+    if polarity == "auto" and threshold is not None:
+        polarity = "dark" if threshold < 1.0 else "bright"
     cands = ("dark", "bright") if polarity == "auto" else (polarity,)
     best, contrasts = None, {}
     for pol in cands:
-        t, con = _threshold(flat, pol, sigma)
+        t, rel, con = _threshold(flat, pol, sigma)
         if threshold is not None:
             t = float(threshold)
-        contrasts[pol] = con
-        if con < MIN_CONTRAST and threshold is None:
+        elif rel < MIN_REL_CONTRAST or con < MIN_CONTRAST:
+            contrasts[pol] = (rel, con)
             continue
-        res = _measure_levelled(flat, t, pol, tilt or 0.0, plate_row_px, min_h, k)
+        res = _measure_levelled(flat, t, pol, tilt or 0.0, plate_row_px, min_h, k,
+                                strict=tilt is not None)
+        if res is not None and tilt is None:  # no plate line seen: level on the pile base
+            base_tilt = _base_tilt(res[0]) if res[4] != "plate-band" else 0.0
+            res = _measure_levelled(flat, t, pol, base_tilt, plate_row_px, min_h, k, strict=True)
         if res is None:
             continue
-        if tilt is None and res[4] == "pile-base":  # no plate line seen: level on the pile base
-            base_tilt = _base_tilt(res[0], res[1], res[5])
-            if abs(base_tilt) > 0.05:
-                res2 = _measure_levelled(flat, t, pol, base_tilt, plate_row_px, min_h, k)
-                res = res2 if res2 is not None else res
         if best is None or res[0].sum() > best[1][0].sum():
             best = (pol, res, t, con)
     if best is None:
-        if max(contrasts.values(), default=0.0) < MIN_CONTRAST and threshold is None:
-            raise InputError(f"{name}: no contrast between pile and backdrop "
-                             f"({max(contrasts.values(), default=0.0):.1f} noise sd)")
+        if len(contrasts) == len(cands):
+            rel, con = max(contrasts.values())
+            raise InputError(f"{name}: no contrast between pile and backdrop (best {100 * rel:.0f} % "
+                             f"of the backdrop, {con:.1f} noise sd; need {100 * MIN_REL_CONTRAST:.0f} "
+                             f"% and {MIN_CONTRAST:g})")
         raise InputError(f"{name}: no pile found standing on a plate line; check the framing "
                          "or give plate_row_px")
     pol, (pile, flat_l, m, plate_y, how, tilt_used), t, con = best
-    top = _envelope(pile, flat_l, t, pol)
+    top = _envelope(pile, flat_l, t, pol, max(3, int(round(min(h, w) / 150))))
     hpx = plate_y - top
     hpx[hpx <= 0] = np.nan
     # axis: mid-point between the flanks at 30-70 % of the height
@@ -509,6 +555,7 @@ def measure_photo(image, mm_per_px: float | None = None, plate_row_px: float | N
                                 "plate_source": how, "tilt_source": tilt_src or "pile-base"})
     aor = fit_flanks(profile) if window is None else fit_flanks(profile, window=window)
     ok = np.isfinite(top)
+    m = m @ np.array([[1.0, 0.0, -x0], [0.0, 1.0, -y0], [0.0, 0.0, 1.0]])  # from whole photo
     minv = cv2.invertAffineTransform(m)
     pts = np.stack([cols[ok], top[ok], np.ones(ok.sum())], axis=1) @ minv.T
     log.info("%s: AOR %.2f deg (left %.2f, right %.2f), %s pile, threshold %.3f, plate row %.1f "
@@ -517,35 +564,30 @@ def measure_photo(image, mm_per_px: float | None = None, plate_row_px: float | N
     return PhotoMeasurement(profile=profile, aor=aor, threshold=t, polarity=pol,
                             plate_row_px=plate_y, plate_tilt_deg=tilt_used, plate_source=how,
                             mm_per_px=mm_per_px, axis_col_px=axis, boundary_px=pts,
-                            mask=pile, rotation=m, contrast=con, source=name, image_shape=(h, w))
+                            mask=pile, rotation=m, contrast=con, source=name, image_shape=shape)
 
 
-def _rotation(shape, tilt_deg: float) -> np.ndarray:
-    h, w = shape
-    return cv2.getRotationMatrix2D((0.5 * (w - 1), 0.5 * (h - 1)), tilt_deg, 1.0)
-
-
-def _measure_levelled(flat, t, pol, tilt, plate_row_px, min_h, k):
+def _measure_levelled(flat, t, pol, tilt, plate_row_px, min_h, k, strict=True):
     """Level, binarise, find the pile: (pile, levelled flat, M, plate_y, how, tilt) or None."""
     h, w = flat.shape
-    m = _rotation(flat.shape, tilt)
+    m = cv2.getRotationMatrix2D((0.5 * (w - 1), 0.5 * (h - 1)), tilt, 1.0)
     flat_l = flat if tilt == 0 else cv2.warpAffine(flat, m, (w, h), flags=cv2.INTER_LINEAR,
                                                    borderMode=cv2.BORDER_REPLICATE)
     plate_y = None
     if plate_row_px is not None:
         plate_y = float((m @ np.array([0.5 * (w - 1), float(plate_row_px), 1.0]))[1])
     mask = _clean(_fg(flat_l, t, pol), k)
-    found = _find_pile(mask, plate_y, min_h)
+    found = _find_pile(mask, plate_y, min_h, strict)
     if found is None:
         return None
     pile, py, how = found
     return pile, flat_l, m, py, how, tilt
 
 
-def _base_tilt(pile: np.ndarray, flat_l: np.ndarray, tilt: float) -> float:
+def _base_tilt(pile: np.ndarray) -> float:
     """Tilt from a line fit to the bottom edge of the pile's central 60 %, deg."""
     cols = np.flatnonzero(pile.any(axis=0))
     cols = cols[int(0.2 * cols.size): max(int(0.8 * cols.size), int(0.2 * cols.size) + 2)]
     bottom = pile.shape[0] - 1 - pile[::-1, cols].argmax(axis=0)
     slope = np.polyfit(cols, bottom, 1)[0]
-    return tilt + math.degrees(math.atan(slope))
+    return math.degrees(math.atan(slope))

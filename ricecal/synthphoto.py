@@ -1,4 +1,11 @@
-"""Synthetic front photos of a rice pile of known angle of repose.
+"""Drawing front photos: synthetic piles, rendered simulations, annotated results.
+
+:func:`synth_pile_photo` draws a pile of known angle, :func:`render_silhouette` a
+simulated one (particles), :func:`annotate` a measurement on its photo. The measuring
+side is :mod:`ricecal.photo`, which re-exports the last two.
+
+Synthetic photos
+----------------
 
 The generator draws what the camera of the paper's AOR test sees: a conical pile of
 white rice standing on the edge of a plate, in front of a backdrop. The pile's outline
@@ -17,9 +24,16 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
+
+from ricecal.errors import InputError
+
+if TYPE_CHECKING:  # photo imports this module
+    from ricecal.photo import PhotoMeasurement
 
 log = logging.getLogger(__name__)
 
@@ -231,10 +245,10 @@ def synth_pile_photo(angle_deg: float = 35.0, *, width_px: int = 800, height_px:
         _clutter(img, rng, clutter, keep_out, plate_y, lv, (pad, pad, pad + width_px, pad + height_px))
     # Plate edge and table, drawn last: nothing shows below the plate surface.
     t_px = plate_thickness_mm / mm_per_px
-    plate = np.array([_pt(-5, plate_y - 0.5), _pt(cw + 5, plate_y - 0.5),
-                      _pt(cw + 5, plate_y - 0.5 + t_px), _pt(-5, plate_y - 0.5 + t_px)], np.int32)
+    plate = np.array([_pt(-5, plate_y), _pt(cw + 5, plate_y),
+                      _pt(cw + 5, plate_y + t_px), _pt(-5, plate_y + t_px)], np.int32)
     cv2.fillPoly(img, [plate], lv["plate"], cv2.LINE_AA, _SHIFT)
-    below = np.array([_pt(-5, plate_y - 0.5 + t_px), _pt(cw + 5, plate_y - 0.5 + t_px),
+    below = np.array([_pt(-5, plate_y + t_px), _pt(cw + 5, plate_y + t_px),
                       _pt(cw + 5, ch + 5), _pt(-5, ch + 5)], np.int32)
     cv2.fillPoly(img, [below], lv["below"], cv2.LINE_AA, _SHIFT)
     # Camera roll about the centre of the view, then crop the view.
@@ -270,3 +284,166 @@ def synth_pile_photo(angle_deg: float = 35.0, *, width_px: int = 800, height_px:
                        pile_height_mm=float(h_px * mm_per_px), base_radius_mm=float(base_radius_mm))
     log.debug("synthetic pile photo: %s", truth)
     return out, truth
+
+
+def render_silhouette(particles, mm_per_px: float = 0.125, view: str | float = "front",
+                      image_size: tuple[int, int] | None = None, *, polarity: str = "dark",
+                      plate_thickness_mm: float = 3.0, margin_mm: float = 10.0,
+                      blur_sigma: float = 0.6, seed: int = 0) -> np.ndarray:
+    """Draw a simulated pile as a front photo: each sphere a filled disc on a plate.
+
+    The camera is orthographic; ``view="front"`` looks along +y (image right = +x),
+    ``"side"`` along -x (image right = +y), a number is the azimuth in degrees with the
+    horizontal image axis u = x cos(a) + y sin(a), as in
+    :func:`ricecal.post.profile_from_particles`. The plate surface z = 0 is a horizontal
+    line with the plate edge (``plate_thickness_mm``) and a table below it, so
+    :func:`ricecal.photo.measure_photo` measures the picture like a photo.
+
+    Parameters
+    ----------
+    particles : ricecal.particles.Particles
+        Spheres, SI metres, plate at z = 0.
+    mm_per_px : float
+        Scale, mm per pixel.
+    view : {"front", "side"} or float
+        Viewing direction (see above).
+    image_size : (int, int), optional
+        (width, height) in px, with the plate surface at 80 % of the height. By default
+        the pile plus ``margin_mm`` on each side, the plate edge and ``margin_mm`` below
+        it. The axis u = 0 is the centre column.
+    polarity : {"dark", "bright"}
+        Dark grains on a bright backdrop or the reverse.
+    plate_thickness_mm, margin_mm : float
+        Visible plate edge thickness and margins, mm.
+    blur_sigma : float
+        Gaussian blur of the drawn image, px (0 for none).
+    seed : int
+        Seed of the per-grain shade variation.
+
+    Returns
+    -------
+    numpy.ndarray
+        (height, width) uint8 grey image.
+    """
+    if polarity not in LEVELS:
+        raise ValueError(f"polarity must be 'bright' or 'dark', not {polarity!r}")
+    az = {"front": 0.0, "side": 90.0}.get(view, view) if isinstance(view, str) else float(view)
+    if isinstance(az, str):
+        raise ValueError(f"view must be 'front', 'side' or an azimuth in degrees, not {view!r}")
+    pos = np.asarray(particles.positions_m, float) * 1e3
+    rad = np.asarray(particles.radii_m, float) * 1e3
+    a = math.radians(az)
+    u = pos[:, 0] * math.cos(a) + pos[:, 1] * math.sin(a)
+    z = pos[:, 2]
+    keep = z + rad > 0
+    u, z, rad = u[keep], z[keep], rad[keep]
+    lv = LEVELS[polarity]
+    if image_size is None:
+        umax = float(np.max(np.abs(u) + rad)) if u.size else 10.0
+        zmax = float(np.max(z + rad)) if u.size else 10.0
+        width = int(math.ceil(2 * (umax + margin_mm) / mm_per_px)) + 1
+        plate_y = (zmax + margin_mm) / mm_per_px
+        height = int(math.ceil(plate_y + (plate_thickness_mm + margin_mm) / mm_per_px))
+    else:
+        width, height = (int(v) for v in image_size)
+        plate_y = 0.8 * height
+    cx = 0.5 * (width - 1)
+    img = np.full((height, width), lv["background"], np.float32)
+    rng = np.random.default_rng(seed)
+    shade = lv["pile"] + rng.normal(0.0, 6.0, u.size)
+    for ui, zi, ri, si in zip(cx + u / mm_per_px, plate_y - z / mm_per_px, rad / mm_per_px, shade):
+        cv2.circle(img, _pt(ui, zi), max(1, int(round(ri * _ONE))), float(si), -1, cv2.LINE_AA, _SHIFT)
+    t_px = plate_thickness_mm / mm_per_px
+    for y0, y1, level in ((plate_y, plate_y + t_px, lv["plate"]), (plate_y + t_px, height + 5, lv["below"])):
+        quad = np.array([_pt(-5, y0), _pt(width + 5, y0), _pt(width + 5, y1), _pt(-5, y1)], np.int32)
+        cv2.fillPoly(img, [quad], level, cv2.LINE_AA, _SHIFT)
+    if blur_sigma:
+        img = cv2.GaussianBlur(img, (0, 0), blur_sigma)
+    log.debug("rendered %d spheres into %dx%d px, plate row %.1f", u.size, width, height, plate_y)
+    return np.clip(np.round(img), 0, 255).astype(np.uint8)
+
+
+def _to_bgr(image) -> np.ndarray:
+    if isinstance(image, (str, Path)):
+        arr = cv2.imread(str(image), cv2.IMREAD_COLOR)
+        if arr is None:
+            raise InputError(f"{image}: cannot read image (not an image format OpenCV can decode)")
+        return arr
+    arr = np.asarray(image)
+    if arr.ndim == 3 and arr.shape[2] >= 3 and arr.dtype == np.uint8:
+        return np.ascontiguousarray(arr[:, :, :3])
+    if arr.ndim == 3:
+        arr = arr[:, :, 0]
+    if arr.dtype == np.uint16:
+        arr = arr / 257.0
+    elif arr.dtype != np.uint8 and arr.max() <= 1.0:
+        arr = arr * 255.0
+    g8 = np.clip(np.round(arr), 0, 255).astype(np.uint8)
+    return cv2.cvtColor(g8, cv2.COLOR_GRAY2BGR)
+
+
+def annotate(measurement: PhotoMeasurement, image, out_path) -> Path:
+    """Write a PNG of the photo with the boundary, the flank fits and the numbers drawn.
+
+    Green: extracted boundary; red/blue: left/right fitted lines from the toe to the
+    apex height (the fitted window is drawn thicker); yellow: plate line. Text: AOR,
+    left/right angles, R^2, polarity, threshold and tilt.
+
+    Parameters
+    ----------
+    measurement : PhotoMeasurement
+        Result of :func:`measure_photo` on ``image``.
+    image : str, pathlib.Path or numpy.ndarray
+        The photo that was measured.
+    out_path : str or pathlib.Path
+        Output file (PNG recommended).
+
+    Returns
+    -------
+    pathlib.Path
+        ``out_path``.
+    """
+    m = measurement
+    img = _to_bgr(image)
+    h, w = img.shape[:2]
+    lw = max(1, int(round(w / 600)))
+    inv = cv2.invertAffineTransform(m.rotation)
+    scale = m.mm_per_px or 1.0
+
+    def to_img(cols, rows):
+        pts = np.stack([cols, rows, np.ones_like(cols)], axis=1) @ inv.T
+        return np.round(pts * 16).astype(np.int32).reshape(-1, 1, 2)
+
+    def poly(pts, color, thick):
+        cv2.polylines(img, [pts], False, color, thick, cv2.LINE_AA, 4)
+
+    poly(to_img(np.array([0.0, w - 1.0]), np.full(2, m.plate_row_px)), (0, 220, 255), lw)
+    b = m.boundary_px
+    if b.size:
+        poly(np.round(b * 16).astype(np.int32).reshape(-1, 1, 2), (0, 200, 0), lw)
+    a = m.aor
+    for icpt, slope, color in ((a.intercept_left_mm, a.slope_left, (0, 0, 255)),
+                               (a.intercept_right_mm, a.slope_right, (255, 80, 0))):
+        if not (np.isfinite(slope) and slope != 0):
+            continue
+        for (h0, h1), thick in (((0.0, a.pile_height_mm), lw), (a.window_mm, 2 * lw + 1)):
+            hh = np.array([h0, h1])
+            cols = m.axis_col_px + (hh - icpt) / slope / scale
+            poly(to_img(cols, m.plate_row_px - hh / scale), color, thick)
+    unit = "mm" if m.mm_per_px else "px"
+    lines = [f"AOR {a.aor_deg:.2f} deg  (left {a.aor_left_deg:.2f}, right {a.aor_right_deg:.2f})",
+             f"R2 {a.r2_left:.4f} / {a.r2_right:.4f}   height {a.pile_height_mm:.1f} {unit}",
+             f"{m.polarity} pile, threshold {m.threshold:.3f}, tilt {m.plate_tilt_deg:.2f} deg"]
+    fs, font = max(0.45, w / 1300), cv2.FONT_HERSHEY_SIMPLEX
+    step = int(32 * fs)
+    box_w = max(cv2.getTextSize(t, font, fs, lw)[0][0] for t in lines) + int(20 * fs)
+    box = img[: step * len(lines) + int(12 * fs), : min(box_w, w)]
+    box[:] = (0.35 * box).astype(np.uint8)  # darkened panel behind the text
+    for i, text in enumerate(lines):
+        org = (int(10 * fs), step * (i + 1))
+        cv2.putText(img, text, org, font, fs, (255, 255, 255), lw, cv2.LINE_AA)
+    out = Path(out_path)
+    if not cv2.imwrite(str(out), img):
+        raise InputError(f"{out}: cannot write the annotated image (check the folder and suffix)")
+    log.info("annotated photo written to %s", out)
+    return out
