@@ -289,7 +289,7 @@ def synth_pile_photo(angle_deg: float = 35.0, *, width_px: int = 800, height_px:
 def render_silhouette(particles, mm_per_px: float = 0.125, view: str | float = "front",
                       image_size: tuple[int, int] | None = None, *, polarity: str = "dark",
                       plate_thickness_mm: float = 3.0, margin_mm: float = 10.0,
-                      blur_sigma: float = 0.6, seed: int = 0) -> np.ndarray:
+                      blur_sigma: float = 0.6, seed: int = 0, return_plate_row: bool = False):
     """Draw a simulated pile as a front photo: each sphere a filled disc on a plate.
 
     The camera is orthographic; ``view="front"`` looks along +y (image right = +x),
@@ -319,11 +319,14 @@ def render_silhouette(particles, mm_per_px: float = 0.125, view: str | float = "
         Gaussian blur of the drawn image, px (0 for none).
     seed : int
         Seed of the per-grain shade variation.
+    return_plate_row : bool
+        Also return the image row of the plate surface (px from the top), the camera
+        calibration a recording may give as ``camera.plate_row_px``.
 
     Returns
     -------
-    numpy.ndarray
-        (height, width) uint8 grey image.
+    numpy.ndarray or (numpy.ndarray, float)
+        (height, width) uint8 grey image, and the plate row if asked.
     """
     if polarity not in LEVELS:
         raise ValueError(f"polarity must be 'bright' or 'dark', not {polarity!r}")
@@ -360,7 +363,8 @@ def render_silhouette(particles, mm_per_px: float = 0.125, view: str | float = "
     if blur_sigma:
         img = cv2.GaussianBlur(img, (0, 0), blur_sigma)
     log.debug("rendered %d spheres into %dx%d px, plate row %.1f", u.size, width, height, plate_y)
-    return np.clip(np.round(img), 0, 255).astype(np.uint8)
+    out = np.clip(np.round(img), 0, 255).astype(np.uint8)
+    return (out, float(plate_y)) if return_plate_row else out
 
 
 def _to_bgr(image) -> np.ndarray:

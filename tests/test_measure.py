@@ -1,0 +1,127 @@
+"""`ricecal measure` on photos and recordings, the recording schema, and the simulated
+pile measured through the photo path (no LIGGGHTS run needed: real dumps are committed)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import cv2
+import pytest
+import yaml
+
+from conftest import DATA
+from ricecal.errors import ConfigError, InputError
+from ricecal.measure import measure_particles_as_photo
+from ricecal.post import measure_aor, read_dump
+from ricecal.recording import load_recording
+from ricecal.synthphoto import synth_pile_photo
+
+ANGLES = (33.0, 35.0, 37.0)
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "ricecal.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+def _recording(tmp_path, n=3, **extra):
+    (tmp_path / "photos").mkdir()
+    names = []
+    for i, ang in enumerate(ANGLES[:n]):
+        img, _ = synth_pile_photo(ang, seed=i, noise_sigma=6, gradient=0.3, jpeg_quality=60, tilt_deg=2.0)
+        name = f"photos/repeat{i + 1}.png"
+        cv2.imwrite(str(tmp_path / name), img)
+        names.append(name)
+    doc = {"sample": "HWR", "grain": {"length_mm": 6.83, "width_mm": 1.98, "thickness_mm": 1.70},
+           "fill_mass_g": 40.0, "rig": {"outlet_diameter_mm": 15, "tube_length_mm": 50, "outlet_height_mm": 50},
+           "camera": {"view": "front", "mm_per_px": 0.25}, "photos": names, "measured_aor_deg": 35.0}
+    doc.update(extra)
+    (tmp_path / "recording.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
+    return tmp_path
+
+
+def test_measure_recording_folder_prints_per_photo_and_mean_and_writes_annotations(tmp_path):
+    rec = _recording(tmp_path)
+    proc = _cli("measure", str(rec))
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert sum(ln.startswith("repeat") for ln in lines) == 3
+    mean_line = next(ln for ln in lines if ln.startswith("mean over 3 photo(s)"))
+    mean = float(mean_line.split(":")[1].split()[0])
+    assert mean == pytest.approx(sum(ANGLES) / 3, abs=0.5)
+    assert "lab reported 35.00 deg" in proc.stdout
+    for i in (1, 2, 3):
+        assert (rec / "annotated" / f"repeat{i}.aor.png").is_file()
+
+
+def test_measure_photos_json(tmp_path):
+    img, truth = synth_pile_photo(40.0, seed=3)
+    p = tmp_path / "pile.png"
+    cv2.imwrite(str(p), img)
+    proc = _cli("measure", str(p), "--mm-per-px", "0.25", "--json")
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(proc.stdout)
+    assert doc["photos"][0]["aor_deg"] == pytest.approx(40.0, abs=0.5)
+    assert (tmp_path / "pile.aor.png").is_file()
+
+
+@pytest.mark.parametrize("change,needle", [
+    ({"photos": ["photos/missing.png"]}, "photos[0]"),
+    ({"colour": "red"}, "colour"),
+    ({"camera": {"mm_per_px": -1}}, "camera.mm_per_px"),
+    ({"fill_mass_g": "a lot"}, "fill_mass_g"),
+    ({"camera": {"view": "top"}}, "camera.view"),
+])
+def test_bad_recording_is_one_line_exit_2(tmp_path, change, needle):
+    rec = _recording(tmp_path, n=1, **change)
+    proc = _cli("measure", str(rec))
+    assert proc.returncode == 2
+    assert len(proc.stderr.strip().splitlines()) == 1 and needle in proc.stderr
+
+
+def test_recording_that_contradicts_its_files(tmp_path):
+    rec = _recording(tmp_path, n=2)
+    (rec / "d1.csv").write_text("t_s,mass_g\n0,0\n1,20\n2,41\n")
+    (rec / "d2.csv").write_text("t_s,mass_g\n0,0\n1,30\n2,80\n")       # 80 g out of a 40 g fill
+    doc = yaml.safe_load((rec / "recording.yaml").read_text())
+    doc["discharge"] = ["d1.csv"]                                         # one curve for two photos
+    (rec / "recording.yaml").write_text(yaml.safe_dump(doc))
+    with pytest.raises(ConfigError, match="discharge"):
+        load_recording(rec)
+    doc["discharge"] = ["d1.csv", "d2.csv"]
+    (rec / "recording.yaml").write_text(yaml.safe_dump(doc))
+    with pytest.raises(ConfigError, match="contradicts"):
+        load_recording(rec)
+    doc["discharge"] = ["d1.csv", "d1.csv"]
+    (rec / "recording.yaml").write_text(yaml.safe_dump(doc))
+    r = load_recording(rec)
+    assert [len(c) for c in r.discharge_curves()] == [3, 3]
+
+
+def test_recording_made_elsewhere_with_grains_csv_and_optional_keys_left_out(tmp_path):
+    rec = _recording(tmp_path, n=1, grain=None)
+    doc = yaml.safe_load((rec / "recording.yaml").read_text())
+    doc.pop("grain")
+    doc.pop("measured_aor_deg")
+    (rec / "grains.csv").write_text((DATA / "grains_hwr.csv").read_text())
+    doc["grains_csv"] = "grains.csv"
+    (rec / "recording.yaml").write_text(yaml.safe_dump(doc))
+    r = load_recording(rec / "recording.yaml")
+    assert r.rig.cone_half_angle_deg == 30.0 and r.measured_aor_deg is None
+    assert 6.0 < r.grain.length_mm < 7.5
+
+
+def test_no_recording_yaml(tmp_path):
+    with pytest.raises(InputError, match="recording.yaml"):
+        load_recording(tmp_path)
+
+
+@pytest.mark.parametrize("name", ["small_pile_hwr_seed1.dump", "small_pile_hwr_seed2.dump"])
+def test_simulated_pile_dump_profile_and_rendered_photo_agree_within_1_degree(name):
+    # final.dump of real LIGGGHTS runs of campaigns/test-small.yaml (147 HWR clumps)
+    particles = read_dump(DATA / name)
+    dump_aor = measure_aor(particles, "front")
+    photo = measure_particles_as_photo(particles, mm_per_px=0.125)
+    assert photo.aor.aor_deg == pytest.approx(dump_aor.aor_deg, abs=1.0)
+    assert photo.aor.pile_height_mm == pytest.approx(dump_aor.pile_height_mm, abs=0.5)
