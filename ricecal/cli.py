@@ -74,7 +74,8 @@ def build_parser() -> argparse.ArgumentParser:
                                 "angle-of-repose tests with LIGGGHTS.")
     p.add_argument("--version", action="version", version=f"ricecal {__version__}")
     p.add_argument("--debug", action="store_true", help="show tracebacks and debug logging")
-    p.add_argument("-q", "--quiet", action="store_true", help="only warnings and errors")
+    p.add_argument("-v", "--verbose", action="store_true", help="log progress (INFO)")
+    p.add_argument("-q", "--quiet", action="store_true", help="only errors")
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", help="run the state points (or the campaign) of a design YAML")
@@ -106,7 +107,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ricecal`` console script; returns the exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    level = logging.DEBUG if args.debug else logging.WARNING if args.quiet else logging.INFO
+    level = logging.DEBUG if args.debug else logging.INFO if args.verbose else \
+        logging.ERROR if args.quiet else logging.WARNING
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
     try:
         return int(args.func(args) or 0)

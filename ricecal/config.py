@@ -36,7 +36,7 @@ import yaml
 from .errors import ConfigError, InputError
 from .factors import Factors
 from .geometry import RigSpec
-from .grain import GrainDims
+from .grain import Ellipsoid, GrainDims, build_clump
 
 log = logging.getLogger(__name__)
 
@@ -243,6 +243,10 @@ def _sample(data: Mapping[str, Any], base: Path, source: str | None) -> SampleSp
     default_n = 9 if dims.length_mm / max(dims.short_axis_mm, 1e-9) > 3.0 else 7
     n = _number(data, "spheres_per_grain", default_n, "sample.spheres_per_grain", source, lo=1, hi=64,
                 open_lo=False, integer=True)
+    try:  # the clump must fit: every sphere inside the ellipsoid, volume error bounded
+        build_clump(Ellipsoid.from_dims(dims), int(n))
+    except InputError as err:
+        raise ConfigError("sample.spheres_per_grain", " ".join(str(err).split()), source) from err
     return SampleSpec(label=label, grain=dims, spheres_per_grain=int(n), grains_csv=csv_path)
 
 

@@ -52,3 +52,10 @@ def test_dry_run_renders_decks_and_runs_nothing(tmp_path):
     assert len(decks) == 2
     assert not list((tmp_path / "out").glob("*/result.json"))
     assert not list((tmp_path / "out").glob("*/log.liggghts"))
+
+
+def test_too_few_spheres_for_the_grain_names_the_key(tmp_path):
+    sample = {"label": "HWR", "grain": {"length_mm": 6.83, "width_mm": 1.98, "thickness_mm": 1.70},
+              "spheres_per_grain": 3}
+    proc = _run("run", str(write_design(tmp_path, sample=sample)))
+    assert proc.returncode == 2 and "sample.spheres_per_grain" in proc.stderr
