@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import math
 import sys
 from pathlib import Path
 from typing import Sequence
@@ -25,6 +26,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .runner import run_design, summarise
     from .site import load_site
 
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be a whole number >= 1, got {args.workers}")
+    if args.timeout is not None and not (math.isfinite(args.timeout) and args.timeout > 0):
+        raise InputError(f"--timeout must be a positive number of seconds per run, got {args.timeout}")
     design = load_design(args.design)
     site = load_site()
     workers = args.workers or site.workers
@@ -46,7 +51,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     bad = [r for r in records if (r.result or {}).get("status") in ("failed", "timeout")]
     if bad:
         first = bad[0].result or {}
-        print(f"ricecal: {len(bad)} run(s) failed; first: {bad[0].run_dir}: {first.get('error', '')}", file=sys.stderr)
+        why = " ".join(str(first.get("error", "")).split())  # one line, whatever LIGGGHTS printed
+        print(f"ricecal: {len(bad)} run(s) failed; first: {bad[0].run_dir}: {why}", file=sys.stderr)
         return 3
     return 0
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import logging
 import math
+import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping
@@ -206,9 +207,31 @@ TOP_KEYS = {"name", "output", "sample", "fill_mass_g", "rig", "factors", "contac
 
 
 def _token(value: Any, key: str, source: str | None) -> str:
-    if not isinstance(value, str) or not value or not all(c.isalnum() or c in "_-." for c in value):
-        raise ConfigError(key, f"must be a name of letters, digits, '_', '-' or '.', got {value!r}", source)
+    # ASCII only: str.isalnum() alone accepts any Unicode letter or digit ('²', 'Ｈ')
+    if not isinstance(value, str) or not value or not all(
+            (c.isascii() and c.isalnum()) or c in "_-." for c in value):
+        raise ConfigError(key, f"must be a name of ASCII letters, digits, '_', '-' or '.', got {value!r}", source)
     return value
+
+
+def _path_text(value: Any, key: str, what: str, source: str | None) -> str:
+    """A path given in the YAML: a non-blank string without control characters (newline, NUL, tab...)."""
+    if not isinstance(value, str) or not value.strip():
+        raise ConfigError(key, f"must be {what}, got {value!r}", source)
+    if any(ord(c) < 32 or ord(c) == 127 for c in value):
+        raise ConfigError(key, f"must be {what} without control characters (newline, tab, NUL), got {value!r}", source)
+    return value
+
+
+def _output_dir(out: str, base: Path, source: str | None) -> Path:
+    """The resolved output folder; refuses a path that exists as (or runs through) a file."""
+    p = (base / out).resolve()
+    for q in (p, *p.parents):
+        if q.exists():
+            if not q.is_dir():
+                raise ConfigError("output", f"{q} exists and is not a folder; choose another output folder", source)
+            break
+    return p
 
 
 def _sample(data: Mapping[str, Any], base: Path, source: str | None) -> SampleSpec:
@@ -229,9 +252,10 @@ def _sample(data: Mapping[str, Any], base: Path, source: str | None) -> SampleSp
             dims = GrainDims(length_mm=float(g["length_mm"]), width_mm=float(g["width_mm"]),
                              thickness_mm=float(g["thickness_mm"]))
         else:
-            if not isinstance(data["grains_csv"], str):
-                raise ConfigError("sample.grains_csv", "must be a path to a CSV file", source)
-            p = (base / data["grains_csv"]).resolve()
+            csv_text = _path_text(data["grains_csv"], "sample.grains_csv", "a path to a CSV file", source)
+            p = (base / csv_text).resolve()
+            if p.is_dir():
+                raise ConfigError("sample.grains_csv", f"{p} is a folder, not a CSV file", source)
             if not p.is_file():
                 raise ConfigError("sample.grains_csv", f"file {p} does not exist", source)
             csv_path = str(p)
@@ -345,9 +369,8 @@ def design_from_mapping(data: Any, source: str | None = None, base_dir: Path | N
     base = base_dir or Path.cwd()
     _check_keys(data, TOP_KEYS, "", source)
     name = _token(data.get("name", Path(source).stem if source else "design"), "name", source)
-    out = data.get("output", "runs")
-    if not isinstance(out, str) or not out.strip() or "\n" in out:
-        raise ConfigError("output", f"must be a folder path, got {out!r}", source)
+    out = _path_text(data.get("output", "runs"), "output", "a folder path", source)
+    output_dir = _output_dir(out, base, source)
     if "sample" not in data:
         raise ConfigError("sample", "is required: give sample.grain (L/B/T in mm) or sample.grains_csv", source)
     sample = _sample(_mapping(data["sample"], "sample", source), base, source)
@@ -373,7 +396,7 @@ def design_from_mapping(data: Any, source: str | None = None, base_dir: Path | N
     design = Design(
         name=name,
         source=source,
-        output_dir=(base / out).resolve(),
+        output_dir=output_dir,
         sample=sample,
         rig=rig,
         fill_mass_g=fill,
@@ -388,6 +411,35 @@ def design_from_mapping(data: Any, source: str | None = None, base_dir: Path | N
     )
     log.debug("design %s: %d runs x %d seeds", design.name, len(design.runs), len(design.seeds))
     return design
+
+
+class _DesignLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses duplicate keys and reads ``1e-3`` as a number.
+
+    PyYAML silently keeps the last of two equal keys (a second ``factors:`` would
+    replace the first), and, following YAML 1.1, reads ``1e-3`` or ``5e2`` (no dot or no
+    exponent sign) as *text*; both are user traps in a design file.
+    """
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen: set[Any] = set()
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge" or not isinstance(key_node, yaml.ScalarNode):
+                    continue
+                key = self.construct_object(key_node, deep=deep)
+                if key in seen:
+                    raise yaml.constructor.ConstructorError(
+                        "while reading a mapping", node.start_mark,
+                        f"duplicate key {key!r} (the second would silently replace the first)", key_node.start_mark)
+                seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+_DesignLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"))
 
 
 def load_design(path: str | Path) -> Design:
@@ -408,7 +460,7 @@ def load_design(path: str | Path) -> Design:
     except (OSError, UnicodeDecodeError) as err:
         raise InputError(f"{p}: cannot read the design ({err}); is it a UTF-8 text file?") from err
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_DesignLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""

@@ -10,6 +10,9 @@ from __future__ import annotations
 
 import logging
 import math
+import os
+import signal
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -39,8 +42,9 @@ FINAL_STATUSES = ("ok", "jammed")
 class RunRecord:
     """One state point of a batch and what became of it.
 
-    ``skipped`` is True when the result was already there; ``busy`` when another
-    process was running it.
+    ``skipped`` is True when the result was already there (``waited`` too if another
+    process was running it and this one waited for its result); ``busy`` when another
+    process was running it and no result is available here (``result`` is None).
     """
 
     prepared: PreparedRun
@@ -48,6 +52,7 @@ class RunRecord:
     result: dict[str, Any] | None
     skipped: bool = False
     busy: bool = False
+    waited: bool = False
 
 
 def default_timeout(prep: PreparedRun) -> float:
@@ -73,23 +78,73 @@ def materialise(store: RunStore, prep: PreparedRun) -> Path:
     return d
 
 
+class _Interrupted(Exception):
+    """Internal: the batch is being stopped (Ctrl-C); the run is left partial, to be redone."""
+
+
 def execute(store: RunStore, prep: PreparedRun, engine: Liggghts, timeout_s: float | None,
-            window: tuple[float, float], retry_failed: bool = False) -> RunRecord:
-    """Run one prepared state point unless it is complete; never raises for a failed run."""
+            window: tuple[float, float], retry_failed: bool = False, wait: bool = False,
+            stop: threading.Event | None = None) -> RunRecord:
+    """Run one prepared state point unless it is complete; never raises for a failed run.
+
+    With ``wait``, a run locked by another process is waited for: its result is then
+    returned (``waited``), or, if that process stopped without one, it is run here.
+    When ``stop`` is set (the batch is interrupted) nothing is started and a run whose
+    LIGGGHTS was killed is left partial instead of being recorded as failed.
+    """
     try:
-        with store.locked(prep.hash) as d:
+        with store.locked(prep.hash, wait=wait, stop=stop) as d:
             done = store.load_result(prep.hash)
             if done is not None and (done["status"] in FINAL_STATUSES or not retry_failed):
-                return RunRecord(prep, d, done, skipped=True)
+                return RunRecord(prep, d, done, skipped=True, waited=wait)
+            if stop is not None and stop.is_set():
+                raise _Interrupted(prep.hash)
             store.reset(prep.hash)
             materialise(store, prep)
             launch = engine.run(d, DECK_NAME, timeout_s if timeout_s else default_timeout(prep))
+            if stop is not None and stop.is_set() and not launch.ok:
+                raise _Interrupted(prep.hash)  # killed by the interrupt: not a failure of the run
             result = build_result(d, prep, launch, engine.version(), window)
             write_json(d / RESULT_NAME, result)
             return RunRecord(prep, d, result)
-    except RunBusy:
-        log.warning("run %s is being run by another process; skipped here", prep.hash)
+    except RunBusy as busy:
+        if not wait:
+            log.warning("run %s is being run by another process%s; will wait for it after the other runs",
+                        prep.hash, _holder(busy))
         return RunRecord(prep, store.run_dir(prep.hash), None, busy=True)
+
+
+def _kill_own_children(root: Path) -> None:
+    """SIGKILL the LIGGGHTS this process started in run directories under ``root``.
+
+    The launcher starts each LIGGGHTS in its own session, so a Ctrl-C at the terminal
+    does not reach it, and the worker threads would wait for it. Only children of this
+    process working below ``root`` are killed (with their process group). Linux (/proc).
+    """
+    me, root = os.getpid(), Path(root).resolve()
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            if ppid != me:
+                continue
+            cwd = Path(os.readlink(stat.parent / "cwd"))
+        except (OSError, IndexError, ValueError):
+            continue
+        if root not in cwd.parents:
+            continue
+        pid = int(stat.parent.name)
+        try:
+            if os.getpgid(pid) == pid:
+                os.killpg(pid, signal.SIGKILL)
+            else:
+                os.kill(pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+
+
+def _holder(busy: RunBusy) -> str:
+    pid, _, host = busy.holder.partition(" ")
+    return f" (pid {pid} on {host})" if pid and host else ""
 
 
 def results_table(records: Sequence[RunRecord]) -> pd.DataFrame:
@@ -122,6 +177,9 @@ def run_batch(preps: Sequence[PreparedRun], store: RunStore, engine: Liggghts, w
         if done is not None and (done["status"] in FINAL_STATUSES or not retry_failed):
             records[i] = RunRecord(prep, store.run_dir(prep.hash), done, skipped=True)
         else:
+            if done is None and (store.run_dir(prep.hash) / RESULT_NAME).exists():
+                log.warning("%s is unreadable or incomplete; the run will be redone",
+                            store.run_dir(prep.hash) / RESULT_NAME)
             todo.append(i)
     if todo:
         engine.executable()  # one clear error before any work if LIGGGHTS is missing
@@ -130,21 +188,51 @@ def run_batch(preps: Sequence[PreparedRun], store: RunStore, engine: Liggghts, w
     bar = tqdm(total=len(todo), disable=not progress or not todo, unit="run", desc="ricecal run",
                dynamic_ncols=True)
     t0 = time.monotonic()
-    with ThreadPoolExecutor(max_workers=max(1, min(workers, len(todo) or 1))) as pool:
-        futures = {pool.submit(execute, store, preps[i], engine, timeout_s, window, retry_failed): i for i in todo}
+    stop = threading.Event()
+
+    def collect(fut, i: int) -> None:
+        rec = fut.result()
+        records[i] = rec
+        if rec.busy:
+            return  # waited for below; counted then
+        res = rec.result or {}
+        status = res.get("status", "busy")
+        aor = res.get("aor_deg")
+        bar.set_postfix_str(f"{rec.prepared.hash[:8]} {status}" + (f" {aor:.1f} deg" if aor else ""))
+        bar.update(1)
+        if status in ("failed", "timeout"):
+            log.warning("run %s %s: %s", rec.prepared.hash, status, res.get("error", ""))
+        if on_done:
+            on_done(rec)
+
+    pool = ThreadPoolExecutor(max_workers=max(1, min(workers, len(todo) or 1)))
+    try:
+        futures = {pool.submit(execute, store, preps[i], engine, timeout_s, window, retry_failed,
+                               stop=stop): i for i in todo}
         for fut in as_completed(futures):
-            i = futures[fut]
-            rec = fut.result()
-            records[i] = rec
-            res = rec.result or {}
-            status = res.get("status", "busy")
-            aor = res.get("aor_deg")
-            bar.set_postfix_str(f"{rec.prepared.hash[:8]} {status}" + (f" {aor:.1f} deg" if aor else ""))
-            bar.update(1)
-            if status in ("failed", "timeout"):
-                log.warning("run %s %s: %s", rec.prepared.hash, status, res.get("error", ""))
-            if on_done:
-                on_done(rec)
+            collect(fut, futures[fut])
+        # runs another process was running: wait for its result (or run them if it stopped without one),
+        # so that this process also ends with a complete table
+        busy = [i for i in todo if records[i].busy]
+        if busy:
+            log.warning("waiting for %d run(s) that another ricecal process is running (%s)", len(busy),
+                        ", ".join(preps[i].hash for i in busy[:3]) + (", ..." if len(busy) > 3 else ""))
+            futures = {pool.submit(execute, store, preps[i], engine, timeout_s, window, retry_failed,
+                                   wait=True, stop=stop): i for i in busy}
+            for fut in as_completed(futures):
+                collect(fut, futures[fut])
+    except KeyboardInterrupt:
+        # Ctrl-C: start nothing more, kill the running LIGGGHTS and leave their runs partial (redone on
+        # the next call); without this the worker threads would go on through the whole queue
+        stop.set()
+        pool.shutdown(wait=False, cancel_futures=True)
+        _kill_own_children(store.root)
+        pool.shutdown(wait=True)
+        raise
+    except BaseException:
+        pool.shutdown(wait=True, cancel_futures=True)  # let the running runs finish, start no more
+        raise
+    pool.shutdown(wait=True)
     bar.close()
     if todo:
         log.info("batch of %d runs took %.0f s", len(todo), time.monotonic() - t0)
@@ -164,14 +252,24 @@ def run_design(design: Design, engine: Liggghts, workers: int, timeout_s: float 
         for prep in preps:
             d = store.run_dir(prep.hash)
             if store.load_result(prep.hash) is None:
-                with store.locked(prep.hash):
-                    materialise(store, prep)
+                try:
+                    with store.locked(prep.hash):
+                        materialise(store, prep)
+                except RunBusy as busy:  # being run right now: its deck is already there
+                    log.warning("run %s is being run by another process%s; its deck is left as it is",
+                                prep.hash, _holder(busy))
             recs.append(RunRecord(prep, d, store.load_result(prep.hash), skipped=True))
         return recs
     records = run_batch(preps, store, engine, workers, timeout_s, design.post.window, retry_failed, progress)
     table = results_table(records)
     atomic_write(design.output_dir / "results.csv", table.to_csv(index=False))
     return records
+
+
+def _origin(rec: RunRecord) -> str:
+    if rec.waited:
+        return "(done by another process)"
+    return "(done before)" if rec.skipped else ""
 
 
 def summarise(records: Sequence[RunRecord]) -> str:
@@ -183,7 +281,7 @@ def summarise(records: Sequence[RunRecord]) -> str:
         aor_s = f"{aor:6.2f} deg (L {r.get('aor_left_deg', math.nan):.2f}, R {r.get('aor_right_deg', math.nan):.2f})" \
             if isinstance(aor, (int, float)) else "   --"
         lines.append(f"{rec.prepared.hash}  seed {rec.prepared.statepoint.seed:<4d} {r.get('status', 'busy'):8s} "
-                     f"{aor_s}  taps {r.get('taps', 0)}  {'(done before)' if rec.skipped else ''}".rstrip())
+                     f"{aor_s}  taps {r.get('taps', 0)}  {_origin(rec)}".rstrip())
     table = results_table(records)
     if "aor_deg" in table and table["aor_deg"].notna().sum() >= 2:
         fac = [c for c in table.columns if c in records[0].prepared.statepoint.factors.to_dict()]

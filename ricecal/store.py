@@ -16,7 +16,10 @@ import json
 import logging
 import os
 import shutil
+import socket
 import tempfile
+import threading
+import time
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -32,7 +35,15 @@ LOCK_NAME = ".lock"
 
 
 class RunBusy(Exception):
-    """Another process holds the lock of this run directory."""
+    """Another process holds the lock of this run directory.
+
+    ``holder`` is what that process wrote into the lock file (``pid host``), or ''.
+    """
+
+    def __init__(self, sp_hash: str, holder: str = ""):
+        super().__init__(sp_hash)
+        self.sp_hash = sp_hash
+        self.holder = holder
 
 
 def atomic_write(path: Path, data: bytes | str) -> None:
@@ -80,6 +91,9 @@ class RunStore:
         try:
             doc = json.loads(p.read_text())
         except FileNotFoundError:
+            if (self.run_dir(sp_hash) / RESULT_NAME).exists():
+                return (f"{p.parent}: has {RESULT_NAME} but no {STATEPOINT_NAME}, so its result cannot be "
+                        "verified; restore the file or delete the directory to rerun it")
             return None
         except (OSError, ValueError) as err:
             return f"{p}: unreadable statepoint ({err})"
@@ -107,17 +121,41 @@ class RunStore:
             return None
         return doc if validate_result(doc, sp_hash) else None
 
+    def lock_holder(self, sp_hash: str) -> str:
+        """What the process holding (or that last held) the run's lock wrote: ``pid host``."""
+        try:
+            return (self.run_dir(sp_hash) / LOCK_NAME).read_text().strip()
+        except OSError:
+            return ""
+
     @contextlib.contextmanager
-    def locked(self, sp_hash: str) -> Iterator[Path]:
-        """Hold the exclusive lock of a run directory (raises :class:`RunBusy` if taken)."""
+    def locked(self, sp_hash: str, wait: bool = False, stop: threading.Event | None = None,
+               poll_s: float = 0.5) -> Iterator[Path]:
+        """Hold the exclusive lock of a run directory.
+
+        Parameters
+        ----------
+        wait : bool
+            If False, raise :class:`RunBusy` at once when another process holds the lock;
+            if True, wait (polling every ``poll_s`` s) until it is released.
+        stop : threading.Event, optional
+            While waiting, give up with :class:`RunBusy` as soon as this is set.
+        """
         d = self.run_dir(sp_hash)
         d.mkdir(parents=True, exist_ok=True)
         fh = open(d / LOCK_NAME, "a+")
         try:
-            try:
-                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                raise RunBusy(sp_hash) from None
+            while True:
+                try:
+                    fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    break
+                except BlockingIOError:
+                    if not wait or (stop is not None and stop.is_set()):
+                        raise RunBusy(sp_hash, self.lock_holder(sp_hash)) from None
+                    time.sleep(poll_s)
+            fh.truncate(0)  # who holds it, for the messages of other processes
+            fh.write(f"{os.getpid()} {socket.gethostname()}\n")
+            fh.flush()
             yield d
         finally:
             fh.close()
@@ -125,6 +163,8 @@ class RunStore:
     def reset(self, sp_hash: str) -> Path:
         """Remove every file of a partial run except the lock; returns the directory."""
         d = self.run_dir(sp_hash)
+        # result.json first: a reset cut short must never leave a result without its statepoint
+        (d / RESULT_NAME).unlink(missing_ok=True)
         for child in d.iterdir():
             if child.name == LOCK_NAME:
                 continue

@@ -1,0 +1,1 @@
+# a design file with nothing but a comment

@@ -1,0 +1,1 @@
+{"name": "x", "output": "out", "sample": {"label": "HWR",}

@@ -1,0 +1,2 @@
+# BAD: site key misspelled
+liggghts_path: /usr/bin/liggghts

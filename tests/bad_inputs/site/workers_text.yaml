@@ -1,0 +1,2 @@
+# BAD: workers must be a whole number
+workers: many
