@@ -39,8 +39,18 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         return run_campaign(design, engine, workers, timeout_s=args.timeout or site.timeout_s,
                             progress=not args.no_progress)
-    records = run_design(design, engine, workers, timeout_s=args.timeout or site.timeout_s,
-                         dry_run=args.dry_run, retry_failed=args.retry_failed, progress=not args.no_progress)
+    executor = None
+    if site.executor != "local" and not args.dry_run:
+        from .executors import make_executor
+
+        executor = make_executor(site, workers)
+    try:
+        records = run_design(design, engine, workers, timeout_s=args.timeout or site.timeout_s,
+                             dry_run=args.dry_run, retry_failed=args.retry_failed, progress=not args.no_progress,
+                             executor=executor)
+    finally:
+        if executor is not None:
+            executor.close()
     if args.dry_run:
         for rec in records:
             print(f"{rec.prepared.hash}  {rec.run_dir / 'in.deck'}  ({rec.prepared.derived.n_clumps} grains, "

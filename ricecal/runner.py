@@ -14,6 +14,7 @@ import os
 import signal
 import threading
 import time
+from functools import partial
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -164,11 +165,13 @@ def results_table(records: Sequence[RunRecord]) -> pd.DataFrame:
 def run_batch(preps: Sequence[PreparedRun], store: RunStore, engine: Liggghts, workers: int,
               timeout_s: float | None = None, window: tuple[float, float] = (0.2, 0.8),
               retry_failed: bool = False, progress: bool = True,
-              on_done: Callable[[RunRecord], None] | None = None) -> list[RunRecord]:
+              on_done: Callable[[RunRecord], None] | None = None, executor=None) -> list[RunRecord]:
     """Run a batch on ``workers`` local threads (each drives one LIGGGHTS process).
 
     Completed runs are returned at once without starting LIGGGHTS. The order of the
-    returned records is the order of ``preps``.
+    returned records is the order of ``preps``. ``executor`` (from
+    :func:`ricecal.executors.make_executor`) sends the runs to a Dask cluster instead;
+    ``None`` or a local executor runs them on local threads.
     """
     records: dict[int, RunRecord] = {}
     todo = []
@@ -191,7 +194,9 @@ def run_batch(preps: Sequence[PreparedRun], store: RunStore, engine: Liggghts, w
     stop = threading.Event()
 
     def collect(fut, i: int) -> None:
-        rec = fut.result()
+        collect_record(fut.result(), i)
+
+    def collect_record(rec: RunRecord, i: int) -> None:
         records[i] = rec
         if rec.busy:
             return  # waited for below; counted then
@@ -205,6 +210,17 @@ def run_batch(preps: Sequence[PreparedRun], store: RunStore, engine: Liggghts, w
         if on_done:
             on_done(rec)
 
+    if executor is not None and executor.name != "local" and todo:
+        # remote workers: each task waits for a run another process holds, so nothing comes back busy
+        tasks = [partial(execute, store, preps[i], engine, timeout_s, window, retry_failed, wait=True)
+                 for i in todo]
+        try:
+            for k, rec in executor.run(tasks):
+                collect_record(rec, todo[k])
+        finally:
+            bar.close()
+        log.info("batch of %d runs on %s took %.0f s", len(todo), executor.name, time.monotonic() - t0)
+        return [records[i] for i in range(len(preps))]
     pool = ThreadPoolExecutor(max_workers=max(1, min(workers, len(todo) or 1)))
     try:
         futures = {pool.submit(execute, store, preps[i], engine, timeout_s, window, retry_failed,
@@ -240,7 +256,8 @@ def run_batch(preps: Sequence[PreparedRun], store: RunStore, engine: Liggghts, w
 
 
 def run_design(design: Design, engine: Liggghts, workers: int, timeout_s: float | None = None,
-               dry_run: bool = False, retry_failed: bool = False, progress: bool = True) -> list[RunRecord]:
+               dry_run: bool = False, retry_failed: bool = False, progress: bool = True,
+               executor=None) -> list[RunRecord]:
     """Run (or, with ``dry_run``, only render) every state point of a design.
 
     Writes ``results.csv`` (one row per run) into the design's output folder.
@@ -260,7 +277,8 @@ def run_design(design: Design, engine: Liggghts, workers: int, timeout_s: float 
                                 prep.hash, _holder(busy))
             recs.append(RunRecord(prep, d, store.load_result(prep.hash), skipped=True))
         return recs
-    records = run_batch(preps, store, engine, workers, timeout_s, design.post.window, retry_failed, progress)
+    records = run_batch(preps, store, engine, workers, timeout_s, design.post.window, retry_failed, progress,
+                        executor=executor)
     table = results_table(records)
     atomic_write(design.output_dir / "results.csv", table.to_csv(index=False))
     return records
