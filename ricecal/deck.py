@@ -253,7 +253,8 @@ def _meshes(rig: RigSpec, mesh_dir: Path) -> RigMeshes:
     return write_rig_meshes(rig, mesh_dir)
 
 
-def prepare(sp: StatePoint, mesh_dir: Path) -> PreparedRun:
+def prepare(sp: StatePoint, mesh_dir: Path, template: str = TEMPLATE_NAME,
+            extra_context: dict[str, Any] | None = None) -> PreparedRun:
     """Derive, fingerprint and render one state point (writes meshes into ``mesh_dir``).
 
     Parameters
@@ -262,20 +263,27 @@ def prepare(sp: StatePoint, mesh_dir: Path) -> PreparedRun:
         The run.
     mesh_dir : Path
         Folder for the rig STL files (shared by runs with the same rig).
+    template : str
+        Template in ``templates/``; the default is the angle-of-repose deck. Others
+        (``bench_naive.lmp.j2``) extend it, and their context goes in ``extra_context``,
+        which is part of the run's identity.
     """
     d = derive(sp)
     meshes = _meshes(sp.rig, Path(mesh_dir))
     clump_bytes = _clump_bytes(sp.sample)
     env = _env()
-    template_bytes = (TEMPLATE_DIR / TEMPLATE_NAME).read_bytes()
+    template_bytes = b"".join((TEMPLATE_DIR / name).read_bytes() for name in dict.fromkeys([TEMPLATE_NAME, template]))
     fingerprints = {
         "template": sha256_bytes(template_bytes),
         "funnel": meshes.funnel_sha256,
         "gate": meshes.gate_sha256,
         "clump": sha256_bytes(clump_bytes),
     }
-    doc, sp_hash = identity(sp.to_dict(), fingerprints)
-    deck = env.get_template(TEMPLATE_NAME).render(**_context(sp, d, sp_hash))
+    sp_doc = sp.to_dict()
+    if template != TEMPLATE_NAME or extra_context:
+        sp_doc["deck"] = {"template": template, "context": dict(extra_context or {})}
+    doc, sp_hash = identity(sp_doc, fingerprints)
+    deck = env.get_template(template).render(**{**_context(sp, d, sp_hash), **(extra_context or {})})
     files = {
         DECK_NAME: deck.encode("ascii"),
         CLUMP_NAME: clump_bytes,

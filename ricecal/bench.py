@@ -1,0 +1,144 @@
+"""``make bench``: ricecal's deck against a naive deck, measured side by side in one run.
+
+On one ~300-clump rig (``campaigns/bench.yaml``) it measures and prints:
+
+1. wall time per run of ricecal's deck and of a naive deck with the same physics —
+   fixed stage durations, dt = 5e-6 s, epsd2 rolling friction, a dump every 0.01 s —
+   and the ratio, with both AORs (the physics must agree within seed noise);
+2. sphere-steps per second of LIGGGHTS in each;
+3. the pipeline's own overhead per run (render + launch + post-process) as a share of
+   LIGGGHTS's time;
+4. batch throughput with 1 and 2 workers (the same 2 runs, other seeds).
+
+Every number is measured in this process; nothing is read from earlier runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import re
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from .config import load_design
+from .deck import DECK_NAME, prepare
+from .launcher import LOG_NAME, SCREEN_NAME, Liggghts
+from .results import build_result
+from .runner import materialise, run_batch
+from .site import load_site
+from .statepoint import statepoints
+from .store import RunStore
+
+log = logging.getLogger(__name__)
+
+ROOT = Path(__file__).resolve().parent.parent
+NAIVE_DT_S = 5e-6
+NAIVE_DUMP_EVERY_S = 0.01
+
+
+def _loop_seconds(log_path: Path) -> float:
+    """Sum of LIGGGHTS 'Loop time' over all runs of a log, s (time stepping only)."""
+    text = log_path.read_text(errors="replace") if log_path.is_file() else ""
+    return sum(float(m) for m in re.findall(r"Loop time of ([0-9.eE+-]+) on", text))
+
+
+def _total_seconds(screen_path: Path) -> float:
+    """LIGGGHTS's own 'Total wall time' (start-up, set-up of each run and stepping), s."""
+    text = screen_path.read_text(errors="replace") if screen_path.is_file() else ""
+    m = re.findall(r"Total wall time: (\d+):(\d+):(\d+)", text)
+    if not m:
+        return float("nan")
+    h, mi, se = (int(v) for v in m[-1])
+    return 3600.0 * h + 60.0 * mi + se
+
+
+def _one(store: RunStore, prep, engine: Liggghts, window) -> dict:
+    t0 = time.perf_counter()
+    d = store.run_dir(prep.hash)
+    d.mkdir(parents=True, exist_ok=True)
+    store.reset(prep.hash)
+    materialise(store, prep)
+    t_render = time.perf_counter() - t0
+    launch = engine.run(d, DECK_NAME, None)
+    t1 = time.perf_counter()
+    res = build_result(d, prep, launch, engine.version(), window)
+    t_post = time.perf_counter() - t1
+    loop = _loop_seconds(d / LOG_NAME)
+    total = _total_seconds(d / SCREEN_NAME)
+    steps = (res.get("sim_time_s") or 0.0) / prep.derived.dt_s
+    return {"status": res["status"], "aor": res.get("aor_deg"), "wall": launch.wall_time_s, "loop": loop,
+            "render": t_render, "post": t_post, "engine_total": total,
+            "launch_overhead": max(0.0, launch.wall_time_s - total),
+            "sphere_steps_per_s": res["n_spheres"] * steps / loop if loop else float("nan"),
+            "sim_time": res.get("sim_time_s")}
+
+
+def bench(design_path: Path, out: Path) -> str:
+    """Run the benchmark and return the printed report."""
+    design = load_design(design_path)
+    engine = Liggghts(load_site())
+    engine.executable()
+    store = RunStore(out)
+    sp = statepoints(design)[0]
+    fast = prepare(sp, out / "meshes")
+    naive_sp = replace(sp, contact=replace(sp.contact, rolling_friction="epsd2"))
+    nd = prepare(naive_sp, out / "meshes")  # to know the stage lengths ricecal needed
+    r_fast = _one(store, fast, engine, design.post.window)
+    t_fill = 0.6  # s: a fixed fill a user would pick for this rig (ricecal detects the end instead)
+    t_flow = max(1.5, 1.5 * (r_fast["sim_time"] or 1.0))
+    ctx = {"naive": {"fill_steps": int(t_fill / NAIVE_DT_S), "flow_steps": int(t_flow / NAIVE_DT_S),
+                     "dump_every_steps": int(NAIVE_DUMP_EVERY_S / NAIVE_DT_S)}}
+    naive_sp = replace(naive_sp, simulation=replace(naive_sp.simulation,
+                                                    dt_fraction=NAIVE_DT_S / nd.derived.rayleigh_time_s))
+    naive = prepare(naive_sp, out / "meshes", template="bench_naive.lmp.j2", extra_context=ctx)
+    r_naive = _one(store, naive, engine, design.post.window)
+
+    # batch throughput: two more seeds, 1 worker then 2 workers (distinct runs: nothing is skipped)
+    seeds = [[101, 102], [103, 104]]
+    tput = []
+    for workers, ss in zip((1, 2), seeds):
+        preps = [prepare(replace(sp, seed=s), out / "meshes") for s in ss]
+        t0 = time.perf_counter()
+        run_batch(preps, store, engine, workers, None, design.post.window, progress=False)
+        tput.append(len(ss) / (time.perf_counter() - t0))
+    ratio = r_naive["wall"] / r_fast["wall"]
+    overhead = (r_fast["render"] + r_fast["post"] + r_fast["launch_overhead"]) / r_fast["engine_total"]
+    lines = [
+        f"ricecal bench on {design_path.name}: {fast.derived.n_clumps} clumps x {fast.derived.clump.n_spheres} spheres",
+        f"{'':28s}{'ricecal deck':>14s}{'naive deck':>14s}",
+        f"{'wall time per run (s)':28s}{r_fast['wall']:14.1f}{r_naive['wall']:14.1f}",
+        f"{'simulated time (s)':28s}{r_fast['sim_time']:14.3f}{r_naive['sim_time']:14.3f}",
+        f"{'time step (s)':28s}{fast.derived.dt_s:14.3g}{NAIVE_DT_S:14.3g}",
+        f"{'rolling friction':28s}{'cdt':>14s}{'epsd2':>14s}",
+        f"{'sphere-steps per s':28s}{r_fast['sphere_steps_per_s']:14.3g}{r_naive['sphere_steps_per_s']:14.3g}",
+        f"{'AOR (deg)':28s}{r_fast['aor'] or float('nan'):14.2f}{r_naive['aor'] or float('nan'):14.2f}",
+        f"speed-up naive/ricecal: {ratio:.2f}x (target >= 4x)",
+        f"pipeline overhead (render {r_fast['render']:.2f} s + launch {r_fast['launch_overhead']:.2f} s + "
+        f"post {r_fast['post']:.2f} s) / LIGGGHTS {r_fast['engine_total']:.0f} s = {100 * overhead:.2f} % (target <= 1 %; "
+        "LIGGGHTS reports whole seconds)",
+        f"batch throughput: 1 worker {tput[0] * 3600:.1f} runs/h, 2 workers {tput[1] * 3600:.1f} runs/h, "
+        f"ratio {tput[1] / tput[0]:.2f}x (target >= 1.9x)",
+    ]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    """``python -m ricecal.bench [DESIGN] [--out DIR]``."""
+    p = argparse.ArgumentParser(prog="ricecal-bench")
+    p.add_argument("design", nargs="?", default=str(ROOT / "campaigns" / "bench.yaml"))
+    p.add_argument("--out", default=None, help="folder for the bench runs (default: a temporary folder)")
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING)
+    if args.out:
+        print(bench(Path(args.design), Path(args.out)))
+    else:
+        with tempfile.TemporaryDirectory(prefix="ricecal-bench-") as tmp:
+            print(bench(Path(args.design), Path(tmp)))
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
