@@ -11,6 +11,8 @@ help:
 	@echo "make setup      install LIGGGHTS (Debian package 'liggghts') and ricecal"
 	@echo "make test       run the test suite (real LIGGGHTS at small particle counts)"
 	@echo "make campaign-single-hwr / campaign-single-dwr   one full 40 g run (~25-45 min on one core)"
+	@echo "make campaign-ci / campaign-quick   the calibration chain, small rig (<= 10 min) / mid-size (<= 30 min)"
+	@echo "make campaign-hwr / campaign-dwr    the paper's calibration chain at 40 g (~10-16 h on 2 cores)"
 
 setup: setup-liggghts setup-python
 
@@ -36,3 +38,21 @@ campaign-single-dwr:
 
 clean:
 	rm -rf runs/test-small .pytest_cache
+
+# The calibration chain (ricecal.campaign): PB -> steepest ascent -> CCD -> target -> verification.
+# A rerun continues where it stopped. hwr/dwr are full 40 g scale (~10-16 h on 2 cores); quick is
+# small scale (<= 30 min on 2 cores); ci is the small CI rig (<= 10 min on 2 cores).
+campaign-hwr:
+	$(RUN) campaigns/hwr.yaml
+
+campaign-dwr:
+	$(RUN) campaigns/dwr.yaml
+
+campaign-quick:
+	$(RUN) campaigns/quick.yaml
+
+campaign-ci:
+	$(RUN) campaigns/ci.yaml
+
+bench:
+	$(PYTHON) -m ricecal.bench campaigns/bench.yaml

@@ -34,6 +34,15 @@ RESULT_NAME = "result.json"
 LOCK_NAME = ".lock"
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _umask()
+
+
 class RunBusy(Exception):
     """Another process holds the lock of this run directory.
 
@@ -53,6 +62,7 @@ def atomic_write(path: Path, data: bytes | str) -> None:
     raw = data.encode("utf-8") if isinstance(data, str) else data
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, 0o666 & ~_UMASK)  # mkstemp makes 0600; results are for the whole group to read
         with os.fdopen(fd, "wb") as fh:
             fh.write(raw)
             fh.flush()

@@ -1,0 +1,52 @@
+# The paper's calibration chain for Dongnong 429 white rice (DWR) at full scale: 40 g through a
+# funnel with a 50 mm tube and a 15 mm outlet 50 mm above a stainless-steel plate; grain: Table 1
+# means, 7-sphere clump. One full run takes ~25-45 min on one core; the chain is 20 + 6 + 13 + 3
+# runs (fewer when CCD points coincide with path steps): ~10-16 h on 2 cores. A rerun continues
+# where it stopped. Don't run it in CI; campaigns/quick.yaml and ci.yaml are the small versions.
+#
+# Campaign schema (ricecal.campaign; every key optional except target_aor_deg):
+#   target_aor_deg        physical AOR, deg (HWR 32.38)
+#   screening.runs        PB run count: multiple of 4, >= factors + 2 (default 20, the paper's)
+#   screening.generator   cyclic (Plackett & Burman 1946 = Minitab = Table 4) or pyDOE3
+#   screening.factors     screened factors, keys or X1..X9 (default all nine)
+#   screening.ranges      {factor: [low, high]} natural -1/+1 levels (default Table 3)
+#   screening.alpha       selection rule: p < alpha (default 0.05) ...
+#   screening.top_k       ... or instead the k largest |effect|
+#   screening.min_factors / max_factors   fill up by |effect| (stated) / keep the largest (2 / 3)
+#   screening.significant fix the factors that go on (the PB is still run and reported)
+#   steepest_ascent.steps path points (>= 3; default 6)
+#   steepest_ascent.start / step   natural start and step per factor (Table 6); without step the
+#                         path is derived from the PB effects (base_factor, base_step)
+#   ccd.alpha / center / face   axial distance, centre points, circumscribed|inscribed|faced
+#                         (default 0.5, 5, circumscribed: the paper's 13-run Table 8 layout)
+#   choose.closest_to     pick the solution of model = target nearest these natural values
+#                         (default: nearest the design centre); choose.solve_for: the factor solved for
+#   verification.replicates / seeds   replicates at the chosen point, other seeds (primes > 10000)
+#   jam_retry.max_taps    rerun a jammed run with this many taps (false: no retry); retry_failed
+# Factors that a stage does not vary are held at the design's `factors:` (Table 3 means here).
+name: dwr
+output: ../runs/dwr
+sample:
+  label: DWR
+  grain: {length_mm: 5.59, width_mm: 2.61, thickness_mm: 1.88}
+  spheres_per_grain: 7
+fill_mass_g: 40.0
+rig: {outlet_diameter_mm: 15, tube_length_mm: 50, outlet_height_mm: 50,
+      cone_half_angle_deg: 30, top_diameter_mm: 80}
+factors: {}            # held factors: Table 3 means, as in the paper
+contact: {rolling_friction: cdt}
+seeds: [1]
+campaign:
+  target_aor_deg: 33.46
+  screening:                                                 # Table 4 layout, Table 3 levels
+    runs: 20
+    generator: cyclic
+    alpha: 0.05
+  steepest_ascent:                                           # Table 6
+    steps: 6
+    start: {friction_rr: 0.45, rolling_rr: 0.0}
+    step: {friction_rr: 0.05, rolling_rr: 0.015}
+  ccd: {alpha: 0.5, center: 5}                               # Table 8 layout
+  choose: {closest_to: {friction_rr: 0.55}}                  # the paper's DWR friction_rr
+  verification: {replicates: 3}
+  jam_retry: {max_taps: 10}

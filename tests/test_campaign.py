@@ -1,0 +1,367 @@
+"""The calibration chain (ricecal.campaign): schema, stage logic, resume, and one real run.
+
+Unit tests use the paper's tables and small synthetic tables. ``TestChainSynthetic`` drives
+the chain with a *synthetic response* written into the real run store instead of LIGGGHTS
+(clearly no simulation: it tests the chain's bookkeeping, exclusions and resume). The one
+test marked ``liggghts`` runs ``ricecal run campaigns/ci.yaml`` through the real CLI and
+the real engine at small particle counts.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+import ricecal.campaign as C
+from conftest import CAMPAIGNS, DATA, needs_liggghts, write_design
+from ricecal.analysis import analyze_pb, fit_ccd, steepest_ascent_bracket
+from ricecal.campaign_spec import parse_campaign
+from ricecal.config import load_design
+from ricecal.doe import PAPER_FACTORS, central_composite, paper_ccd, steepest_path_from_effects
+from ricecal.errors import ConfigError
+from ricecal.results import RESULT_KEYS
+from ricecal.runner import RunRecord
+from ricecal.store import RESULT_NAME, STATEPOINT_NAME, write_json
+
+STAGE_FILES = ["screening", "steepest_ascent", "ccd", "target", "verification"]
+
+
+def _spec(**campaign):
+    return parse_campaign({"target_aor_deg": 32.38, **campaign}, "test.yaml")
+
+
+# ---------------------------------------------------------------- schema
+def test_defaults_are_the_papers_chain():
+    s = _spec()
+    assert s.pb_runs == 20 and s.pb_generator == "cyclic" and len(s.screen) == 9
+    assert (s.alpha, s.min_factors, s.steps, s.ccd_alpha, s.ccd_center, s.replicates) == (0.05, 2, 6, 0.5, 5, 3)
+    assert [(f.low, f.high) for f in s.screen] == [(f.low, f.high) for f in PAPER_FACTORS]
+
+
+def test_campaign_yamls_validate():
+    for name in ("hwr", "dwr", "quick", "ci"):
+        d = load_design(CAMPAIGNS / f"{name}.yaml")
+        parse_campaign(d.extra["campaign"], d.source)
+
+
+@pytest.mark.parametrize("campaign,key", [
+    ({}, "campaign.target_aor_deg"),
+    ({"target_aor_deg": "high"}, "campaign.target_aor_deg"),
+    ({"target_aor_deg": 30, "screen": {}}, "campaign.screen"),
+    ({"target_aor_deg": 30, "screening": {"runs": 10}}, "campaign.screening.runs"),
+    ({"target_aor_deg": 30, "screening": {"runs": 8}}, "campaign.screening.runs"),          # 9 factors
+    ({"target_aor_deg": 30, "screening": {"ranges": {"X5": [0.9, 0.4]}}}, "campaign.screening.ranges.X5"),
+    ({"target_aor_deg": 30, "screening": {"ranges": {"X6": [-0.1, 0.1]}}}, "campaign.screening.ranges.X6"),
+    ({"target_aor_deg": 30, "screening": {"factors": ["X5", "bogus"]}}, "campaign.screening.factors"),
+    ({"target_aor_deg": 30, "steepest_ascent": {"steps": 2}}, "campaign.steepest_ascent.steps"),
+    ({"target_aor_deg": 30, "steepest_ascent": {"start": {"X6": 0.0}, "step": {"X6": -0.01}}},
+     "campaign.steepest_ascent.step.rolling_rr"),
+    ({"target_aor_deg": 30, "ccd": {"alpha": -1}}, "campaign.ccd"),
+    ({"target_aor_deg": 30, "verification": {"replicates": 2, "seeds": [10007, 12]}}, "campaign.verification.seeds"),
+    ({"target_aor_deg": 30, "jam_retry": {"max_taps": 0}}, "campaign.jam_retry.max_taps"),
+])
+def test_bad_campaign_names_the_key(campaign, key):
+    with pytest.raises(ConfigError) as err:
+        parse_campaign(campaign, "c.yaml")
+    assert err.value.key == key and "c.yaml" in str(err.value)
+
+
+def test_bad_campaign_through_the_cli_is_one_line_exit_2(tmp_path):
+    design = write_design(tmp_path, base="ci.yaml", campaign={"target_aor_deg": 32.38, "ccd": {"center": -1}})
+    proc = subprocess.run([sys.executable, "-m", "ricecal.cli", "run", str(design)], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0 and "campaign.ccd" in proc.stderr
+    assert not (tmp_path / "out").exists()                     # nothing was run or written
+
+
+def test_youngs_modulus_below_the_engine_limit_is_refused_before_any_run(tmp_path, monkeypatch):
+    # Table 3's shear modulus 1 MPa gives E = 2.4-2.6 MPa: LIGGGHTS 3.8 stops at once (E >= 5 MPa)
+    if "soft_particles" in (C.TEMPLATE_DIR / C.TEMPLATE_NAME).read_text():
+        pytest.skip("the deck allows soft particles")
+    batch = SyntheticBatch()
+    monkeypatch.setattr(C, "run_batch", batch)
+    design = load_design(write_design(tmp_path, base="ci.yaml", campaign={"target_aor_deg": 25.0,
+                                                                          "screening": {"runs": 12}}))
+    with pytest.raises(ConfigError) as err:
+        C.run_campaign(design, None, 1, progress=False)
+    assert err.value.key == "campaign.screening.ranges.X3" and "soft_particles" in str(err.value)
+    assert batch.ran == []
+
+
+# ---------------------------------------------------------------- stage logic
+def test_selection_on_the_papers_table4():
+    t4 = pd.read_csv(DATA / "paper_table4.csv")
+    for variety in ("HWR", "DWR"):
+        sel, rule, notes = C.select_factors(analyze_pb(t4, variety).table, _spec())
+        assert sel == ["friction_rr", "rolling_rr"] and rule == "p < 0.05" and notes == []
+    sel, rule, _ = C.select_factors(analyze_pb(t4, "HWR").table, _spec(screening={"top_k": 3}))
+    assert sel == ["shear_modulus_mpa", "friction_rr", "rolling_rr"] and "3 largest" in rule   # |1.296| third
+
+
+def test_selection_fills_up_and_caps_and_says_so():
+    table = pd.DataFrame({"factor": ["X1", "X5", "X6", "X8"], "effect": [0.1, -3.0, 9.0, 2.0],
+                          "p": [0.9, 0.2, 0.001, 0.5]})
+    sel, _, notes = C.select_factors(table, _spec())
+    assert sel == ["friction_rr", "rolling_rr"] and "added friction_rr" in notes[0] and "NOT significant" in notes[0]
+    table["p"] = [0.01, 0.02, 0.001, 0.03]
+    sel, _, notes = C.select_factors(table, _spec(screening={"max_factors": 2}))
+    assert sel == ["friction_rr", "rolling_rr"] and "kept the 2 largest" in notes[0]
+    sel, rule, notes = C.select_factors(table, _spec(screening={"significant": ["X8", "X9"]}))
+    assert sel == ["friction_rs", "rolling_rs"] and "fixed" in rule and "would select" in notes[0]
+
+
+def test_explicit_path_is_table6_and_partial_paths_are_derived():
+    spec = _spec(steepest_ascent={"steps": 6, "start": {"friction_rr": 0.45, "rolling_rr": 0.0},
+                                  "step": {"friction_rr": 0.05, "rolling_rr": 0.015}})
+    lv = {f.key: (f.low, f.high) for f in PAPER_FACTORS}
+    eff = {"friction_rr": 4.946, "rolling_rr": 14.516, "friction_rs": 0.154}
+    start, step, notes = C.ascent_plan(spec, ["friction_rr", "rolling_rr"], eff, lv)
+    assert start == {"friction_rr": 0.45, "rolling_rr": 0.0} and step == {"friction_rr": 0.05, "rolling_rr": 0.015}
+    # a selected factor the path does not name gets the steepest-ascent step relative to the named one
+    start, step, notes = C.ascent_plan(spec, ["friction_rr", "rolling_rr", "friction_rs"], eff, lv)
+    assert step["friction_rs"] == pytest.approx(0.015 * 0.154 / 14.516 * 0.1 / 0.0745, rel=1e-5)
+    assert start["friction_rs"] == 0.35 and any("derived" in n for n in notes)
+    _, _, notes = C.ascent_plan(spec, ["rolling_rr", "friction_rs"], eff, lv)
+    assert any("friction_rr is named in the path but not selected" in n for n in notes)
+
+
+def test_derived_path_matches_doe_and_spans_the_base_range():
+    spec = _spec(steepest_ascent={"steps": 6})
+    lv = {f.key: (f.low, f.high) for f in PAPER_FACTORS}
+    eff = {"friction_rr": 4.946, "rolling_rr": 14.516}
+    start, step, notes = C.ascent_plan(spec, ["friction_rr", "rolling_rr"], eff, lv)
+    assert start == {"friction_rr": 0.45, "rolling_rr": 0.001}
+    assert start["rolling_rr"] + 5 * step["rolling_rr"] == pytest.approx(0.15)      # the base factor's range
+    ref = steepest_path_from_effects(eff, 6, base_step=0.149 / 5).attrs["step"]
+    assert step == pytest.approx(ref, rel=1e-5) and "base factor rolling_rr" in notes[0]
+    # a negative effect walks down from the high end
+    start, step, _ = C.ascent_plan(spec, ["friction_rr", "rolling_rr"], {"friction_rr": -4.9, "rolling_rr": 14.5}, lv)
+    assert step["friction_rr"] < 0 and start["friction_rr"] == 0.95
+
+
+@pytest.mark.parametrize("variety,levels", [("HWR", {"friction_rr": (0.45, 0.55), "rolling_rr": (0.0, 0.03)}),
+                                            ("DWR", {"friction_rr": (0.5, 0.6), "rolling_rr": (0.015, 0.045)})])
+def test_bracket_gives_table7_and_the_ccd_is_table8(variety, levels):
+    t6 = pd.read_csv(DATA / "paper_table6.csv")
+    br = steepest_ascent_bracket(t6, {"HWR": 32.38, "DWR": 33.46}[variety], variety,
+                                 factors=["friction_rr", "rolling_rr"])
+    got = C.ccd_levels(br.levels)
+    assert got == pytest.approx(levels)
+    ccd = central_composite(got, 0.5, "circumscribed", 5)
+    pd.testing.assert_frame_equal(ccd, paper_ccd(variety), check_exact=False)
+
+
+def test_bracket_of_one_value_stops():
+    with pytest.raises(C.CampaignStop, match="one value"):
+        C.ccd_levels(pd.DataFrame([{"factor": "rolling_rr", "low": 0.03, "high": 0.03}]))
+
+
+def test_replicated_points_get_their_own_seeds():
+    ccd = paper_ccd("HWR")
+    seeds = C.row_seeds(ccd, ["X5", "X6"], (1, 2))
+    assert seeds[:8] == [(1, 2)] * 8
+    assert seeds[8:] == [(1, 2), (1001, 1002), (2001, 2002), (3001, 3002), (4001, 4002)]
+
+
+def test_aggregate_means_over_ok_seeds_and_keeps_status():
+    pts = pd.DataFrame({"run": [1, 2, 3], "X5": [-1, 1, 0]})
+    runs = pd.DataFrame({"point": [1, 1, 2, 2, 3, 3], "seed": [1, 2] * 3,
+                         "status": ["ok", "ok", "ok", "jammed", "jammed", "failed"],
+                         "aor_deg": [30.0, 32.0, 35.0, None, None, None]})
+    out = C.aggregate(pts, runs)
+    assert out["aor_deg"].tolist()[:2] == [31.0, 35.0] and np.isnan(out["aor_deg"].iloc[2])
+    assert out["status"].tolist() == ["ok", "partial", "failed"] and out["n_ok"].tolist() == [2, 1, 0]
+
+
+def test_pb_exclusion_bounds_the_effects():
+    t4 = pd.read_csv(DATA / "paper_table4.csv").rename(columns={"HWR": "aor_deg"})
+    syms = [f.symbol for f in PAPER_FACTORS]
+    sens = C.pb_exclusion_effects(t4, [3], syms).set_index("factor")
+    full = analyze_pb(t4, "aor_deg").table.set_index("factor")["effect"]
+    ok = t4[t4.run != 3]
+    assert sens.loc["X6", "effect_without"] == pytest.approx(
+        ok.aor_deg[ok.X6 > 0].mean() - ok.aor_deg[ok.X6 < 0].mean())
+    lo, hi = sens[["effect_if_lowest", "effect_if_highest"]].min(axis=1), sens[["effect_if_lowest",
+                                                                                 "effect_if_highest"]].max(axis=1)
+    assert ((full >= lo - 1e-9) & (full <= hi + 1e-9)).all()        # the true effects lie inside the bounds
+    assert C.pb_exclusion_effects(t4, [], syms) is None
+
+
+def test_choose_point_on_the_paper_surface_and_when_the_target_is_out_of_reach():
+    t8 = pd.read_csv(DATA / "paper_table8.csv")
+    fit = fit_ccd(t8, "HWR", levels={"friction_rr": (0.45, 0.55), "rolling_rr": (0.0, 0.03)})
+    ch = C.choose_point(fit, _spec(choose={"closest_to": {"friction_rr": 0.5}}))
+    assert ch["reached"] and ch["predicted"] == pytest.approx(32.38, abs=1e-6) and len(ch["curve"]) > 10
+    assert 0.45 <= ch["natural"]["friction_rr"] <= 0.55 and 0 <= ch["natural"]["rolling_rr"] <= 0.03
+    assert "closest to friction_rr=0.5" in ch["rule"]
+    far = C.choose_point(fit, parse_campaign({"target_aor_deg": 20.0}))
+    assert not far["reached"] and far["curve"] is None and "does not reach 20" in far["notes"][0]
+    assert far["predicted"] == pytest.approx(far["model_range"][0])        # the lowest the model gets
+    assert all(-1 <= v <= 1 for v in far["coded"].values())
+
+
+# ---------------------------------------------------------------- the chain, synthetic response
+def _synthetic_aor(f, seed: int) -> float:
+    noise = int(hashlib.sha256(str(seed).encode()).hexdigest()[:8], 16) / 2 ** 32 - 0.5
+    return 12.0 + 18.0 * f.friction_rr + 80.0 * f.rolling_rr + 0.4 * noise
+
+
+class SyntheticBatch:
+    """Stands in for run_batch: writes a synthetic result.json into the real run store.
+
+    ``jam`` decides which state points jam; ``stop_after`` raises KeyboardInterrupt after that
+    many new runs (an interrupted campaign).
+    """
+
+    def __init__(self, jam=None, stop_after=None, response=_synthetic_aor):
+        self.jam, self.stop_after, self.response, self.ran = jam, stop_after, response, []
+
+    def __call__(self, preps, store, engine, workers, timeout_s=None, window=(0.2, 0.8), retry_failed=False,
+                 progress=True, on_done=None):
+        out = []
+        for p in preps:
+            done = store.load_result(p.hash)
+            if done is not None:
+                out.append(RunRecord(p, store.run_dir(p.hash), done, skipped=True))
+                continue
+            if self.stop_after is not None and len(self.ran) >= self.stop_after:
+                raise KeyboardInterrupt
+            self.ran.append(p.hash)
+            sp, d = p.statepoint, store.run_dir(p.hash)
+            d.mkdir(parents=True, exist_ok=True)
+            write_json(d / STATEPOINT_NAME, p.identity)
+            res = {k: None for k in RESULT_KEYS} | {"statepoint_hash": p.hash, "taps": 0,
+                                                    "liggghts_version": "synthetic (no LIGGGHTS)"}
+            if self.jam and self.jam(sp):
+                res.update(status="jammed", taps=sp.jam.max_taps, error="synthetic jam")
+            else:
+                a = self.response(sp.factors, sp.seed)
+                res.update(status="ok", aor_deg=a, aor_left_deg=a, aor_right_deg=a)
+            write_json(d / RESULT_NAME, res)
+            out.append(RunRecord(p, d, res))
+        return out
+
+
+def _design(tmp_path, **campaign):
+    camp = {"target_aor_deg": 25.0, "screening": {"runs": 12, "ranges": {"X3": [2.1, 3.75]}}, "steepest_ascent": {"steps": 5},
+            "ccd": {"alpha": 0.5, "center": 3}, "verification": {"replicates": 3}} | campaign
+    return load_design(write_design(tmp_path, base="ci.yaml", seeds=[1, 2], campaign=camp))
+
+
+class TestChainSynthetic:
+    def test_whole_chain_jam_exclusion_and_rerun_runs_nothing(self, tmp_path, monkeypatch, capsys):
+        jam = (lambda sp: sp.factors.friction_rr > 0.9 and sp.factors.rolling_rr > 0.1
+               and sp.factors.density_kg_m3 > 1500)
+        batch = SyntheticBatch(jam=jam)
+        monkeypatch.setattr(C, "run_batch", batch)
+        design = _design(tmp_path)
+        assert C.run_campaign(design, None, 1, progress=False) == 0
+        out = tmp_path / "out" / "campaign"
+        for stage in STAGE_FILES:
+            assert (out / f"{stage}.csv").is_file() and (out / f"{stage}.json").is_file()
+        for png in ("pareto", "steepest_ascent", "response_surface", "verification"):
+            assert (out / f"{png}.png").stat().st_size > 1000
+        scr = json.loads((out / "screening.json").read_text())
+        assert scr["selected"] == ["friction_rr", "rolling_rr"] and scr["excluded_runs"] == [6]
+        assert any("excluded" in n and "no longer orthogonal" in n for n in scr["notes"])
+        runs = pd.read_csv(out / "screening_runs.csv")
+        jammed = runs[runs["point"] == 6]
+        assert jammed["jam_retry"].all() and (jammed["taps"] == 10).all() and (jammed["status"] == "jammed").all()
+        html = (out / "report.html").read_text()
+        assert "jammed first, still jammed: excluded from the screening analysis" in html
+        assert "lowest / highest observed AOR" in html and "Table 9" in html
+        ver = json.loads((out / "verification.json").read_text())
+        assert len(ver["rel_error_pct"]) == 3 and ver["max_rel_error_pct"] < 2.0 and ver["target_reached"]
+        assert "verification: AOR" in capsys.readouterr().out
+        n_first, tables = len(batch.ran), {s: (out / f"{s}.csv").read_text() for s in STAGE_FILES}
+        assert C.run_campaign(design, None, 1, progress=False) == 0
+        assert len(batch.ran) == n_first                                    # nothing run the second time
+        assert {s: (out / f"{s}.csv").read_text() for s in STAGE_FILES} == tables
+        assert "0 run now" in capsys.readouterr().out
+
+    def test_interrupted_campaign_continues_where_it_stopped(self, tmp_path, monkeypatch):
+        design = _design(tmp_path)
+        full = SyntheticBatch()
+        monkeypatch.setattr(C, "run_batch", full)
+        (tmp_path / "ref").mkdir()
+        C.run_campaign(load_design(write_design(tmp_path / "ref", base="ci.yaml", seeds=[1, 2],
+                                                campaign=dict(design.extra["campaign"]))), None, 1, progress=False)
+        first = SyntheticBatch(stop_after=40)           # PB 24 + path 10 runs, then inside the CCD stage
+        monkeypatch.setattr(C, "run_batch", first)
+        with pytest.raises(KeyboardInterrupt):
+            C.run_campaign(design, None, 1, progress=False)
+        assert (tmp_path / "out" / "campaign" / "steepest_ascent.csv").is_file()
+        assert not (tmp_path / "out" / "campaign" / "ccd.csv").exists()
+        rest = SyntheticBatch()
+        monkeypatch.setattr(C, "run_batch", rest)
+        assert C.run_campaign(design, None, 1, progress=False) == 0
+        assert len(first.ran) == 40 and len(first.ran) + len(rest.ran) == len(full.ran)
+        assert not set(first.ran) & set(rest.ran)
+        ref = pd.read_csv(tmp_path / "ref" / "out" / "campaign" / "verification.csv")
+        got = pd.read_csv(tmp_path / "out" / "campaign" / "verification.csv")
+        assert got["aor_deg"].tolist() == pytest.approx(ref["aor_deg"].tolist())
+
+    def test_unreachable_target_is_reported_not_a_crash(self, tmp_path, monkeypatch, capsys):
+        monkeypatch.setattr(C, "run_batch", SyntheticBatch())
+        design = _design(tmp_path, target_aor_deg=80.0)
+        assert C.run_campaign(design, None, 1, progress=False) == 0
+        out = tmp_path / "out" / "campaign"
+        tgt = json.loads((out / "target.json").read_text())
+        assert tgt["reached"] is False and "does not reach 80" in tgt["notes"][0]
+        assert "NOT bracketed" in " ".join(json.loads((out / "steepest_ascent.json").read_text())["notes"])
+        assert "Target not reached" in (out / "report.html").read_text()
+        assert "target NOT reached" in capsys.readouterr().out
+
+    def test_too_few_usable_runs_stops_with_a_report(self, tmp_path, monkeypatch, capsys):
+        monkeypatch.setattr(C, "run_batch", SyntheticBatch(jam=lambda sp: sp.factors.friction_rr > 0.9))
+        assert C.run_campaign(_design(tmp_path), None, 1, progress=False) == 3
+        html = (tmp_path / "out" / "campaign" / "report.html").read_text()
+        assert "The campaign stopped" in html and "a main-effects model needs 11" in html
+        assert "campaign stopped" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- real LIGGGHTS
+@pytest.mark.liggghts
+@needs_liggghts
+def test_ci_campaign_through_the_cli(tmp_path):
+    """The whole chain at small particle counts with the real engine (~5 min on 2 cores)."""
+    design = write_design(tmp_path, base="ci.yaml")
+    exe = shutil.which("ricecal") or "ricecal"
+    cmd = [exe, "run", str(design), "--no-progress", "--workers", os.environ.get("RICECAL_TEST_WORKERS", "2")]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=1800, stdin=subprocess.DEVNULL)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    out = tmp_path / "out" / "campaign"
+    for stage in STAGE_FILES:
+        assert (out / f"{stage}.csv").is_file() and (out / f"{stage}.json").is_file(), stage
+    assert (out / "report.html").is_file()
+    ver = json.loads((out / "verification.json").read_text())
+    assert len(ver["rel_error_pct"]) + len(ver["excluded_runs"]) == 2
+    assert all(np.isfinite(ver["rel_error_pct"]))
+    assert "verification: AOR" in proc.stdout and "relative error" in proc.stdout
+    assert "Verification: simulated AOR" in (out / "report.html").read_text()
+    runs = pd.concat([pd.read_csv(out / f"{s}_runs.csv") for s in STAGE_FILES if s != "target"])
+    assert set(runs["status"]) <= {"ok", "jammed", "failed", "timeout"}
+    assert (runs["status"] == "ok").sum() >= 15
+    print(f"\nci campaign: verification AOR {ver['aor_deg']} vs {ver['point']} -> errors {ver['rel_error_pct']} %")
+
+    results = sorted((tmp_path / "out").glob("*/result.json"))
+    mtimes = {p: p.stat().st_mtime_ns for p in results}
+    t0 = time.monotonic()
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=600, stdin=subprocess.DEVNULL)
+    elapsed = time.monotonic() - t0
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert "runs to do" not in again.stderr and "0 run now" in again.stdout
+    assert {p: p.stat().st_mtime_ns for p in results} == mtimes
+    assert elapsed < 60, f"second call took {elapsed:.1f} s"
