@@ -1,4 +1,4 @@
-# Bench rig of `make bench`: ~300 long-grain clumps into a short funnel close to the plate.
+# Bench rig of `make bench`: ~300 long-grain clumps into a short funnel 20 mm above the plate.
 # It checks the pipeline (fill, gate, discharge, settle, AOR), not the paper's physics:
 # piles this small are a few grains high (see README, "Scale").
 name: bench
@@ -8,7 +8,7 @@ sample:
   grain: {length_mm: 6.83, width_mm: 1.98, thickness_mm: 1.70}
   spheres_per_grain: 9
 fill_mass_g: 4.9
-rig: {outlet_diameter_mm: 15, tube_length_mm: 10, outlet_height_mm: 12,
+rig: {outlet_diameter_mm: 15, tube_length_mm: 10, outlet_height_mm: 20,
       cone_half_angle_deg: 30, top_diameter_mm: 60, plate_radius_mm: 60}
 factors: {friction_rr: 0.8, rolling_rr: 0.3, friction_rs: 0.55, rolling_rs: 0.3}
 contact: {rolling_friction: cdt}
