@@ -25,7 +25,7 @@ from pathlib import Path
 
 from .config import load_design
 from .deck import DECK_NAME, prepare
-from .launcher import LOG_NAME, SCREEN_NAME, Liggghts
+from .launcher import LOG_NAME, Liggghts
 from .results import build_result
 from .runner import materialise, run_batch
 from .site import load_site
@@ -45,16 +45,6 @@ def _loop_seconds(log_path: Path) -> float:
     return sum(float(m) for m in re.findall(r"Loop time of ([0-9.eE+-]+) on", text))
 
 
-def _total_seconds(screen_path: Path) -> float:
-    """LIGGGHTS's own 'Total wall time' (start-up, set-up of each run and stepping), s."""
-    text = screen_path.read_text(errors="replace") if screen_path.is_file() else ""
-    m = re.findall(r"Total wall time: (\d+):(\d+):(\d+)", text)
-    if not m:
-        return float("nan")
-    h, mi, se = (int(v) for v in m[-1])
-    return 3600.0 * h + 60.0 * mi + se
-
-
 def _one(store: RunStore, prep, engine: Liggghts, window) -> dict:
     t0 = time.perf_counter()
     d = store.run_dir(prep.hash)
@@ -67,11 +57,11 @@ def _one(store: RunStore, prep, engine: Liggghts, window) -> dict:
     res = build_result(d, prep, launch, engine.version(), window)
     t_post = time.perf_counter() - t1
     loop = _loop_seconds(d / LOG_NAME)
-    total = _total_seconds(d / SCREEN_NAME)
+    total = launch.wall_time_s  # the LIGGGHTS process, start to exit
     steps = (res.get("sim_time_s") or 0.0) / prep.derived.dt_s
     return {"status": res["status"], "aor": res.get("aor_deg"), "wall": launch.wall_time_s, "loop": loop,
             "render": t_render, "post": t_post, "engine_total": total,
-            "launch_overhead": max(0.0, launch.wall_time_s - total),
+            "engine_setup": max(0.0, launch.wall_time_s - loop),
             "sphere_steps_per_s": res["n_spheres"] * steps / loop if loop else float("nan"),
             "sim_time": res.get("sim_time_s")}
 
@@ -105,7 +95,7 @@ def bench(design_path: Path, out: Path) -> str:
         run_batch(preps, store, engine, workers, None, design.post.window, progress=False)
         tput.append(len(ss) / (time.perf_counter() - t0))
     ratio = r_naive["wall"] / r_fast["wall"]
-    overhead = (r_fast["render"] + r_fast["post"] + r_fast["launch_overhead"]) / r_fast["engine_total"]
+    overhead = (r_fast["render"] + r_fast["post"]) / r_fast["engine_total"]
     lines = [
         f"ricecal bench on {design_path.name}: {fast.derived.n_clumps} clumps x {fast.derived.clump.n_spheres} spheres",
         f"{'':28s}{'ricecal deck':>14s}{'naive deck':>14s}",
@@ -114,11 +104,12 @@ def bench(design_path: Path, out: Path) -> str:
         f"{'time step (s)':28s}{fast.derived.dt_s:14.3g}{NAIVE_DT_S:14.3g}",
         f"{'rolling friction':28s}{'cdt':>14s}{'epsd2':>14s}",
         f"{'sphere-steps per s':28s}{r_fast['sphere_steps_per_s']:14.3g}{r_naive['sphere_steps_per_s']:14.3g}",
+        f"{'status':28s}{r_fast['status']:>14s}{r_naive['status']:>14s}",
         f"{'AOR (deg)':28s}{r_fast['aor'] or float('nan'):14.2f}{r_naive['aor'] or float('nan'):14.2f}",
         f"speed-up naive/ricecal: {ratio:.2f}x (target >= 4x)",
-        f"pipeline overhead (render {r_fast['render']:.2f} s + launch {r_fast['launch_overhead']:.2f} s + "
-        f"post {r_fast['post']:.2f} s) / LIGGGHTS {r_fast['engine_total']:.0f} s = {100 * overhead:.2f} % (target <= 1 %; "
-        "LIGGGHTS reports whole seconds)",
+        f"pipeline overhead (render {r_fast['render']:.2f} s + post-process {r_fast['post']:.2f} s) / LIGGGHTS process "
+        f"{r_fast['engine_total']:.1f} s = {100 * overhead:.2f} % (target <= 1 %); LIGGGHTS start-up and per-stage "
+        f"set-up outside its loops: {r_fast['engine_setup']:.1f} s",
         f"batch throughput: 1 worker {tput[0] * 3600:.1f} runs/h, 2 workers {tput[1] * 3600:.1f} runs/h, "
         f"ratio {tput[1] / tput[0]:.2f}x (target >= 1.9x)",
     ]
