@@ -11,7 +11,6 @@ import json
 import logging
 import math
 import sys
-from pathlib import Path
 from typing import Sequence
 
 from . import __version__

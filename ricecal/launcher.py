@@ -107,13 +107,12 @@ class Liggghts:
         EngineNotFoundError
             If the binary is not found; the message says how to install or point to it.
         """
-        exe = self.command[-1] if len(self.command) > 1 and shutil.which(self.command[0]) else self.command[0]
-        found = shutil.which(exe)
-        if found is None or (len(self.command) > 1 and shutil.which(self.command[0]) is None):
+        # the program started (e.g. mpirun) and the LIGGGHTS binary it runs must both resolve
+        if any(shutil.which(word) is None for word in {self.command[0], self.command[-1]}):
             raise EngineNotFoundError(
                 f"LIGGGHTS command {' '.join(self.command)!r} (from {self.source}) not found: install it with "
                 "'apt-get install liggghts' (or 'make setup'), or set RICECAL_LIGGGHTS to the command that runs it")
-        return found
+        return shutil.which(self.command[-1])
 
     def version(self) -> str:
         """LIGGGHTS version string, e.g. ``LIGGGHTS-PUBLIC 3.8.0``."""
@@ -164,7 +163,7 @@ class Liggghts:
 @lru_cache(maxsize=4)
 def _version(executable: str) -> str:
     try:
-        out = subprocess.run([executable, "-h"], capture_output=True, text=True, timeout=30,
+        out = subprocess.run([executable, "-h", "-log", "none"], capture_output=True, text=True, timeout=30,
                              stdin=subprocess.DEVNULL).stdout
     except (OSError, subprocess.SubprocessError):
         return "unknown"

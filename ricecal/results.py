@@ -14,7 +14,6 @@ import math
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 
 from .deck import PreparedRun
 from .errors import RicecalError
@@ -29,16 +28,6 @@ RESULT_KEYS = ("status", "aor_deg", "aor_left_deg", "aor_right_deg", "pile_heigh
                "liggghts_version", "statepoint_hash")
 ENGINE_STATUS = "engine_status.json"
 FINAL_DUMP = "final.dump"
-DISCHARGE = "discharge.txt"
-
-
-def read_discharge(path: Path) -> np.ndarray:
-    """The deck's discharge log as an (n, 4) array: t_s, spheres in funnel, spheres, KE per grain (J)."""
-    try:
-        data = np.loadtxt(path, comments="t_s", ndmin=2)
-    except (OSError, ValueError):
-        return np.zeros((0, 4))
-    return data if data.shape[1] == 4 else np.zeros((0, 4))
 
 
 def _pile_only(p: Particles, z_max_m: float) -> Particles:
