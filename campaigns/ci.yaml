@@ -2,7 +2,8 @@
 # clumps, outlet 12 mm above the plate): PB -> steepest ascent -> CCD -> target -> verification.
 # It checks the pipeline, not the paper's physics: piles this small are a few grains high, their
 # AOR is low (about 6-15 deg over the Table 3 friction ranges) and noisy (seed spread ~1.5 deg).
-# Budget: <= 10 min on 2 cores (8 + 3 + 9 + 2 runs, two of the CCD corners are ascent steps).
+# Budget: <= 10 min on 2 cores (8 + 3 + 9 + 2 runs, two of the CCD corners are ascent steps), plus the
+# adaptive mode side by side (strategy: both; <= 10 more runs).
 name: campaign-ci
 output: ../runs/campaign-ci
 sample:
@@ -29,3 +30,11 @@ campaign:
   ccd: {alpha: 0.5, center: 1}       # the paper's axial distance, one centre point
   verification: {replicates: 2}      # seeds 10007, 10009 (the stages use seed 1)
   jam_retry: {max_taps: 6}
+  strategy: both                     # the chain, then the adaptive mode; one report compares them
+  adaptive:
+    factors: {friction_rr: null, rolling_rr: null}     # Table 3 ranges (X5, X6)
+    # A synthetic lab, not a measurement: the mean discharge rate of 3 seeds (20011, 20021, 20023)
+    # simulated on this rig at friction_rr 0.65, rolling_rr 0.05 (26.09 g/s, sd 0.60; AOR 11.45, sd 2.65).
+    second_response: {key: discharge_rate_g_s, target: 26.1, tolerance_pct: 5}
+    budget: 10                       # CI: 5 start points + search + 2 verification runs
+    initial: 5

@@ -69,7 +69,8 @@ import numpy as np
 import pandas as pd
 
 from .analysis import analyze_pb, fit_ccd, relative_error, solve_target, steepest_ascent_bracket
-from .campaign_spec import TEMPLATE_DIR, TEMPLATE_NAME, CampaignSpec, check_engine_limits, parse_campaign
+from .campaign_spec import (SECOND_RESPONSES, TEMPLATE_DIR, TEMPLATE_NAME, CampaignSpec, check_engine_limits,
+                            parse_campaign)
 from .config import Design, with_runs
 from .doe import PAPER_FACTORS, central_composite, plackett_burman, steepest_ascent, verification_design
 from .errors import ConfigError, InputError, RicecalError
@@ -83,6 +84,9 @@ log = logging.getLogger(__name__)
 
 STAGES = ("screening", "steepest_ascent", "ccd", "target", "verification")
 RESPONSE = "aor_deg"
+#: Other observables carried from each run's result into the stage tables (mean per point).
+OBSERVABLES = ("aor_azimuthal_deg", "pile_height_mm", "base_radius_mm", "discharge_start_s", "discharge_rate_g_s",
+               "discharge_end_s", "discharge_intermittency")
 #: Seed offset of the j-th replicate of an identical design point (e.g. CCD centre points).
 REPLICATE_SEED_OFFSET = 1000
 
@@ -186,6 +190,10 @@ def aggregate(points: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
     idx = out["run"]
     out[RESPONSE] = idx.map(ok.mean())
     out["aor_sd"] = idx.map(ok.std(ddof=1))
+    okr = runs[runs["status"] == "ok"]
+    for col in OBSERVABLES:
+        if col in runs:
+            out[col] = idx.map(pd.to_numeric(okr[col], errors="coerce").groupby(okr["point"]).mean())
     out["n_runs"] = idx.map(g.size()).fillna(0).astype(int)
     out["n_ok"] = idx.map(ok.size()).fillna(0).astype(int)
     worst = g["status"].agg(lambda s: next((x for x in ("failed", "timeout", "jammed") if x in set(s)), "ok"))
@@ -274,6 +282,7 @@ class Chain:
         self.stages: dict[str, dict] = {}
         self.problems: list[dict] = []
         self.counts = {"run_now": 0, "reused": 0}
+        self.sims: dict[str, int] = {}  # simulations per stage, jam retries included
 
     def _batch(self, sps) -> list:
         preps = prepare_all(sps, self.design.output_dir)
@@ -314,6 +323,7 @@ class Chain:
                          "status": r.get("status"), RESPONSE: r.get(RESPONSE), "aor_left_deg": r.get("aor_left_deg"),
                          "aor_right_deg": r.get("aor_right_deg"), "taps": r.get("taps"),
                          "discharged_fraction": r.get("discharged_fraction"), "wall_time_s": r.get("wall_time_s"),
+                         **{k: r.get(k) for k in OBSERVABLES},
                          "reused": rec.skipped, "jam_retry": j in retry,
                          "first_status": first.get("status") if j in retry else None,
                          "first_hash": recs[j].prepared.hash if j in retry else None, "error": r.get("error")})
@@ -323,6 +333,7 @@ class Chain:
                                       "retried": j in retry, "first_status": first.get("status"),
                                       "error": r.get("error") or ""})
         runs = pd.DataFrame(rows)
+        self.sims[stage] = self.sims.get(stage, 0) + len(recs) + len(retry)
         return aggregate(df, runs), runs
 
     def _save(self, stage: str, table: pd.DataFrame, runs: pd.DataFrame | None, summary: dict) -> None:
@@ -468,6 +479,56 @@ def _notes(notes) -> str:
     return "".join(f"\n  note: {n}" for n in notes)
 
 
+def _run_chain(chain: Chain, spec: CampaignSpec) -> None:
+    """The paper's chain: screening, steepest ascent, CCD, target, verification."""
+    selected, effects = chain.screening()
+    s = chain.stages["screening"]
+    print(f"screening: {s['n_points']} PB runs, selected {', '.join(selected)} (rule: {s['rule']})"
+          + _notes(s["notes"]))
+    levels = chain.ascent(selected, effects)
+    a = chain.stages["steepest_ascent"]
+    print(f"steepest ascent: least error at step {a['best_step']}; CCD levels "
+          + ", ".join(f"{k} {lo:g}..{hi:g}" for k, (lo, hi) in levels.items())
+          + ("" if a["bracketed"] else " (NOT bracketed)") + _notes(a["notes"][1:]))
+    fit = chain.ccd(levels)
+    print(f"ccd: R^2 {fit.r_squared:.4f}, adjusted {fit.r_squared_adj:.4f}; {fit.equation()}"
+          + _notes(chain.stages["ccd"]["notes"]))
+    chosen = chain.target(fit)
+    print(("target: " if chosen["reached"] else "target NOT reached; closest approach: ")
+          + ", ".join(f"{k} = {v:.4g}" for k, v in chosen["natural"].items())
+          + f" (model {chosen['predicted']:.2f} deg; {chosen['rule']})" + _notes(chosen["notes"]))
+    v = chain.verification(chosen)
+    print(f"verification: AOR {', '.join(f'{x:.2f}' for x in v['aor_deg'])} deg vs {spec.target:g} deg; "
+          f"relative error {', '.join(f'{x:.2f}' for x in v['rel_error_pct'])} % "
+          f"(mean {v['mean_rel_error_pct']:.2f} %, max {v['max_rel_error_pct']:.2f} %)")
+
+
+def _run_adaptive(chain: Chain, spec: CampaignSpec) -> None:
+    """The adaptive calibration (:mod:`ricecal.adaptive`) through the chain's batches."""
+    from .adaptive import AdaptiveSearch
+
+    search = AdaptiveSearch(chain, spec.adaptive, spec.target)
+    try:
+        res = search.run()
+    except InputError as err:
+        raise CampaignStop(str(err)) from None
+    pts, runs = res.pop("points"), res.pop("runs")
+    models = res.pop("models")
+    ver = res.get("verification") or {}
+    table = ver.pop("table", None) if ver else None
+    chain._save("adaptive", pts, runs, res)
+    chain.stages["adaptive"].update(models=models, verification_table=table)
+    u = SECOND_RESPONSES[spec.adaptive.second]
+    if ver.get("n_ok"):
+        print(f"adaptive: {res['simulations']} simulations; verified "
+              + ", ".join(f"{k} = {v:.4g}" for k, v in ver["point"].items())
+              + f": AOR {ver['mean_aor_deg']:.2f} deg (error of the mean {ver['rel_error_of_mean_pct']:.2f} %), "
+              f"{spec.adaptive.second} {ver['mean_second']:.3g} {u} (error {ver['second_rel_error_pct']:.2f} %)"
+              + _notes(res["notes"]))
+    else:
+        print(f"adaptive: {res['simulations']} simulations; no verified point" + _notes(res["notes"]))
+
+
 def run_campaign(design: Design, engine: Liggghts, workers: int, timeout_s: float | None = None,
                  progress: bool = True) -> int:
     """Run (or continue) the whole chain of ``design.extra['campaign']``; returns the exit code.
@@ -478,39 +539,30 @@ def run_campaign(design: Design, engine: Liggghts, workers: int, timeout_s: floa
     """
     from .report import write_report
 
-    spec = parse_campaign(design.extra.get("campaign"), design.source)
+    spec = parse_campaign(design.extra.get("campaign"), design.source, len(design.seeds))
     chain = Chain(design, spec, engine, workers, timeout_s, progress)
     stopped, fatal = None, None
     try:
-        selected, effects = chain.screening()
-        s = chain.stages["screening"]
-        print(f"screening: {s['n_points']} PB runs, selected {', '.join(selected)} (rule: {s['rule']})"
-              + _notes(s["notes"]))
-        levels = chain.ascent(selected, effects)
-        a = chain.stages["steepest_ascent"]
-        print(f"steepest ascent: least error at step {a['best_step']}; CCD levels "
-              + ", ".join(f"{k} {lo:g}..{hi:g}" for k, (lo, hi) in levels.items())
-              + ("" if a["bracketed"] else " (NOT bracketed)") + _notes(a["notes"][1:]))
-        fit = chain.ccd(levels)
-        print(f"ccd: R^2 {fit.r_squared:.4f}, adjusted {fit.r_squared_adj:.4f}; {fit.equation()}"
-              + _notes(chain.stages["ccd"]["notes"]))
-        chosen = chain.target(fit)
-        print(("target: " if chosen["reached"] else "target NOT reached; closest approach: ")
-              + ", ".join(f"{k} = {v:.4g}" for k, v in chosen["natural"].items())
-              + f" (model {chosen['predicted']:.2f} deg; {chosen['rule']})" + _notes(chosen["notes"]))
-        v = chain.verification(chosen)
-        print(f"verification: AOR {', '.join(f'{x:.2f}' for x in v['aor_deg'])} deg vs {spec.target:g} deg; "
-              f"relative error {', '.join(f'{x:.2f}' for x in v['rel_error_pct'])} % "
-              f"(mean {v['mean_rel_error_pct']:.2f} %, max {v['max_rel_error_pct']:.2f} %)")
+        if spec.strategy in ("chain", "both"):
+            _run_chain(chain, spec)
+        if spec.strategy in ("adaptive", "both"):
+            _run_adaptive(chain, spec)
     except (CampaignStop, ConfigError) as err:  # a ConfigError found mid-chain: report, then re-raise
         stopped = str(err)
         fatal = err if isinstance(err, ConfigError) else None
         if fatal is None:
             print(f"ricecal: campaign stopped: {stopped}", file=sys.stderr)
     summary = {"name": design.name, "target_aor_deg": spec.target, "stopped": stopped,
-               "stages_done": list(chain.stages), "runs": chain.counts, "problems": chain.problems}
+               "stages_done": list(chain.stages), "runs": chain.counts, "problems": chain.problems,
+               "simulations": chain.sims}
+    from .adaptive import compare_strategies
+
+    comparison = compare_strategies(chain.stages, chain.sims, spec.target, spec.adaptive)
+    summary["comparison"] = comparison
+    if len(comparison):
+        atomic_write(chain.out / "strategies.csv", comparison.to_csv(index=False))
     write_json(chain.out / "campaign.json", _jsonable(summary))
-    report = write_report(chain.out, design, spec, chain.stages, chain.problems, chain.counts, stopped)
+    report = write_report(chain.out, design, spec, chain.stages, chain.problems, chain.counts, stopped, comparison)
     if chain.problems:
         print(f"{len(chain.problems)} run(s) jammed, failed or retried: listed in the report", file=sys.stderr)
     print(f"runs: {chain.counts['run_now']} run now, {chain.counts['reused']} reused from the store")

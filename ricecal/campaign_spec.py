@@ -48,6 +48,102 @@ class CampaignSpec:
     ver_seeds: tuple[int, ...] | None = None
     jam_retry_taps: int | None = 10
     retry_failed: bool = False
+    strategy: str = "chain"
+    adaptive: "AdaptiveSpec | None" = None
+
+
+#: Result keys an adaptive campaign may use as its second response, with their units.
+SECOND_RESPONSES = {"discharge_rate_g_s": "g/s", "discharge_end_s": "s", "pile_height_mm": "mm",
+                    "base_radius_mm": "mm"}
+STRATEGIES = ("chain", "adaptive", "both")
+
+
+@dataclass(frozen=True)
+class AdaptiveSpec:
+    """The validated ``campaign.adaptive`` mapping (see :mod:`ricecal.adaptive`).
+
+    Parameters
+    ----------
+    factors : tuple of Factor
+        Searched factors and their box (natural values at coded -1/+1).
+    second : str
+        Result key of the second response (one of :data:`SECOND_RESPONSES`).
+    second_target : float
+        Its measured value, in the units of :data:`SECOND_RESPONSES`.
+    second_tol_pct : float
+        Tolerance of the second response, % of its target.
+    tol_pct : float
+        AOR tolerance, % of the target AOR (the paper's 3 %).
+    budget : int
+        Simulations allowed, verification included.
+    initial : int
+        Points of the space-filling start.
+    seed : int
+        Seed of the start design and of the surrogate fits.
+    """
+
+    factors: tuple
+    second: str
+    second_target: float
+    second_tol_pct: float = 5.0
+    tol_pct: float = 3.0
+    budget: int = 15
+    initial: int = 6
+    seed: int = 0
+
+
+def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> AdaptiveSpec:
+    """Validate ``campaign.adaptive``; errors name ``campaign.adaptive.<key>``."""
+    a = _map(raw, "campaign.adaptive", {"factors", "second_response", "tolerance_pct", "budget", "initial",
+                                        "seed"}, source)
+    fs = []
+    franges = a.get("factors", {"friction_rr": None, "rolling_rr": None})
+    if isinstance(franges, list):
+        franges = {k: None for k in franges}
+    for k, v in _map(franges, "campaign.adaptive.factors", None, source).items():
+        w = f"campaign.adaptive.factors.{k}"
+        base = next(f for f in PAPER_FACTORS if f.key == _key(k, w, source))
+        if v is None:
+            fs.append(base)
+            continue
+        if not isinstance(v, (list, tuple)) or len(v) != 2:
+            raise ConfigError(w, f"must be [low, high] or null (Table 3 range), got {v!r}", source)
+        lo, hi = (_num(x, w, source) for x in v)
+        for x in (lo, hi):
+            try:
+                FACTOR_BY_KEY[base.key].check(x, w)
+            except ConfigError as err:
+                raise ConfigError(w, err.problem, source) from None
+        if not lo < hi:
+            raise ConfigError(w, f"needs low < high, got {v!r}", source)
+        fs.append(base.with_levels(lo, hi))
+    if not 1 <= len(fs) <= 4:
+        raise ConfigError("campaign.adaptive.factors", f"search 1 to 4 factors, got {len(fs)}", source)
+    order = {f.key: i for i, f in enumerate(PAPER_FACTORS)}
+    fs.sort(key=lambda f: order[f.key])
+    sr = _map(a.get("second_response"), "campaign.adaptive.second_response", {"key", "target", "tolerance_pct"},
+              source)
+    if "key" not in sr or "target" not in sr:
+        raise ConfigError("campaign.adaptive.second_response", "needs key and target: one AOR does not fix "
+                          f"{len(fs)} factors, so a second measured response makes the answer unique "
+                          f"(key: one of {', '.join(SECOND_RESPONSES)})", source)
+    if sr["key"] not in SECOND_RESPONSES:
+        raise ConfigError("campaign.adaptive.second_response.key", f"unknown response {sr['key']!r}; use one of "
+                          f"{', '.join(SECOND_RESPONSES)}", source)
+    kw = {"factors": tuple(fs), "second": sr["key"],
+          "second_target": _num(sr["target"], "campaign.adaptive.second_response.target", source, 1e-9),
+          "second_tol_pct": _num(sr.get("tolerance_pct", 5.0), "campaign.adaptive.second_response.tolerance_pct",
+                                 source, 0.1, 50.0),
+          "tol_pct": _num(a.get("tolerance_pct", 3.0), "campaign.adaptive.tolerance_pct", source, 0.1, 50.0),
+          "seed": _num(a.get("seed", 0), "campaign.adaptive.seed", source, 0, 2 ** 31, integer=True)}
+    kw["initial"] = _num(a.get("initial", 2 * len(fs) + 2), "campaign.adaptive.initial", source, 3, 100, True)
+    kw["budget"] = _num(a.get("budget", 15), "campaign.adaptive.budget", source, 3, 1000, True)
+    need = kw["initial"] * n_seeds + n_replicates
+    if kw["budget"] < need:
+        raise ConfigError("campaign.adaptive.budget", f"{kw['budget']} simulations cannot hold the start "
+                          f"({kw['initial']} points x {n_seeds} seed(s)) and the {n_replicates} verification "
+                          f"runs; raise it to >= {need} or lower campaign.adaptive.initial", source)
+    return AdaptiveSpec(**kw)
 
 
 # ---------------------------------------------------------------- schema
@@ -85,10 +181,14 @@ def _values(raw: Any, where: str, source) -> dict[str, float]:
     return out
 
 
-def parse_campaign(raw: Any, source: str | None = None) -> CampaignSpec:
-    """Validate the ``campaign:`` mapping; errors name ``campaign.<key>``."""
+def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> CampaignSpec:
+    """Validate the ``campaign:`` mapping; errors name ``campaign.<key>``.
+
+    ``n_seeds`` is the number of the design's ``seeds`` (simulations per design point),
+    which the adaptive budget check needs.
+    """
     top = _map(raw, "campaign", {"target_aor_deg", "screening", "steepest_ascent", "ccd", "choose",
-                                 "verification", "jam_retry", "retry_failed"}, source)
+                                 "verification", "jam_retry", "retry_failed", "strategy", "adaptive"}, source)
     if "target_aor_deg" not in top:
         raise ConfigError("campaign.target_aor_deg", "is required: the physical angle of repose, deg", source)
     kw: dict[str, Any] = {"target": _num(top["target_aor_deg"], "campaign.target_aor_deg", source, 1.0, 89.0)}
@@ -193,6 +293,15 @@ def parse_campaign(raw: Any, source: str | None = None) -> CampaignSpec:
     if not isinstance(rf, bool):
         raise ConfigError("campaign.retry_failed", f"must be true or false, got {rf!r}", source)
     kw["retry_failed"] = rf
+    kw["strategy"] = top.get("strategy", "chain")
+    if kw["strategy"] not in STRATEGIES:
+        raise ConfigError("campaign.strategy", f"must be one of {', '.join(STRATEGIES)}, got {kw['strategy']!r}",
+                          source)
+    if kw["strategy"] != "chain" or "adaptive" in top:
+        if "adaptive" not in top:
+            raise ConfigError("campaign.adaptive", f"strategy {kw['strategy']} needs the campaign.adaptive "
+                              "mapping (at least second_response: {key, target})", source)
+        kw["adaptive"] = parse_adaptive(top["adaptive"], kw["replicates"], n_seeds, source)
     return CampaignSpec(**kw)
 
 

@@ -547,3 +547,33 @@ def verification_design(point: Mapping, n_replicates: int = 3, seeds: Sequence[i
     row = [f.to_coded(p.get(f.key, f.center)) for f in fs]
     coded = np.tile(np.array(row, dtype=float), (n, 1))
     return _frame(coded, fs, {"replicate": np.arange(1, n + 1), "seed": [int(s) for s in seeds]})
+
+
+def latin_hypercube(factors_lowhigh, n_runs: int, seed: int = 0) -> pd.DataFrame:
+    """Space-filling start of a sequential design: a Latin hypercube in the coded box.
+
+    scipy's ``qmc.LatinHypercube`` with centred strata (each factor's n levels are the
+    stratum centres) and the centred-discrepancy optimisation, so the design is the same
+    for the same ``seed`` on every machine.
+
+    Parameters
+    ----------
+    factors_lowhigh : factor spec
+        Factors and natural values at coded -1/+1 (see :func:`as_factors`).
+    n_runs : int
+        Number of points (>= 2).
+    seed : int
+        Seed of the random permutation.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``run``, coded columns (symbols) and natural columns (keys).
+    """
+    from scipy.stats import qmc
+
+    fs = as_factors(factors_lowhigh)
+    if int(n_runs) != n_runs or n_runs < 2:
+        raise InputError(f"latin_hypercube: n_runs={n_runs} must be an integer >= 2")
+    u = qmc.LatinHypercube(d=len(fs), scramble=False, optimization="random-cd", seed=seed).random(int(n_runs))
+    return _frame(2.0 * u - 1.0, fs)

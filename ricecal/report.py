@@ -88,6 +88,7 @@ by the rule <b>{{ s4.rule }}</b>{% else %}<b>Target not reached</b> inside the C
 The model predicted {{ s5.pred }}&deg; at this point.</p>
 {% for n in s5.notes %}<p class="note">{{ n }}</p>{% endfor %}
 {% if s5.fig %}<img src="{{ s5.fig }}" alt="verification">{% endif %}{% endif %}
+[[ADAPTIVE]]
 </body></html>
 """
 
@@ -226,8 +227,14 @@ def _problems(problems: list[dict]) -> Markup | None:
 
 
 def write_report(out: Path, design, spec, stages: dict[str, dict], problems: list[dict], counts: dict,
-                 stopped: str | None) -> Path:
-    """Write ``out/report.html`` and its PNG figures; returns the HTML path."""
+                 stopped: str | None, comparison: pd.DataFrame | None = None) -> Path:
+    """Write ``out/report.html`` and its PNG figures; returns the HTML path.
+
+    ``comparison`` (:func:`ricecal.adaptive.compare_strategies`) adds the side-by-side table
+    of the chain and the adaptive mode.
+    """
+    from .report_adaptive import SECTION, adaptive_context
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     ctx: dict[str, Any] = {
@@ -308,8 +315,13 @@ def write_report(out: Path, design, spec, stages: dict[str, dict], problems: lis
                      "err_mean": f"{s['rel_error_of_mean_pct']:.2f}", "pred": f"{s['predicted_aor_deg']:.2f}",
                      "notes": s["notes"],
                      "fig": verification_png(t, spec.target, design.sample.label, out / "verification.png")}
+    a = stages.get("adaptive")
+    if a and "history" in a:
+        ctx["ad"] = adaptive_context(a, spec, out, _html)
+    if comparison is not None and len(comparison):
+        ctx["cmp"] = _html(comparison, "Strategies side by side (verification at each strategy's answer)")
     env = jinja2.Environment(autoescape=True, undefined=jinja2.ChainableUndefined)
-    html = env.from_string(TEMPLATE).render(**ctx)
+    html = env.from_string(TEMPLATE.replace("[[ADAPTIVE]]", SECTION)).render(**ctx)
     path = out / "report.html"
     atomic_write(path, html)
     return path

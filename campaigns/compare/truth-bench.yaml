@@ -1,0 +1,17 @@
+# The synthetic lab of campaigns/compare/bench-both.yaml: three seeds on the bench rig
+# (~300 long-grain HWR clumps, 15 mm outlet 20 mm above the plate) at friction_rr 0.6,
+# rolling_rr 0.05, the other factors at the Table 3 means. Their mean AOR and mean discharge
+# rate are the two "measured" targets of the comparison, so the true answer is known.
+name: compare-truth-bench
+output: ../../runs/compare/truth-bench
+sample:
+  label: HWR
+  grain: {length_mm: 6.83, width_mm: 1.98, thickness_mm: 1.70}
+  spheres_per_grain: 9
+fill_mass_g: 4.9
+rig: {outlet_diameter_mm: 15, tube_length_mm: 10, outlet_height_mm: 20,
+      cone_half_angle_deg: 30, top_diameter_mm: 60, plate_radius_mm: 60}
+factors: {friction_rr: 0.6, rolling_rr: 0.05}
+contact: {rolling_friction: cdt}
+simulation: {dt_fraction: 0.5, settle_velocity_mm_s: 2.0, max_settle_time_s: 1.5}
+seeds: [20011, 20021, 20023]

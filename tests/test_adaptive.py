@@ -1,0 +1,155 @@
+"""Adaptive calibration (ricecal.adaptive, ricecal.surrogate) and discharge observables
+(ricecal.discharge): schema, design, surrogate search and metrics on literal inputs.
+
+The search is tested on analytic response functions with added noise (statistics, no
+simulation); the real campaign runs in tests/test_campaign.py::test_ci_campaign_through_the_cli.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from ricecal.adaptive import MIN_DISTANCE, candidates, compare_strategies, propose
+from ricecal.campaign_spec import parse_campaign
+from ricecal.discharge import DischargeCurve, discharge_metrics, read_sim_discharge
+from ricecal.doe import latin_hypercube
+from ricecal.errors import ConfigError, InputError
+
+BOX = {"friction_rr": (0.45, 0.95), "rolling_rr": (0.001, 0.15)}
+ADAPTIVE = {"second_response": {"key": "discharge_rate_g_s", "target": 12.0}}
+
+
+# ---------------------------------------------------------------- schema
+def test_adaptive_defaults():
+    s = parse_campaign({"target_aor_deg": 32.38, "strategy": "adaptive", "adaptive": ADAPTIVE}, "c.yaml")
+    a = s.adaptive
+    assert s.strategy == "adaptive" and [f.key for f in a.factors] == ["friction_rr", "rolling_rr"]
+    assert [(f.low, f.high) for f in a.factors] == [(0.45, 0.95), (0.001, 0.15)]      # Table 3
+    assert (a.budget, a.initial, a.tol_pct, a.second_tol_pct) == (15, 6, 3.0, 5.0)
+    assert parse_campaign({"target_aor_deg": 30}, "c.yaml").strategy == "chain"
+
+
+@pytest.mark.parametrize("campaign,key", [
+    ({"strategy": "fast"}, "campaign.strategy"),
+    ({"strategy": "adaptive"}, "campaign.adaptive"),
+    ({"strategy": "both", "adaptive": {}}, "campaign.adaptive.second_response"),
+    ({"strategy": "both", "adaptive": {"second_response": {"key": "colour", "target": 1}}},
+     "campaign.adaptive.second_response.key"),
+    ({"strategy": "both", "adaptive": {**ADAPTIVE, "budget": 8}}, "campaign.adaptive.budget"),     # 6 + 3 > 8
+    ({"strategy": "both", "adaptive": {**ADAPTIVE, "factors": {"friction_rr": [0.9, 0.5]}}},
+     "campaign.adaptive.factors.friction_rr"),
+    ({"strategy": "both", "adaptive": {**ADAPTIVE, "factors": {"bogus": None}}}, "campaign.adaptive.factors.bogus"),
+    ({"strategy": "both", "adaptive": {**ADAPTIVE, "speed": 2}}, "campaign.adaptive.speed"),
+])
+def test_bad_adaptive_names_the_key(campaign, key):
+    with pytest.raises(ConfigError) as err:
+        parse_campaign({"target_aor_deg": 30, **campaign}, "c.yaml")
+    assert err.value.key == key
+
+
+# ---------------------------------------------------------------- design
+def test_latin_hypercube_is_a_literal_table_and_stratified():
+    df = latin_hypercube(BOX, 6, seed=0)
+    assert list(df.columns) == ["run", "X5", "X6", "friction_rr", "rolling_rr"]
+    expected = [[0.166667, -0.833333], [-0.166667, 0.833333], [0.833333, -0.166667],
+                [0.5, 0.5], [-0.833333, 0.166667], [-0.5, -0.5]]
+    np.testing.assert_allclose(df[["X5", "X6"]].to_numpy(), expected, atol=1e-6)
+    for s in ("X5", "X6"):  # one point per stratum of width 1/3
+        assert sorted(np.round(df[s], 6)) == pytest.approx([-5 / 6, -0.5, -1 / 6, 1 / 6, 0.5, 5 / 6], abs=1e-6)
+    np.testing.assert_allclose(df["friction_rr"], 0.7 + 0.25 * df["X5"])
+    assert df.equals(latin_hypercube(BOX, 6, seed=0))
+
+
+# ---------------------------------------------------------------- search
+def _truth(x):
+    x = np.atleast_2d(x)
+    return np.column_stack([25 + 4 * x[:, 0] + 3 * x[:, 1] - 1.5 * x[:, 0] ** 2, 12 - 2.5 * x[:, 0] + 0.6 * x[:, 1]])
+
+
+@pytest.mark.parametrize("noise,slack", [((0.0, 0.0), 1.0), ((0.5, 0.3), 2.0)])
+def test_search_finds_the_crossing_of_the_two_level_sets(noise, slack):
+    rng = np.random.default_rng(3)
+    true_x = np.array([0.3, -0.4])
+    targets = tuple(_truth(true_x)[0])
+    tols = (targets[0] * 0.03, targets[1] * 0.05)
+    x = latin_hypercube(BOX, 6, 0)[["X5", "X6"]].to_numpy()
+    y = _truth(x) + rng.normal(0, 1, (len(x), 2)) * noise
+    cands = candidates(2)
+    for _ in range(9):                      # a budget of 15 with 3 verification runs
+        prop, fits = propose(x, y, targets, tols, cands)
+        if prop.confident:
+            break
+        x = np.vstack([x, prop.next])
+        y = np.vstack([y, _truth(prop.next) + rng.normal(0, 1, 2) * noise])
+    assert prop.confident or noise[0] > 0
+    assert np.linalg.norm(prop.best - true_x) < 0.25 * slack  # coded units: the one crossing, not the curve
+    got = _truth(prop.best)[0]
+    assert abs(got[0] - targets[0]) < slack * tols[0] and abs(got[1] - targets[1]) < slack * tols[1]
+    assert len(fits) == 2 and fits[0].noise_sd >= 0
+
+
+def test_a_simulated_best_point_makes_the_search_explore():
+    x = latin_hypercube(BOX, 6, 0)[["X5", "X6"]].to_numpy()
+    targets = tuple(_truth(x[3])[0])        # the target sits exactly on a simulated point
+    prop, _ = propose(x, _truth(x), targets, (0.01, 0.01), candidates(2))
+    if np.sqrt(((x - prop.best) ** 2).sum(1)).min() < MIN_DISTANCE:
+        assert prop.kind == "explore"
+        assert np.sqrt(((x - prop.next) ** 2).sum(1)).min() >= MIN_DISTANCE
+    else:
+        assert prop.kind == "exploit"
+
+
+def test_propose_needs_three_observations():
+    with pytest.raises(InputError):
+        propose(np.zeros((2, 2)), np.ones((2, 2)), (1.0, 1.0), (0.1, 0.1), candidates(2))
+
+
+def test_compare_strategies_rows():
+    stages = {"target": {"natural": {"friction_rr": 0.6, "rolling_rr": 0.02}},
+              "verification": {"mean_aor_deg": 31.0, "rel_error_of_mean_pct": 4.26, "max_rel_error_pct": 6.0,
+                               "runs": pd.DataFrame({"status": ["ok", "ok"], "discharge_rate_g_s": [10.0, 11.0]})},
+              "adaptive": {"simulations": 12, "verification": {
+                  "n_ok": 3, "point": {"friction_rr": 0.55, "rolling_rr": 0.03}, "mean_aor_deg": 32.0,
+                  "rel_error_of_mean_pct": 1.17, "max_rel_error_pct": 2.0, "mean_second": 12.1,
+                  "second_rel_error_pct": 0.83}}}
+    spec = parse_campaign({"target_aor_deg": 32.38, "strategy": "both", "adaptive": ADAPTIVE}, "c.yaml").adaptive
+    t = compare_strategies(stages, {"screening": 8, "steepest_ascent": 3, "ccd": 9, "verification": 2}, 32.38, spec)
+    assert list(t["strategy"]) == ["chain (paper)", "adaptive"]
+    assert list(t["simulations"]) == [22, 12]
+    assert t["mean_second"].iloc[0] == pytest.approx(10.5)
+    assert t["second_error_pct"].iloc[0] == pytest.approx(12.5)
+    assert t["point"].iloc[0] == "friction_rr 0.6, rolling_rr 0.02"
+
+
+# ---------------------------------------------------------------- discharge observables
+def test_discharge_metrics_of_a_literal_curve():
+    # 10 g: nothing for 0.1 s, 20 g/s for 0.2 s, a 0.1 s stall, 20 g/s for 0.3 s
+    t = np.round(np.arange(0, 0.71, 0.02), 6)
+    m = np.clip(20 * (t - 0.1), 0, 4) + np.clip(20 * (t - 0.4), 0, 6)
+    k = discharge_metrics(DischargeCurve(t, m, "literal"))
+    assert k["discharged_mass_g"] == pytest.approx(10.0)
+    assert k["discharge_start_s"] == pytest.approx(0.125)          # 0.5 g
+    assert k["discharge_end_s"] == pytest.approx(0.675)            # 9.5 g
+    assert 10 < k["discharge_rate_g_s"] < 20                        # the stall is inside 2..8 g
+    assert k["discharge_intermittency"] == pytest.approx(0.1 / 0.55, abs=0.02)
+    steady = discharge_metrics(DischargeCurve(t, np.clip(20 * t, 0, 10), "steady"))
+    assert steady["discharge_rate_g_s"] == pytest.approx(20.0) and steady["discharge_intermittency"] == 0.0
+
+
+def test_sim_discharge_record_to_mass(tmp_path):
+    p = tmp_path / "discharge.txt"
+    p.write_text("t_s n_funnel_spheres n_spheres ke_per_grain_J\n"
+                 "0.1 90 90 0\n0.2 90 90 0\n0.3 72 90 0\n0.4 36 90 0\n0.5 0 90 0\n")
+    c = read_sim_discharge(p, t_gate_s=0.2, n_spheres_total=90, spheres_per_grain=9, grain_mass_g=0.02)
+    np.testing.assert_allclose(c.t_s, [0.0, 0.1, 0.2, 0.3])
+    np.testing.assert_allclose(c.mass_g, [0.0, 0.04, 0.12, 0.2])
+    out = c.to_csv(tmp_path / "d.csv")
+    assert out.read_text().splitlines()[0] == "t_s,mass_g"
+
+
+@pytest.mark.parametrize("t,m", [([0, 1], [0, 0]), ([0, 0], [0, 1]), ([0], [0])])
+def test_bad_discharge_curves_are_input_errors(t, m):
+    with pytest.raises(InputError):
+        discharge_metrics(DischargeCurve(np.array(t, float), np.array(m, float), "bad"))
