@@ -5,7 +5,7 @@ WORKERS ?=
 RUN    := ricecal run $(if $(WORKERS),--workers $(WORKERS))
 
 .PHONY: setup setup-liggghts setup-python test test-fast campaign-single-hwr campaign-single-dwr \
-        campaign-ci campaign-quick campaign-hwr campaign-dwr bench clean help
+        campaign-ci campaign-quick campaign-hwr campaign-dwr paper-campaign paper-compare bench clean help
 
 help:
 	@echo "make setup      install LIGGGHTS (Debian package 'liggghts') and ricecal"
@@ -13,6 +13,9 @@ help:
 	@echo "make campaign-single-hwr / campaign-single-dwr   one full 40 g run (~25-45 min on one core)"
 	@echo "make campaign-ci / campaign-quick   the calibration chain, small rig (<= 10 min) / mid-size (<= 30 min)"
 	@echo "make campaign-hwr / campaign-dwr    the paper's calibration chain at 40 g (~10-16 h on 2 cores)"
+	@echo "make paper-campaign   the paper's Table 6 and verification settings and the modelling variants at 40 g"
+	@echo "                      (campaigns/paper/*.yaml: 66 runs, to be measured; ~8-10 h on 2 cores expected)"
+	@echo "make paper-compare    paper-campaign, then the table and plot against the paper (docs/paper-comparison/)"
 
 setup: setup-liggghts setup-python
 
@@ -56,3 +59,20 @@ campaign-ci:
 
 bench:
 	$(PYTHON) -m ricecal.bench campaigns/bench.yaml
+
+# Issue #8: LIGGGHTS at the paper's settings against the paper's EDEM AORs. All the files share one
+# run store (runs/paper), so a rerun runs only what is missing. paper-compare runs nothing itself:
+# `ricecal paper-compare campaigns/paper/*.yaml` alone tabulates whatever is done ("not run" rows).
+PAPER_CAMPAIGNS := $(addprefix campaigns/paper/,table6-hwr.yaml table6-dwr.yaml verification-hwr.yaml \
+                   verification-dwr.yaml modelling-hwr.yaml modelling-dwr.yaml clump-hwr.yaml clump-dwr.yaml)
+PAPER_OUT ?= docs/paper-comparison
+
+# every file is run even if one has a failed run (exit 3); the exit code is the last non-zero one
+paper-campaign:
+	@rc=0; for f in $(PAPER_CAMPAIGNS); do echo "== $$f"; $(RUN) $$f || rc=$$?; \
+	  [ $$rc -ge 128 ] && exit $$rc; done; exit $$rc
+
+# the table is written even when some runs failed (they are shown as failed); then the exit code
+paper-compare:
+	@rc=0; $(MAKE) --no-print-directory paper-campaign || rc=$$?; [ $$rc -ge 128 ] && exit $$rc; \
+	  ricecal paper-compare --out $(PAPER_OUT) $(PAPER_CAMPAIGNS) && exit $$rc

@@ -1,4 +1,4 @@
-"""Command line: ``ricecal run``, ``ricecal analyze``, ``ricecal measure``.
+"""Command line: ``ricecal run``, ``ricecal analyze``, ``ricecal measure``, ``ricecal paper-compare``.
 
 Errors print one line and exit non-zero (2 bad input, 3 failed run); ``--debug``
 shows the traceback. No ``sys.exit`` below this module.
@@ -83,6 +83,20 @@ def _cmd_measure(args: argparse.Namespace) -> int:
     return measure_command(args.paths, mm_per_px=args.mm_per_px, as_json=args.json, out_dir=args.out)
 
 
+def _cmd_paper_compare(args: argparse.Namespace) -> int:
+    from .paper_compare import NOT_RUN, paper_compare
+
+    out = paper_compare(args.designs, args.out)
+    runs = out["runs"].drop_duplicates("statepoint_hash")
+    n_not = int((runs["status"] == NOT_RUN).sum())
+    print(f"{len(runs) - n_not} of {len(runs)} runs have a result" + (f"; {n_not} not run (shown as such)" if n_not else ""))
+    for statement in out["trend"]["statement"]:
+        print(statement)
+    for what, path in out["files"].items():
+        print(f"{what}: {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``ricecal`` command."""
     p = argparse.ArgumentParser(prog="ricecal", description="Calibrate DEM parameters of grain from "
@@ -115,6 +129,13 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--json", action="store_true")
     m.add_argument("--out", default=None, help="folder for annotated images (default: next to the photos)")
     m.set_defaults(func=_cmd_measure)
+
+    c = sub.add_parser("paper-compare", help="ricecal's AOR against the paper's EDEM AOR (Table 6, verification) "
+                       "for the runs of campaign files; runs nothing")
+    c.add_argument("designs", nargs="+", metavar="CAMPAIGN.yaml", help="design files, e.g. campaigns/paper/*.yaml")
+    c.add_argument("--out", default="docs/paper-comparison",
+                   help="folder for table.csv, runs.csv, table.md and aor-table6.png (default: docs/paper-comparison)")
+    c.set_defaults(func=_cmd_paper_compare)
     return p
 
 

@@ -1,0 +1,31 @@
+# The six steepest-ascent settings of the paper's Table 6 (friction_rr, rolling_rr) for
+# Dongnong 429 white rice (DWR) at full scale: 40 g through the paper's funnel (50 mm tube,
+# 15 mm outlet 50 mm above a stainless-steel plate); grain: Table 1 means, 7-sphere clump; cdt
+# rolling friction; the other seven factors at the Table 3 means. 6 settings x 3 seeds = 18 runs.
+# The paper (EDEM, one run per step) reports 28.98, 31.20, 34.01, 35.18, 38.14, 39.79 deg
+# (Table 6); the physical AOR is 33.46 deg.
+# Wall time: to be measured; expected ~12-16 min per run on one idle core at dt_fraction 0.5
+# (half the steps of the measured dt_fraction 0.25 runs), i.e. ~4-5 h for the 18 runs on one core.
+# All campaigns/paper/*.yaml write into one run store (runs/paper): a state point that two files
+# share is run once. `make paper-campaign` runs them all; `make paper-compare` also writes the
+# comparison table and plot (ricecal paper-compare, into docs/paper-comparison/).
+name: paper-table6-dwr
+output: ../../runs/paper
+sample:
+  label: DWR
+  grain: {length_mm: 5.59, width_mm: 2.61, thickness_mm: 1.88}
+  spheres_per_grain: 7
+fill_mass_g: 40.0
+rig: {outlet_diameter_mm: 15, tube_length_mm: 50, outlet_height_mm: 50,
+      cone_half_angle_deg: 30, top_diameter_mm: 80}
+factors: {}          # Table 3 means; each run below sets friction_rr and rolling_rr
+contact: {rolling_friction: cdt}
+simulation: {dt_fraction: 0.5}
+seeds: [1, 2, 3]
+runs:
+  - {friction_rr: 0.45, rolling_rr: 0.0}      # step 1: paper 28.98 deg
+  - {friction_rr: 0.50, rolling_rr: 0.015}    # step 2: paper 31.20 deg
+  - {friction_rr: 0.55, rolling_rr: 0.03}     # step 3: paper 34.01 deg
+  - {friction_rr: 0.60, rolling_rr: 0.045}    # step 4: paper 35.18 deg
+  - {friction_rr: 0.65, rolling_rr: 0.06}     # step 5: paper 38.14 deg
+  - {friction_rr: 0.70, rolling_rr: 0.075}    # step 6: paper 39.79 deg

@@ -1,0 +1,23 @@
+# The paper's calibrated point for Dongnong 429 white rice (DWR), friction_rr 0.55 and
+# rolling_rr 0.0258 (the other seven factors at the Table 3 means), at full scale: 40 g through
+# the paper's funnel (50 mm tube, 15 mm outlet 50 mm above a stainless-steel plate); grain:
+# Table 1 means, 7-sphere clump; cdt rolling friction. 3 seeds = 3 runs.
+# The paper (EDEM) reports 33.29, 32.70 and 33.36 deg for its three verification replicates
+# (Verification test, Fig. 7); the physical AOR is 33.46 deg.
+# Wall time: to be measured; expected ~12-16 min per run on one idle core at dt_fraction 0.5.
+# All campaigns/paper/*.yaml write into one run store (runs/paper): a state point that two files
+# share is run once. `make paper-campaign` runs them all; `make paper-compare` also writes the
+# comparison table and plot (ricecal paper-compare, into docs/paper-comparison/).
+name: paper-verification-dwr
+output: ../../runs/paper
+sample:
+  label: DWR
+  grain: {length_mm: 5.59, width_mm: 2.61, thickness_mm: 1.88}
+  spheres_per_grain: 7
+fill_mass_g: 40.0
+rig: {outlet_diameter_mm: 15, tube_length_mm: 50, outlet_height_mm: 50,
+      cone_half_angle_deg: 30, top_diameter_mm: 80}
+factors: {friction_rr: 0.55, rolling_rr: 0.0258}  # the other seven at the Table 3 means
+contact: {rolling_friction: cdt}
+simulation: {dt_fraction: 0.5}
+seeds: [1, 2, 3]

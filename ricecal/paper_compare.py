@@ -1,0 +1,385 @@
+"""ricecal (LIGGGHTS) against the paper's own EDEM angles of repose (issue #8).
+
+The paper publishes the AOR of its six steepest-ascent settings (Table 6, one EDEM run
+each) and of its verification (three replicates per variety at the calibrated point). This
+module collects ricecal's results for campaign files that run those settings
+(``campaigns/paper/*.yaml``), and builds one row per setting and model variant: the paper's
+AOR, ricecal's seed mean and spread, jams and taps, the difference. A run without a result
+is a ``not run`` row, never a number, so a partial campaign gives an honest table. The trend
+check compares the successive differences along Table 6.
+
+Pure functions build the tables; :func:`write_outputs` writes CSV, markdown and a plot
+(:mod:`ricecal.paper_plot`).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import tempfile
+from importlib import resources
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import pandas as pd
+
+from .config import Design
+from .errors import InputError
+
+log = logging.getLogger(__name__)
+
+VARIETIES = ("HWR", "DWR")
+#: Physical AOR of the paper (five repeats, left and right flanks), deg.
+PHYSICAL_AOR_DEG = {"HWR": 32.38, "DWR": 33.46}
+#: The calibrated points (friction_rr, rolling_rr), section "Verification test".
+VERIFICATION_POINT = {"HWR": (0.5, 0.0146), "DWR": (0.55, 0.0258)}
+#: The paper's EDEM verification replicates at those points, deg (text of "Verification test").
+VERIFICATION_AOR_DEG = {"HWR": (32.64, 34.02, 33.27), "DWR": (33.29, 32.70, 33.36)}
+#: The paper's clumps (spheres per grain) and the rig values the paper gives.
+PAPER_SPHERES = {"HWR": 9, "DWR": 7}
+PAPER_RIG = {"outlet_diameter_mm": 15.0, "tube_length_mm": 50.0, "outlet_height_mm": 50.0}
+PAPER_FILL_MASS_G = 40.0
+#: Rolling-friction model closest to EDEM's (the reference variant) and the reference time step.
+REFERENCE_ROLLING = "cdt"
+REFERENCE_DT_FRACTION = 0.5
+#: The model variant that uses the paper's settings (the others are named by what differs).
+PAPER_VARIANT = "paper settings"
+NOT_RUN = "not run"
+#: Status of a paper setting that none of the given campaign files covers.
+NO_CAMPAIGN = "not run (no campaign)"
+_TOL = 1e-9
+_RESULT_COLS = ("aor_deg", "aor_left_deg", "aor_right_deg", "aor_azimuthal_deg", "taps", "wall_time_s")
+
+
+def paper_table6(path: str | Path | None = None) -> pd.DataFrame:
+    """The paper's Table 6: step, friction_rr, rolling_rr, HWR and DWR AOR (deg), relative errors.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        Another CSV of the same layout; default the packaged ``ricecal/data/paper_table6.csv``.
+    """
+    src = Path(path) if path is not None else resources.files("ricecal").joinpath("data/paper_table6.csv")
+    try:
+        with src.open("r", encoding="utf-8") as fh:
+            df = pd.read_csv(fh)
+    except (OSError, ValueError) as err:
+        raise InputError(f"{src}: cannot read the paper's Table 6 ({err})") from err
+    need = {"step", "friction_rr", "rolling_rr", *VARIETIES}
+    if not need <= set(df.columns):
+        raise InputError(f"{src}: Table 6 needs the columns {sorted(need)}, has {list(df.columns)}")
+    return df
+
+
+def paper_settings(table6: pd.DataFrame | None = None) -> pd.DataFrame:
+    """The paper's settings with an AOR, long form: Table 6 steps and the verification point.
+
+    Returns
+    -------
+    DataFrame
+        Columns ``variety, setting, step, friction_rr, rolling_rr, paper_aor_deg,
+        paper_sd_deg, paper_n, physical_aor_deg``; ``setting`` is ``step 1`` ... ``step 6``
+        or ``verification`` (whose AOR is the mean of the three replicates, sd over them).
+    """
+    t6 = paper_table6() if table6 is None else table6
+    rows = []
+    for v in VARIETIES:
+        for _, r in t6.iterrows():
+            rows.append({"variety": v, "setting": f"step {int(r['step'])}", "step": int(r["step"]),
+                         "friction_rr": float(r["friction_rr"]), "rolling_rr": float(r["rolling_rr"]),
+                         "paper_aor_deg": float(r[v]), "paper_sd_deg": math.nan, "paper_n": 1})
+        reps = np.array(VERIFICATION_AOR_DEG[v])
+        fr, rr = VERIFICATION_POINT[v]
+        rows.append({"variety": v, "setting": "verification", "step": None, "friction_rr": fr, "rolling_rr": rr,
+                     "paper_aor_deg": round(float(reps.mean()), 4), "paper_sd_deg": round(float(reps.std(ddof=1)), 4),
+                     "paper_n": len(reps)})
+    df = pd.DataFrame(rows)
+    df["step"] = df["step"].astype("Int64")
+    df["physical_aor_deg"] = df["variety"].map(PHYSICAL_AOR_DEG)
+    return df
+
+
+def variant_of(design: Design) -> str:
+    """What differs from the paper's settings in a design (``paper settings`` if nothing).
+
+    Raises
+    ------
+    InputError
+        If the sample label is not one of the paper's varieties.
+    """
+    v = design.sample.label
+    if v not in VARIETIES:
+        raise InputError(f"{design.source or design.name}: sample.label {v!r} is not one of the paper's "
+                         f"varieties ({', '.join(VARIETIES)}); paper-compare needs label HWR or DWR")
+    parts = []
+    if design.contact.rolling_friction != REFERENCE_ROLLING:
+        parts.append(f"{design.contact.rolling_friction} rolling friction")
+    if design.sample.spheres_per_grain != PAPER_SPHERES[v]:
+        parts.append(f"{design.sample.spheres_per_grain}-sphere clump")
+    if design.contact.cohesion:
+        parts.append(f"{design.contact.cohesion} cohesion")
+    if abs(design.fill_mass_g - PAPER_FILL_MASS_G) > _TOL:
+        parts.append(f"{design.fill_mass_g:g} g")
+    rig = design.rig.as_dict()
+    if any(abs(rig[k] - val) > _TOL for k, val in PAPER_RIG.items()):
+        parts.append("other rig")
+    if abs(design.simulation.dt_fraction - REFERENCE_DT_FRACTION) > _TOL:
+        parts.append(f"dt_fraction {design.simulation.dt_fraction:g}")
+    return ", ".join(parts) or PAPER_VARIANT
+
+
+def collect_runs(design: Design) -> pd.DataFrame:
+    """One row per state point of a design with its stored result, or ``not run``.
+
+    Reads only the design's run store (``output:``); runs nothing. Rows come from
+    :func:`ricecal.runner.results_table`, plus ``design``, ``variety``, ``variant``,
+    ``rolling_model``, ``spheres_per_grain`` and ``held_at_means`` (the seven other
+    factors at the Table 3 means).
+
+    Raises
+    ------
+    ricecal.errors.ResultError
+        If a run directory's statepoint does not match its hash (as ``ricecal run`` does).
+    """
+    from .deck import prepare
+    from .factors import Factors
+    from .runner import RunRecord, results_table
+    from .statepoint import statepoints
+    from .store import RunStore
+
+    store = RunStore(design.output_dir)
+    variant = variant_of(design)
+    means = Factors().to_dict()
+    with tempfile.TemporaryDirectory(prefix="ricecal-compare-") as tmp:  # meshes only fingerprinted here
+        records = []
+        for sp in statepoints(design):
+            prep = prepare(sp, Path(tmp))
+            records.append(RunRecord(prep, store.run_dir(prep.hash), store.load_result(prep.hash)))
+    df = results_table(records)
+    df["status"] = df["status"].replace({"missing": NOT_RUN})
+    for col in _RESULT_COLS:
+        if col not in df:
+            df[col] = math.nan
+    held_keys = [k for k in means if k not in ("friction_rr", "rolling_rr")]
+    held = [all(abs(r.prepared.statepoint.factors.to_dict()[k] - means[k]) <= _TOL for k in held_keys)
+            for r in records]
+    df.insert(0, "design", design.name)
+    df.insert(1, "variety", design.sample.label)
+    df.insert(2, "variant", variant)
+    df["rolling_model"] = design.contact.rolling_friction
+    df["spheres_per_grain"] = design.sample.spheres_per_grain
+    df["held_at_means"] = held
+    n_done = int((df["status"] != NOT_RUN).sum())
+    log.info("%s: %d of %d runs have a result in %s", design.name, n_done, len(df), design.output_dir)
+    return df
+
+
+def _match(settings: pd.DataFrame, variety: str, fr: float, rr: float) -> pd.Series | None:
+    m = settings[(settings["variety"] == variety) & ((settings["friction_rr"] - fr).abs() <= _TOL)
+                 & ((settings["rolling_rr"] - rr).abs() <= _TOL)]
+    return None if m.empty else m.iloc[0]
+
+
+def _mean(s: pd.Series) -> float:
+    s = pd.to_numeric(s, errors="coerce").dropna()
+    return float(s.mean()) if len(s) else math.nan
+
+
+def compare_table(runs: pd.DataFrame, settings: pd.DataFrame | None = None,
+                  include_unrun_settings: bool = True) -> pd.DataFrame:
+    """Paper against ricecal, one row per variety, variant and (friction_rr, rolling_rr).
+
+    Parameters
+    ----------
+    runs : DataFrame
+        Rows of :func:`collect_runs` (several designs concatenated; a state point in two
+        designs counts once, by ``statepoint_hash``).
+    settings : DataFrame, optional
+        :func:`paper_settings` (default: the paper's).
+    include_unrun_settings : bool
+        Add a ``not run (no campaign)`` row (``n_seeds`` 0) for every paper setting (paper
+        settings variant) that no campaign covers, so the table always has the whole of
+        Table 6 and the verification.
+
+    Returns
+    -------
+    DataFrame
+        ``variety, variant, setting, step, friction_rr, rolling_rr, paper_aor_deg,
+        paper_sd_deg, physical_aor_deg, n_seeds, n_ok, n_jammed, n_failed, n_not_run,
+        taps_total, ricecal_aor_deg, seed_sd_deg, difference_deg, aor_left_deg,
+        aor_right_deg, aor_azimuthal_deg, wall_time_s, status``. Means are over the ``ok``
+        runs (wall time: over the runs with a result); ``status`` is ``done`` (every seed has
+        a result, whatever its status), ``partial``, ``not run`` or ``not run (no campaign)``.
+    """
+    st = paper_settings() if settings is None else settings
+    runs = runs.drop_duplicates("statepoint_hash") if "statepoint_hash" in runs else runs
+    rows = []
+    for (variety, variant, fr, rr), g in runs.groupby(["variety", "variant", "friction_rr", "rolling_rr"], sort=False):
+        p = _match(st, variety, fr, rr) if bool(g["held_at_means"].all()) else None
+        ok = g[g["status"] == "ok"]
+        n_not = int((g["status"] == NOT_RUN).sum())
+        aor = pd.to_numeric(ok["aor_deg"], errors="coerce").dropna()
+        mean = float(aor.mean()) if len(aor) else math.nan
+        paper = float(p["paper_aor_deg"]) if p is not None else math.nan
+        rows.append({
+            "variety": variety, "variant": variant,
+            "setting": p["setting"] if p is not None else "other",
+            "step": p["step"] if p is not None else pd.NA,
+            "friction_rr": fr, "rolling_rr": rr, "paper_aor_deg": paper,
+            "paper_sd_deg": float(p["paper_sd_deg"]) if p is not None else math.nan,
+            "physical_aor_deg": PHYSICAL_AOR_DEG[variety],
+            "n_seeds": len(g), "n_ok": len(ok), "n_jammed": int((g["status"] == "jammed").sum()),
+            "n_failed": int(g["status"].isin(["failed", "timeout"]).sum()), "n_not_run": n_not,
+            "taps_total": int(pd.to_numeric(g["taps"], errors="coerce").fillna(0).sum()),
+            "ricecal_aor_deg": mean, "seed_sd_deg": float(aor.std(ddof=1)) if len(aor) >= 2 else math.nan,
+            "difference_deg": mean - paper,
+            "aor_left_deg": _mean(ok["aor_left_deg"]), "aor_right_deg": _mean(ok["aor_right_deg"]),
+            "aor_azimuthal_deg": _mean(ok["aor_azimuthal_deg"]),
+            "wall_time_s": _mean(g.loc[g["status"] != NOT_RUN, "wall_time_s"]),
+            "status": NOT_RUN if n_not == len(g) else "partial" if n_not else "done",
+        })
+    table = pd.DataFrame(rows)
+    if include_unrun_settings:
+        have = {(r["variety"], r["setting"]) for r in rows if r["variant"] == PAPER_VARIANT}
+        extra = [{**s, "variant": PAPER_VARIANT, "n_seeds": 0, "n_ok": 0, "n_jammed": 0, "n_failed": 0,
+                  "n_not_run": 0, "taps_total": 0, "status": NO_CAMPAIGN}
+                 for s in st.to_dict("records") if (s["variety"], s["setting"]) not in have]
+        if extra:
+            table = pd.concat([table, pd.DataFrame(extra).drop(columns=["paper_n"], errors="ignore")],
+                              ignore_index=True)
+    return _sorted(table)
+
+
+def _sorted(table: pd.DataFrame) -> pd.DataFrame:
+    if table.empty:
+        return table
+    key = pd.DataFrame({
+        "v": table["variety"].map({v: i for i, v in enumerate(VARIETIES)}),
+        "m": (table["variant"] != PAPER_VARIANT).astype(int), "n": table["variant"],
+        "s": pd.to_numeric(table["step"], errors="coerce").fillna(7 + (table["setting"] == "other")),
+        "f": table["friction_rr"], "r": table["rolling_rr"]})
+    order = key.sort_values(list(key.columns), kind="stable").index
+    out = table.loc[order].reset_index(drop=True)
+    out["step"] = out["step"].astype("Int64")
+    return out
+
+
+def variant_effects(table: pd.DataFrame) -> pd.DataFrame:
+    """Each modelling variant against the paper-settings runs at the same setting.
+
+    Returns
+    -------
+    DataFrame
+        ``variety, variant, setting, reference_aor_deg, variant_aor_deg, effect_deg,
+        effect_se_deg`` (variant minus reference; standard error from the two seed sds,
+        NaN unless both sides have at least two ``ok`` seeds). Only settings where both
+        have a mean.
+    """
+    ref = table[table["variant"] == PAPER_VARIANT].set_index(["variety", "setting"])
+    rows = []
+    for _, r in table[(table["variant"] != PAPER_VARIANT) & (table["setting"] != "other")].iterrows():
+        key = (r["variety"], r["setting"])
+        if key not in ref.index or not (math.isfinite(r["ricecal_aor_deg"])
+                                        and math.isfinite(ref.loc[key, "ricecal_aor_deg"])):
+            continue
+        a, b = ref.loc[key], r
+        se = math.sqrt(a["seed_sd_deg"] ** 2 / a["n_ok"] + b["seed_sd_deg"] ** 2 / b["n_ok"]) \
+            if min(a["n_ok"], b["n_ok"]) >= 2 else math.nan
+        rows.append({"variety": key[0], "variant": r["variant"], "setting": key[1],
+                     "reference_aor_deg": a["ricecal_aor_deg"], "variant_aor_deg": b["ricecal_aor_deg"],
+                     "effect_deg": b["ricecal_aor_deg"] - a["ricecal_aor_deg"], "effect_se_deg": se})
+    return pd.DataFrame(rows, columns=["variety", "variant", "setting", "reference_aor_deg", "variant_aor_deg",
+                                       "effect_deg", "effect_se_deg"])
+
+
+def trend_check(table: pd.DataFrame) -> pd.DataFrame:
+    """Does ricecal reproduce the paper's trend along Table 6 (paper settings variant)?
+
+    For each variety: Spearman's rank correlation between the paper's and ricecal's AOR over
+    the steps that have a ricecal mean, the least-squares slope of ricecal's AOR on the
+    paper's (1: the same sensitivity to the two frictions), and the sign agreement of the
+    successive differences (step k to k+1, where both steps have one). A ricecal difference
+    counts as *resolved* when it exceeds twice its seed standard error (both steps with at
+    least two ``ok`` seeds). The verdict: *reproduced* if every change agrees in sign and
+    rho > 0; *not reproduced* if rho <= 0 or fewer than half agree; else *partly reproduced*.
+
+    Returns
+    -------
+    DataFrame
+        ``variety, n_steps, spearman_rho, spearman_p, slope, n_pairs, n_sign_agree,
+        n_resolved, statement`` (the verdict in words).
+    """
+    from scipy import stats
+
+    out = []
+    for v in VARIETIES:
+        t = table[(table["variety"] == v) & (table["variant"] == PAPER_VARIANT) & table["step"].notna()]
+        t = t.assign(step=t["step"].astype(int)).sort_values("step")
+        have = t[t["ricecal_aor_deg"].notna()]
+        rho = p = slope = math.nan
+        if len(have) >= 3:
+            res = stats.spearmanr(have["paper_aor_deg"], have["ricecal_aor_deg"])
+            rho, p = float(res.statistic), float(res.pvalue)
+            slope = float(np.polyfit(have["paper_aor_deg"], have["ricecal_aor_deg"], 1)[0])
+        by_step = have.set_index("step")
+        pairs, agree, resolved, against = 0, 0, 0, []
+        for k in by_step.index:
+            if k + 1 not in by_step.index:
+                continue
+            a, b = by_step.loc[k], by_step.loc[k + 1]
+            dp, dr = b["paper_aor_deg"] - a["paper_aor_deg"], b["ricecal_aor_deg"] - a["ricecal_aor_deg"]
+            se = math.sqrt(sum(r["seed_sd_deg"] ** 2 / r["n_ok"] for r in (a, b))) if min(a["n_ok"], b["n_ok"]) >= 2 \
+                else math.nan
+            pairs += 1
+            agree += int(np.sign(dp) == np.sign(dr))
+            resolved += int(math.isfinite(se) and abs(dr) > 2 * se)
+            if np.sign(dp) != np.sign(dr):
+                against.append(f"step {k}->{k + 1} (paper {dp:+.2f}, ricecal {dr:+.2f} deg)")
+        out.append({"variety": v, "n_steps": len(have), "spearman_rho": rho, "spearman_p": p, "slope": slope,
+                    "n_pairs": pairs, "n_sign_agree": agree, "n_resolved": resolved,
+                    "statement": _statement(v, len(have), rho, slope, pairs, agree, resolved, against)})
+    return pd.DataFrame(out)
+
+
+def _statement(v: str, n: int, rho: float, slope: float, pairs: int, agree: int, resolved: int,
+               against: list[str]) -> str:
+    if n < 3 or pairs == 0:
+        return (f"{v}: ricecal has a mean AOR at {n} of the 6 Table 6 steps; too few (3 or more, with at least "
+                "two consecutive steps, are needed) to judge the trend.")
+    rising = rho > 0 if math.isfinite(rho) else True  # rho is undefined when one side is constant
+    verdict = "the paper's trend is reproduced" if agree == pairs and rising else \
+        "the paper's trend is not reproduced" if not rising or agree < pairs / 2 else \
+        "the paper's trend is partly reproduced"
+    text = (f"{v}: {verdict} over {n} of the 6 Table 6 steps: Spearman rho {rho:+.2f} between the paper's and "
+            f"ricecal's AOR; the step-to-step changes agree in sign in {agree} of {pairs}, and {resolved} of "
+            f"ricecal's {pairs} changes exceed twice their seed standard error; ricecal's AOR changes by "
+            f"{slope:.2f} deg per degree of the paper's (least-squares slope).")
+    return text + (" Against the paper: " + "; ".join(against) + "." if against else "")
+
+
+def collect(design_paths: Sequence[str | Path]) -> pd.DataFrame:
+    """:func:`collect_runs` of every design file, concatenated (same columns)."""
+    from .config import load_design
+
+    if not design_paths:
+        raise InputError("paper-compare: give at least one campaign file (e.g. campaigns/paper/*.yaml)")
+    frames = [collect_runs(load_design(p)) for p in design_paths]
+    return pd.concat(frames, ignore_index=True, sort=False)
+
+
+def paper_compare(design_paths: Sequence[str | Path], out_dir: str | Path) -> dict[str, Any]:
+    """Collect, compare, check the trend and write the outputs; what the CLI runs.
+
+    Returns
+    -------
+    dict
+        ``table`` and ``trend`` (DataFrames), ``runs`` (per run), ``files`` (written paths).
+    """
+    from .paper_plot import write_outputs
+
+    runs = collect(design_paths)
+    table = compare_table(runs)
+    trend = trend_check(table)
+    files = write_outputs(table, trend, runs, Path(out_dir))
+    return {"table": table, "trend": trend, "runs": runs, "files": files}

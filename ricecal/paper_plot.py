@@ -1,0 +1,162 @@
+"""Outputs of :mod:`ricecal.paper_compare`: CSV, a markdown table and the Table 6 plot.
+
+The plot draws, per variety, the paper's EDEM AOR along Table 6 (and at its verification
+point) against ricecal's seed means with seed-sd error bars; settings without a ricecal
+result are marked ``not run`` on the axis instead of being drawn.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import logging
+import math
+from pathlib import Path
+from typing import Any, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from .paper_compare import (NOT_RUN, PAPER_VARIANT, PHYSICAL_AOR_DEG, VARIETIES, paper_table6,  # noqa: E402
+                            variant_effects)
+from .store import atomic_write  # noqa: E402
+
+log = logging.getLogger(__name__)
+
+TABLE_CSV, RUNS_CSV, TABLE_MD, PLOT_PNG = "table.csv", "runs.csv", "table.md", "aor-table6.png"
+#: Columns of the markdown table: (column, header, format).
+MD_COLUMNS = (
+    ("variety", "variety", "{}"), ("variant", "variant", "{}"), ("setting", "setting", "{}"),
+    ("friction_rr", "μs rr", "{:.2f}"), ("rolling_rr", "μr rr", "{:.4g}"),
+    ("paper_aor_deg", "paper AOR / °", "{:.2f}"), ("ricecal_aor_deg", "ricecal AOR / °", "{:.2f}"),
+    ("seed_sd_deg", "seed sd / °", "{:.2f}"), ("difference_deg", "ricecal − paper / °", "{:+.2f}"),
+    ("n_ok", "ok", "{:d}"), ("n_jammed", "jammed", "{:d}"), ("n_failed", "failed", "{:d}"),
+    ("n_not_run", "not run", "{:d}"), ("taps_total", "taps", "{:d}"),
+    ("aor_left_deg", "left / °", "{:.2f}"), ("aor_right_deg", "right / °", "{:.2f}"),
+    ("aor_azimuthal_deg", "azimuthal / °", "{:.2f}"), ("wall_time_s", "wall / min", "min"),
+    ("status", "status", "{}"),
+)
+
+EFFECT_COLUMNS = (
+    ("variety", "variety", "{}"), ("variant", "variant", "{}"), ("setting", "setting", "{}"),
+    ("reference_aor_deg", "paper settings / °", "{:.2f}"), ("variant_aor_deg", "variant / °", "{:.2f}"),
+    ("effect_deg", "effect / °", "{:+.2f}"), ("effect_se_deg", "± se / °", "{:.2f}"),
+)
+
+
+def _cell(value: Any, fmt: str) -> str:
+    if value is None or value is pd.NA or (isinstance(value, float) and math.isnan(value)):
+        return "–"
+    if fmt == "min":
+        return f"{float(value) / 60:.1f}"
+    if fmt == "{:d}":
+        return str(int(value))
+    return fmt.format(value)
+
+
+def markdown_table(df: pd.DataFrame, columns: Sequence[tuple[str, str, str]] = MD_COLUMNS) -> str:
+    """A GitHub-markdown table of ``df`` (missing values as ``–``).
+
+    Parameters
+    ----------
+    df : DataFrame
+        The rows.
+    columns : sequence of (column, header, format)
+        Which columns, their headers and ``str.format`` patterns (``"min"``: seconds as minutes).
+    """
+    cols = [c for c in columns if c[0] in df.columns]
+    lines = ["| " + " | ".join(h for _, h, _ in cols) + " |",
+             "|" + "|".join("---" if f == "{}" else "---:" for _, _, f in cols) + "|"]
+    for _, row in df.iterrows():
+        lines.append("| " + " | ".join(_cell(row[c], f) for c, _, f in cols) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def markdown_report(table: pd.DataFrame, trend: pd.DataFrame, runs: pd.DataFrame) -> str:
+    """The markdown file: the table, the trend statements, the modelling-choice effects."""
+    effects = variant_effects(table)
+    n_not = int((runs["status"] == NOT_RUN).sum()) if "status" in runs else 0
+    n_all = int(runs["statepoint_hash"].nunique()) if "statepoint_hash" in runs else len(runs)
+    parts = [
+        "# ricecal (LIGGGHTS) against the paper's EDEM angles of repose",
+        "",
+        f"Written by `ricecal paper-compare` on {_dt.date.today().isoformat()} from "
+        f"{', '.join(sorted(runs['design'].unique())) if 'design' in runs else 'no design'}. "
+        f"{n_all - n_not} of {n_all} runs have a result; rows marked *not run* have no ricecal value "
+        "(nothing is filled in). Paper AOR: Table 6 (one EDEM run per step) or the mean of the three "
+        "verification replicates. ricecal AOR: mean over the `ok` seeds of the front-silhouette fit "
+        "(20–80 % of the pile height); left/right/azimuthal: means of those fits. Physical AOR: "
+        + ", ".join(f"{v} {PHYSICAL_AOR_DEG[v]:.2f}°" for v in VARIETIES) + ".",
+        "",
+        markdown_table(table),
+        "## Trend along Table 6",
+        "",
+        *[f"- {s}" for s in trend["statement"]],
+        "",
+        "## Modelling choices (variant minus paper settings, same setting)",
+        "",
+        markdown_table(effects, EFFECT_COLUMNS) if not effects.empty else "No variant has a mean at a setting "
+        "where the paper-settings runs have one yet.\n",
+    ]
+    return "\n".join(parts)
+
+
+def plot_table6(table: pd.DataFrame, path: Path) -> Path:
+    """Paper AOR against ricecal AOR along Table 6 (and the verification point), per variety."""
+    t6 = paper_table6()
+    fig, axes = plt.subplots(1, len(VARIETIES), figsize=(11, 4.2), sharey=True)
+    for ax, v in zip(axes, VARIETIES):
+        t = table[table["variety"] == v].copy()
+        t["x"] = pd.to_numeric(t["step"], errors="coerce").astype(float)
+        t.loc[t["setting"] == "verification", "x"] = 7.5
+        t = t[t["x"].notna()]
+        paper = t[t["variant"] == PAPER_VARIANT].sort_values("x")
+        steps = paper[paper["setting"] != "verification"]
+        ax.plot(steps["x"], steps["paper_aor_deg"], "ks-", label="paper (EDEM), Table 6")
+        ver = paper[paper["setting"] == "verification"]
+        if not ver.empty:
+            ax.errorbar(ver["x"], ver["paper_aor_deg"], yerr=ver["paper_sd_deg"].fillna(0), fmt="kD", capsize=3,
+                        label="paper verification (mean ± sd of 3)")
+        ax.axhline(PHYSICAL_AOR_DEG[v], color="tab:red", ls="--", lw=1, label=f"physical {PHYSICAL_AOR_DEG[v]:g}°")
+        variants = [PAPER_VARIANT] + sorted(set(t["variant"]) - {PAPER_VARIANT})
+        for i, name in enumerate(variants):
+            d = t[(t["variant"] == name) & t["ricecal_aor_deg"].notna()].sort_values("x")
+            if d.empty:
+                continue
+            color = f"C{i}"
+            for part, fmt, label in ((d[d["setting"] != "verification"], "o-" if i == 0 else "^", f"ricecal, {name}"),
+                                     (d[d["setting"] == "verification"], "D", None)):
+                if not part.empty:
+                    ax.errorbar(part["x"] + 0.12 * i, part["ricecal_aor_deg"], yerr=part["seed_sd_deg"].fillna(0),
+                                fmt=fmt, color=color, capsize=3, label=label)
+        for x in paper.loc[paper["ricecal_aor_deg"].isna(), "x"]:
+            ax.annotate(NOT_RUN, (x, 0.02), xycoords=("data", "axes fraction"), ha="center", va="bottom",
+                        fontsize=7, color="0.4", rotation=90)
+        ax.set_xticks([int(r.step) for r in t6.itertuples()] + [7.5])
+        ax.set_xticklabels([f"{int(r.step)}\n{r.friction_rr:.2f}\n{r.rolling_rr:.3f}" for r in t6.itertuples()]
+                           + ["verif."], fontsize=7)
+        ax.set_xlabel("Table 6 step (μs rr, μr rr)")
+        ax.set_title(v)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left")
+    axes[0].set_ylabel("AOR / deg (ricecal: seed mean ± sd)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def write_outputs(table: pd.DataFrame, trend: pd.DataFrame, runs: pd.DataFrame, out_dir: Path) -> dict[str, Path]:
+    """Write ``table.csv``, ``runs.csv``, ``table.md`` and ``aor-table6.png`` into ``out_dir``."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files = {"table": out_dir / TABLE_CSV, "runs": out_dir / RUNS_CSV, "markdown": out_dir / TABLE_MD,
+             "plot": out_dir / PLOT_PNG}
+    atomic_write(files["table"], table.to_csv(index=False))
+    atomic_write(files["runs"], runs.to_csv(index=False))
+    atomic_write(files["markdown"], markdown_report(table, trend, runs))
+    plot_table6(table, files["plot"])
+    log.info("paper comparison written to %s", out_dir)
+    return files

@@ -1,0 +1,241 @@
+"""ricecal.paper_compare: the paper's values, the campaign files of issue #8, and the pure
+table and trend functions on small literal tables (no engine: nothing here starts LIGGGHTS)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from conftest import CAMPAIGNS, DATA, write_design
+from ricecal.cli import main
+from ricecal.config import load_design
+from ricecal.deck import prepare
+from ricecal.errors import InputError
+from ricecal.factors import Factors
+from ricecal.paper_compare import (NO_CAMPAIGN, NOT_RUN, PAPER_VARIANT, collect_runs, compare_table, paper_settings,
+                                   paper_table6, trend_check, variant_effects, variant_of)
+from ricecal.paper_plot import markdown_table, write_outputs
+from ricecal.statepoint import statepoints
+
+PAPER = CAMPAIGNS / "paper"
+MAIN = ["table6-hwr", "table6-dwr", "verification-hwr", "verification-dwr"]
+VARIANTS = ["modelling-hwr", "modelling-dwr", "clump-hwr", "clump-dwr"]
+
+
+def _design(name: str):
+    return load_design(PAPER / f"{name}.yaml")
+
+
+def _hashes(design, mesh_dir: Path) -> list[str]:
+    return [prepare(sp, mesh_dir).hash for sp in statepoints(design)]
+
+
+# ---- the paper's values ---------------------------------------------------------------------------
+
+def test_packaged_table6_is_the_test_copy():
+    assert paper_table6().equals(pd.read_csv(DATA / "paper_table6.csv"))
+
+
+def test_paper_settings():
+    st = paper_settings()
+    assert len(st) == 14
+    ver = st[st["setting"] == "verification"].set_index("variety")
+    assert ver.loc["HWR", "paper_aor_deg"] == pytest.approx(33.31, abs=1e-4)      # (32.64 + 34.02 + 33.27) / 3
+    assert ver.loc["DWR", "paper_aor_deg"] == pytest.approx(33.1167, abs=1e-4)    # (33.29 + 32.70 + 33.36) / 3
+    assert ver.loc["HWR", "paper_sd_deg"] == pytest.approx(0.6909, abs=1e-4)
+    assert (ver.loc["DWR", "friction_rr"], ver.loc["DWR", "rolling_rr"]) == (0.55, 0.0258)
+    s3 = st[(st["variety"] == "DWR") & (st["setting"] == "step 3")].iloc[0]
+    assert (s3["friction_rr"], s3["rolling_rr"], s3["paper_aor_deg"], s3["physical_aor_deg"]) == (0.55, 0.03, 34.01, 33.46)
+
+
+# ---- the campaign files ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", MAIN + VARIANTS)
+def test_campaign_files_are_the_paper_settings(name):
+    d = _design(name)
+    variety = name.split("-")[1].upper()
+    assert d.sample.label == variety
+    assert d.output_dir == (CAMPAIGNS.parent / "runs" / "paper").resolve()  # one shared run store
+    assert d.fill_mass_g == 40.0 and d.simulation.dt_fraction == 0.5 and d.seeds == (1, 2, 3)
+    rig = d.rig.as_dict()
+    assert (rig["outlet_diameter_mm"], rig["tube_length_mm"], rig["outlet_height_mm"],
+            rig["cone_half_angle_deg"], rig["top_diameter_mm"]) == (15, 50, 50, 30, 80)
+    dims = (d.sample.grain.length_mm, d.sample.grain.width_mm, d.sample.grain.thickness_mm)
+    assert dims == ((6.83, 1.98, 1.70) if variety == "HWR" else (5.59, 2.61, 1.88))
+    means = Factors().to_dict()
+    for f in d.runs:  # only the two friction factors move; the seven others at the Table 3 means
+        assert {k: v for k, v in f.to_dict().items() if k not in ("friction_rr", "rolling_rr")} == \
+            {k: v for k, v in means.items() if k not in ("friction_rr", "rolling_rr")}
+    expected_variant = {"modelling": "epsd2 rolling friction",
+                        "clump": f"{13 if variety == 'HWR' else 11}-sphere clump"}.get(name.split("-")[0], PAPER_VARIANT)
+    assert variant_of(d) == expected_variant
+
+
+def test_table6_files_follow_the_table():
+    t6 = paper_table6()
+    for variety in ("hwr", "dwr"):
+        runs = [(f.friction_rr, f.rolling_rr) for f in _design(f"table6-{variety}").runs]
+        assert runs == list(zip(t6["friction_rr"], t6["rolling_rr"]))
+        assert [(f.friction_rr, f.rolling_rr) for f in _design(f"verification-{variety}").runs] == \
+            [{"hwr": (0.5, 0.0146), "dwr": (0.55, 0.0258)}[variety]]
+        for kind in ("modelling", "clump"):  # the Table 6 middle settings, steps 3 and 4
+            runs = [(f.friction_rr, f.rolling_rr) for f in _design(f"{kind}-{variety}").runs]
+            assert runs == [(0.55, 0.03), (0.6, 0.045)]
+
+
+def test_state_points_42_main_66_in_all(tmp_path):
+    main_hashes = [h for n in MAIN for h in _hashes(_design(n), tmp_path)]
+    assert len(main_hashes) == 42 and len(set(main_hashes)) == 42  # 36 Table 6 + 6 verification
+    variant_hashes = [h for n in VARIANTS for h in _hashes(_design(n), tmp_path)]
+    assert len(set(main_hashes) | set(variant_hashes)) == 66
+
+
+def test_collect_runs_of_an_empty_store_is_all_not_run(tmp_path):
+    d = dataclasses.replace(_design("table6-dwr"), output_dir=tmp_path / "store")
+    runs = collect_runs(d)
+    assert len(runs) == 18 and set(runs["status"]) == {NOT_RUN} and runs["held_at_means"].all()
+    assert runs["aor_deg"].isna().all() and set(runs["variant"]) == {PAPER_VARIANT}
+    table = compare_table(runs)
+    dwr = table[table["variety"] == "DWR"]
+    assert list(dwr["setting"]) == [f"step {k}" for k in range(1, 7)] + ["verification"]
+    assert list(dwr["status"]) == [NOT_RUN] * 6 + [NO_CAMPAIGN]
+    assert list(dwr["n_not_run"]) == [3] * 6 + [0]
+    assert dwr["ricecal_aor_deg"].isna().all()
+    assert (table.loc[table["variety"] == "HWR", "status"] == NO_CAMPAIGN).all()
+    assert "too few" in trend_check(table).set_index("variety").loc["DWR", "statement"]
+
+
+def test_variant_needs_a_paper_variety():
+    d = dataclasses.replace(_design("table6-hwr"),
+                            sample=dataclasses.replace(_design("table6-hwr").sample, label="LGR"))
+    with pytest.raises(InputError, match="HWR or DWR"):
+        variant_of(d)
+
+
+# ---- the table and the trend on literal tables ----------------------------------------------------
+
+def _run(h, variety, fr, rr, status, aor=None, taps=0, seed=1, variant=PAPER_VARIANT, held=True, wall=600.0):
+    ok = status == "ok"
+    return {"design": "t", "variety": variety, "variant": variant, "statepoint_hash": h, "seed": seed,
+            "friction_rr": fr, "rolling_rr": rr, "status": status,
+            "aor_deg": aor if ok else math.nan, "aor_left_deg": aor - 1 if ok else math.nan,
+            "aor_right_deg": aor + 1 if ok else math.nan, "aor_azimuthal_deg": aor - 0.5 if ok else math.nan,
+            "taps": taps if status != NOT_RUN else math.nan, "wall_time_s": wall if status != NOT_RUN else math.nan,
+            "held_at_means": held}
+
+
+def test_compare_table_counts_means_and_missing():
+    runs = pd.DataFrame([
+        _run("a", "HWR", 0.55, 0.03, "ok", 35.0, taps=1, seed=1),
+        _run("b", "HWR", 0.55, 0.03, "ok", 37.0, taps=2, seed=2),
+        _run("c", "HWR", 0.55, 0.03, "jammed", taps=3, seed=3),
+        _run("a", "HWR", 0.55, 0.03, "ok", 35.0, taps=1, seed=1),           # same state point from a 2nd file
+        _run("d", "HWR", 0.5, 0.0146, NOT_RUN, seed=1),
+        _run("e", "HWR", 0.5, 0.0146, "ok", 33.0, seed=2, wall=900.0),
+        _run("f", "HWR", 0.55, 0.03, "ok", 30.0, variant="epsd2 rolling friction"),
+        _run("g", "HWR", 0.52, 0.02, "ok", 34.0),                            # not a paper setting
+        _run("h", "HWR", 0.6, 0.045, "ok", 36.0, held=False),               # held factors moved: not the paper's
+    ])
+    t = compare_table(runs).set_index(["variety", "variant", "setting"]).sort_index()
+    s3 = t.loc[("HWR", PAPER_VARIANT, "step 3")]
+    counts = ("n_seeds", "n_ok", "n_jammed", "n_failed", "n_not_run", "taps_total")
+    assert tuple(s3[c] for c in counts) == (3, 2, 1, 0, 0, 6)
+    assert s3["ricecal_aor_deg"] == 36.0 and s3["seed_sd_deg"] == pytest.approx(math.sqrt(2.0))
+    assert s3["difference_deg"] == pytest.approx(36.0 - 36.22)
+    assert (s3["aor_left_deg"], s3["aor_right_deg"], s3["aor_azimuthal_deg"]) == (35.0, 37.0, 35.5)
+    assert s3["status"] == "done" and s3["wall_time_s"] == 600.0
+    ver = t.loc[("HWR", PAPER_VARIANT, "verification")]
+    assert (ver["n_ok"], ver["n_not_run"], ver["status"], ver["ricecal_aor_deg"]) == (1, 1, "partial", 33.0)
+    assert math.isnan(ver["seed_sd_deg"]) and ver["difference_deg"] == pytest.approx(33.0 - 33.31)
+    assert ver["wall_time_s"] == 900.0  # the run without a result has no wall time
+    assert t.loc[("HWR", "epsd2 rolling friction", "step 3"), "difference_deg"] == pytest.approx(30.0 - 36.22)
+    other = t.loc[("HWR", PAPER_VARIANT, "other")]
+    assert len(other) == 2 and other["paper_aor_deg"].isna().all()
+    assert t.loc[("HWR", PAPER_VARIANT, "step 4"), "status"] == NO_CAMPAIGN  # only the moved-factor run was there
+    dwr = t.reset_index()
+    assert len(dwr[dwr["variety"] == "DWR"]) == 7  # every DWR paper setting, as not run
+
+
+def test_variant_effects_literal():
+    runs = pd.DataFrame([
+        _run("a", "DWR", 0.55, 0.03, "ok", 34.0, seed=1), _run("b", "DWR", 0.55, 0.03, "ok", 36.0, seed=2),
+        _run("c", "DWR", 0.55, 0.03, "ok", 30.0, seed=1, variant="epsd2 rolling friction"),
+        _run("d", "DWR", 0.55, 0.03, "ok", 31.0, seed=2, variant="epsd2 rolling friction"),
+        _run("e", "DWR", 0.6, 0.045, "ok", 29.0, variant="epsd2 rolling friction"),  # no reference at step 4
+    ])
+    eff = variant_effects(compare_table(runs))
+    assert len(eff) == 1
+    e = eff.iloc[0]
+    assert (e["variety"], e["variant"], e["setting"]) == ("DWR", "epsd2 rolling friction", "step 3")
+    assert (e["reference_aor_deg"], e["variant_aor_deg"], e["effect_deg"]) == (35.0, 30.5, -4.5)
+    assert e["effect_se_deg"] == pytest.approx(math.sqrt(2.0 / 2 + 0.5 / 2))  # sd^2: 2 and 0.5, two seeds each
+
+
+TREND_HWR = [31.0, 33.0, 35.0, 34.0, 37.0, 38.0]
+
+
+def _trend_table(hwr_aor, dwr_aor, sd=0.5, n_ok=3):
+    st = paper_settings()
+    st = st[st["setting"] != "verification"].copy()
+    st["variant"] = PAPER_VARIANT
+    st["ricecal_aor_deg"] = list(hwr_aor) + list(dwr_aor)
+    st["seed_sd_deg"], st["n_ok"] = sd, n_ok
+    return st
+
+
+def test_trend_check_words_and_numbers():
+    tr = trend_check(_trend_table(TREND_HWR, [math.nan, 30.0, 31.0, math.nan, math.nan, math.nan])).set_index("variety")
+    h = tr.loc["HWR"]
+    assert h["n_steps"] == 6 and h["n_pairs"] == 5 and h["n_sign_agree"] == 4
+    assert h["spearman_rho"] == pytest.approx(1 - 6 * 2 / (6 * 35))  # ranks differ by 1 at steps 3 and 4
+    assert h["n_resolved"] == 5  # every change >= 1 deg > 2 * sqrt(2 * 0.5**2 / 3) = 0.816 deg
+    assert h["slope"] == pytest.approx(np.polyfit([30.15, 32.94, 36.22, 38.72, 42.06, 42.65], TREND_HWR, 1)[0])
+    assert h["slope"] == pytest.approx(0.4913, abs=1e-4)  # ricecal rises half as fast as the paper
+    assert h["statement"].startswith("HWR: the paper's trend is partly reproduced over 6 of the 6 Table 6 steps")
+    assert "step 3->4 (paper +2.50, ricecal -1.00 deg)" in h["statement"]
+    d = tr.loc["DWR"]
+    assert d["n_steps"] == 2 and math.isnan(d["spearman_rho"]) and "too few" in d["statement"]
+
+
+def test_trend_reproduced_and_not():
+    up = trend_check(_trend_table([30, 31, 32, 33, 34, 35], [35, 34, 33, 32, 31, 30], sd=2.0)).set_index("variety")
+    assert "trend is reproduced" in up.loc["HWR", "statement"] and up.loc["HWR", "n_resolved"] == 0
+    assert up.loc["DWR", "spearman_rho"] == pytest.approx(-1.0)
+    assert "trend is not reproduced" in up.loc["DWR", "statement"]
+    assert up.loc["DWR", "n_sign_agree"] == 0
+
+
+def test_markdown_table_literal():
+    df = pd.DataFrame({"variety": ["HWR", "DWR"], "ricecal_aor_deg": [32.444, math.nan], "n_ok": [3, 0],
+                       "wall_time_s": [720.0, math.nan], "difference_deg": [0.5, math.nan]})
+    cols = (("variety", "v", "{}"), ("ricecal_aor_deg", "AOR", "{:.2f}"), ("n_ok", "ok", "{:d}"),
+            ("wall_time_s", "wall / min", "min"), ("difference_deg", "diff", "{:+.2f}"), ("absent", "x", "{}"))
+    assert markdown_table(df, cols) == ("| v | AOR | ok | wall / min | diff |\n|---|---:|---:|---:|---:|\n"
+                                        "| HWR | 32.44 | 3 | 12.0 | +0.50 |\n| DWR | – | 0 | – | – |\n")
+
+
+def test_write_outputs(tmp_path):
+    table = _trend_table(TREND_HWR, [math.nan] * 6).assign(
+        n_seeds=3, n_jammed=0, n_failed=0, n_not_run=0, taps_total=0, status="done")
+    trend = trend_check(table)
+    runs = pd.DataFrame([_run("a", "HWR", 0.45, 0.0, "ok", 31.0), _run("b", "HWR", 0.5, 0.015, NOT_RUN)])
+    files = write_outputs(table, trend, runs, tmp_path / "out")
+    assert {p.name for p in files.values()} == {"table.csv", "runs.csv", "table.md", "aor-table6.png"}
+    assert files["plot"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    md = files["markdown"].read_text()
+    assert "1 of 2 runs have a result" in md and "## Trend along Table 6" in md and "partly reproduced" in md
+    assert len(pd.read_csv(files["table"])) == 12
+
+
+def test_cli_paper_compare(tmp_path, capsys):
+    design = write_design(tmp_path, "paper/verification-dwr.yaml")
+    assert main(["paper-compare", "--out", str(tmp_path / "cmp"), str(design)]) == 0
+    out = capsys.readouterr().out
+    assert "0 of 3 runs have a result; 3 not run" in out and (tmp_path / "cmp" / "table.md").is_file()
+    assert main(["paper-compare", "--out", str(tmp_path / "cmp"), str(tmp_path / "missing.yaml")]) == 2
+    assert "design file not found" in capsys.readouterr().err
