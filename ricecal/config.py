@@ -157,7 +157,7 @@ class JamSpec:
     times. A run still jammed after that is recorded as ``jammed``.
     """
 
-    stall_time_s: float = 0.3
+    stall_time_s: float = 0.15
     max_taps: int = 3
     tap_amplitude_mm: float = 1.0
     tap_period_s: float = 0.02

@@ -215,7 +215,9 @@ def _context(sp: StatePoint, d: DerivedRun, sp_hash: str) -> dict[str, Any]:
         "flow_checks_max": max(1, int(math.ceil(sim.max_discharge_time_s / check_s))),
         "settle_checks_max": max(1, int(math.ceil(sim.max_settle_time_s / check_s))),
         "box": {"xlo": -half, "xhi": half, "ylo": -half, "yhi": half, "zlo": -0.002, "zhi": zhi + 0.005},
-        "neighbor_skin_m": float(f"{max(0.5 * min(d.clump.radii_mm) * 1e-3, 2e-4):.4g}"),
+        # skin = smallest sphere radius: measured on the bench rig at dt 0.5 t_R, 0.5 mm ran 11 % faster
+        # than 0.28 mm (fewer neighbour-list builds) and 0.8 mm 4 % slower (longer lists)
+        "neighbor_skin_m": float(f"{max(min(d.clump.radii_mm) * 1e-3, 2e-4):.4g}"),
         "cohesion": coh,
         "rolling_model": sp.contact.rolling_friction,
         "funnel_file": FUNNEL_NAME,
@@ -232,6 +234,9 @@ def _context(sp: StatePoint, d: DerivedRun, sp_hash: str) -> dict[str, Any]:
                 "period_s": jam.tap_period_s, "steps": tap_steps},
         "write_vtk": sim.write_vtk,
     }
+
+
+_HASH_PLACEHOLDER = "0" * 16
 
 
 @dataclass(frozen=True)
@@ -282,8 +287,15 @@ def prepare(sp: StatePoint, mesh_dir: Path, template: str = TEMPLATE_NAME,
     sp_doc = sp.to_dict()
     if template != TEMPLATE_NAME or extra_context:
         sp_doc["deck"] = {"template": template, "context": dict(extra_context or {})}
+    # The rendered deck itself is an input: any change to how ricecal derives or renders a
+    # value (not only to the template file) gives a new identity. It is hashed with a
+    # placeholder where the deck names its own state-point hash.
+    tpl = env.get_template(template)
+    ctx = {**_context(sp, d, _HASH_PLACEHOLDER), **(extra_context or {})}
+    draft = tpl.render(**ctx)
+    fingerprints["deck"] = sha256_bytes(draft.encode("ascii"))
     doc, sp_hash = identity(sp_doc, fingerprints)
-    deck = env.get_template(template).render(**{**_context(sp, d, sp_hash), **(extra_context or {})})
+    deck = draft.replace(_HASH_PLACEHOLDER, sp_hash)
     files = {
         DECK_NAME: deck.encode("ascii"),
         CLUMP_NAME: clump_bytes,

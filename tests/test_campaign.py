@@ -50,9 +50,9 @@ def test_defaults_are_the_papers_chain():
 
 
 def test_campaign_yamls_validate():
-    for name in ("hwr", "dwr", "quick", "ci"):
+    for name in ("hwr", "dwr", "quick", "ci", "compare/bench-both"):
         d = load_design(CAMPAIGNS / f"{name}.yaml")
-        parse_campaign(d.extra["campaign"], d.source)
+        parse_campaign(d.extra["campaign"], d.source, len(d.seeds))
 
 
 @pytest.mark.parametrize("campaign,key", [
@@ -355,6 +355,20 @@ def test_ci_campaign_through_the_cli(tmp_path):
     assert set(runs["status"]) <= {"ok", "jammed", "failed", "timeout"}
     assert (runs["status"] == "ok").sum() >= 15
     print(f"\nci campaign: verification AOR {ver['aor_deg']} vs {ver['point']} -> errors {ver['rel_error_pct']} %")
+    # the adaptive mode ran after the chain (strategy: both) and the report compares the two
+    ad = json.loads((out / "adaptive.json").read_text())
+    assert ad["simulations"] <= ad["budget"] == 10
+    assert ad["history"] and ad["history"][-1]["decision"].startswith("verify")
+    arun = pd.read_csv(out / "adaptive_runs.csv")
+    assert len(arun) == ad["simulations"] - int(arun["jam_retry"].sum())
+    assert arun.loc[arun["status"] == "ok", "discharge_rate_g_s"].gt(0).all()
+    cmp_ = pd.read_csv(out / "strategies.csv")
+    assert list(cmp_["strategy"]) == ["chain (paper)", "adaptive"]
+    assert cmp_["simulations"].iloc[0] == len(runs) + int(runs["jam_retry"].sum()) and cmp_["simulations"].iloc[1] == ad["simulations"]
+    assert np.isfinite(cmp_[["aor_error_of_mean_pct", "second_error_pct"]].to_numpy(float)).all()
+    html = (out / "report.html").read_text()
+    assert "Chain against adaptive" in html and "Adaptive verification" in html and (out / "adaptive.png").is_file()
+    assert "adaptive:" in proc.stdout
 
     results = sorted((tmp_path / "out").glob("*/result.json"))
     mtimes = {p: p.stat().st_mtime_ns for p in results}
