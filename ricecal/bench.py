@@ -76,6 +76,9 @@ def bench(design_path: Path, out: Path) -> str:
     fast = prepare(sp, out / "meshes")
     naive_sp = replace(sp, contact=replace(sp.contact, rolling_friction="epsd2"))
     nd = prepare(naive_sp, out / "meshes")  # to know the stage lengths ricecal needed
+    t0 = time.perf_counter()
+    import ricecal.post  # noqa: F401  (SciPy, OpenCV: loaded once per batch process, not per run)
+    t_import = time.perf_counter() - t0
     r_fast = _one(store, fast, engine, design.post.window)
     t_fill = 0.6  # s: a fixed fill a user would pick for this rig (ricecal detects the end instead)
     t_flow = max(1.5, 1.5 * (r_fast["sim_time"] or 1.0))
@@ -109,7 +112,8 @@ def bench(design_path: Path, out: Path) -> str:
         f"speed-up naive/ricecal: {ratio:.2f}x (target >= 4x)",
         f"pipeline overhead (render {r_fast['render']:.2f} s + post-process {r_fast['post']:.2f} s) / LIGGGHTS process "
         f"{r_fast['engine_total']:.1f} s = {100 * overhead:.2f} % (target <= 1 %); LIGGGHTS start-up and per-stage "
-        f"set-up outside its loops: {r_fast['engine_setup']:.1f} s",
+        f"set-up outside its loops: {r_fast['engine_setup']:.1f} s; loading the post-processing libraries once per "
+        f"batch process: {t_import:.2f} s",
         f"batch throughput: 1 worker {tput[0] * 3600:.1f} runs/h, 2 workers {tput[1] * 3600:.1f} runs/h, "
         f"ratio {tput[1] / tput[0]:.2f}x (target >= 1.9x)",
     ]

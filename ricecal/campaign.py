@@ -20,6 +20,10 @@ design point; the stage response is the mean AOR over them.
 
     campaign:
       target_aor_deg: 32.38            # required: the physical AOR, deg
+      response: aor_deg                # aor_deg (front silhouette, as one photo; default) or
+                                       #   aor_azimuthal_deg (azimuth-averaged: ~4x less seed scatter
+                                       #   on a 1000-grain pile, measured)
+      strategy: chain                  # chain | adaptive | both (ricecal.adaptive; side by side)
       screening:
         runs: 20                       # PB run count, multiple of 4 > factors + 1 (default 20)
         generator: cyclic              # cyclic (Plackett & Burman 1946, Minitab, Table 4) or pyDOE3
@@ -320,7 +324,8 @@ class Chain:
             rec = retry.get(j, rec)
             r = rec.result or {}
             rows.append({"point": owner[j], "seed": sps[j].seed, "statepoint_hash": rec.prepared.hash,
-                         "status": r.get("status"), RESPONSE: r.get(RESPONSE), "aor_left_deg": r.get("aor_left_deg"),
+                         "status": r.get("status"), RESPONSE: r.get(self.spec.response),
+                         "aor_front_deg": r.get("aor_deg"), "aor_left_deg": r.get("aor_left_deg"),
                          "aor_right_deg": r.get("aor_right_deg"), "taps": r.get("taps"),
                          "discharged_fraction": r.get("discharged_fraction"), "wall_time_s": r.get("wall_time_s"),
                          **{k: r.get(k) for k in OBSERVABLES},

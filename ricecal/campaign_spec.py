@@ -50,6 +50,12 @@ class CampaignSpec:
     retry_failed: bool = False
     strategy: str = "chain"
     adaptive: "AdaptiveSpec | None" = None
+    response: str = "aor_deg"
+
+
+#: Result keys a campaign may calibrate against (``campaign.response``).
+AOR_RESPONSES = {"aor_deg": "front silhouette, mean of the left and right flanks (as one photograph)",
+                 "aor_azimuthal_deg": "azimuth-averaged profile (as photographs from every side)"}
 
 
 #: Result keys an adaptive campaign may use as its second response, with their units.
@@ -188,7 +194,8 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     which the adaptive budget check needs.
     """
     top = _map(raw, "campaign", {"target_aor_deg", "screening", "steepest_ascent", "ccd", "choose",
-                                 "verification", "jam_retry", "retry_failed", "strategy", "adaptive"}, source)
+                                 "verification", "jam_retry", "retry_failed", "strategy", "adaptive", "response"},
+               source)
     if "target_aor_deg" not in top:
         raise ConfigError("campaign.target_aor_deg", "is required: the physical angle of repose, deg", source)
     kw: dict[str, Any] = {"target": _num(top["target_aor_deg"], "campaign.target_aor_deg", source, 1.0, 89.0)}
@@ -293,6 +300,10 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     if not isinstance(rf, bool):
         raise ConfigError("campaign.retry_failed", f"must be true or false, got {rf!r}", source)
     kw["retry_failed"] = rf
+    kw["response"] = top.get("response", "aor_deg")
+    if kw["response"] not in AOR_RESPONSES:
+        raise ConfigError("campaign.response", f"must be one of {', '.join(AOR_RESPONSES)}, got {kw['response']!r}",
+                          source)
     kw["strategy"] = top.get("strategy", "chain")
     if kw["strategy"] not in STRATEGIES:
         raise ConfigError("campaign.strategy", f"must be one of {', '.join(STRATEGIES)}, got {kw['strategy']!r}",

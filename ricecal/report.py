@@ -27,6 +27,7 @@ from markupsafe import Markup, escape  # noqa: E402
 from scipy import stats  # noqa: E402
 
 from .analysis import format_p  # noqa: E402
+from .campaign_spec import AOR_RESPONSES  # noqa: E402
 from .factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL  # noqa: E402
 from .store import atomic_write  # noqa: E402
 
@@ -46,7 +47,8 @@ img{max-width:100%;border:1px solid #ddd;margin:.5em 0} code{background:#f3f3f3;
 </style></head><body>
 <h1>Calibration campaign <code>{{ name }}</code></h1>
 <p>Sample {{ sample }}, fill {{ fill_mass_g }} g, rig: {{ rig }}.<br>
-Target AOR <b>{{ target }}&deg;</b> (<code>campaign.target_aor_deg</code>, the measured AOR to match). Seeds per design point: {{ seeds }} (response = mean AOR over
+Target AOR <b>{{ target }}&deg;</b> (<code>campaign.target_aor_deg</code>, the measured AOR to match); simulated
+response: <code>{{ response }}</code>, {{ response_text }} (<code>campaign.response</code>). Seeds per design point: {{ seeds }} (response = mean AOR over
 them). Held factors (not varied by a stage): the design's <code>factors:</code>, Table 3 means unless overridden.<br>
 Runs: {{ counts.run_now }} run in this call, {{ counts.reused }} reused from the run store. Generated {{ now }}.</p>
 {% if stopped %}<p class="stop"><b>The campaign stopped:</b> {{ stopped }}</p>{% endif %}
@@ -242,7 +244,8 @@ def write_report(out: Path, design, spec, stages: dict[str, dict], problems: lis
         f"{design.sample.grain.width_mm:g} x {design.sample.grain.thickness_mm:g} mm, "
         f"{design.sample.spheres_per_grain} spheres)", "fill_mass_g": f"{design.fill_mass_g:g}",
         "rig": ", ".join(f"{k} {v:g}" for k, v in design.rig.as_dict().items() if isinstance(v, (int, float))),
-        "target": f"{spec.target:g}", "seeds": list(design.seeds), "counts": counts, "stopped": stopped,
+        "target": f"{spec.target:g}", "seeds": list(design.seeds), "response": spec.response,
+        "response_text": AOR_RESPONSES[spec.response], "counts": counts, "stopped": stopped,
         "now": _dt.datetime.now().isoformat(timespec="seconds"), "problems": _problems(problems)}
     s = stages.get("screening")
     if s and "pb" in s:
