@@ -123,7 +123,9 @@ class SimSpec:
     Parameters
     ----------
     dt_fraction : float
-        Time step as a fraction of the Rayleigh time of the smallest sphere.
+        Time step as a fraction of the Rayleigh time of the smallest sphere. Default 0.5:
+        measured stable with the 9-sphere HWR clump, AOR within seed scatter of 0.25;
+        0.7 blew up (README, "Time step").
     settle_velocity_mm_s : float
         The pile counts as settled when the mean translational kinetic energy per grain
         is below that of a grain moving at this speed, mm/s.
@@ -137,7 +139,7 @@ class SimSpec:
         Also write ``final.vtu`` for ParaView.
     """
 
-    dt_fraction: float = 0.25
+    dt_fraction: float = 0.5
     settle_velocity_mm_s: float = 5.0
     check_interval_s: float = 0.02
     max_fill_time_s: float = 2.0
@@ -203,7 +205,9 @@ class Design:
 
 
 TOP_KEYS = {"name", "output", "sample", "fill_mass_g", "rig", "factors", "contact", "simulation",
-            "jam", "post", "seeds", "runs", "campaign"}
+            "jam", "post", "seeds", "runs", "campaign", "synth"}
+#: Top-level sections other commands read (``campaign``: ``ricecal run``; ``synth``: ``ricecal synth``).
+EXTRA_KEYS = ("campaign", "synth")
 
 
 def _token(value: Any, key: str, source: str | None) -> str:
@@ -407,7 +411,7 @@ def design_from_mapping(data: Any, source: str | None = None, base_dir: Path | N
         post=_post(_mapping(data.get("post"), "post", source), source),
         seeds=_seeds(data.get("seeds"), source),
         runs=runs,
-        extra={"campaign": data["campaign"]} if "campaign" in data else {},
+        extra={k: data[k] for k in EXTRA_KEYS if k in data},
     )
     log.debug("design %s: %d runs x %d seeds", design.name, len(design.runs), len(design.seeds))
     return design

@@ -27,6 +27,9 @@ RESULT_KEYS = ("status", "aor_deg", "aor_left_deg", "aor_right_deg", "pile_heigh
                "n_grains", "n_spheres", "sim_time_s", "wall_time_s", "taps", "discharged_fraction",
                "liggghts_version", "statepoint_hash")
 ENGINE_STATUS = "engine_status.json"
+#: More than this share of the grains lost from the box means the integration blew up
+#: (measured: 980 of 981 grains at dt = 0.7 t_R; a stable run loses 0.1-0.2 %).
+LOST_SHARE_UNSTABLE = 0.05
 FINAL_DUMP = "final.dump"
 
 
@@ -137,6 +140,11 @@ def build_result(run_dir: Path, prep: PreparedRun, launch: LaunchResult, version
     res.update(_discharge(run_dir, res, d))
     if n_inserted < d.n_clumps:
         log.warning("%s: only %d of %d grains could be inserted", prep.hash, n_inserted, d.n_clumps)
+    if n_inserted and res["n_lost_grains"] > LOST_SHARE_UNSTABLE * n_inserted:
+        res.update(status="failed", error=f"{res['n_lost_grains']} of {n_inserted} grains left the simulation box: "
+                   f"the time step {d.dt_s:.3g} s ({prep.statepoint.simulation.dt_fraction:g} x the Rayleigh time) "
+                   "is unstable for this clump; lower simulation.dt_fraction", log_tail=launch.screen_tail)
+        return res
     if int(eng.get("jammed", 0)):
         res.update(status="jammed", error=f"outlet still jammed after {res['taps']} taps; "
                    f"{100 * res['discharged_fraction']:.0f} % discharged")
