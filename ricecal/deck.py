@@ -277,9 +277,10 @@ def prepare(sp: StatePoint, mesh_dir: Path, template: str = TEMPLATE_NAME,
     meshes = _meshes(sp.rig, Path(mesh_dir))
     clump_bytes = _clump_bytes(sp.sample)
     env = _env()
-    template_bytes = b"".join((TEMPLATE_DIR / name).read_bytes() for name in dict.fromkeys([TEMPLATE_NAME, template]))
+    # The template file itself is not an input: the rendered deck (below) is, so a template
+    # edit that leaves the deck as it was (a Jinja comment, an option branch not taken) keeps
+    # every finished run valid, and any edit that changes the deck gives new identities.
     fingerprints = {
-        "template": sha256_bytes(template_bytes),
         "funnel": meshes.funnel_sha256,
         "gate": meshes.gate_sha256,
         "clump": sha256_bytes(clump_bytes),

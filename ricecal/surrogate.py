@@ -18,8 +18,10 @@ from .errors import InputError
 
 #: Coded length-scale bounds: below 0.1 the surface would wiggle between neighbouring points.
 LENGTH_BOUNDS = (0.1, 20.0)
-#: Noise variance bounds, as a share of the response variance.
-NOISE_BOUNDS = (1e-6, 1.0)
+#: Noise variance bounds, as a share of the response variance. The floor (noise sd >= 10 % of the
+#: spread of the observations) keeps the surrogate from threading through seed scatter: with 1e-6
+#: it did on the bench rig (noise fitted as 0, the search chasing single noisy runs).
+NOISE_BOUNDS = (1e-2, 1.0)
 
 
 @dataclass(frozen=True)
