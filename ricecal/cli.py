@@ -1,4 +1,5 @@
-"""Command line: ``ricecal run``, ``ricecal analyze``, ``ricecal measure``, ``ricecal paper-compare``.
+"""Command line: ``ricecal run``, ``ricecal analyze``, ``ricecal measure``, ``ricecal synth``,
+``ricecal paper-compare``.
 
 Errors print one line and exit non-zero (2 bad input, 3 failed run); ``--debug``
 shows the traceback. No ``sys.exit`` below this module.
@@ -83,6 +84,19 @@ def _cmd_measure(args: argparse.Namespace) -> int:
     return measure_command(args.paths, mm_per_px=args.mm_per_px, as_json=args.json, out_dir=args.out)
 
 
+def _cmd_synth(args: argparse.Namespace) -> int:
+    from .synth import synth_command
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be a whole number >= 1, got {args.workers}")
+    if args.timeout is not None and not (math.isfinite(args.timeout) and args.timeout > 0):
+        raise InputError(f"--timeout must be a positive number of seconds per run, got {args.timeout}")
+    path, n = synth_command(args.truth, args.out_dir, workers=args.workers, timeout_s=args.timeout,
+                            progress=not args.no_progress)
+    print(f"recording of {n} repeat(s): {path}")
+    return 0
+
+
 def _cmd_paper_compare(args: argparse.Namespace) -> int:
     from .paper_compare import NOT_RUN, paper_compare
 
@@ -129,6 +143,16 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--json", action="store_true")
     m.add_argument("--out", default=None, help="folder for annotated images (default: next to the photos)")
     m.set_defaults(func=_cmd_measure)
+
+    s = sub.add_parser("synth", help="write a recording (photos, balance CSVs, recording.yaml) from a truth "
+                       "design whose physics it does not state")
+    s.add_argument("truth", metavar="TRUTH.yaml", help="design YAML (one set of factors; each seed is a repeat), "
+                   "optionally with a synth: section")
+    s.add_argument("out_dir", metavar="OUT_DIR", help="folder for the recording (new, empty or an earlier synth output)")
+    s.add_argument("--workers", "-j", type=int, default=None, help="parallel truth runs (default: site setting)")
+    s.add_argument("--timeout", type=float, default=None, help="wall-time limit per run, s")
+    s.add_argument("--no-progress", action="store_true", help="no progress bar")
+    s.set_defaults(func=_cmd_synth)
 
     c = sub.add_parser("paper-compare", help="ricecal's AOR against the paper's EDEM AOR (Table 6, verification) "
                        "for the runs of campaign files; runs nothing")

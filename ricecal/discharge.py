@@ -17,6 +17,7 @@ the observables compared between simulation and experiment:
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,6 +32,8 @@ DISCHARGE_TXT = "discharge.txt"
 START, STEADY, END = 0.05, (0.2, 0.8), 0.95
 #: A check interval whose flow is below this share of the mean rate counts as stalled.
 STALL_SHARE = 0.2
+#: Gravitational acceleration, m/s^2.
+G_M_S2 = 9.81
 METRIC_KEYS = ("discharge_start_s", "discharge_rate_g_s", "discharge_end_s", "discharge_intermittency",
                "discharged_mass_g")
 
@@ -105,6 +108,31 @@ def read_sim_discharge(path: Path, t_gate_s: float, n_spheres_total: int, sphere
     mass = np.concatenate([[0.0], mass])
     _, idx = np.unique(t, return_index=True)
     return DischargeCurve(t[idx], mass[idx], str(path))
+
+
+def fall_time_s(drop_mm: float) -> float:
+    """Free-fall time from rest over ``drop_mm`` (mm) under gravity, s: sqrt(2 h / g)."""
+    return math.sqrt(2.0 * max(float(drop_mm), 0.0) * 1e-3 / G_M_S2)
+
+
+def arrival_curve(curve: DischargeCurve, drop_mm: float) -> DischargeCurve:
+    """The mass a balance under the plate sees: the funnel's outflow delayed by the fall.
+
+    Each grain leaving the outlet reaches the plate :func:`fall_time_s` (``drop_mm`` = the
+    outlet height, mm) later; a grain landing on the pile falls a little less, which this
+    ignores. The returned curve starts at t = 0 (gate opening) with zero mass.
+
+    Parameters
+    ----------
+    curve : DischargeCurve
+        Mass that has left the funnel against time since the gate opened (g, s).
+    drop_mm : float
+        Height of the outlet above the plate, mm.
+    """
+    t_fall = fall_time_s(drop_mm)
+    t = np.concatenate([[0.0], curve.t_s + t_fall])
+    m = np.concatenate([[0.0], curve.mass_g])
+    return DischargeCurve(t, m, curve.source) if t_fall > 0 else curve
 
 
 def curve_from_frame(df, source: str = "") -> DischargeCurve:

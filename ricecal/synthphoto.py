@@ -31,6 +31,7 @@ import cv2
 import numpy as np
 
 from ricecal.errors import InputError
+from ricecal.imaging import camera_effects, jpeg_roundtrip
 
 if TYPE_CHECKING:  # photo imports this module
     from ricecal.photo import PhotoMeasurement
@@ -259,25 +260,12 @@ def synth_pile_photo(angle_deg: float = 35.0, *, width_px: int = 800, height_px:
     img = img[pad:pad + height_px, pad:pad + width_px]
     # Plate row at the centre column: the roll keeps the centre fixed.
     plate_row = (plate_y - vc[1]) / math.cos(math.radians(tilt_deg)) + 0.5 * (height_px - 1)
-    yy, xx = np.mgrid[0:height_px, 0:width_px].astype(np.float32)
-    xn, yn = (xx - 0.5 * width_px) / width_px, (yy - 0.5 * height_px) / height_px
-    light = np.ones_like(img)
-    if gradient:
-        light *= 1.0 + gradient * (0.8 * xn + 0.6 * yn)
-    if vignetting:
-        rr = (xn ** 2 + yn ** 2) / 0.5
-        light *= 1.0 - vignetting * rr
-    img = img * light
-    if blur_sigma:
-        img = cv2.GaussianBlur(img, (0, 0), blur_sigma)
-    if noise_sigma:
-        img = img + rng.normal(0, noise_sigma, img.shape).astype(np.float32)
-    out = np.clip(np.round(img), 0, 255).astype(np.uint8)
+    out = camera_effects(img, rng, gradient=gradient, vignetting=vignetting, blur_sigma=blur_sigma,
+                         noise_sigma=noise_sigma)
     if color:
         out = cv2.merge([np.clip(out * f, 0, 255).astype(np.uint8) for f in (0.92, 1.0, 1.05)])
     if jpeg_quality is not None:
-        ok, buf = cv2.imencode(".jpg", out, [cv2.IMWRITE_JPEG_QUALITY, int(jpeg_quality)])
-        out = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
+        out = jpeg_roundtrip(out, jpeg_quality)
     truth = SynthTruth(angle_deg=float(angle_deg), mm_per_px=float(mm_per_px),
                        plate_row_px=float(plate_row), axis_col_px=float(cx - pad),
                        tilt_deg=float(tilt_deg), polarity=polarity,
