@@ -78,6 +78,7 @@ def bench(design_path: Path, out: Path) -> str:
     nd = prepare(naive_sp, out / "meshes")  # to know the stage lengths ricecal needed
     t0 = time.perf_counter()
     import ricecal.post  # noqa: F401  (SciPy, OpenCV: loaded once per batch process, not per run)
+    engine.version()     # probed once per process (cached), as the runner does
     t_import = time.perf_counter() - t0
     r_fast = _one(store, fast, engine, design.post.window)
     t_fill = 0.6  # s: a fixed fill a user would pick for this rig (ricecal detects the end instead)
@@ -89,14 +90,17 @@ def bench(design_path: Path, out: Path) -> str:
     naive = prepare(naive_sp, out / "meshes", template="bench_naive.lmp.j2", extra_context=ctx)
     r_naive = _one(store, naive, engine, design.post.window)
 
-    # batch throughput: two more seeds, 1 worker then 2 workers (distinct runs: nothing is skipped)
-    seeds = [[101, 102], [103, 104]]
+    # batch throughput: the same two runs with 1 worker, then again with 2 workers (the store
+    # entries are reset in between, so the work is identical: LIGGGHTS is deterministic here)
     tput = []
-    for workers, ss in zip((1, 2), seeds):
-        preps = [prepare(replace(sp, seed=s), out / "meshes") for s in ss]
+    preps = [prepare(replace(sp, seed=s), out / "meshes") for s in (101, 102)]
+    for workers in (1, 2):
+        for p in preps:
+            if store.run_dir(p.hash).is_dir():
+                store.reset(p.hash)
         t0 = time.perf_counter()
         run_batch(preps, store, engine, workers, None, design.post.window, progress=False)
-        tput.append(len(ss) / (time.perf_counter() - t0))
+        tput.append(len(preps) / (time.perf_counter() - t0))
     ratio = r_naive["wall"] / r_fast["wall"]
     overhead = (r_fast["render"] + r_fast["post"]) / r_fast["engine_total"]
     lines = [
@@ -112,8 +116,8 @@ def bench(design_path: Path, out: Path) -> str:
         f"speed-up naive/ricecal: {ratio:.2f}x (target >= 4x)",
         f"pipeline overhead (render {r_fast['render']:.2f} s + post-process {r_fast['post']:.2f} s) / LIGGGHTS process "
         f"{r_fast['engine_total']:.1f} s = {100 * overhead:.2f} % (target <= 1 %); LIGGGHTS start-up and per-stage "
-        f"set-up outside its loops: {r_fast['engine_setup']:.1f} s; loading the post-processing libraries once per "
-        f"batch process: {t_import:.2f} s",
+        f"set-up outside its loops: {r_fast['engine_setup']:.1f} s; once per batch process (post-processing libraries, "
+        f"LIGGGHTS version probe): {t_import:.2f} s",
         f"batch throughput: 1 worker {tput[0] * 3600:.1f} runs/h, 2 workers {tput[1] * 3600:.1f} runs/h, "
         f"ratio {tput[1] / tput[0]:.2f}x (target >= 1.9x)",
     ]

@@ -1,0 +1,16 @@
+# The paper's calibrated HWR point at full scale (40 g, Ø15 outlet 50 mm above the plate):
+# rice-rice static friction 0.5, rolling friction 0.0146, the other seven factors at the
+# Table 3 means. The paper (EDEM) reports 32.64, 34.02 and 33.27 deg for its three replicates.
+name: timestep-full-dt050
+output: ../../runs/timestep/full-dt050
+sample:
+  label: HWR
+  grain: {length_mm: 6.83, width_mm: 1.98, thickness_mm: 1.70}
+  spheres_per_grain: 9
+fill_mass_g: 40.0
+rig: {outlet_diameter_mm: 15, tube_length_mm: 50, outlet_height_mm: 50,
+      cone_half_angle_deg: 30, top_diameter_mm: 80}
+factors: {friction_rr: 0.5, rolling_rr: 0.0146}
+contact: {rolling_friction: cdt}
+simulation: {dt_fraction: 0.5}
+seeds: [1, 2, 3]

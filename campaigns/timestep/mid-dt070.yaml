@@ -1,0 +1,17 @@
+# Time-step study (issue #6): does the AOR move when dt goes from 0.25 to 0.5 or 0.7 of the Rayleigh
+# time? A mid-size pile: 16 g of long-grain HWR (~980 clumps) through the paper's funnel
+# (50 mm tube, 15 mm outlet) 25 mm above the plate, friction at the paper's calibrated HWR point.
+# Three seeds per time step; compare the seed means against the seed spread.
+name: timestep-mid-dt070
+output: ../../runs/timestep/mid-dt070
+sample:
+  label: HWR
+  grain: {length_mm: 6.83, width_mm: 1.98, thickness_mm: 1.70}
+  spheres_per_grain: 9
+fill_mass_g: 16.0
+rig: {outlet_diameter_mm: 15, tube_length_mm: 50, outlet_height_mm: 25,
+      cone_half_angle_deg: 30, top_diameter_mm: 80}
+factors: {friction_rr: 0.5, rolling_rr: 0.0146}
+contact: {rolling_friction: cdt}
+simulation: {dt_fraction: 0.70}
+seeds: [1, 2, 3]
