@@ -4,7 +4,8 @@
 # default model). Compare with steps 3 and 4 of table6-hwr.yaml. 2 settings x 3 seeds = 6 runs.
 # Full scale: 40 g through the paper's funnel (50 mm tube, 15 mm outlet 50 mm above a
 # stainless-steel plate); grain: Table 1 means, 9-sphere clump; other factors at Table 3 means.
-# Wall time: to be measured; expected ~12-16 min per run on one idle core at dt_fraction 0.5.
+# Wall time: ~20 min per run on one core at dt_fraction 0.5 (a 40 g HWR run at Table 3 means took
+# 19.5 min on 2026-12-12, README); jammed runs and taps take longer.
 # All campaigns/paper/*.yaml write into one run store (runs/paper). `make paper-compare`
 # runs them all and writes the comparison (ricecal paper-compare, into docs/paper-comparison/).
 name: paper-modelling-hwr

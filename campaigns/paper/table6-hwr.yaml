@@ -4,8 +4,9 @@
 # rolling friction; the other seven factors at the Table 3 means. 6 settings x 3 seeds = 18 runs.
 # The paper (EDEM, one run per step) reports 30.15, 32.94, 36.22, 38.72, 42.06, 42.65 deg
 # (Table 6); the physical AOR is 32.38 deg.
-# Wall time: to be measured; expected ~12-16 min per run on one idle core at dt_fraction 0.5
-# (half the steps of the measured dt_fraction 0.25 runs), i.e. ~4-5 h for the 18 runs on one core.
+# Wall time: ~20 min per run on one core at dt_fraction 0.5 (a 40 g HWR run at Table 3 means took
+# 19.5 min on 2026-12-12, README); jammed runs and taps take longer
+# (the 18 runs: ~6 h on one core, ~3 h on two).
 # All campaigns/paper/*.yaml write into one run store (runs/paper): a state point that two files
 # share is run once. `make paper-campaign` runs them all; `make paper-compare` also writes the
 # comparison table and plot (ricecal paper-compare, into docs/paper-comparison/).

@@ -4,7 +4,8 @@
 # Table 1 means, 7-sphere clump; cdt rolling friction. 3 seeds = 3 runs.
 # The paper (EDEM) reports 33.29, 32.70 and 33.36 deg for its three verification replicates
 # (Verification test, Fig. 7); the physical AOR is 33.46 deg.
-# Wall time: to be measured; expected ~12-16 min per run on one idle core at dt_fraction 0.5.
+# Wall time: ~20 min per run on one core at dt_fraction 0.5 (a 40 g HWR run at Table 3 means took
+# 19.5 min on 2026-12-12, README); jammed runs and taps take longer.
 # All campaigns/paper/*.yaml write into one run store (runs/paper): a state point that two files
 # share is run once. `make paper-campaign` runs them all; `make paper-compare` also writes the
 # comparison table and plot (ricecal paper-compare, into docs/paper-comparison/).
