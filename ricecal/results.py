@@ -33,7 +33,7 @@ LOST_SHARE_UNSTABLE = 0.05
 FINAL_DUMP = "final.dump"
 
 
-def _pile_only(p: Particles, z_max_m: float) -> Particles:
+def pile_only(p: Particles, z_max_m: float) -> Particles:
     """Spheres below ``z_max_m`` (the grains still in the funnel are not the pile)."""
     keep = p.positions_m[:, 2] < z_max_m
     return Particles(p.positions_m[keep], p.radii_m[keep],
@@ -150,7 +150,7 @@ def build_result(run_dir: Path, prep: PreparedRun, launch: LaunchResult, version
                    f"{100 * res['discharged_fraction']:.0f} % discharged")
         return res
     try:
-        particles = _pile_only(read_dump(run_dir / FINAL_DUMP), prep.statepoint.rig.gate_z_mm * 1e-3 - 1e-3)
+        particles = pile_only(read_dump(run_dir / FINAL_DUMP), prep.statepoint.rig.gate_z_mm * 1e-3 - 1e-3)
         front = fit_flanks(profile_from_particles(particles), window)
         try:
             azim = fit_flanks(azimuthal_profile(particles), window)

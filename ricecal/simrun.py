@@ -22,7 +22,7 @@ from .geometry import RigSpec
 from .observables import ObservableSet, build_observables
 from .particles import Particles
 from .pile import PileProfile
-from .results import FINAL_DUMP, _pile_only
+from .results import FINAL_DUMP, pile_only
 from .store import RESULT_NAME, STATEPOINT_NAME
 
 log = logging.getLogger(__name__)
@@ -86,7 +86,7 @@ def load_finished_run(run_dir: str | Path) -> FinishedRun:
         raise ResultError(f"{d}: run status is {result.get('status')!r}, not 'ok'; it has no settled pile to measure")
     sp = _json(d / STATEPOINT_NAME).get("statepoint", {})
     rig = RigSpec.from_mapping(sp.get("rig"), source=str(d / STATEPOINT_NAME))
-    particles = _pile_only(read_dump(d / FINAL_DUMP), rig.gate_z_mm * 1e-3 - 1e-3)
+    particles = pile_only(read_dump(d / FINAL_DUMP), rig.gate_z_mm * 1e-3 - 1e-3)
     outflow = None
     need = ("t_gate_s", "n_grains", "n_spheres_per_grain", "grain_mass_mg")
     if (d / DISCHARGE_TXT).is_file() and all(result.get(k) is not None for k in need):
