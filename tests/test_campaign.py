@@ -50,7 +50,7 @@ def test_defaults_are_the_papers_chain():
 
 
 def test_campaign_yamls_validate():
-    for name in ("hwr", "dwr", "quick", "ci", "compare/bench-both"):
+    for name in ("hwr", "dwr", "quick", "ci", "compare/bench-both", "compare/mid-both"):
         d = load_design(CAMPAIGNS / f"{name}.yaml")
         parse_campaign(d.extra["campaign"], d.source, len(d.seeds))
 
