@@ -108,12 +108,24 @@ class ContactSpec:
         Optional cohesion model (``sjkr`` or ``sjkr2``), for moist grains.
     cohesion_energy_density_rr, cohesion_energy_density_rs : float
         Cohesion energy density, J/m^3, rice–rice and rice–steel.
+    plate_friction, plate_rolling_friction, plate_restitution : float or None
+        Rice–plate static friction, rolling friction and restitution when the plate differs
+        from the funnel's steel (another finish, dust, a film of bran); ``None``: the
+        rice–steel factor (X8, X9, X7). Any of them makes the plate a third atom type.
     """
 
     rolling_friction: str = "cdt"
     cohesion: str | None = None
     cohesion_energy_density_rr: float = 0.0
     cohesion_energy_density_rs: float = 0.0
+    plate_friction: float | None = None
+    plate_rolling_friction: float | None = None
+    plate_restitution: float | None = None
+
+    @property
+    def has_plate(self) -> bool:
+        """True if the plate has contact coefficients of its own (a third atom type)."""
+        return any(v is not None for v in (self.plate_friction, self.plate_rolling_friction, self.plate_restitution))
 
 
 @dataclass(frozen=True)
@@ -278,9 +290,13 @@ def _sample(data: Mapping[str, Any], base: Path, source: str | None) -> SampleSp
     return SampleSpec(label=label, grain=dims, spheres_per_grain=int(n), grains_csv=csv_path)
 
 
+#: Optional rice–plate coefficients (``contact.<key>``) and their upper bounds.
+PLATE_KEYS = {"plate_friction": 2.0, "plate_rolling_friction": 1.0, "plate_restitution": 1.0}
+
+
 def _contact(data: Mapping[str, Any], source: str | None) -> ContactSpec:
     _check_keys(data, {"rolling_friction", "cohesion", "cohesion_energy_density_rr",
-                       "cohesion_energy_density_rs"}, "contact.", source)
+                       "cohesion_energy_density_rs", *PLATE_KEYS}, "contact.", source)
     model = data.get("rolling_friction", "cdt")
     if model not in ROLLING_MODELS:
         raise ConfigError("contact.rolling_friction", f"must be one of {', '.join(ROLLING_MODELS)}, got {model!r}", source)
@@ -291,7 +307,9 @@ def _contact(data: Mapping[str, Any], source: str | None) -> ContactSpec:
                      hi=1e9, open_lo=False)
     ced_rs = _number(data, "cohesion_energy_density_rs", 0.0, "contact.cohesion_energy_density_rs", source,
                      hi=1e9, open_lo=False)
-    return ContactSpec(model, coh, ced_rr, ced_rs)
+    plate = {k: (None if data.get(k) is None else _number(data, k, 0.0, f"contact.{k}", source, hi=hi, open_lo=False))
+             for k, hi in PLATE_KEYS.items()}
+    return ContactSpec(model, coh, ced_rr, ced_rs, **plate)
 
 
 def _simulation(data: Mapping[str, Any], source: str | None) -> SimSpec:

@@ -190,8 +190,15 @@ def _context(sp: StatePoint, d: DerivedRun, sp_hash: str) -> dict[str, Any]:
     if sp.contact.cohesion:
         coh = {"model": sp.contact.cohesion, "rr": sp.contact.cohesion_energy_density_rr,
                "rs": sp.contact.cohesion_energy_density_rs}
+    plate = None
+    if sp.contact.has_plate:
+        c = sp.contact
+        plate = {"friction": f.friction_rs if c.plate_friction is None else c.plate_friction,
+                 "rolling": f.rolling_rs if c.plate_rolling_friction is None else c.plate_rolling_friction,
+                 "restitution": f.restitution_rs if c.plate_restitution is None else c.plate_restitution}
     return {
         "template_name": TEMPLATE_NAME,
+        "plate": plate,
         "ricecal_version": __version__,
         "statepoint_hash": sp_hash,
         "f": {**f.to_dict(), "shear_modulus_pa": f.shear_modulus_pa},

@@ -85,7 +85,8 @@ class StatePoint:
             "rig": self.rig.as_dict(),
             "fill_mass_g": self.fill_mass_g,
             "factors": self.factors.to_dict(),
-            "contact": asdict(self.contact),
+            # optional contact terms are left out when unused, so adding one keeps old identities
+            "contact": {k: v for k, v in asdict(self.contact).items() if not (k.startswith("plate_") and v is None)},
             "simulation": asdict(self.simulation),
             "jam": asdict(self.jam),
             "seed": self.seed,

@@ -121,3 +121,35 @@ def test_full_scale_campaigns_render(tmp_path):
         assert design.rig.outlet_height_mm == 50.0 and design.rig.tube_length_mm == 50.0
         prep = prepare(statepoints(design)[0], tmp_path / "m")
         assert prep.derived.n_clumps > 1500
+
+
+def test_plate_coefficients_make_a_third_atom_type(tmp_path):
+    deck, prep = _deck(tmp_path, contact={"rolling_friction": "cdt", "plate_friction": 0.2})
+    assert "create_box      3 domain" in deck and "primitive type 3 zplane 0.0" in deck
+    assert "variable friction_rp     equal 0.2" in deck
+    assert f"variable rolling_rp      equal {prep.statepoint.factors.rolling_rs}" in deck   # not given: X9
+    assert "coefficientFriction peratomtypepair 3 ${friction_rr} ${friction_rs} ${friction_rp}" in deck
+    assert "peratomtype ${youngs_rice} ${youngs_steel} ${youngs_steel}" in deck
+
+
+def test_unused_optional_contact_terms_leave_the_identity_alone(tmp_path):
+    base, p0 = _deck(tmp_path)
+    assert "create_box      2 domain" in base and "primitive type 2 zplane 0.0" in base and "_rp " not in base
+    assert "plate_friction" not in p0.identity["statepoint"]["contact"]
+    _, p1 = _deck(tmp_path, contact={"rolling_friction": "cdt", "plate_restitution": 0.3})
+    assert p1.hash != p0.hash and p1.identity["statepoint"]["contact"]["plate_restitution"] == 0.3
+
+
+def test_cohesion_keyword_comes_before_rolling_friction(tmp_path):
+    deck, _ = _deck(tmp_path, contact={"rolling_friction": "cdt", "cohesion": "sjkr",
+                                       "cohesion_energy_density_rr": 2e4, "cohesion_energy_density_rs": 1e4})
+    for line in deck.splitlines():
+        if line.startswith(("pair_style", "fix plate_wall")):
+            assert line.index("cohesion sjkr") < line.index("rolling_friction cdt"), line
+
+
+@pytest.mark.parametrize("value", [-0.1, 3.0, "rough", True])
+def test_bad_plate_friction_names_the_key(tmp_path, value):
+    with pytest.raises(ConfigError) as err:
+        load_design(write_design(tmp_path, contact={"plate_friction": value}))
+    assert err.value.key == "contact.plate_friction"

@@ -95,3 +95,19 @@ def test_liggghts_failure_is_recorded_and_batch_goes_on(tmp_path):
     table = pd.read_csv(tmp_path / "out" / "results.csv")
     assert list(table["status"]) == ["failed", "failed"]
     assert "run(s) failed" in proc.stderr.strip().splitlines()[-1]
+
+
+def test_plate_coefficients_and_cohesion_run_in_liggghts(tmp_path):
+    """The optional contact terms are real deck options: LIGGGHTS accepts and runs them."""
+    design = write_design(tmp_path, contact={"rolling_friction": "cdt", "plate_friction": 0.25,
+                                             "plate_rolling_friction": 0.02, "cohesion": "sjkr",
+                                             "cohesion_energy_density_rr": 2e3,
+                                             "cohesion_energy_density_rs": 1e3}, seeds=[1])
+    proc = _ricecal("run", str(design), "--no-progress")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    (row,) = pd.read_csv(tmp_path / "out" / "results.csv").to_dict("records")
+    assert row["status"] in ("ok", "jammed"), row
+    deck = next((tmp_path / "out").glob("*/in.deck")).read_text()
+    assert "primitive type 3" in deck and "cohesion sjkr rolling_friction cdt" in deck
+    log = next((tmp_path / "out").glob("*/log.liggghts")).read_text()
+    assert "RICECAL done" in log
