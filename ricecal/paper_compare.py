@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from .config import Design
-from .errors import InputError
+from .errors import InputError, RicecalError
 
 log = logging.getLogger(__name__)
 
@@ -49,7 +49,8 @@ NOT_RUN = "not run"
 #: Status of a paper setting that none of the given campaign files covers.
 NO_CAMPAIGN = "not run (no campaign)"
 _TOL = 1e-9
-_RESULT_COLS = ("aor_deg", "aor_left_deg", "aor_right_deg", "aor_azimuthal_deg", "taps", "wall_time_s")
+_RESULT_COLS = ("aor_deg", "aor_left_deg", "aor_right_deg", "aor_azimuthal_deg", "aor_photo_deg", "taps",
+                "wall_time_s")
 
 
 def paper_table6(path: str | Path | None = None) -> pd.DataFrame:
@@ -129,6 +130,24 @@ def variant_of(design: Design) -> str:
     return ", ".join(parts) or PAPER_VARIANT
 
 
+def photo_aor(run_dir: Path, window=(0.2, 0.8), mm_per_px: float = 0.125) -> float:
+    """AOR of a finished run measured as a photograph of it would be, deg.
+
+    The settled particles are rendered as the orthographic front camera of a recording sees
+    them (:func:`ricecal.simrun.pile_profile`, ``via="photo"``) and the same flank fit is
+    applied: the measurement the paper made, against the particle envelope of ``aor_deg``.
+    ``nan`` (with a warning) when the run directory cannot be measured.
+    """
+    from .post import fit_flanks
+    from .simrun import load_finished_run, pile_profile
+
+    try:
+        return float(fit_flanks(pile_profile(load_finished_run(run_dir), "photo", mm_per_px), window).aor_deg)
+    except RicecalError as err:
+        log.warning("%s: no photo-like AOR: %s", run_dir, err)
+        return math.nan
+
+
 def collect_runs(design: Design) -> pd.DataFrame:
     """One row per state point of a design with its stored result, or ``not run``.
 
@@ -157,6 +176,8 @@ def collect_runs(design: Design) -> pd.DataFrame:
             prep = prepare(sp, Path(tmp))
             records.append(RunRecord(prep, store.run_dir(prep.hash), store.load_result(prep.hash)))
     df = results_table(records)
+    df["aor_photo_deg"] = [photo_aor(r.run_dir, design.post.window) if (r.result or {}).get("status") == "ok"
+                           else math.nan for r in records]
     df["status"] = df["status"].replace({"missing": NOT_RUN})
     for col in _RESULT_COLS:
         if col not in df:
@@ -236,6 +257,7 @@ def compare_table(runs: pd.DataFrame, settings: pd.DataFrame | None = None,
             "difference_deg": mean - paper,
             "aor_left_deg": _mean(ok["aor_left_deg"]), "aor_right_deg": _mean(ok["aor_right_deg"]),
             "aor_azimuthal_deg": _mean(ok["aor_azimuthal_deg"]),
+            "aor_photo_deg": _mean(ok["aor_photo_deg"]) if "aor_photo_deg" in ok else math.nan,
             "wall_time_s": _mean(g.loc[g["status"] != NOT_RUN, "wall_time_s"]),
             "status": NOT_RUN if n_not == len(g) else "partial" if n_not else "done",
         })

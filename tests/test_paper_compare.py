@@ -239,3 +239,29 @@ def test_cli_paper_compare(tmp_path, capsys):
     assert "0 of 3 runs have a result; 3 not run" in out and (tmp_path / "cmp" / "table.md").is_file()
     assert main(["paper-compare", "--out", str(tmp_path / "cmp"), str(tmp_path / "missing.yaml")]) == 2
     assert "design file not found" in capsys.readouterr().err
+
+
+def test_photo_like_aor_of_a_run_directory(tmp_path):
+    """The AOR-measurement comparison: a run's pile measured as a photograph of it."""
+    import json
+    import shutil as _sh
+
+    from conftest import CAMPAIGNS as _C, DATA as _D
+    from ricecal.config import load_design as _load
+    from ricecal.paper_compare import photo_aor
+    from ricecal.post import fit_flanks, profile_from_particles, read_dump
+    from ricecal.results import pile_only
+    from ricecal.statepoint import statepoints as _sps
+
+    sp = _sps(_load(_C / "test-small.yaml"))[0]
+    run = tmp_path / "run"
+    run.mkdir()
+    _sh.copy(_D / "small_pile_hwr_seed1.dump", run / "final.dump")
+    (run / "statepoint.json").write_text(json.dumps({"statepoint": sp.to_dict()}))
+    (run / "result.json").write_text(json.dumps({"status": "ok"}))
+    photo = photo_aor(run)
+    envelope = fit_flanks(profile_from_particles(pile_only(read_dump(run / "final.dump"),
+                                                           sp.rig.gate_z_mm * 1e-3 - 1e-3)), (0.2, 0.8)).aor_deg
+    assert math.isfinite(photo) and abs(photo - envelope) < 3.0
+    (run / "result.json").write_text(json.dumps({"status": "jammed"}))
+    assert math.isnan(photo_aor(run))
