@@ -34,6 +34,8 @@ shared with the chain):
       budget: 15                   # simulations, verification included
       initial: 6                   # Latin-hypercube start (default 2k + 2)
       seed: 0                      # start design and surrogate fits
+      noise_sd: {aor_deg: 2.1, discharge_rate_g_s: 1.6}   # optional: one run's seed scatter
+                                   # (from replicates); fixes the surrogates' noise term
 """
 
 from __future__ import annotations
@@ -103,7 +105,8 @@ def candidates(k: int, seed: int = 0, n: int = N_CANDIDATES) -> np.ndarray:
 
 
 def propose(x: np.ndarray, y: np.ndarray, targets: tuple[float, float], tols: tuple[float, float],
-            cands: np.ndarray, names: tuple[str, str] = (RESPONSE, "second"), seed: int = 0) -> tuple[Proposal, list]:
+            cands: np.ndarray, names: tuple[str, str] = (RESPONSE, "second"), seed: int = 0,
+            noise_sd: tuple[float | None, float | None] = (None, None)) -> tuple[Proposal, list]:
     """Fit one surrogate per response and choose the next point (rules in the module docstring).
 
     Parameters
@@ -116,13 +119,16 @@ def propose(x: np.ndarray, y: np.ndarray, targets: tuple[float, float], tols: tu
         Targets and absolute tolerances of the two responses.
     cands : numpy.ndarray
         Candidate coded points (:func:`candidates`).
+    noise_sd : (float or None, float or None)
+        Known seed scatter of one run of each response (``campaign.adaptive.noise_sd``);
+        ``None``: fitted.
 
     Returns
     -------
     (Proposal, list of GPFit)
     """
     x, y = np.atleast_2d(np.asarray(x, float)), np.asarray(y, float)
-    fits = [fit_gp(x, y[:, i], names[i], seed) for i in range(2)]
+    fits = [fit_gp(x, y[:, i], names[i], seed, noise_sd[i]) for i in range(2)]
     preds = [f.predict(cands) for f in fits]
     mu = np.stack([p[0] for p in preds], 1)
     sd = np.stack([p[1] for p in preds], 1)
@@ -210,7 +216,8 @@ class AdaptiveSearch:
             if len(y) < 3:
                 raise InputError(f"adaptive: only {len(y)} of {spec.initial} start runs gave both responses; "
                                  "the surrogates need >= 3 (see the problems table)")
-            prop, fits = propose(x, y, self.targets, self.tols, cands, (RESPONSE, spec.second), spec.seed)
+            prop, fits = propose(x, y, self.targets, self.tols, cands, (RESPONSE, spec.second), spec.seed,
+                                 (spec.noise_sd_aor, spec.noise_sd_second))
             left = spec.budget - self.sims
             rec = {"iteration": it + 1, "n_data": len(y), "sims_so_far": self.sims,
                    "best_coded": prop.best.tolist(), "best_natural": self._natural(prop.best),

@@ -86,6 +86,9 @@ class AdaptiveSpec:
         Points of the space-filling start.
     seed : int
         Seed of the start design and of the surrogate fits.
+    noise_sd_aor, noise_sd_second : float or None
+        Known seed scatter (sd of one run) of the AOR (deg) and of the second response;
+        ``None``: the surrogates fit it.
     """
 
     factors: tuple
@@ -96,12 +99,14 @@ class AdaptiveSpec:
     budget: int = 15
     initial: int = 6
     seed: int = 0
+    noise_sd_aor: float | None = None
+    noise_sd_second: float | None = None
 
 
 def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> AdaptiveSpec:
     """Validate ``campaign.adaptive``; errors name ``campaign.adaptive.<key>``."""
     a = _map(raw, "campaign.adaptive", {"factors", "second_response", "tolerance_pct", "budget", "initial",
-                                        "seed"}, source)
+                                        "seed", "noise_sd"}, source)
     fs = []
     franges = a.get("factors", {"friction_rr": None, "rolling_rr": None})
     if isinstance(franges, list):
@@ -142,6 +147,11 @@ def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> Adaptiv
                                  source, 0.1, 50.0),
           "tol_pct": _num(a.get("tolerance_pct", 3.0), "campaign.adaptive.tolerance_pct", source, 0.1, 50.0),
           "seed": _num(a.get("seed", 0), "campaign.adaptive.seed", source, 0, 2 ** 31, integer=True)}
+    ns = _map(a.get("noise_sd"), "campaign.adaptive.noise_sd", {"aor_deg", sr["key"]}, source)
+    kw["noise_sd_aor"] = (None if ns.get("aor_deg") is None
+                          else _num(ns["aor_deg"], "campaign.adaptive.noise_sd.aor_deg", source, 1e-9))
+    kw["noise_sd_second"] = (None if ns.get(sr["key"]) is None
+                             else _num(ns[sr["key"]], f"campaign.adaptive.noise_sd.{sr['key']}", source, 1e-9))
     kw["initial"] = _num(a.get("initial", 2 * len(fs) + 2), "campaign.adaptive.initial", source, 3, 100, True)
     kw["budget"] = _num(a.get("budget", 15), "campaign.adaptive.budget", source, 3, 1000, True)
     need = kw["initial"] * n_seeds + n_replicates

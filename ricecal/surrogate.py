@@ -61,7 +61,7 @@ class GPFit:
                 "noise_sd": self.noise_sd, "signal_sd": self.signal_sd}
 
 
-def fit_gp(x: np.ndarray, y: np.ndarray, name: str, seed: int = 0) -> GPFit:
+def fit_gp(x: np.ndarray, y: np.ndarray, name: str, seed: int = 0, noise_sd: float | None = None) -> GPFit:
     """Fit a Gaussian process to observations ``y`` at coded points ``x``.
 
     Parameters
@@ -74,6 +74,9 @@ def fit_gp(x: np.ndarray, y: np.ndarray, name: str, seed: int = 0) -> GPFit:
         Response name.
     seed : int
         Seed of the optimiser restarts (the fit is deterministic for a seed).
+    noise_sd : float, optional
+        Known seed-to-seed standard deviation of one run, in response units (e.g. from
+        replicate runs). Given, the noise term is fixed at it instead of fitted.
     """
     from sklearn.exceptions import ConvergenceWarning
     from sklearn.gaussian_process import GaussianProcessRegressor
@@ -86,8 +89,12 @@ def fit_gp(x: np.ndarray, y: np.ndarray, name: str, seed: int = 0) -> GPFit:
     if len(y) < 3:
         raise InputError(f"a surrogate of {name} needs >= 3 observations, got {len(y)}")
     k = x.shape[1]
-    kernel = (ConstantKernel(1.0, (1e-2, 1e2)) * Matern(np.ones(k), LENGTH_BOUNDS, nu=2.5)
-              + WhiteKernel(0.05, NOISE_BOUNDS))
+    spread = float(np.std(y)) or 1.0
+    if noise_sd is not None and not (np.isfinite(noise_sd) and noise_sd > 0):
+        raise InputError(f"noise_sd of {name} must be a positive number, got {noise_sd!r}")
+    white = (WhiteKernel(0.05, NOISE_BOUNDS) if noise_sd is None
+             else WhiteKernel((noise_sd / spread) ** 2, "fixed"))
+    kernel = ConstantKernel(1.0, (1e-2, 1e2)) * Matern(np.ones(k), LENGTH_BOUNDS, nu=2.5) + white
     gp = GaussianProcessRegressor(kernel, normalize_y=True, n_restarts_optimizer=8, random_state=seed)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)

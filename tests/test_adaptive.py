@@ -157,3 +157,22 @@ def test_sim_discharge_record_to_mass(tmp_path):
 def test_bad_discharge_curves_are_input_errors(t, m):
     with pytest.raises(InputError):
         discharge_metrics(DischargeCurve(np.array(t, float), np.array(m, float), "bad"))
+
+
+def test_known_noise_is_used_not_fitted():
+    x = latin_hypercube(BOX, 8, 0)[["X5", "X6"]].to_numpy()
+    y = _truth(x) + np.random.default_rng(0).normal(0, 1.0, (8, 2))
+    from ricecal.surrogate import fit_gp
+    fitted = fit_gp(x, y[:, 0], "aor_deg")
+    fixed = fit_gp(x, y[:, 0], "aor_deg", noise_sd=2.0)
+    assert fixed.noise_sd == pytest.approx(2.0)
+    assert fitted.noise_sd != pytest.approx(2.0)
+    with pytest.raises(InputError):
+        fit_gp(x, y[:, 0], "aor_deg", noise_sd=-1.0)
+    s = parse_campaign({"target_aor_deg": 30, "strategy": "adaptive",
+                        "adaptive": {**ADAPTIVE, "noise_sd": {"aor_deg": 2.1, "discharge_rate_g_s": 1.6}}}, "c.yaml")
+    assert (s.adaptive.noise_sd_aor, s.adaptive.noise_sd_second) == (2.1, 1.6)
+    with pytest.raises(ConfigError) as err:
+        parse_campaign({"target_aor_deg": 30, "strategy": "adaptive",
+                        "adaptive": {**ADAPTIVE, "noise_sd": {"pile_height_mm": 1}}}, "c.yaml")
+    assert err.value.key == "campaign.adaptive.noise_sd.pile_height_mm"

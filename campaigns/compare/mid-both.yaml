@@ -36,3 +36,4 @@ campaign:
     factors: {friction_rr: [0.4, 0.7], rolling_rr: [0.0, 0.06]}
     second_response: {key: discharge_rate_g_s, target: 15.89, tolerance_pct: 10}
     budget: 15
+    noise_sd: {aor_deg: 0.68, discharge_rate_g_s: 1.81}   # the seed sd of the synthetic lab's 3 runs
