@@ -169,6 +169,8 @@ class AdaptiveSearch:
     list); the stages are ``adaptive`` (search) and ``adaptive_verification``.
     """
 
+    STAGES = ("adaptive", "adaptive_verification")
+
     def __init__(self, chain, spec: AdaptiveSpec, target: float):
         self.chain, self.spec, self.target = chain, spec, target
         self.factors = spec.factors
@@ -179,13 +181,16 @@ class AdaptiveSearch:
         self.points: list[pd.DataFrame] = []
         self.runs: list[pd.DataFrame] = []
         self.history: list[dict] = []
-        self.sims = 0
         self.notes: list[str] = []
+
+    @property
+    def sims(self) -> int:
+        """Simulations spent so far (the chain's count of these stages: jam retries included)."""
+        return sum(self.chain.sims.get(s, 0) for s in self.STAGES)
 
     # ------------------------------------------------------------ bookkeeping
     def _run(self, df: pd.DataFrame, stage: str, seeds) -> pd.DataFrame:
         points, runs = self.chain.run_points(stage, df, self.keys, seeds)
-        self.sims += len(runs) + int(runs["jam_retry"].sum())
         runs = runs.assign(stage=stage)
         self.points.append(points.assign(stage=stage))
         self.runs.append(runs)
@@ -255,12 +260,9 @@ class AdaptiveSearch:
     def _verify(self, prop: Proposal, run_no: int) -> dict:
         chain = self.chain
         point = self._natural(prop.best)
-        ver = verification_design(point, chain.spec.replicates, chain.spec.ver_seeds, factors=self.factors)
-        df = _coded_frame(ver[self.syms].to_numpy(float), self.factors, run_no, iteration=len(self.history),
-                          kind="verification", replicate=ver["replicate"].to_numpy())
-        df["run"] = run_no  # one design point, several seeds
-        df = df.iloc[:1]
-        pts = self._run(df, "adaptive_verification", [tuple(int(s) for s in ver["seed"])])
+        seeds = verification_design(point, chain.spec.replicates, chain.spec.ver_seeds, factors=self.factors)["seed"]
+        df = _coded_frame(prop.best, self.factors, run_no, iteration=len(self.history), kind="verification")
+        pts = self._run(df, "adaptive_verification", [tuple(int(s) for s in seeds)])  # one point, several seeds
         runs = self.runs[-1]
         ok = runs[runs["status"] == "ok"]
         aor, sec = ok[RESPONSE].astype(float), ok[self.spec.second].astype(float)

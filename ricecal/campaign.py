@@ -67,7 +67,7 @@ import logging
 import math
 import sys
 from dataclasses import replace
-from typing import Any, Mapping
+from typing import Mapping
 
 import numpy as np
 import pandas as pd
@@ -82,7 +82,7 @@ from .factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL, Factors
 from .launcher import Liggghts
 from .runner import prepare_all, run_batch
 from .statepoint import statepoints
-from .store import RunStore, atomic_write, write_json
+from .store import RunStore, atomic_write, jsonable, write_json
 
 log = logging.getLogger(__name__)
 
@@ -256,22 +256,6 @@ def choose_point(fit, spec: CampaignSpec) -> dict:
             "rule": sol.rule, "curve": sol.curve, "notes": notes, "solved_for": sol.solved_for}
 
 
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, pd.DataFrame):
-        return _jsonable(x.to_dict("records"))
-    if isinstance(x, Mapping):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(x) else None
-    return x
-
-
 # ---------------------------------------------------------------- the chain (engine)
 class Chain:
     """Runs the stages of one campaign; ``self.stages`` collects what the report shows."""
@@ -345,7 +329,7 @@ class Chain:
         atomic_write(self.out / f"{stage}.csv", table.to_csv(index=False))
         if runs is not None:
             atomic_write(self.out / f"{stage}_runs.csv", runs.to_csv(index=False))
-        write_json(self.out / f"{stage}.json", _jsonable(summary))
+        write_json(self.out / f"{stage}.json", jsonable(summary))
         self.stages[stage] = {**summary, "table": table, "runs": runs}
 
     def _usable(self, stage: str, points: pd.DataFrame, need: int, what: str) -> tuple[pd.DataFrame, list[int]]:
@@ -566,7 +550,7 @@ def run_campaign(design: Design, engine: Liggghts, workers: int, timeout_s: floa
     summary["comparison"] = comparison
     if len(comparison):
         atomic_write(chain.out / "strategies.csv", comparison.to_csv(index=False))
-    write_json(chain.out / "campaign.json", _jsonable(summary))
+    write_json(chain.out / "campaign.json", jsonable(summary))
     report = write_report(chain.out, design, spec, chain.stages, chain.problems, chain.counts, stopped, comparison)
     if chain.problems:
         print(f"{len(chain.problems)} run(s) jammed, failed or retried: listed in the report", file=sys.stderr)

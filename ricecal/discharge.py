@@ -135,6 +135,29 @@ def arrival_curve(curve: DischargeCurve, drop_mm: float) -> DischargeCurve:
     return DischargeCurve(t, m, curve.source) if t_fall > 0 else curve
 
 
+#: ``result.json`` fields :func:`run_discharge_curve` needs.
+RUN_FIELDS = ("t_gate_s", "n_grains", "n_spheres_per_grain", "grain_mass_mg")
+
+
+def run_discharge_curve(run_dir: Path, result: dict) -> DischargeCurve | None:
+    """A run's discharge curve from its ``discharge.txt`` and its result fields.
+
+    Returns ``None`` when the run has no record or its result lacks one of
+    :data:`RUN_FIELDS` (e.g. it failed before the gate opened).
+
+    Raises
+    ------
+    InputError
+        If the record is there but unreadable or too short.
+    """
+    path = Path(run_dir) / DISCHARGE_TXT
+    if not path.is_file() or any(result.get(k) is None for k in RUN_FIELDS):
+        return None
+    nsph = int(result["n_spheres_per_grain"])
+    return read_sim_discharge(path, float(result["t_gate_s"]), int(result["n_grains"]) * nsph, nsph,
+                              float(result["grain_mass_mg"]) * 1e-3)
+
+
 def curve_from_frame(df, source: str = "") -> DischargeCurve:
     """A curve from a recording's DataFrame (columns ``t_s``, ``mass_g``)."""
     return DischargeCurve(df["t_s"].to_numpy(float), df["mass_g"].to_numpy(float), source)

@@ -13,15 +13,11 @@ import math
 from pathlib import Path
 from typing import Any, Sequence
 
-import matplotlib
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from .paper_compare import (NOT_RUN, PAPER_VARIANT, PHYSICAL_AOR_DEG, VARIETIES, paper_table6,  # noqa: E402
-                            variant_effects)
-from .store import atomic_write  # noqa: E402
+from .figures import plt, save_png
+from .paper_compare import NOT_RUN, PAPER_VARIANT, PHYSICAL_AOR_DEG, VARIETIES, paper_table6, variant_effects
+from .store import atomic_write
 
 log = logging.getLogger(__name__)
 
@@ -142,10 +138,7 @@ def plot_table6(table: pd.DataFrame, path: Path) -> Path:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper left")
     axes[0].set_ylabel("AOR / deg (ricecal: seed mean ± sd)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_png(fig, path)
 
 
 def write_outputs(table: pd.DataFrame, trend: pd.DataFrame, runs: pd.DataFrame, out_dir: Path) -> dict[str, Path]:

@@ -427,23 +427,9 @@ class AORResult:
 
     def to_dict(self) -> dict:
         """Plain-Python dict (floats, ints, str, lists); non-finite floats become None."""
-        out = {}
-        for key, val in asdict(self).items():
-            if isinstance(val, (tuple, list)):
-                out[key] = [_plain(v) for v in val]
-            else:
-                out[key] = _plain(val)
-        return out
+        from .store import jsonable  # late: post-processing a dump needs no run store
 
-
-def _plain(v):
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        return float(v) if math.isfinite(v) else None
-    return v
+        return jsonable(asdict(self))
 
 
 def _line_fit(x: np.ndarray, h: np.ndarray) -> tuple[float, float, float, float]:

@@ -17,19 +17,16 @@ from pathlib import Path
 from typing import Any
 
 import jinja2
-import matplotlib
+import numpy as np
+import pandas as pd
+from markupsafe import Markup, escape
+from scipy import stats
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from markupsafe import Markup, escape  # noqa: E402
-from scipy import stats  # noqa: E402
-
-from .analysis import format_p  # noqa: E402
-from .campaign_spec import AOR_RESPONSES  # noqa: E402
-from .factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL  # noqa: E402
-from .store import atomic_write  # noqa: E402
+from .analysis import format_p
+from .campaign_spec import AOR_RESPONSES
+from .factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL
+from .figures import plt, save_png
+from .store import atomic_write
 
 log = logging.getLogger(__name__)
 
@@ -125,10 +122,7 @@ def pareto_png(pb, alpha: float, selected: list[str], path: Path) -> str:
         ax.set_ylim(-1.3, len(t) - 0.4)
     ax.set_xlabel("standardized effect |t|")
     ax.set_title(f"Pareto chart of PB effects on the AOR ({pb.n_runs} runs; red: selected)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path.name
+    return save_png(fig, path).name
 
 
 def ascent_png(points: pd.DataFrame, runs: pd.DataFrame, target: float, moving: list[str], s: dict,
@@ -148,10 +142,7 @@ def ascent_png(points: pd.DataFrame, runs: pd.DataFrame, target: float, moving: 
     ax.set_ylabel("AOR / deg")
     ax.set_title("Steepest ascent")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path.name
+    return save_png(fig, path).name
 
 
 def surface_png(fit, points: pd.DataFrame, chosen: dict, curve: pd.DataFrame | None, target: float,
@@ -186,10 +177,7 @@ def surface_png(fit, points: pd.DataFrame, chosen: dict, curve: pd.DataFrame | N
     ax.set_title("Response surface" + (f" (slice at {', '.join(fl[s].key for s in other)} of the chosen point)"
                                        if other else "") + ("" if chosen["reached"] else ": target NOT reached"))
     ax.legend(fontsize=8, loc="best")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path.name
+    return save_png(fig, path).name
 
 
 def verification_png(points: pd.DataFrame, target: float, label: str, path: Path) -> str:
@@ -206,10 +194,7 @@ def verification_png(points: pd.DataFrame, target: float, label: str, path: Path
     ax.set_ylim(0, max(vals) * 1.25)
     ax.set_ylabel("AOR / deg")
     ax.set_title(f"Verification of {label}: simulated vs target AOR (relative error, Eq. 6)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path.name
+    return save_png(fig, path).name
 
 
 def _problems(problems: list[dict]) -> Markup | None:

@@ -6,14 +6,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Callable
 
-import matplotlib
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from .campaign_spec import SECOND_RESPONSES  # noqa: E402
+from .campaign_spec import SECOND_RESPONSES
+from .figures import plt, save_png
 
 SECTION = """
 {% if ad %}<h2>6. Adaptive calibration (<code>strategy: {{ ad.strategy }}</code>)</h2>
@@ -68,10 +65,7 @@ def surrogate_png(models, points: pd.DataFrame, factors, targets, ver: dict | No
     ax.set_ylabel(f1.key)
     ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
     ax.set_title("adaptive search: start (black), proposals (red)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path.name
+    return save_png(fig, path).name
 
 
 def adaptive_context(stage: dict, spec, out: Path, html: Callable[[pd.DataFrame, str], Any]) -> dict:

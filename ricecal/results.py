@@ -51,17 +51,15 @@ def _float(v: Any) -> float | None:
     return f if math.isfinite(f) else None
 
 
-def _discharge(run_dir: Path, res: dict[str, Any], d) -> dict[str, Any]:
+def _discharge(run_dir: Path, res: dict[str, Any]) -> dict[str, Any]:
     """Discharge observables from ``discharge.txt`` (``None`` where the record cannot give them)."""
-    from .discharge import DISCHARGE_TXT, METRIC_KEYS, discharge_metrics, read_sim_discharge
+    from .discharge import METRIC_KEYS, discharge_metrics, run_discharge_curve
 
     out: dict[str, Any] = {k: None for k in METRIC_KEYS}
-    if res.get("t_gate_s") is None or not (run_dir / DISCHARGE_TXT).is_file():
-        return out
     try:
-        curve = read_sim_discharge(run_dir / DISCHARGE_TXT, res["t_gate_s"], res["n_grains"] * d.clump.n_spheres,
-                                   d.clump.n_spheres, d.grain_mass_kg * 1e3)
-        out.update(discharge_metrics(curve))
+        curve = run_discharge_curve(run_dir, res)
+        if curve is not None:
+            out.update(discharge_metrics(curve))
     except RicecalError as err:  # the pile stands on its own; the discharge is an extra observable
         log.warning("%s: no discharge observables: %s", res.get("statepoint_hash"), err)
     return out
@@ -137,7 +135,7 @@ def build_result(run_dir: Path, prep: PreparedRun, launch: LaunchResult, version
     })
     if res["t_gate_s"] is not None and res["t_empty_s"] is not None:
         res["discharge_time_s"] = res["t_empty_s"] - res["t_gate_s"]
-    res.update(_discharge(run_dir, res, d))
+    res.update(_discharge(run_dir, res))
     if n_inserted < d.n_clumps:
         log.warning("%s: only %d of %d grains could be inserted", prep.hash, n_inserted, d.n_clumps)
     if n_inserted and res["n_lost_grains"] > LOST_SHARE_UNSTABLE * n_inserted:

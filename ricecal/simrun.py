@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
-from .discharge import DISCHARGE_TXT, DischargeCurve, arrival_curve, read_sim_discharge
+from .discharge import DischargeCurve, arrival_curve, run_discharge_curve
 from .errors import InputError, ResultError, RicecalError
 from .geometry import RigSpec
 from .observables import ObservableSet, build_observables
@@ -88,14 +88,10 @@ def load_finished_run(run_dir: str | Path) -> FinishedRun:
     rig = RigSpec.from_mapping(sp.get("rig"), source=str(d / STATEPOINT_NAME))
     particles = pile_only(read_dump(d / FINAL_DUMP), rig.gate_z_mm * 1e-3 - 1e-3)
     outflow = None
-    need = ("t_gate_s", "n_grains", "n_spheres_per_grain", "grain_mass_mg")
-    if (d / DISCHARGE_TXT).is_file() and all(result.get(k) is not None for k in need):
-        try:
-            nsph = int(result["n_spheres_per_grain"])
-            outflow = read_sim_discharge(d / DISCHARGE_TXT, float(result["t_gate_s"]),
-                                         int(result["n_grains"]) * nsph, nsph, float(result["grain_mass_mg"]) * 1e-3)
-        except RicecalError as err:
-            log.warning("%s: no discharge curve: %s", d, err)
+    try:
+        outflow = run_discharge_curve(d, result)
+    except RicecalError as err:
+        log.warning("%s: no discharge curve: %s", d, err)
     return FinishedRun(d, result, rig, particles, outflow)
 
 

@@ -14,6 +14,7 @@ import contextlib
 import fcntl
 import json
 import logging
+import math
 import os
 import shutil
 import socket
@@ -21,7 +22,10 @@ import tempfile
 import threading
 import time
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Iterator, Mapping
+
+import numpy as np
+import pandas as pd
 
 from .errors import ResultError
 from .results import validate_result
@@ -72,6 +76,24 @@ def atomic_write(path: Path, data: bytes | str) -> None:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+
+
+def jsonable(x: Any) -> Any:
+    """``x`` as plain JSON data: mappings, sequences and DataFrames (as records) recursively,
+    numpy scalars as Python numbers, non-finite floats as ``None``."""
+    if isinstance(x, pd.DataFrame):
+        return jsonable(x.to_dict("records"))
+    if isinstance(x, Mapping):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(x) else None
+    return x
 
 
 def write_json(path: Path, doc: Any) -> None:
