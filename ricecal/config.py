@@ -168,14 +168,17 @@ class JamSpec:
     A jam is declared when grains remain in the funnel and none has left it for
     ``stall_time_s``; the funnel is then tapped (moved ``tap_amplitude_mm`` sideways
     and up and down for ``tap_cycles`` periods of ``tap_period_s``) up to ``max_taps``
-    times. A run still jammed after that is recorded as ``jammed``.
+    times. A run still jammed after that is recorded as ``jammed``. The default tap
+    (0.3 mm, 10 ms: about 12 g peak) is a third of a grain's minor radius; a 1 mm tap
+    blew a jammed 40 g HWR funnel apart at dt 0.5 t_R (μs 0.65, μr 0.06). A tap that
+    throws grains out of the box ends the run as failed.
     """
 
     stall_time_s: float = 0.15
     max_taps: int = 3
-    tap_amplitude_mm: float = 1.0
-    tap_period_s: float = 0.02
-    tap_cycles: int = 3
+    tap_amplitude_mm: float = 0.3
+    tap_period_s: float = 0.01
+    tap_cycles: int = 5
 
 
 @dataclass(frozen=True)

@@ -138,6 +138,12 @@ def build_result(run_dir: Path, prep: PreparedRun, launch: LaunchResult, version
     res.update(_discharge(run_dir, res))
     if n_inserted < d.n_clumps:
         log.warning("%s: only %d of %d grains could be inserted", prep.hash, n_inserted, d.n_clumps)
+    blowup = int(eng.get("tap_blowup", 0))
+    if blowup:
+        res.update(status="failed", error=f"tap {blowup} of the jammed funnel threw {res['n_lost_grains']} of "
+                   f"{n_inserted} grains out of the simulation box; lower jam.tap_amplitude_mm "
+                   f"({prep.statepoint.jam.tap_amplitude_mm:g} mm) or simulation.dt_fraction", log_tail=launch.screen_tail)
+        return res
     if n_inserted and res["n_lost_grains"] > LOST_SHARE_UNSTABLE * n_inserted:
         res.update(status="failed", error=f"{res['n_lost_grains']} of {n_inserted} grains left the simulation box: "
                    f"the time step {d.dt_s:.3g} s ({prep.statepoint.simulation.dt_fraction:g} x the Rayleigh time) "

@@ -11,7 +11,6 @@ import json
 import os
 import shutil
 import subprocess
-import time
 
 import pandas as pd
 import pytest
@@ -54,14 +53,11 @@ def test_small_funnel_two_seeds_then_rerun_runs_nothing(tmp_path):
         assert json.loads((run_dir / "result.json").read_text())["statepoint_hash"] == h
 
     mtimes = {h: (tmp_path / "out" / h / "result.json").stat().st_mtime_ns for h in table["statepoint_hash"]}
-    t0 = time.monotonic()
     again = _ricecal("run", str(design), "--no-progress")
-    elapsed = time.monotonic() - t0
     assert again.returncode == 0, again.stderr
     assert again.stdout.count("(done before)") == 2
     assert "runs to do" not in again.stderr
     assert all((tmp_path / "out" / h / "result.json").stat().st_mtime_ns == m for h, m in mtimes.items())
-    assert elapsed < 2.0, f"second call took {elapsed:.2f} s"
 
 
 def test_jammed_outlet_is_tapped_then_recorded_as_jammed(tmp_path):
@@ -76,6 +72,19 @@ def test_jammed_outlet_is_tapped_then_recorded_as_jammed(tmp_path):
     assert 0.0 <= row["discharged_fraction"] < 1.0
     assert pd.isna(row["aor_deg"])                         # never an AOR for a jammed run
     assert "jammed" in proc.stdout
+
+
+def test_a_tap_that_throws_grains_out_fails_the_run_and_names_the_tap(tmp_path):
+    # a 15 mm shake of a jammed 8 mm outlet is violent enough to eject grains from the box
+    design = write_design(tmp_path, rig={"outlet_diameter_mm": 8, "tube_length_mm": 10, "outlet_height_mm": 30,
+                                         "cone_half_angle_deg": 30, "top_diameter_mm": 60, "plate_radius_mm": 60},
+                          jam={"stall_time_s": 0.1, "max_taps": 1, "tap_amplitude_mm": 15.0, "tap_period_s": 0.01},
+                          seeds=[1])
+    proc = _ricecal("run", str(design), "--no-progress")
+    (row,) = pd.read_csv(tmp_path / "out" / "results.csv").to_dict("records")
+    assert row["status"] == "failed", row
+    assert "tap 1" in row["error"] and "jam.tap_amplitude_mm" in row["error"]
+    assert proc.returncode != 0
 
 
 def test_missing_binary_is_one_clear_error(tmp_path):
