@@ -5,7 +5,7 @@ WORKERS ?=
 RUN    := ricecal run $(if $(WORKERS),--workers $(WORKERS))
 
 .PHONY: setup setup-liggghts setup-python test test-fast campaign-single-hwr campaign-single-dwr \
-        campaign-ci campaign-quick campaign-hwr campaign-dwr paper-campaign paper-compare bench clean help
+        campaign-ci campaign-quick campaign-hwr campaign-dwr paper-campaign paper-compare diagnose-proof bench clean help
 
 help:
 	@echo "make setup      install LIGGGHTS (Debian package 'liggghts') and ricecal"
@@ -16,6 +16,8 @@ help:
 	@echo "make paper-campaign   the paper's Table 6 and verification settings and the modelling variants at 40 g"
 	@echo "                      (campaigns/paper/*.yaml: 66 runs, to be measured; ~8-10 h on 2 cores expected)"
 	@echo "make paper-compare    paper-campaign, then the table and plot against the paper (docs/paper-comparison/)"
+	@echo "make diagnose-proof   the #5 proof cases: synthetic recordings with concealed effects, diagnosed"
+	@echo "                      (campaigns/diagnose/: reports in docs/diagnose/<case>/)"
 
 setup: setup-liggghts setup-python
 
@@ -76,3 +78,12 @@ paper-campaign:
 paper-compare:
 	@rc=0; $(MAKE) --no-print-directory paper-campaign || rc=$$?; [ $$rc -ge 128 ] && exit $$rc; \
 	  ricecal paper-compare --out $(PAPER_OUT) $(PAPER_CAMPAIGNS) && exit $$rc
+
+# Issue #5: each truth becomes a recording (ricecal synth, its physics stated nowhere), then
+# `ricecal diagnose` calibrates the base model to it and names (or not) the missing physics.
+DIAGNOSE_CASES ?= null cohesion plate wall
+diagnose-proof:
+	@rc=0; for c in $(DIAGNOSE_CASES); do echo "== $$c"; \
+	  ricecal synth campaigns/diagnose/truth-$$c.yaml runs/diagnose/rec-$$c $(if $(WORKERS),-j $(WORKERS)) --no-progress && \
+	  ricecal diagnose runs/diagnose/rec-$$c --design campaigns/diagnose/design.yaml --out docs/diagnose/$$c \
+	    $(if $(WORKERS),-j $(WORKERS)) --no-progress || rc=$$?; [ $$rc -ge 128 ] && exit $$rc; done; exit $$rc

@@ -97,6 +97,21 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_diagnose(args: argparse.Namespace) -> int:
+    from .report_diagnose import diagnose_command
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be a whole number >= 1, got {args.workers}")
+    if args.timeout is not None and not (math.isfinite(args.timeout) and args.timeout > 0):
+        raise InputError(f"--timeout must be a positive number of seconds per run, got {args.timeout}")
+    dx, report = diagnose_command(args.recording, args.design, args.out, workers=args.workers,
+                                  timeout_s=args.timeout, progress=not args.no_progress)
+    print(dx.verdict.text)
+    print(f"where: {dx.located}")
+    print(f"report: {report}")
+    return 0
+
+
 def _cmd_paper_compare(args: argparse.Namespace) -> int:
     from .paper_compare import NOT_RUN, paper_compare
 
@@ -153,6 +168,17 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--timeout", type=float, default=None, help="wall-time limit per run, s")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     s.set_defaults(func=_cmd_synth)
+
+    g = sub.add_parser("diagnose", help="calibrate the base model to a recording, locate the residuals, rank "
+                       "candidate physics, refit with the one that explains them")
+    g.add_argument("recording", metavar="RECORDING_DIR", help="recording folder holding recording.yaml")
+    g.add_argument("--design", required=True, metavar="DESIGN.yaml",
+                   help="design YAML: physics, seeds, output and an optional diagnose: section")
+    g.add_argument("--out", default=None, help="report folder (default: <design output>/diagnose-<recording>)")
+    g.add_argument("--workers", "-j", type=int, default=None, help="parallel runs (default: site setting)")
+    g.add_argument("--timeout", type=float, default=None, help="wall-time limit per run, s")
+    g.add_argument("--no-progress", action="store_true", help="no progress bar")
+    g.set_defaults(func=_cmd_diagnose)
 
     c = sub.add_parser("paper-compare", help="ricecal's AOR against the paper's EDEM AOR (Table 6, verification) "
                        "for the runs of campaign files; runs nothing")

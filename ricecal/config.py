@@ -37,7 +37,7 @@ import yaml
 from .errors import ConfigError, InputError
 from .factors import Factors
 from .geometry import RigSpec
-from .grain import Ellipsoid, GrainDims, build_clump
+from .grain import BROKEN_FRACTION_RANGE, BROKEN_SHARE_RANGE, GrainDims, grain_mixture
 
 log = logging.getLogger(__name__)
 
@@ -87,12 +87,28 @@ class SampleSpec:
         Number of spheres in the multisphere clump (paper: 9 for HWR, 7 for DWR).
     grains_csv : str or None
         Absolute path of the grains CSV if the dimensions came from one.
+    broken_fraction : float
+        Mass fraction of broken grains, in [0, 0.6]; 0 (the default): none.
+    broken_length_share : float
+        Length of a broken piece as a share of the whole grain's length, in [0.3, 0.9]
+        (default 0.5); used only when ``broken_fraction`` > 0.
+
+    A sample whose grain has a standard deviation > 0 (``sample.grain.*_sd_mm``, or a grains
+    CSV) is simulated as three size classes; broken grains are one more clump template
+    (:func:`ricecal.grain.grain_mixture`).
     """
 
     label: str
     grain: GrainDims
     spheres_per_grain: int
     grains_csv: str | None = None
+    broken_fraction: float = 0.0
+    broken_length_share: float = 0.5
+
+    @property
+    def is_mixture(self) -> bool:
+        """True if the sample is simulated with more than one clump template."""
+        return self.grain.has_spread or self.broken_fraction > 0.0
 
 
 @dataclass(frozen=True)
@@ -220,9 +236,9 @@ class Design:
 
 
 TOP_KEYS = {"name", "output", "sample", "fill_mass_g", "rig", "factors", "contact", "simulation",
-            "jam", "post", "seeds", "runs", "campaign", "synth"}
+            "jam", "post", "seeds", "runs", "campaign", "synth", "diagnose"}
 #: Top-level sections other commands read (``campaign``: ``ricecal run``; ``synth``: ``ricecal synth``).
-EXTRA_KEYS = ("campaign", "synth")
+EXTRA_KEYS = ("campaign", "synth", "diagnose")
 
 
 def _token(value: Any, key: str, source: str | None) -> str:
@@ -253,8 +269,47 @@ def _output_dir(out: str, base: Path, source: str | None) -> Path:
     return p
 
 
+#: Optional standard deviations of ``sample.grain`` (mm); any > 0 makes three size classes.
+GRAIN_SD_KEYS = ("length_sd_mm", "width_sd_mm", "thickness_sd_mm")
+
+
+def _grain_sds(g: Mapping[str, Any], source: str | None) -> dict[str, float]:
+    """The standard deviations given in ``sample.grain``, mm (absent keys are left out)."""
+    return {k: _number(g, k, 0.0, f"sample.grain.{k}", source, hi=100.0, open_lo=False)
+            for k in GRAIN_SD_KEYS if k in g}
+
+
+def _broken(data: Mapping[str, Any], source: str | None) -> tuple[float, float]:
+    """``sample.broken_fraction`` (mass fraction) and ``sample.broken_length_share`` (share of L)."""
+    frac = _number(data, "broken_fraction", 0.0, "sample.broken_fraction", source,
+                   lo=BROKEN_FRACTION_RANGE[0], hi=BROKEN_FRACTION_RANGE[1], open_lo=False)
+    share = _number(data, "broken_length_share", 0.5, "sample.broken_length_share", source,
+                    lo=BROKEN_SHARE_RANGE[0], hi=BROKEN_SHARE_RANGE[1], open_lo=False)
+    return frac, share
+
+
+def _check_mixture(sample: SampleSpec, source: str | None) -> None:
+    """Build the sample's clump templates once, so a design that cannot be simulated fails at load.
+
+    Every clump must fit (every sphere inside its ellipsoid, volume error bounded), every size
+    class must stay above 40 % of the mean, and a broken piece must be longer than wide.
+    """
+    try:
+        grain_mixture(sample.grain, sample.spheres_per_grain, broken_fraction=sample.broken_fraction,
+                      broken_length_share=sample.broken_length_share)
+    except ConfigError as err:  # keyed by the GrainDims field or the sample key
+        if not err.key.endswith("_sd_mm"):
+            raise ConfigError(f"sample.{err.key}", err.problem, source) from err
+        if sample.grains_csv is not None:
+            raise ConfigError("sample.grains_csv", f"the grains' {err.key} {err.problem}", source) from err
+        raise ConfigError(f"sample.grain.{err.key}", err.problem, source) from err
+    except InputError as err:
+        raise ConfigError("sample.spheres_per_grain", " ".join(str(err).split()), source) from err
+
+
 def _sample(data: Mapping[str, Any], base: Path, source: str | None) -> SampleSpec:
-    _check_keys(data, {"label", "grain", "grains_csv", "spheres_per_grain"}, "sample.", source)
+    _check_keys(data, {"label", "grain", "grains_csv", "spheres_per_grain", "broken_fraction",
+                       "broken_length_share", "size_classes_from_csv"}, "sample.", source)
     label = _token(data.get("label", "rice"), "sample.label", source)
     if ("grain" in data) == ("grains_csv" in data):
         raise ConfigError("sample", "give exactly one of sample.grain (mean L/B/T in mm) or sample.grains_csv", source)
@@ -262,14 +317,14 @@ def _sample(data: Mapping[str, Any], base: Path, source: str | None) -> SampleSp
     try:
         if "grain" in data:
             g = _mapping(data["grain"], "sample.grain", source)
-            _check_keys(g, {"length_mm", "width_mm", "thickness_mm"}, "sample.grain.", source)
+            _check_keys(g, {"length_mm", "width_mm", "thickness_mm", *GRAIN_SD_KEYS}, "sample.grain.", source)
             missing = [k for k in ("length_mm", "width_mm", "thickness_mm") if k not in g]
             if missing:
                 raise ConfigError(f"sample.grain.{missing[0]}", "is required (mean grain size, mm)", source)
             for k in ("length_mm", "width_mm", "thickness_mm"):
                 _number(g, k, 0.0, f"sample.grain.{k}", source, hi=100.0)
             dims = GrainDims(length_mm=float(g["length_mm"]), width_mm=float(g["width_mm"]),
-                             thickness_mm=float(g["thickness_mm"]))
+                             thickness_mm=float(g["thickness_mm"]), **_grain_sds(g, source))
         else:
             csv_text = _path_text(data["grains_csv"], "sample.grains_csv", "a path to a CSV file", source)
             p = (base / csv_text).resolve()
@@ -279,6 +334,11 @@ def _sample(data: Mapping[str, Any], base: Path, source: str | None) -> SampleSp
                 raise ConfigError("sample.grains_csv", f"file {p} does not exist", source)
             csv_path = str(p)
             dims = GrainDims.from_csv(p)
+            spread = data.get("size_classes_from_csv", False)
+            if not isinstance(spread, bool):
+                raise ConfigError("sample.size_classes_from_csv", f"must be true or false, got {spread!r}", source)
+            if not spread:  # the CSV's means only, as before size classes existed
+                dims = replace(dims, length_sd_mm=None, width_sd_mm=None, thickness_sd_mm=None)
     except ConfigError:
         raise
     except InputError as err:
@@ -286,11 +346,11 @@ def _sample(data: Mapping[str, Any], base: Path, source: str | None) -> SampleSp
     default_n = 9 if dims.length_mm / max(dims.short_axis_mm, 1e-9) > 3.0 else 7
     n = _number(data, "spheres_per_grain", default_n, "sample.spheres_per_grain", source, lo=1, hi=64,
                 open_lo=False, integer=True)
-    try:  # the clump must fit: every sphere inside the ellipsoid, volume error bounded
-        build_clump(Ellipsoid.from_dims(dims), int(n))
-    except InputError as err:
-        raise ConfigError("sample.spheres_per_grain", " ".join(str(err).split()), source) from err
-    return SampleSpec(label=label, grain=dims, spheres_per_grain=int(n), grains_csv=csv_path)
+    broken_fraction, broken_share = _broken(data, source)
+    sample = SampleSpec(label=label, grain=dims, spheres_per_grain=int(n), grains_csv=csv_path,
+                        broken_fraction=broken_fraction, broken_length_share=broken_share)
+    _check_mixture(sample, source)
+    return sample
 
 
 #: Optional rice–plate coefficients (``contact.<key>``) and their upper bounds.

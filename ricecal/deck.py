@@ -1,9 +1,14 @@
 """Deck rendering: a state point becomes a LIGGGHTS input deck and its input files.
 
 This is the 'writer' of ricecal's calculator triple (writer / launcher / reader). It
-derives the physics the template needs (clump, number of clumps from the fill mass,
-Rayleigh time step, insertion waves, jam and settle thresholds), writes the clump file
+derives the physics the template needs (the clump templates, number of clumps from the fill
+mass, Rayleigh time step, insertion waves, jam and settle thresholds), writes the clump files
 and the rig meshes into the run directory, and renders ``templates/aor_funnel.lmp.j2``.
+
+A sample is one clump template (``clump.txt``) or a mixture (size classes from the measured
+spread, broken grains: :func:`ricecal.grain.grain_mixture`), one clump file and one
+``fix particletemplate/multisphere`` per template. Mixture quantities are number means over
+the templates (grain mass, bounding volume) or extremes (smallest sphere, largest bound).
 
 Safety: every value that reaches the deck passes :func:`deck_value`, which accepts
 only finite numbers and plain tokens. A newline, ``$``, ``&``, ``#``, a quote or white
@@ -29,7 +34,7 @@ from .errors import DeckError
 from .factors import FACTOR_BY_KEY, STEEL_POISSON, STEEL_SHEAR_MODULUS_PA, youngs_modulus
 from .config import SampleSpec
 from .geometry import RigMeshes, RigSpec, write_rig_meshes
-from .grain import Clump, Ellipsoid, build_clump
+from .grain import Clump, GrainTemplate, grain_mixture, number_fractions
 from .statepoint import StatePoint, identity, sha256_bytes
 
 log = logging.getLogger(__name__)
@@ -38,6 +43,8 @@ TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "templates"
 TEMPLATE_NAME = "aor_funnel.lmp.j2"
 DECK_NAME = "in.deck"
 CLUMP_NAME = "clump.txt"
+#: Name of the mean (or only) whole-grain template; the others are written to ``clump_<name>.txt``.
+MEAN_TEMPLATE = "mean"
 FUNNEL_NAME = "funnel.stl"
 GATE_NAME = "gate.stl"
 
@@ -108,6 +115,24 @@ def liggghts_seeds(seed: int, count: int = 4) -> list[int]:
     return out
 
 
+def template_seeds(seed: int, n_templates: int) -> list[int]:
+    """Distinct prime seeds of ``n_templates`` clump templates of a run.
+
+    The first is ``liggghts_seeds(seed)[0]`` (the seed of a single template), the second the
+    4th prime of :func:`liggghts_seeds` (unused otherwise), further ones the next primes on
+    the same stride; none equals the distribution or insertion seed of the run.
+    """
+    base = liggghts_seeds(seed)
+    out = [base[0], base[3]][:n_templates]
+    n = base[3] + 7920
+    while len(out) < n_templates:
+        if _is_prime(n):
+            out.append(n)
+            n += 7919
+        n += 1
+    return out
+
+
 def rayleigh_time(radius_m: float, density_kg_m3: float, shear_modulus_pa: float, poisson: float) -> float:
     """Rayleigh wave time of a sphere, s: π r sqrt(ρ/G) / (0.1631 ν + 0.8766)."""
     return math.pi * radius_m * math.sqrt(density_kg_m3 / shear_modulus_pa) / (0.1631 * poisson + 0.8766)
@@ -117,7 +142,17 @@ def rayleigh_time(radius_m: float, density_kg_m3: float, shear_modulus_pa: float
 class DerivedRun:
     """Quantities derived from a state point that the deck and the results need.
 
-    All lengths in m, times in s, masses in kg unless the name says otherwise.
+    All lengths in m, times in s, masses in kg unless the name says otherwise. For a mixture,
+    ``grain_mass_kg`` and ``bound_volume_m3`` are number means over the templates,
+    ``r_min_m`` the smallest sphere of any template and ``r_bound_m`` the largest bounding
+    radius; ``clump`` is the mean whole grain's clump.
+
+    Attributes
+    ----------
+    templates : tuple of GrainTemplate
+        The clump templates with their mass fractions.
+    number_fractions : tuple of float
+        Number share of each template (sums to 1).
     """
 
     clump: Clump
@@ -129,33 +164,94 @@ class DerivedRun:
     dt_s: float
     check_steps: int
     ke_settle_j: float
+    templates: tuple[GrainTemplate, ...]
+    number_fractions: tuple[float, ...]
+    bound_volume_m3: float
+
+    @property
+    def n_spheres_per_grain(self) -> int:
+        """Spheres per clump, the same for every template."""
+        return self.clump.n_spheres
+
+    @property
+    def clump_volume_error(self) -> float | None:
+        """The worst (largest |.|) clump volume error over the templates, signed (negative: smaller)."""
+        errors = [t.clump.volume_error for t in self.templates if t.clump.volume_error is not None]
+        return max(errors, key=abs) if errors else None
 
 
 @lru_cache(maxsize=32)
+def mixture_for(sample: SampleSpec) -> tuple[GrainTemplate, ...]:
+    """The clump templates of a sample (cached: every run of a batch shares them)."""
+    return grain_mixture(sample.grain, sample.spheres_per_grain, broken_fraction=sample.broken_fraction,
+                         broken_length_share=sample.broken_length_share)
+
+
 def clump_for(sample: SampleSpec) -> Clump:
-    """The multisphere clump of a sample (cached: every run of a batch shares it)."""
-    return build_clump(Ellipsoid.from_dims(sample.grain), sample.spheres_per_grain)
+    """The mean whole grain's multisphere clump of a sample (the only one of a sample without a mixture)."""
+    return next(t.clump for t in mixture_for(sample) if t.name == MEAN_TEMPLATE)
+
+
+def template_file(name: str) -> str:
+    """Clump file name of a template: ``clump.txt`` for the mean grain, ``clump_<name>.txt`` otherwise."""
+    return CLUMP_NAME if name == MEAN_TEMPLATE else f"clump_{name}.txt"
 
 
 @lru_cache(maxsize=32)
-def _clump_bytes(sample: SampleSpec) -> bytes:
+def _clump_files(sample: SampleSpec) -> dict[str, bytes]:
+    """Clump file name -> bytes of every template of a sample, in template order."""
+    out = {}
     with tempfile.TemporaryDirectory() as tmp:
-        return clump_for(sample).write_multisphere(Path(tmp) / CLUMP_NAME).read_bytes()
+        for t in mixture_for(sample):
+            name = template_file(t.name)
+            out[name] = t.clump.write_multisphere(Path(tmp) / name).read_bytes()
+    return out
+
+
+def bounding_radius_m(clump: Clump) -> float:
+    """Radius of the sphere about the clump's centre that holds all its spheres, m."""
+    xs = np.asarray(clump.centres_mm)
+    return float(np.max(np.abs(xs - xs.mean()) + np.asarray(clump.radii_mm))) * 1e-3
+
+
+def _uniform_spheres(templates: tuple[GrainTemplate, ...]) -> int:
+    """The spheres per clump shared by every template (the deck counts grains as spheres / n)."""
+    counts = {t.clump.n_spheres for t in templates}
+    if len(counts) != 1:
+        raise DeckError(f"clump templates with {sorted(counts)} spheres; every template needs the same "
+                        "number (sample.spheres_per_grain); this is a ricecal bug")
+    return counts.pop()
 
 
 def derive(sp: StatePoint) -> DerivedRun:
-    """Compute the clump, clump count, time step and thresholds of a state point."""
-    clump = clump_for(sp.sample)
-    mass = clump.mass_kg(sp.factors.density_kg_m3)
+    """Compute the clump templates, clump count, time step and thresholds of a state point."""
+    templates = mixture_for(sp.sample)
+    _uniform_spheres(templates)
+    rho = sp.factors.density_kg_m3
+    masses = [t.clump.mass_kg(rho) for t in templates]
+    fractions = number_fractions([t.mass_fraction for t in templates], masses)
+    mass = sum(n * m for n, m in zip(fractions, masses))  # number mean: the mass of one grain on average
     n_clumps = max(1, int(round(sp.fill_mass_g * 1e-3 / mass)))
-    r_min = min(clump.radii_mm) * 1e-3
-    xs = np.asarray(clump.centres_mm)
-    r_bound = float(np.max(np.abs(xs - xs.mean()) + np.asarray(clump.radii_mm))) * 1e-3
-    t_r = rayleigh_time(r_min, sp.factors.density_kg_m3, sp.factors.shear_modulus_pa, sp.factors.poisson_ratio)
+    r_min = min(min(t.clump.radii_mm) for t in templates) * 1e-3
+    bounds = [bounding_radius_m(t.clump) for t in templates]
+    bound_vol = sum(n * (4.0 / 3.0 * math.pi * rb ** 3) for n, rb in zip(fractions, bounds))
+    t_r = rayleigh_time(r_min, rho, sp.factors.shear_modulus_pa, sp.factors.poisson_ratio)
     dt = float(f"{sp.simulation.dt_fraction * t_r:.3g}")
     check_steps = max(1, int(round(sp.simulation.check_interval_s / dt)))
     v = sp.simulation.settle_velocity_mm_s * 1e-3
-    return DerivedRun(clump, mass, n_clumps, r_min, r_bound, t_r, dt, check_steps, 0.5 * mass * v * v)
+    return DerivedRun(clump_for(sp.sample), mass, n_clumps, r_min, max(bounds), t_r, dt, check_steps,
+                      0.5 * mass * v * v, templates, fractions, bound_vol)
+
+
+def _template_context(d: DerivedRun, seed: int) -> list[dict[str, Any]]:
+    """One entry per clump template for the deck: seed, spheres, file, mass and number fractions, size."""
+    out = []
+    for t, n, s in zip(d.templates, d.number_fractions, template_seeds(seed, len(d.templates))):
+        e = t.clump.ellipsoid
+        out.append({"seed": s, "n_spheres": t.clump.n_spheres, "file": template_file(t.name),
+                    "mass_fraction": t.mass_fraction, "name": t.name, "number_fraction": float(f"{n:.6g}"),
+                    "long_axis_mm": float(f"{e.long_axis_mm:.6g}"), "short_axis_mm": float(f"{e.short_axis_mm:.6g}")})
+    return out
 
 
 def _context(sp: StatePoint, d: DerivedRun, sp_hash: str) -> dict[str, Any]:
@@ -168,7 +264,7 @@ def _context(sp: StatePoint, d: DerivedRun, sp_hash: str) -> dict[str, Any]:
     if ins_r <= d.r_bound_m:
         raise DeckError(f"rig.top_diameter_mm = {rig.top_diameter_mm:g} is too small to insert grains of "
                         f"{2e3 * d.r_bound_m:.1f} mm length; make the funnel top wider")
-    bound_vol = 4.0 / 3.0 * math.pi * d.r_bound_m ** 3
+    bound_vol = d.bound_volume_m3  # number mean of the clumps' bounding spheres
     need_h = d.n_clumps * bound_vol / (INSERT_FRACTION * math.pi * ins_r ** 2) + 2.0 * d.r_bound_m
     ins_h = min(max(need_h, 4.0 * d.r_bound_m), MAX_INSERT_HEIGHT_M)
     per_wave = max(1, int(INSERT_FRACTION * math.pi * ins_r ** 2 * (ins_h - 2 * d.r_bound_m) / bound_vol))
@@ -210,7 +306,7 @@ def _context(sp: StatePoint, d: DerivedRun, sp_hash: str) -> dict[str, Any]:
         "rayleigh_time_s": float(f"{d.rayleigh_time_s:.6g}"),
         "r_min_m": float(f"{d.r_min_m:.6g}"),
         "n_clumps": d.n_clumps,
-        "n_spheres_per_clump": d.clump.n_spheres,
+        "n_spheres_per_clump": d.n_spheres_per_grain,
         "rig": {"outlet_z_m": rig.outlet_z_mm * 1e-3,
                 "funnel_region_zlo_m": rig.gate_z_mm * 1e-3 - 1e-4},
         "check_steps": d.check_steps,
@@ -224,12 +320,12 @@ def _context(sp: StatePoint, d: DerivedRun, sp_hash: str) -> dict[str, Any]:
         "box": {"xlo": -half, "xhi": half, "ylo": -half, "yhi": half, "zlo": -0.002, "zhi": zhi + 0.005},
         # skin = smallest sphere radius: measured on the bench rig at dt 0.5 t_R, 0.5 mm ran 11 % faster
         # than 0.28 mm (fewer neighbour-list builds) and 0.8 mm 4 % slower (longer lists)
-        "neighbor_skin_m": float(f"{max(min(d.clump.radii_mm) * 1e-3, 2e-4):.4g}"),
+        "neighbor_skin_m": float(f"{max(d.r_min_m, 2e-4):.4g}"),
         "cohesion": coh,
         "rolling_model": sp.contact.rolling_friction,
         "funnel_file": FUNNEL_NAME,
         "gate_file": GATE_NAME,
-        "templates": [{"seed": seeds[0], "n_spheres": d.clump.n_spheres, "file": CLUMP_NAME, "mass_fraction": 1.0}],
+        "templates": _template_context(d, sp.seed),
         "seed_distribution": seeds[1],
         "seed_insert": seeds[2],
         "fill": {"radius_m": ins_r, "zlo_m": zlo, "zhi_m": zhi, "vz_m_s": -v0,
@@ -282,7 +378,7 @@ def prepare(sp: StatePoint, mesh_dir: Path, template: str = TEMPLATE_NAME,
     """
     d = derive(sp)
     meshes = _meshes(sp.rig, Path(mesh_dir))
-    clump_bytes = _clump_bytes(sp.sample)
+    clump_files = _clump_files(sp.sample)
     env = _env()
     # The template file itself is not an input: the rendered deck (below) is, so a template
     # edit that leaves the deck as it was (a Jinja comment, an option branch not taken) keeps
@@ -290,7 +386,7 @@ def prepare(sp: StatePoint, mesh_dir: Path, template: str = TEMPLATE_NAME,
     fingerprints = {
         "funnel": meshes.funnel_sha256,
         "gate": meshes.gate_sha256,
-        "clump": sha256_bytes(clump_bytes),
+        **{Path(name).stem: sha256_bytes(data) for name, data in clump_files.items()},  # clump, clump_small...
     }
     sp_doc = sp.to_dict()
     if template != TEMPLATE_NAME or extra_context:
@@ -306,7 +402,7 @@ def prepare(sp: StatePoint, mesh_dir: Path, template: str = TEMPLATE_NAME,
     deck = draft.replace(_HASH_PLACEHOLDER, sp_hash)
     files = {
         DECK_NAME: deck.encode("ascii"),
-        CLUMP_NAME: clump_bytes,
+        **clump_files,
         FUNNEL_NAME: Path(meshes.funnel_path).read_bytes(),
         GATE_NAME: Path(meshes.gate_path).read_bytes(),
     }

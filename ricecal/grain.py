@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ricecal.errors import InputError
+from ricecal.errors import ConfigError, InputError
 
 log = logging.getLogger(__name__)
 
@@ -36,6 +36,15 @@ CSV_COLUMNS = {"length_mm": ("length_mm", "l"), "width_mm": ("width_mm", "b"),
 #: 11 spheres -4.9 %; DWR 5 spheres -9.0 %, 7 spheres -4.9 %. So the paper's fillings pass.
 MAX_VOLUME_ERROR = 0.10
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(3)  # exact for polynomials of degree <= 5
+#: 3-point Gauss-Hermite quadrature of a standard normal: (class name, z in sd, number weight).
+#: Exact for the mean and variance (and every moment up to the 5th) of a normal size distribution.
+HERMITE3 = (("small", -math.sqrt(3.0), 1.0 / 6.0), ("mean", 0.0, 2.0 / 3.0), ("large", math.sqrt(3.0), 1.0 / 6.0))
+#: Smallest accepted size-class dimension, as a share of the mean dimension.
+MIN_CLASS_SHARE = 0.4
+#: Accepted range of the mass fraction of broken grains.
+BROKEN_FRACTION_RANGE = (0.0, 0.6)
+#: Accepted range of a broken piece's length as a share of the whole grain's length.
+BROKEN_SHARE_RANGE = (0.3, 0.9)
 
 
 def _number(value, name: str, where: str, *, unit: str = "length in mm", allow_zero: bool = False) -> float:
@@ -115,6 +124,11 @@ class GrainDims:
     def short_axis_mm(self) -> float:
         """D_S = (B + T)/2, mm (paper Eq. 2)."""
         return 0.5 * (self.width_mm + self.thickness_mm)
+
+    @property
+    def has_spread(self) -> bool:
+        """True if any of the three standard deviations is given and > 0 (a polydisperse sample)."""
+        return any((sd or 0.0) > 0.0 for sd in (self.length_sd_mm, self.width_sd_mm, self.thickness_sd_mm))
 
     @property
     def sphericity(self) -> float:
@@ -484,6 +498,194 @@ def build_clump(ellipsoid: Ellipsoid, n_spheres: int, *, max_volume_error: float
         raise InputError(f"build_clump: {n} spheres give a volume error of {100 * err:+.1f} %, beyond the "
                          f"bound {100 * bound:.1f} %; use more spheres or raise max_volume_error")
     return best
+
+
+# ---------------------------------------------------------------- grain mixtures
+
+@dataclass(frozen=True)
+class GrainTemplate:
+    """One clump template of a grain mixture (one ``fix particletemplate/multisphere``).
+
+    Parameters
+    ----------
+    name : str
+        ``mean``, ``small``, ``large`` (size classes) or ``broken``.
+    clump : Clump
+        The multisphere clump, with the ellipsoid it fills.
+    mass_fraction : float
+        Share of the poured mass in this template, 0 < f <= 1 (what
+        ``fix particledistribution/discrete`` takes).
+    """
+
+    name: str
+    clump: Clump
+    mass_fraction: float
+
+
+def size_classes(dims: GrainDims, *, min_share: float = MIN_CLASS_SHARE) -> tuple[tuple[str, Ellipsoid, float], ...]:
+    """Three size classes of a normal size distribution (3-point Gauss-Hermite quadrature).
+
+    The dimensions are taken as perfectly correlated: class ``z`` has
+    ``L + z sd_L``, ``B + z sd_B``, ``T + z sd_T`` with z in (-sqrt(3), 0, +sqrt(3)) and
+    number weights (1/6, 2/3, 1/6) (:data:`HERMITE3`). A missing sd counts as 0.
+
+    Parameters
+    ----------
+    dims : GrainDims
+        Means and standard deviations, mm.
+    min_share : float
+        Smallest accepted class dimension as a share of its mean (default 0.4).
+
+    Returns
+    -------
+    tuple of (str, Ellipsoid, float)
+        Class name, its ellipsoid (D_L = L_i, D_S = (B_i + T_i)/2, mm) and its number weight,
+        from small to large.
+
+    Raises
+    ------
+    ConfigError
+        Keyed by the GrainDims field (``length_sd_mm``, ...) whose sd makes a class dimension
+        <= 0 or below ``min_share`` of the mean, or makes a class wider than long.
+    """
+    out = []
+    for name, z, weight in HERMITE3:
+        sizes = {}
+        for dim in ("length", "width", "thickness"):
+            mean, sd = getattr(dims, f"{dim}_mm"), getattr(dims, f"{dim}_sd_mm") or 0.0
+            size = mean + z * sd
+            if size <= 0.0 or size < min_share * mean:
+                raise ConfigError(f"{dim}_sd_mm", f"= {sd:g} mm is too large for the mean {mean:g} mm: the {name} "
+                                  f"size class (mean {z:+.3f} sd) would be {size:.3g} mm, under "
+                                  f"{100 * min_share:.0f} % of the mean; the sd must be at most "
+                                  f"{(1 - min_share) * mean / math.sqrt(3.0):.3g} mm")
+            sizes[dim] = size
+        short = 0.5 * (sizes["width"] + sizes["thickness"])
+        if short > sizes["length"]:
+            raise ConfigError("length_sd_mm", f"the {name} size class would be wider ((B+T)/2 = {short:.3g} mm) "
+                              f"than long ({sizes['length']:.3g} mm); lower width_sd_mm/thickness_sd_mm")
+        out.append((name, Ellipsoid(sizes["length"], short), weight))
+    return tuple(out)
+
+
+def broken_ellipsoid(whole: Ellipsoid, length_share: float) -> Ellipsoid:
+    """The ellipsoid of a broken grain: D_L = share x D_L of the whole grain, the same D_S.
+
+    Parameters
+    ----------
+    whole : Ellipsoid
+        The whole grain, mm.
+    length_share : float
+        Length of the broken piece as a share of the whole grain's length.
+
+    Raises
+    ------
+    ConfigError
+        Keyed ``broken_length_share`` if the piece would be shorter than it is wide.
+    """
+    long_axis = length_share * whole.long_axis_mm
+    if long_axis < whole.short_axis_mm:
+        lowest = whole.short_axis_mm / whole.long_axis_mm
+        raise ConfigError("broken_length_share", f"= {length_share:g} makes a broken piece {long_axis:.3g} mm long, "
+                          f"shorter than its width D_S = {whole.short_axis_mm:.3g} mm; use at least {lowest:.3f}")
+    return Ellipsoid(long_axis, whole.short_axis_mm)
+
+
+def mass_weights(number_weights, volumes_mm3) -> tuple[float, ...]:
+    """Mass fractions of templates of equal density from their number weights: w_i V_i / sum_j w_j V_j.
+
+    Parameters
+    ----------
+    number_weights : sequence of float
+        Number share of each template (any positive scale).
+    volumes_mm3 : sequence of float
+        Volume of each template, mm^3 (any common unit).
+
+    Returns
+    -------
+    tuple of float
+        Mass fractions summing to 1.
+    """
+    products = [float(w) * float(v) for w, v in zip(number_weights, volumes_mm3)]
+    total = sum(products)
+    return tuple(p / total for p in products)
+
+
+def number_fractions(mass_fractions, masses) -> tuple[float, ...]:
+    """Number fractions of templates from their mass fractions: (f_i / m_i) / sum_j (f_j / m_j).
+
+    Parameters
+    ----------
+    mass_fractions : sequence of float
+        Mass share of each template.
+    masses : sequence of float
+        Mass of one grain of each template (any common unit).
+
+    Returns
+    -------
+    tuple of float
+        Number fractions summing to 1 (exactly 1.0 for one template).
+    """
+    per_mass = [float(f) / float(m) for f, m in zip(mass_fractions, masses)]
+    total = sum(per_mass)
+    return tuple(p / total for p in per_mass)
+
+
+def grain_mixture(dims: GrainDims, n_spheres: int, *, broken_fraction: float = 0.0,
+                  broken_length_share: float = 0.5,
+                  max_volume_error: float = MAX_VOLUME_ERROR) -> tuple[GrainTemplate, ...]:
+    """The clump templates of a sample: one, or a mixture of size classes and broken grains.
+
+    Without a spread (every sd None or 0) and without broken grains this is one template,
+    ``mean``, of mass fraction 1.0: the clump of :func:`build_clump` for the mean ellipsoid.
+    With a spread, the whole grains are the three :func:`size_classes`. Broken grains
+    (:func:`broken_ellipsoid` of the mean grain) take ``broken_fraction`` of the mass and the
+    whole grains share the rest by :func:`mass_weights` of their clump volumes. Every
+    template has ``n_spheres`` spheres.
+
+    Parameters
+    ----------
+    dims : GrainDims
+        Mean dimensions and standard deviations, mm.
+    n_spheres : int
+        Spheres per clump, the same for every template.
+    broken_fraction : float
+        Mass fraction of broken grains, in :data:`BROKEN_FRACTION_RANGE`.
+    broken_length_share : float
+        Broken piece length / whole grain length, in :data:`BROKEN_SHARE_RANGE`.
+    max_volume_error : float
+        Bound on every clump's |volume error| (:func:`build_clump`).
+
+    Returns
+    -------
+    tuple of GrainTemplate
+        Size classes from small to large, then ``broken`` if any.
+
+    Raises
+    ------
+    ConfigError
+        Keyed by the GrainDims field or ``broken_fraction`` / ``broken_length_share``.
+    InputError
+        If a clump cannot be built within ``max_volume_error``.
+    """
+    lo, hi = BROKEN_FRACTION_RANGE
+    if not lo <= broken_fraction <= hi:
+        raise ConfigError("broken_fraction", f"must lie in [{lo:g}, {hi:g}] (mass fraction), got {broken_fraction!r}")
+    lo, hi = BROKEN_SHARE_RANGE
+    if not lo <= broken_length_share <= hi:
+        raise ConfigError("broken_length_share", f"must lie in [{lo:g}, {hi:g}] (share of the grain length), "
+                          f"got {broken_length_share!r}")
+    mean = Ellipsoid.from_dims(dims)
+    whole = size_classes(dims) if dims.has_spread else (("mean", mean, 1.0),)
+    if len(whole) == 1 and broken_fraction == 0.0:
+        return (GrainTemplate("mean", build_clump(mean, n_spheres, max_volume_error=max_volume_error), 1.0),)
+    clumps = [build_clump(e, n_spheres, max_volume_error=max_volume_error) for _, e, _ in whole]
+    shares = mass_weights([w for _, _, w in whole], [c.volume_mm3 for c in clumps])
+    out = [GrainTemplate(name, c, (1.0 - broken_fraction) * s) for (name, _, _), c, s in zip(whole, clumps, shares)]
+    if broken_fraction > 0.0:
+        piece = build_clump(broken_ellipsoid(mean, broken_length_share), n_spheres, max_volume_error=max_volume_error)
+        out.append(GrainTemplate("broken", piece, broken_fraction))
+    return tuple(out)
 
 
 #: Table 1 of the paper (means +- sd of 100 grains), mm.

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 
-from .deck import PreparedRun
+from .deck import DerivedRun, PreparedRun
 from .errors import RicecalError
 from .launcher import LaunchResult
 from .particles import Particles
@@ -65,6 +65,31 @@ def _discharge(run_dir: Path, res: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def grain_templates(d: DerivedRun, density_kg_m3: float) -> list[dict[str, Any]]:
+    """The clump templates of a mixture for ``result.json``: name, size, fractions, mass (mg).
+
+    Parameters
+    ----------
+    d : DerivedRun
+        The derived quantities of the run.
+    density_kg_m3 : float
+        Particle density, kg/m^3.
+
+    Returns
+    -------
+    list of dict
+        One entry per template: ``name``, ``long_axis_mm``, ``short_axis_mm`` (ellipsoid, mm),
+        ``mass_fraction``, ``number_fraction``, ``grain_mass_mg`` and ``clump_volume_error``.
+    """
+    out = []
+    for t, n in zip(d.templates, d.number_fractions):
+        e = t.clump.ellipsoid
+        out.append({"name": t.name, "long_axis_mm": e.long_axis_mm, "short_axis_mm": e.short_axis_mm,
+                    "mass_fraction": t.mass_fraction, "number_fraction": n,
+                    "grain_mass_mg": t.clump.mass_kg(density_kg_m3) * 1e6, "clump_volume_error": t.clump.volume_error})
+    return out
+
+
 def build_result(run_dir: Path, prep: PreparedRun, launch: LaunchResult, version: str,
                  window: tuple[float, float]) -> dict[str, Any]:
     """Assemble ``result.json`` for one run.
@@ -91,16 +116,18 @@ def build_result(run_dir: Path, prep: PreparedRun, launch: LaunchResult, version
         "liggghts_version": version,
         "wall_time_s": round(launch.wall_time_s, 3),
         "n_grains": d.n_clumps,
-        "n_spheres": d.n_clumps * d.clump.n_spheres,
-        "n_spheres_per_grain": d.clump.n_spheres,
-        "grain_mass_mg": d.grain_mass_kg * 1e6,
-        "clump_volume_error": d.clump.volume_error,
+        "n_spheres": d.n_clumps * d.n_spheres_per_grain,
+        "n_spheres_per_grain": d.n_spheres_per_grain,
+        "grain_mass_mg": d.grain_mass_kg * 1e6,  # number mean over the clump templates of a mixture
+        "clump_volume_error": d.clump_volume_error,  # the worst template's
         "dt_s": d.dt_s,
         "dt_fraction": prep.statepoint.simulation.dt_fraction,
         "rayleigh_time_s": d.rayleigh_time_s,
         "taps": 0,
         "window": list(window),
     })
+    if len(d.templates) > 1:  # only for a mixture: a single-template result keeps its keys
+        res["grain_templates"] = grain_templates(d, prep.statepoint.factors.density_kg_m3)
     if launch.timed_out:
         res.update(status="timeout", error=f"LIGGGHTS exceeded the time limit after {launch.wall_time_s:.0f} s",
                    log_tail=launch.screen_tail)
@@ -118,7 +145,7 @@ def build_result(run_dir: Path, prep: PreparedRun, launch: LaunchResult, version
     n_sph = int(eng.get("n_spheres", 0))
     n_inserted = int(eng.get("n_inserted", 0))
     n_funnel = int(eng.get("n_funnel_spheres", 0))
-    inserted_spheres = n_inserted * d.clump.n_spheres
+    inserted_spheres = n_inserted * d.n_spheres_per_grain
     res.update({
         "taps": int(eng.get("taps", 0)),
         "sim_time_s": _float(eng.get("sim_time_s")),
@@ -126,7 +153,7 @@ def build_result(run_dir: Path, prep: PreparedRun, launch: LaunchResult, version
         "n_grains": n_inserted,
         "n_grains_requested": d.n_clumps,
         "n_spheres": n_sph,
-        "n_lost_grains": max(0, inserted_spheres - n_sph) // d.clump.n_spheres,
+        "n_lost_grains": max(0, inserted_spheres - n_sph) // d.n_spheres_per_grain,
         "t_gate_s": _float(eng.get("t_gate_s")),
         "t_empty_s": _float(eng.get("t_empty_s")),
         "discharge_time_s": None,

@@ -79,6 +79,9 @@ class StatePoint:
         """Plain-data form (without file fingerprints)."""
         sample = asdict(self.sample)
         sample.pop("grains_csv", None)  # the dimensions it gave are kept; the path is not physics
+        if not self.sample.broken_fraction:  # left out when unused, so adding them keeps old identities
+            sample.pop("broken_fraction")
+            sample.pop("broken_length_share")
         return {
             "version": STATEPOINT_VERSION,
             "sample": sample,

@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+import hashlib
 import math
 import re
 
 import pytest
 
 from ricecal.config import load_design
-from ricecal.deck import deck_value, derive, liggghts_seeds, prepare, rayleigh_time
+from ricecal.deck import deck_value, derive, liggghts_seeds, prepare, rayleigh_time, template_seeds
 from ricecal.errors import ConfigError, DeckError
+from ricecal.launcher import LaunchResult
+from ricecal.results import build_result
 from ricecal.factors import FACTOR_TABLE, Factors
 from ricecal.statepoint import statepoints
 
-from conftest import CAMPAIGNS, write_design
+from conftest import CAMPAIGNS, DATA, write_design
 
 
 def _deck(tmp_path, **overrides) -> tuple[str, object]:
@@ -153,3 +156,120 @@ def test_bad_plate_friction_names_the_key(tmp_path, value):
     with pytest.raises(ConfigError) as err:
         load_design(write_design(tmp_path, contact={"plate_friction": value}))
     assert err.value.key == "contact.plate_friction"
+
+
+# ---------------------------------------------------------------- grain mixtures (size classes, broken grains)
+
+HWR_GRAIN = {"length_mm": 6.83, "width_mm": 1.98, "thickness_mm": 1.70}
+HWR_SD = {"length_sd_mm": 0.26, "width_sd_mm": 0.10, "thickness_sd_mm": 0.07}   # Table 1
+#: sha256 of campaigns/test-small.yaml's decks and their state-point hashes, as rendered before grain mixtures
+#: existed (2026-12-12): a design without sds and broken grains must keep its runs' identities.
+TEST_SMALL_DECKS = {1: ("972c3d6a7ce80797", "4054860a2114e7667e3f3925f7d5ad71cc217c347ef3de95c42c783c58d47bfe"),
+                    2: ("830f90a806de5053", "2fe7a5fd946ed48e2c9a69c25e949057edee0f21d9b432371365dd438aa76879")}
+
+
+def _sample(**extra) -> dict:
+    grain = {**HWR_GRAIN, **extra.pop("grain", {})}
+    return {"label": "HWR", "grain": grain, "spheres_per_grain": 9, **extra}
+
+
+def test_default_deck_is_byte_identical_to_before_mixtures(tmp_path):
+    design = load_design(CAMPAIGNS / "test-small.yaml")
+    for sp in statepoints(design):
+        prep = prepare(sp, tmp_path / "meshes")
+        assert (prep.hash, hashlib.sha256(prep.files["in.deck"]).hexdigest()) == TEST_SMALL_DECKS[sp.seed]
+        assert set(prep.files) == {"in.deck", "clump.txt", "funnel.stl", "gate.stl"}
+        assert set(prep.identity["inputs"]) == {"clump", "deck", "funnel", "gate"}
+        assert "broken_fraction" not in prep.identity["statepoint"]["sample"]
+
+
+def test_new_keys_at_their_defaults_leave_deck_and_identity_alone(tmp_path):
+    base, p0 = _deck(tmp_path)
+    same, p1 = _deck(tmp_path, sample=_sample(broken_fraction=0.0, broken_length_share=0.7))
+    assert same == base and p1.hash == p0.hash and p1.files == p0.files
+    zero_sd, p2 = _deck(tmp_path, sample=_sample(grain={k: 0.0 for k in HWR_SD}))
+    assert zero_sd.replace(p2.hash, p0.hash) == base      # no spread: the same deck (the sds are recorded)
+
+
+def test_polydisperse_broken_mixture_deck(tmp_path):
+    deck, prep = _deck(tmp_path, sample=_sample(grain=HWR_SD, broken_fraction=0.2))
+    d = prep.derived
+    assert [t.name for t in d.templates] == ["small", "mean", "large", "broken"]
+    files = ["clump_small.txt", "clump.txt", "clump_large.txt", "clump_broken.txt"]
+    assert all(f in prep.files for f in files)
+    assert {"clump", "clump_small", "clump_large", "clump_broken"} <= set(prep.identity["inputs"])
+    seeds = template_seeds(1, 4)
+    for i, (f, seed) in enumerate(zip(files, seeds), start=1):
+        assert (f"fix pts{i} all particletemplate/multisphere {seed} atom_type 1 density constant "
+                f"${{density_kg_m3}} nspheres 9 ntry 1000000 spheres file {f} scale 1.0 type {i}") in deck
+    assert len(set(seeds) | set(liggghts_seeds(1)[1:3])) == 6          # all distinct primes
+    pdd = next(ln for ln in deck.splitlines() if ln.startswith("fix pdd "))
+    words = pdd.split()
+    assert words[4:6] == [str(liggghts_seeds(1)[1]), "4"] and words[6::2] == ["pts1", "pts2", "pts3", "pts4"]
+    masses = [float(w) for w in words[7::2]]
+    assert masses == pytest.approx([0.104570, 0.530285, 0.165145, 0.2], abs=1e-6)   # MASS fractions
+    # number fractions: 1:4:1 among the whole grains, the broken ones by their lighter mass
+    assert d.number_fractions[:3] == pytest.approx([0.113043, 0.452174, 0.113043], abs=1e-6)
+    grain_masses = [t.clump.mass_kg(1450.0) for t in d.templates]
+    mean_mass = 1.0 / sum(f / m for f, m in zip(masses, grain_masses))       # fill mass / number of grains
+    assert d.grain_mass_kg == pytest.approx(mean_mass, rel=1e-12)
+    assert d.n_clumps == round(2.4e-3 / mean_mass) == 173                     # 147 of the mean grain alone
+    # time step and neighbour skin from the smallest sphere of any template (the small class's end sphere)
+    r_min = min(min(t.clump.radii_mm) for t in d.templates) * 1e-3
+    assert r_min == pytest.approx(0.513759e-3, rel=1e-5) and d.r_min_m == r_min
+    assert d.rayleigh_time_s == pytest.approx(rayleigh_time(r_min, 1450.0, 2.375e6, 0.25))
+    assert re.search(r"^neighbor        0\.0005138 bin$", deck, re.M)
+    assert d.n_spheres_per_grain == 9 and "variable n_spheres_clump equal 9" in deck
+    assert d.clump_volume_error == pytest.approx(-0.072724, abs=1e-6)       # the small class is the worst
+    sample = prep.identity["statepoint"]["sample"]
+    assert sample["broken_fraction"] == 0.2 and sample["broken_length_share"] == 0.5
+    assert sample["grain"]["length_sd_mm"] == 0.26
+
+
+def test_mixture_result_counts_the_mixture(tmp_path):
+    _, prep = _deck(tmp_path, sample=_sample(grain=HWR_SD, broken_fraction=0.2))
+    res = build_result(tmp_path, prep, LaunchResult(None, 1.0, True, ""), "LIGGGHTS test", (0.2, 0.8))
+    d = prep.derived
+    assert res["status"] == "timeout" and res["n_grains"] == d.n_clumps == 173
+    assert res["grain_mass_mg"] == pytest.approx(d.grain_mass_kg * 1e6) and 13.0 < res["grain_mass_mg"] < 14.5
+    assert res["n_spheres_per_grain"] == 9 and res["n_spheres"] == 173 * 9
+    assert res["clump_volume_error"] == d.clump_volume_error
+    parts = res["grain_templates"]
+    assert [t["name"] for t in parts] == ["small", "mean", "large", "broken"]
+    assert sum(t["number_fraction"] * t["grain_mass_mg"] for t in parts) == pytest.approx(res["grain_mass_mg"])
+    _, single = _deck(tmp_path)
+    assert "grain_templates" not in build_result(tmp_path, single, LaunchResult(None, 1.0, True, ""),
+                                                 "LIGGGHTS test", (0.2, 0.8))
+
+
+@pytest.mark.parametrize("sample, key", [
+    (_sample(grain={"length_sd_mm": -0.1}), "sample.grain.length_sd_mm"),
+    (_sample(grain={"width_sd_mm": "wide"}), "sample.grain.width_sd_mm"),
+    (_sample(grain={"length_sd_mm": 2.5}), "sample.grain.length_sd_mm"),       # small class < 40 % of L
+    (_sample(grain={"thickness_sd_mm": 1.0}), "sample.grain.thickness_sd_mm"),  # small class T < 0
+    (_sample(grain={"colour_sd": 1.0}), "sample.grain.colour_sd"),
+    (_sample(broken_fraction=0.7), "sample.broken_fraction"),
+    (_sample(broken_fraction=-0.05), "sample.broken_fraction"),
+    (_sample(broken_fraction="some"), "sample.broken_fraction"),
+    (_sample(broken_fraction=0.2, broken_length_share=0.2), "sample.broken_length_share"),
+    (_sample(broken_fraction=0.2, broken_length_share=1.0), "sample.broken_length_share"),
+    ({"label": "DWR", "grain": {"length_mm": 5.59, "width_mm": 2.61, "thickness_mm": 1.88},
+      "spheres_per_grain": 7, "broken_fraction": 0.2, "broken_length_share": 0.35}, "sample.broken_length_share"),
+])
+def test_bad_sd_and_broken_values_name_the_key(tmp_path, sample, key):
+    with pytest.raises(ConfigError) as err:
+        load_design(write_design(tmp_path, sample=sample))
+    assert err.value.key == key
+
+
+def test_grains_csv_spread_makes_size_classes_only_when_asked(tmp_path):
+    sample = {"label": "HWR", "grains_csv": str(DATA / "grains_hwr.csv"), "spheres_per_grain": 9}
+    for sub in ("means", "spread"):
+        (tmp_path / sub).mkdir()
+    _, prep = _deck(tmp_path / "means", sample=sample)                 # the CSV's means, as before
+    assert [t.name for t in prep.derived.templates] == ["mean"]
+    _, prep = _deck(tmp_path / "spread", sample={**sample, "size_classes_from_csv": True})
+    assert [t.name for t in prep.derived.templates] == ["small", "mean", "large"]
+    with pytest.raises(ConfigError) as err:
+        load_design(write_design(tmp_path, sample={**sample, "size_classes_from_csv": "yes"}))
+    assert err.value.key == "sample.size_classes_from_csv"

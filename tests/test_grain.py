@@ -14,10 +14,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ricecal.errors import InputError
+from ricecal.errors import ConfigError, InputError
 from ricecal.grain import (
-    MAX_VOLUME_ERROR, PAPER_TABLE1, Clump, Ellipsoid, GrainDims, build_clump, grains_table,
-    read_multisphere, sphericity, summary_table,
+    MAX_VOLUME_ERROR, PAPER_TABLE1, Clump, Ellipsoid, GrainDims, broken_ellipsoid, build_clump, grain_mixture,
+    grains_table, mass_weights, number_fractions, read_multisphere, size_classes, sphericity, summary_table,
 )
 
 DATA = Path(__file__).parent / "data"
@@ -280,3 +280,84 @@ def test_missing_csv_and_bad_summary_input(tmp_path):
         GrainDims.from_csv(tmp_path / "nothere.csv")
     with pytest.raises(InputError, match="DataFrame"):
         summary_table([[6.8, 2.0, 1.7]])
+
+
+# ---------------------------------------------------------------- mixtures: size classes, broken grains
+
+def test_size_classes_are_gauss_hermite_points_of_correlated_dimensions():
+    # HWR Table 1: L 6.83 +- 0.26, B 1.98 +- 0.10, T 1.70 +- 0.07; z = -sqrt(3), 0, +sqrt(3)
+    classes = size_classes(HWR)
+    assert [c[0] for c in classes] == ["small", "mean", "large"]
+    assert [c[2] for c in classes] == pytest.approx([1 / 6, 2 / 3, 1 / 6], abs=1e-15)
+    # small: L = 6.83 - 0.450333, B = 1.98 - 0.173205, T = 1.70 - 0.121244, D_S = (B + T)/2
+    assert classes[0][1].long_axis_mm == pytest.approx(6.379667, abs=1e-6)
+    assert classes[0][1].short_axis_mm == pytest.approx(1.692776, abs=1e-6)
+    assert classes[1][1] == Ellipsoid.from_dims(HWR)            # the mean class is the mean grain, bit for bit
+    assert classes[2][1].long_axis_mm == pytest.approx(7.280333, abs=1e-6)
+    assert classes[2][1].short_axis_mm == pytest.approx(1.987224, abs=1e-6)
+    # the three points reproduce the mean and the sd of L exactly
+    w = np.array([c[2] for c in classes])
+    lengths = np.array([c[1].long_axis_mm for c in classes])
+    assert w @ lengths == pytest.approx(6.83, abs=1e-12)
+    assert math.sqrt(w @ (lengths - 6.83) ** 2) == pytest.approx(0.26, abs=1e-12)
+
+
+def test_mass_weights_from_number_weights():
+    assert mass_weights([1 / 6, 2 / 3, 1 / 6], [1.0, 8.0, 27.0]) == pytest.approx((1 / 60, 32 / 60, 27 / 60))
+    # the HWR classes by ellipsoid volume (V ~ L D_S^2): 0.131022, 0.662920, 0.206058
+    vols = [e.volume_mm3 for _, e, _ in size_classes(HWR)]
+    assert mass_weights([1 / 6, 2 / 3, 1 / 6], vols) == pytest.approx((0.131022, 0.662920, 0.206058), abs=1e-6)
+    # and back: number fractions of those mass fractions are the quadrature weights again
+    assert number_fractions(mass_weights([1, 4, 1], vols), vols) == pytest.approx((1 / 6, 2 / 3, 1 / 6))
+    assert number_fractions([1.0], [1.6e-5]) == (1.0,)        # one template: exactly 1
+
+
+def test_grain_mixture_polydisperse_and_broken_mass_fractions():
+    mix = grain_mixture(HWR, 9)
+    assert [t.name for t in mix] == ["small", "mean", "large"]
+    # by the 9-sphere clumps' union volumes (8.8757, 11.2524, 14.0172 mm^3), which LIGGGHTS weighs
+    assert [t.mass_fraction for t in mix] == pytest.approx([0.130713, 0.662856, 0.206431], abs=1e-6)
+    assert mix[1].clump == build_clump(Ellipsoid.from_dims(HWR), 9)
+    mix = grain_mixture(HWR, 9, broken_fraction=0.2, broken_length_share=0.5)
+    assert [t.name for t in mix] == ["small", "mean", "large", "broken"]
+    assert [t.mass_fraction for t in mix] == pytest.approx([0.104570, 0.530285, 0.165145, 0.2], abs=1e-6)
+    assert sum(t.mass_fraction for t in mix) == pytest.approx(1.0, abs=1e-15)
+    assert mix[3].clump.ellipsoid == Ellipsoid(0.5 * 6.83, HWR.short_axis_mm)
+    assert {t.clump.n_spheres for t in mix} == {9}              # every grain has the same sphere count
+    assert all(abs(t.clump.volume_error) < MAX_VOLUME_ERROR for t in mix)
+
+
+def test_grain_mixture_without_spread_or_broken_is_the_single_mean_clump():
+    for dims in (GrainDims(6.83, 1.98, 1.70), GrainDims(6.83, 1.98, 1.70, 0.0, 0.0, 0.0)):
+        (only,) = grain_mixture(dims, 9)
+        assert only.name == "mean" and only.mass_fraction == 1.0
+        assert only.clump == build_clump(Ellipsoid.from_dims(dims), 9)
+    broken_only = grain_mixture(GrainDims(6.83, 1.98, 1.70), 9, broken_fraction=0.3, broken_length_share=0.6)
+    assert [(t.name, t.mass_fraction) for t in broken_only] == [("mean", 0.7), ("broken", 0.3)]
+    assert broken_only[1].clump.ellipsoid.long_axis_mm == pytest.approx(0.6 * 6.83)
+
+
+@pytest.mark.parametrize("kwargs, key", [
+    (dict(length_sd_mm=2.4), "length_sd_mm"),        # 6.83 - sqrt(3) 2.4 = 2.67 mm < 40 % of 6.83
+    (dict(width_sd_mm=0.7), "width_sd_mm"),          # 1.98 - 1.21 = 0.77 mm < 0.79 mm
+    (dict(thickness_sd_mm=1.2), "thickness_sd_mm"),  # 1.70 - 2.08 < 0
+])
+def test_too_large_sd_is_refused_naming_the_field(kwargs, key):
+    dims = GrainDims(6.83, 1.98, 1.70, **{"length_sd_mm": 0.26, "width_sd_mm": 0.10, "thickness_sd_mm": 0.07,
+                                          **kwargs})
+    with pytest.raises(ConfigError) as err:
+        size_classes(dims)
+    assert err.value.key == key and "40 %" in err.value.problem
+
+
+def test_broken_piece_shorter_than_wide_and_out_of_range_values_are_refused():
+    assert broken_ellipsoid(Ellipsoid(6.83, 1.84), 0.5) == Ellipsoid(0.5 * 6.83, 1.84)
+    with pytest.raises(ConfigError) as err:   # DWR: 0.35 x 5.59 = 1.96 mm < D_S 2.245 mm
+        broken_ellipsoid(Ellipsoid.from_dims(DWR), 0.35)
+    assert err.value.key == "broken_length_share"
+    for kwargs, key in ((dict(broken_fraction=0.7), "broken_fraction"),
+                        (dict(broken_fraction=-0.1), "broken_fraction"),
+                        (dict(broken_fraction=0.1, broken_length_share=0.95), "broken_length_share")):
+        with pytest.raises(ConfigError) as err:
+            grain_mixture(HWR, 9, **kwargs)
+        assert err.value.key == key

@@ -120,3 +120,42 @@ def test_plate_coefficients_and_cohesion_run_in_liggghts(tmp_path):
     assert "primitive type 3" in deck and "cohesion sjkr rolling_friction cdt" in deck
     log = next((tmp_path / "out").glob("*/log.liggghts")).read_text()
     assert "RICECAL done" in log
+
+
+
+def test_polydisperse_and_broken_mixture_settles_in_liggghts(tmp_path):
+    """Size classes (Table 1 HWR spread) and 20 % broken grains: four clump templates in one pour."""
+    import numpy as np
+
+    from ricecal.grain import GrainDims, grain_mixture, read_multisphere
+    from ricecal.post import read_dump
+
+    grain = {"length_mm": 6.83, "width_mm": 1.98, "thickness_mm": 1.70,
+             "length_sd_mm": 0.26, "width_sd_mm": 0.10, "thickness_sd_mm": 0.07}
+    sample = {"label": "HWR", "grain": grain, "spheres_per_grain": 9, "broken_fraction": 0.2}
+    design = write_design(tmp_path, sample=sample, fill_mass_g=1.8, seeds=[1])
+    proc = _ricecal("run", str(design), "--no-progress")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    (run_dir,) = [p.parent for p in (tmp_path / "out").glob("*/result.json")]
+    res = json.loads((run_dir / "result.json").read_text())
+    assert res["status"] == "ok", res
+    # the mixture's number-mean grain: fill mass / grains = 1 / sum(mass fraction / grain mass)
+    mix = grain_mixture(GrainDims(**grain), 9, broken_fraction=0.2)
+    mean_mg = 1.0 / sum(t.mass_fraction / (t.clump.mass_kg(1450.0) * 1e6) for t in mix)
+    assert res["grain_mass_mg"] == pytest.approx(mean_mg, rel=1e-9)
+    assert res["n_grains"] == res["n_grains_requested"] == round(1800.0 / mean_mg) == 129
+    assert res["n_spheres_per_grain"] == 9 and res["n_lost_grains"] == 0
+    # every template was inserted: each clump file's radii are in the dump (written to 6 digits) ...
+    dump = read_dump(run_dir / "final.dump")
+    files = ["clump_small.txt", "clump.txt", "clump_large.txt", "clump_broken.txt"]
+    template_radii = [read_multisphere(run_dir / f)[:, 3] for f in files]
+    for f, rs in zip(files, template_radii):
+        assert all(np.isclose(dump.radii_m, r, rtol=2e-5).any() for r in rs), f
+    known = np.concatenate(template_radii)
+    assert all(np.isclose(known, r, rtol=2e-5).any() for r in np.unique(dump.radii_m))
+    # ... and each clump is one of them (told apart by its end sphere, the smallest; mean and broken
+    # grains share the largest): about 129 x (0.113, 0.452, 0.113, 0.322) of each
+    ends = np.array([rs.min() for rs in template_radii])
+    kinds = [int(np.argmin(abs(ends - dump.radii_m[dump.mol == m].min()))) for m in np.unique(dump.mol)]
+    counts = np.bincount(kinds, minlength=4)
+    assert counts.sum() == 129 and counts.min() > 0, counts

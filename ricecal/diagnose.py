@@ -1,0 +1,533 @@
+"""``ricecal diagnose RECORDING --design DESIGN.yaml``: where the model misses a recording, and why.
+
+1. **Base calibration.** The recording fixes the rig, fill mass and mean grain; the design
+   the physics. The ``diagnose.factors`` (default friction_rr, rolling_rr) are calibrated
+   to the ``diagnose.responses`` (default AOR and mean discharge rate): a 2^k factorial
+   plus centre in the factor box (``design_seeds`` seeds a point), a linear model of every
+   observable on the coded factors (its Jacobian is reused below), the weighted
+   least-squares point of the responses, then that point simulated with all the design's
+   seeds.
+2. **Residuals.** Every observable (:data:`~ricecal.diagnose_spec.DIAG_KEYS` and the
+   folded flank profile on r / base radius) is compared: z = (simulated - recorded) / SE,
+   with the scatter of one repeat pooled over the recording and every simulated point so
+   far (3 repeats alone give a poor SD), SE = sd sqrt(1/n_rec + 1/n_sim), never under the
+   measurement resolution. The fitted set is every scalar not held out; ``chi2`` its sum of
+   z^2. "No missing physics detected" when chi2 is within its chi-square(m - k) range at
+   ``alpha`` and no |z| passes the Bonferroni bound.
+3. **Attribution.** Each candidate (:mod:`ricecal.candidates`) is simulated at its probe
+   value around the calibrated point; its signature is the observables' change. Base and
+   base + candidate are refitted linearly (bounded least squares on the coded factors and
+   the candidate's parameter); ranked by BIC (chi2 + p ln m), with the likelihood-ratio
+   p-value and the share of the base misfit explained. A candidate is *named* when it
+   lowers the BIC by ``bic_margin``, explains ``min_share`` of the misfit and leaves
+   residuals within noise; otherwise "not explained by the catalogue".
+4. **Model it.** The named candidate's refitted point is simulated; the report gives chi2
+   before and after on the fitted observables and on the held-out ones (never fitted).
+
+Outputs go to ``OUT`` (default ``<design output>/diagnose-<recording folder>``); see
+:mod:`ricecal.report_diagnose`.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import math
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+from scipy import optimize, stats
+
+from .candidates import CATALOGUE, Candidate
+from .config import Design, SampleSpec
+from .diagnose_spec import DIAG_KEYS, PROFILE, DiagnoseSpec, parse_diagnose
+from .errors import ConfigError, RunError
+from .factors import Factors
+from .observables import ObservableSet
+from .observables_text import WORDS, summarise
+from .recording import Recording
+
+log = logging.getLogger(__name__)
+
+#: Default camera scale for simulated piles when the recording does not give one, mm/px.
+DEFAULT_MM_PER_PX = 0.125
+
+
+# ---------------------------------------------------------------- observables as item tables
+def item_table(obs: ObservableSet, keys: Sequence[str]) -> pd.DataFrame:
+    """One row per item (scalar observable, profile bin): mean, sample sd, n, resolution floor.
+
+    Items are named by the observable key, profile bins ``profile@<r/R>``.
+    """
+    rows = []
+    for k in keys:
+        if k not in obs.samples:
+            continue
+        v = np.asarray(obs.samples[k], float)
+        f = np.asarray(obs.floors[k], float)
+        ok = np.isfinite(v)
+        if not ok.any():
+            continue
+        rows.append({"item": k, "kind": "scalar", "r": math.nan, "mean": float(v[ok].mean()),
+                     "sd": float(v[ok].std(ddof=1)) if ok.sum() > 1 else math.nan, "n": int(ok.sum()),
+                     "floor": float(np.sqrt(np.mean(np.where(np.isfinite(f[ok]), f[ok], 0.0) ** 2)))})
+    for j, r in enumerate(obs.grid):
+        col = obs.profile_samples[:, j]
+        rows.append({"item": f"{PROFILE}@{r:.2f}", "kind": "profile", "r": float(r), "mean": float(col.mean()),
+                     "sd": float(col.std(ddof=1)) if col.size > 1 else math.nan, "n": int(col.size),
+                     "floor": float(np.sqrt(np.mean(obs.profile_floor ** 2)))})
+    return pd.DataFrame(rows).set_index("item")
+
+
+def pooled_sd(tables: Sequence[pd.DataFrame]) -> pd.Series:
+    """Per item, the one-repeat SD pooled over groups: sqrt(sum (n-1) s^2 / sum (n-1))."""
+    num, den = {}, {}
+    for t in tables:
+        for item, row in t.iterrows():
+            if row["n"] > 1 and np.isfinite(row["sd"]):
+                num[item] = num.get(item, 0.0) + (row["n"] - 1) * row["sd"] ** 2
+                den[item] = den.get(item, 0.0) + (row["n"] - 1)
+    return pd.Series({k: math.sqrt(num[k] / den[k]) for k in num if den[k] > 0}, dtype=float)
+
+
+def residuals(rec: pd.DataFrame, sim: pd.DataFrame, sd: pd.Series, label: str = "simulated") -> pd.DataFrame:
+    """Residual simulated - recorded, SE (pooled scatter, floored by resolution) and z per item.
+
+    The frame has the columns of :func:`ricecal.observables.compare` (``observable``, ``kind``,
+    ``r``, ``recorded``, ``simulated``, ``residual``, ``se``, ``z``), so
+    :func:`ricecal.observables_text.summarise` can say it in words.
+    """
+    items = [i for i in rec.index if i in sim.index]
+    rows = []
+    for i in items:
+        a, b = rec.loc[i], sim.loc[i]
+        s = sd.get(i, math.nan)
+        se_pool = s * math.sqrt(1.0 / a["n"] + 1.0 / b["n"]) if np.isfinite(s) else 0.0
+        se_floor = math.sqrt(a["floor"] ** 2 / a["n"] + b["floor"] ** 2 / b["n"])
+        se = max(se_pool, se_floor)
+        res = b["mean"] - a["mean"]
+        z = res / se if se > 0 else (0.0 if res == 0 else math.nan)
+        rows.append({"item": i, "observable": PROFILE if a["kind"] == "profile" else i, "kind": a["kind"],
+                     "r": a["r"], "recorded": a["mean"], "n_recorded": int(a["n"]), label: b["mean"],
+                     "simulated": b["mean"], "n_simulated": int(b["n"]), "residual": res, "se": se, "z": z,
+                     "unit": "mm" if a["kind"] == "profile" else WORDS[i][0]})
+    df = pd.DataFrame(rows).set_index("item")
+    df.attrs["radius_units"] = "r/R"
+    df.attrs["base_radius_mm"] = float(rec.loc["base_radius_mm", "mean"]) if "base_radius_mm" in rec.index else None
+    return df
+
+
+def chi2(df: pd.DataFrame, items: Sequence[str]) -> tuple[float, int]:
+    """Sum of z^2 over the finite z of ``items``, and how many there were."""
+    z = df.loc[[i for i in items if i in df.index], "z"].to_numpy(float)
+    z = z[np.isfinite(z)]
+    return float(np.sum(z * z)), int(z.size)
+
+
+# ---------------------------------------------------------------- simulations
+@dataclass(frozen=True)
+class Point:
+    """One simulated setting and what its seeds gave."""
+
+    label: str
+    design: Design
+    table: pd.DataFrame | None
+    n_ok: int
+    statuses: tuple[str, ...]
+    run_dirs: tuple[Path, ...]
+
+
+class Simulator:
+    """Runs designs through the normal runner and measures their piles like the recording."""
+
+    def __init__(self, engine, workers: int, timeout_s: float | None, progress: bool, via: str,
+                 mm_per_px: float, window):
+        self.engine, self.workers, self.timeout_s, self.progress = engine, workers, timeout_s, progress
+        self.via, self.mm_per_px, self.window = via, mm_per_px, window
+        self.counts = {"run_now": 0, "reused": 0}
+
+    def points(self, named: Sequence[tuple[str, Design]], keys: Sequence[str]) -> dict[str, Point]:
+        """Simulate every (label, design) x its seeds in one batch; measure the ok runs."""
+        from .runner import prepare_all, run_batch
+        from .simrun import observables_from_runs
+        from .statepoint import statepoints
+        from .store import RunStore
+
+        preps, owner = [], []
+        for label, d in named:
+            for p in prepare_all(statepoints(d), d.output_dir):
+                preps.append(p)
+                owner.append(label)
+        store = RunStore(named[0][1].output_dir)
+        recs = run_batch(preps, store, self.engine, self.workers, self.timeout_s, self.window, False, self.progress)
+        busy = [r for r in recs if r.busy]
+        if busy:
+            raise RunError(f"{len(busy)} run(s) are being run by another process (e.g. {busy[0].run_dir}); "
+                           "rerun diagnose when they have finished")
+        out = {}
+        for label, d in named:
+            mine = [r for r, o in zip(recs, owner) if o == label]
+            for r in mine:
+                self.counts["reused" if r.skipped else "run_now"] += 1
+            statuses = tuple((r.result or {}).get("status", "missing") for r in mine)
+            bad = [r for r, s in zip(mine, statuses) if s not in ("ok", "jammed")]
+            if bad:
+                res = bad[0].result or {}
+                raise RunError(f"{label}: run {bad[0].run_dir} {res.get('status', 'missing')}: "
+                               f"{' '.join(str(res.get('error', '')).split())}")
+            ok = [r.run_dir for r, s in zip(mine, statuses) if s == "ok"]
+            table = None
+            if len(ok) >= 2:
+                obs = observables_from_runs(ok, via=self.via, mm_per_px=self.mm_per_px, label=label,
+                                            window=self.window)
+                table = item_table(obs, keys)
+            out[label] = Point(label, d, table, len(ok), statuses, tuple(r.run_dir for r in mine))
+        return out
+
+
+# ---------------------------------------------------------------- the base design and its points
+def design_for_recording(design: Design, rec: Recording) -> Design:
+    """The design with the recording's rig, fill mass and mean grain (monodisperse, whole)."""
+    g = rec.grain
+    grain = replace(g, length_sd_mm=None, width_sd_mm=None, thickness_sd_mm=None)
+    sample = SampleSpec(rec.sample if _is_token(rec.sample) else design.sample.label, grain,
+                        design.sample.spheres_per_grain)
+    return replace(design, sample=sample, rig=rec.rig, fill_mass_g=rec.fill_mass_g)
+
+
+def _is_token(s: str) -> bool:
+    return bool(s) and all((c.isascii() and c.isalnum()) or c in "_-." for c in s)
+
+
+def at(design: Design, factors: Sequence, coded: Sequence[float]) -> Design:
+    """The design with its calibrated factors at ``coded`` levels (one run, its seeds)."""
+    values = {f.key: float(f"{float(f.to_natural(c)):.6g}") for f, c in zip(factors, coded)}
+    f = Factors.from_mapping(values, "diagnose.factors", design.factors)
+    return replace(design, factors=f, runs=(f,))
+
+
+def calibration_points(k: int) -> np.ndarray:
+    """Coded 2^k factorial plus centre, (2^k + 1, k)."""
+    corners = np.array(list(itertools.product((-1.0, 1.0), repeat=k)))
+    return np.vstack([corners, np.zeros((1, k))])
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """Per item: intercept and slopes on the coded factors (OLS over the calibration points)."""
+
+    items: tuple[str, ...]
+    intercept: np.ndarray
+    slopes: np.ndarray  # (n items, k)
+
+    def predict(self, coded: np.ndarray) -> np.ndarray:
+        return self.intercept + self.slopes @ np.asarray(coded, float)
+
+
+def fit_linear(x: np.ndarray, tables: Sequence[pd.DataFrame], items: Sequence[str]) -> LinearModel:
+    """OLS of every item's mean on the coded points ``x`` (points with no value skipped)."""
+    a, sl, used = [], [], []
+    for i in items:
+        y = np.array([t.loc[i, "mean"] if i in t.index else np.nan for t in tables], float)
+        ok = np.isfinite(y)
+        if ok.sum() < x.shape[1] + 1:
+            continue
+        X = np.column_stack([np.ones(ok.sum()), x[ok]])
+        coef = np.linalg.lstsq(X, y[ok], rcond=None)[0]
+        a.append(coef[0])
+        sl.append(coef[1:])
+        used.append(i)
+    return LinearModel(tuple(used), np.array(a), np.array(sl).reshape(len(used), x.shape[1]))
+
+
+def solve_calibration(model: LinearModel, rec: pd.DataFrame, sd: pd.Series, responses: Sequence[str]) -> np.ndarray:
+    """Coded point in [-1, 1]^k whose linear prediction meets the recorded responses (WLS)."""
+    idx = [model.items.index(r) for r in responses]
+    w = np.array([1.0 / max(sd.get(r, 0.0), rec.loc[r, "floor"], 1e-12) for r in responses])
+    A = model.slopes[idx] * w[:, None]
+    b = (rec.loc[list(responses), "mean"].to_numpy(float) - model.intercept[idx]) * w
+    k = model.slopes.shape[1]
+    return optimize.lsq_linear(A, b, bounds=(-np.ones(k), np.ones(k))).x
+
+
+# ---------------------------------------------------------------- attribution
+@dataclass(frozen=True)
+class Refit:
+    """A linear refit of the model (base or base + candidate) to the fitted items."""
+
+    name: str
+    chi2: float
+    m: int
+    p: int
+    coded: np.ndarray
+    theta: float  # candidate parameter change in probe units (0 for the base)
+    predicted: pd.Series  # every item: predicted simulated mean
+
+    @property
+    def bic(self) -> float:
+        return self.chi2 + self.p * math.log(max(self.m, 1))
+
+
+def refit(name: str, base: pd.DataFrame, rec: pd.DataFrame, sd: pd.Series, model: LinearModel,
+          coded0: np.ndarray, fit_items: Sequence[str], signature: pd.Series | None = None,
+          theta_bounds: tuple[float, float] = (0.0, 1.0), fixed_theta: float | None = None) -> Refit:
+    """Bounded WLS of (coded factors, candidate theta) on the fitted items around the calibrated point.
+
+    Prediction: simulated(calibrated) + slopes (coded - coded0) + signature theta. Weights
+    use each item's SE (pooled scatter of one recording mean and one simulated mean).
+    """
+    items = [i for i in fit_items if i in model.items and i in base.index and i in rec.index
+             and (signature is None or i in signature.index)]
+    all_items = [i for i in base.index if i in model.items and i in rec.index]
+    k = model.slopes.shape[1]
+
+    def se(i):
+        s = sd.get(i, 0.0) * math.sqrt(1.0 / rec.loc[i, "n"] + 1.0 / base.loc[i, "n"])
+        return max(s, math.sqrt(rec.loc[i, "floor"] ** 2 / rec.loc[i, "n"] + base.loc[i, "floor"] ** 2 / base.loc[i, "n"]))
+
+    items = [i for i in items if se(i) > 0]
+    w = np.array([1.0 / se(i) for i in items])
+    J = np.array([model.slopes[model.items.index(i)] for i in items]).reshape(len(items), k)
+    r = np.array([rec.loc[i, "mean"] - base.loc[i, "mean"] for i in items])
+    lo, hi = -np.ones(k) - coded0, np.ones(k) - coded0
+    extra = 0.0
+    if signature is not None:
+        s = np.array([signature[i] for i in items])
+        if fixed_theta is not None:
+            r = r - s * fixed_theta
+            extra = fixed_theta
+        else:
+            J = np.column_stack([J, s])
+            lo, hi = np.append(lo, theta_bounds[0]), np.append(hi, theta_bounds[1])
+    sol = optimize.lsq_linear(J * w[:, None], r * w, bounds=(lo, hi)).x
+    dx, theta = sol[:k], (sol[k] if J.shape[1] > k else extra)
+    c2 = float(np.sum(((J @ sol - r) * w) ** 2))
+    pred = {}
+    for i in all_items:
+        v = base.loc[i, "mean"] + model.slopes[model.items.index(i)] @ dx
+        if signature is not None and i in signature.index:
+            v += signature[i] * theta
+        pred[i] = v
+    p = k + (1 if signature is not None else 0)
+    return Refit(name, c2, len(items), p, coded0 + dx, float(theta), pd.Series(pred, dtype=float))
+
+
+def signature(probe: pd.DataFrame, base: pd.DataFrame) -> pd.Series:
+    """Change of every item from the calibrated point to the probe (per probe unit)."""
+    items = [i for i in base.index if i in probe.index]
+    return pd.Series({i: probe.loc[i, "mean"] - base.loc[i, "mean"] for i in items}, dtype=float)
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What diagnose concludes."""
+
+    kind: str  # "none" | "named" | "unexplained"
+    candidate: str | None
+    text: str
+
+
+def base_is_clean(df: pd.DataFrame, fit_items: Sequence[str], k: int, alpha: float) -> tuple[bool, float, float]:
+    """(residuals within noise?, chi2 p-value, Bonferroni |z| bound) on the fitted items."""
+    c2, m = chi2(df, fit_items)
+    p = float(stats.chi2.sf(c2, max(m - k, 1)))
+    zb = float(stats.norm.isf(alpha / 2.0 / max(m, 1)))
+    zs = df.loc[[i for i in fit_items if i in df.index], "z"].abs()
+    return bool(p >= alpha and (zs[np.isfinite(zs)] < zb).all()), p, zb
+
+
+def rank(refits: Sequence[Refit], base: Refit, alpha: float) -> pd.DataFrame:
+    """Candidates against the base refit: delta BIC, LR p-value, share of the misfit explained."""
+    rows = []
+    for r in refits:
+        d = base.chi2 - r.chi2
+        rows.append({"candidate": r.name, "chi2": r.chi2, "m": r.m, "delta_chi2": d,
+                     "p_lr": float(stats.chi2.sf(max(d, 0.0), r.p - base.p)) if r.p > base.p else math.nan,
+                     "delta_bic": r.bic - base.bic, "share_explained": d / base.chi2 if base.chi2 > 0 else 0.0,
+                     "p_fit": float(stats.chi2.sf(r.chi2, max(r.m - r.p, 1))), "theta_probe_units": r.theta})
+    df = pd.DataFrame(rows)
+    return df.sort_values("delta_bic").reset_index(drop=True) if len(df) else df
+
+
+def decide(ranking: pd.DataFrame, spec: DiagnoseSpec) -> Verdict:
+    """Name the best candidate if it clears every bar, else say the catalogue does not explain it."""
+    if not len(ranking):
+        return Verdict("unexplained", None, "not explained by the catalogue: no candidate could be simulated")
+    best = ranking.iloc[0]
+    bars = {f"it lowers the BIC by {-best.delta_bic:.1f} (needs {spec.bic_margin:g})":
+            best.delta_bic <= -spec.bic_margin,
+            f"it explains {100 * best.share_explained:.0f} % of the misfit (needs {100 * spec.min_share:.0f} %)":
+            best.share_explained >= spec.min_share,
+            f"its residuals are within noise (p {best.p_fit:.3g}, needs {spec.alpha:g})": best.p_fit >= spec.alpha}
+    if all(bars.values()):
+        return Verdict("named", best.candidate, f"missing physics: {best.candidate} — " + "; ".join(bars))
+    failed = [k for k, v in bars.items() if not v]
+    return Verdict("unexplained", None, f"not explained by the catalogue: the best candidate, {best.candidate}, "
+                   f"fails because {'; and '.join(failed)}")
+
+
+# ---------------------------------------------------------------- the whole diagnosis
+@dataclass
+class Diagnosis:
+    """Everything diagnose found (the report renders it)."""
+
+    recording: Recording
+    design: Design
+    spec: DiagnoseSpec
+    out_dir: Path
+    responses: tuple[str, ...]
+    factors: tuple
+    fit_items: list[str]
+    held_items: list[str]
+    calibration: pd.DataFrame
+    coded_cal: np.ndarray
+    sd: pd.Series
+    base: pd.DataFrame  # residuals of the calibrated base model
+    clean: bool
+    p_base: float
+    z_bound: float
+    signatures: dict[str, dict]
+    ranking: pd.DataFrame
+    verdict: Verdict
+    after: pd.DataFrame | None
+    after_setting: dict | None
+    counts: dict
+    wall_time_s: float
+    notes: list[str]
+
+    @property
+    def located(self) -> str:
+        """Where the base model's residuals lie, in words."""
+        return words(self.base)
+
+
+def words(df: pd.DataFrame) -> str:
+    """:func:`ricecal.observables_text.summarise` of a :func:`residuals` frame."""
+    flat = df.reset_index(drop=True)
+    flat.attrs = dict(df.attrs)
+    return summarise(flat)
+
+
+def _probe_value(c: Candidate, d: Design, given: float | None) -> float:
+    v = c.probe(d) if given is None else given
+    lo, hi = c.bounds(d)
+    if not lo <= v <= hi or v == c.base(d):
+        raise ConfigError(f"diagnose.candidates.{c.name}.probe", f"must differ from the base value "
+                          f"{c.base(d):g} and lie in [{lo:g}, {hi:g}], got {v:g}", d.source)
+    return v
+
+
+def run_diagnosis(recording: Recording, design: Design, engine, workers: int, timeout_s: float | None = None,
+                  progress: bool = True, out_dir: Path | None = None) -> Diagnosis:
+    """Calibrate, locate, attribute and model (module docstring); nothing is written here."""
+    from .observables import observables_from_recording
+
+    t0 = time.monotonic()
+    spec = parse_diagnose(design.extra.get("diagnose"), design.source, len(design.seeds))
+    notes: list[str] = []
+    base_design = design_for_recording(design, recording)
+    recorded = observables_from_recording(recording)
+    keys = [k for k in DIAG_KEYS if k in recorded.stats]
+    rec = item_table(recorded, keys)
+    responses = tuple(r for r in spec.responses if r in rec.index)
+    factors = spec.factors
+    if len(responses) < len(spec.responses):
+        notes.append(f"the recording has no {', '.join(sorted(set(spec.responses) - set(responses)))}; "
+                     f"calibrated to {', '.join(responses) or 'nothing'}")
+    if not responses:
+        raise ConfigError("diagnose.responses", "none of the responses is in the recording "
+                          f"(it has {', '.join(keys)})", design.source)
+    if len(factors) > len(responses):
+        notes.append(f"only {len(responses)} response(s): calibrating {', '.join(f.key for f in factors[:len(responses)])}"
+                     f", not {', '.join(f.key for f in factors[len(responses):])}")
+        factors = factors[:len(responses)]
+    held_scalars = [h for h in spec.held_out if h != PROFILE]
+    fit_items = [k for k in keys if k not in held_scalars]
+    sim = Simulator(engine, workers, timeout_s, progress, spec.via,
+                    recording.camera.mm_per_px or DEFAULT_MM_PER_PX, design.post.window)
+
+    # 1. base calibration
+    x = calibration_points(len(factors))
+    dseeds = design.seeds[:spec.design_seeds]
+    named = [(f"cal{j}", replace(at(base_design, factors, row), seeds=dseeds)) for j, row in enumerate(x)]
+    cal = sim.points(named, keys)
+    tables = [cal[f"cal{j}"].table for j in range(len(x))]
+    if sum(t is not None for t in tables) < len(factors) + 1:
+        raise RunError("too few calibration points settled (jammed outlet?); narrow diagnose.factors")
+    sd0 = pooled_sd([rec] + [t for t in tables if t is not None])
+    items = list(rec.index)
+    model = fit_linear(x, [t if t is not None else pd.DataFrame(columns=["mean"]) for t in tables], items)
+    coded_cal = solve_calibration(model, rec, sd0, responses)
+    calp = sim.points([("calibrated", at(base_design, factors, coded_cal))], keys)["calibrated"]
+    if calp.table is None:
+        raise RunError(f"the calibrated point jammed or failed in {calp.n_ok} of {len(calp.statuses)} seeds ok")
+    sd = pooled_sd([rec, calp.table] + [t for t in tables if t is not None])
+    base = residuals(rec, calp.table, sd, "base")
+    held_items = [i for i in base.index if (i in held_scalars) or (PROFILE in spec.held_out and i.startswith(PROFILE))]
+    fit_items = [i for i in fit_items if i in base.index]
+    clean, p_base, zb = base_is_clean(base, fit_items, len(factors), spec.alpha)
+    calibration = pd.DataFrame([{"point": f"cal{j}", **{f"{f.symbol}_coded": c for f, c in zip(factors, row)},
+                                 **{f.key: float(f.to_natural(c)) for f, c in zip(factors, row)},
+                                 "n_ok": cal[f"cal{j}"].n_ok,
+                                 **({r: tables[j].loc[r, "mean"] for r in responses if r in tables[j].index}
+                                    if tables[j] is not None else {})} for j, row in enumerate(x)])
+
+    # 2. attribution
+    base_fit = refit("base", calp.table, rec, sd, model, coded_cal, fit_items)
+    signatures: dict[str, dict] = {}
+    refits: list[Refit] = []
+    if not clean or spec.attribute_always:
+        cal_design = calp.design
+        cands = [(CATALOGUE[n], _probe_value(CATALOGUE[n], cal_design, probe)) for n, probe in spec.candidates]
+        probes = sim.points([(c.name, c.apply(cal_design, v)) for c, v in cands], keys)
+        for c, v in cands:
+            pt = probes[c.name]
+            if pt.table is None:  # the probe jammed: try half-way once
+                v = c.base(cal_design) + 0.5 * (v - c.base(cal_design)) if not c.discrete else v
+                if not c.discrete:
+                    pt = sim.points([(c.name + "-half", c.apply(cal_design, v))], keys)[c.name + "-half"]
+            if pt.table is None:
+                signatures[c.name] = {"probe": v, "status": "jammed", "statuses": pt.statuses}
+                notes.append(f"{c.name}: its probe ({c.describe(v)}) jammed the outlet or failed in most seeds; "
+                             "not ranked")
+                continue
+            sig = signature(pt.table, calp.table)
+            b0, lo, hi = c.base(cal_design), *c.bounds(cal_design)
+            step = v - b0
+            tb = tuple(sorted(((lo - b0) / step, (hi - b0) / step)))
+            r = refit(c.name, calp.table, rec, sd, model, coded_cal, fit_items, sig, tb,
+                      fixed_theta=1.0 if c.discrete else None)
+            refits.append(r)
+            signatures[c.name] = {"probe": v, "base": b0, "status": "ok", "signature": sig, "refit": r,
+                                  "value": b0 + r.theta * step, "design": cal_design}
+    ranking = rank(refits, base_fit, spec.alpha)
+    if clean:
+        verdict = Verdict("none", None, "no missing physics detected: the calibrated base model matches every "
+                          f"fitted observable within noise (chi2 p {p_base:.3g} >= {spec.alpha:g}, every |z| < {zb:.2f})")
+    else:
+        verdict = decide(ranking, spec)
+
+    # 3. model it
+    after, after_setting = None, None
+    if verdict.kind == "named":
+        s = signatures[verdict.candidate]
+        c = CATALOGUE[verdict.candidate]
+        r: Refit = s["refit"]
+        value = float(np.clip(s["value"], *c.bounds(base_design)))
+        d_new = c.apply(at(base_design, factors, r.coded), value)
+        pt = sim.points([("recalibrated", d_new)], keys)["recalibrated"]
+        after_setting = {"candidate": c.name, "value": value, "words": c.describe(value),
+                         **{f.key: float(f.to_natural(cc)) for f, cc in zip(factors, r.coded)}, "n_ok": pt.n_ok}
+        if pt.table is not None:
+            after = residuals(rec, pt.table, sd, "after")
+        else:
+            notes.append("the recalibrated model jammed in most seeds; no after-fit")
+    wall = time.monotonic() - t0
+    out = out_dir or (design.output_dir / f"diagnose-{recording.folder.name}")
+    return Diagnosis(recording, base_design, spec, Path(out), responses, factors, fit_items, held_items, calibration,
+                     coded_cal, sd, base, clean, p_base, zb, signatures, ranking, verdict, after, after_setting,
+                     dict(sim.counts), wall, notes)

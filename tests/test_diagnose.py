@@ -1,0 +1,168 @@
+"""The statistics of ``ricecal diagnose`` on hand-made tables, and its schema (issue #5).
+
+The engine-backed proof cases are in tests/test_diagnose_run.py; here the linear refit,
+the ranking and the verdict are checked on problems whose answer is known exactly.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from conftest import DATA
+from ricecal.candidates import CATALOGUE
+from ricecal.config import load_design
+from ricecal.diagnose import (LinearModel, base_is_clean, calibration_points, decide, fit_linear, item_table,
+                              pooled_sd, rank, refit, residuals, signature, solve_calibration, words)
+from ricecal.diagnose_spec import DiagnoseSpec, parse_diagnose
+from ricecal.errors import ConfigError
+from ricecal.observables import build_observables
+from ricecal.post import profile_from_particles, read_dump
+
+ITEMS = ["aor_deg", "pile_height_mm", "base_radius_mm", "discharge_rate_g_s", "toe_share"]
+
+
+def _table(means, sd=1.0, n=3, floor=0.0):
+    return pd.DataFrame({"kind": "scalar", "r": math.nan, "mean": means, "sd": sd, "n": n, "floor": floor},
+                        index=pd.Index(ITEMS, name="item"))
+
+
+def _spec(**kw):
+    base = dict(factors=(), responses=("aor_deg",), held_out=("profile",), candidates=())
+    return DiagnoseSpec(**{**base, **kw})
+
+
+def test_calibration_points_are_a_factorial_plus_centre():
+    x = calibration_points(2)
+    assert x.tolist() == [[-1, -1], [-1, 1], [1, -1], [1, 1], [0, 0]]
+
+
+def test_linear_model_and_calibration_recover_a_known_plane():
+    x = calibration_points(2)
+    truth_a = np.array([30.0, 10.0, 25.0, 12.0, 0.1])
+    truth_b = np.array([[4.0, 2.0], [1.0, 0.5], [-2.0, -1.0], [-3.0, 0.5], [0.0, 0.0]])
+    tables = [_table(truth_a + truth_b @ row) for row in x]
+    model = fit_linear(x, tables, ITEMS)
+    assert np.allclose(model.intercept, truth_a) and np.allclose(model.slopes, truth_b)
+    want = np.array([0.3, -0.4])
+    rec = _table(truth_a + truth_b @ want)
+    got = solve_calibration(model, rec, pd.Series(1.0, index=ITEMS), ["aor_deg", "discharge_rate_g_s"])
+    assert got == pytest.approx(want, abs=1e-9)
+
+
+def test_pooled_sd_weights_by_degrees_of_freedom():
+    a, b = _table([0.0] * 5, sd=1.0, n=3), _table([0.0] * 5, sd=2.0, n=5)
+    sd = pooled_sd([a, b])
+    assert sd["aor_deg"] == pytest.approx(math.sqrt((2 * 1 + 4 * 4) / 6))
+
+
+def test_residuals_z_and_words():
+    rec, sim = _table([30.0, 10.0, 25.0, 12.0, 0.1]), _table([36.0, 10.2, 25.0, 12.0, 0.1])
+    df = residuals(rec, sim, pd.Series(1.5, index=ITEMS))
+    se = 1.5 * math.sqrt(2 / 3)
+    assert df.loc["aor_deg", "z"] == pytest.approx(6.0 / se)
+    assert df.loc["base_radius_mm", "z"] == 0.0
+    assert words(df).startswith("the simulated AOR is 6.0° steeper")
+
+
+def _problem(theta_true=0.8):
+    """Calibrated simulation, a Jacobian, a candidate signature, and a recording = base + signature x theta."""
+    base = _table([30.0, 10.0, 25.0, 12.0, 0.10], sd=0.5)
+    model = LinearModel(tuple(ITEMS), np.array([30.0, 10.0, 25.0, 12.0, 0.10]),
+                        np.array([[4.0, 2.0], [1.0, 0.5], [-2.0, -1.0], [-3.0, 0.5], [0.0, 0.0]]))
+    sig = pd.Series([3.0, 2.0, -4.0, -2.5, 0.08], index=ITEMS)       # not in the span of the Jacobian
+    rec = _table(base["mean"] + theta_true * sig, sd=0.5)
+    return base, rec, model, sig
+
+
+def test_refit_recovers_the_concealed_parameter_and_the_base_cannot():
+    base, rec, model, sig = _problem(0.8)
+    sd = pd.Series(0.5, index=ITEMS)
+    b = refit("base", base, rec, sd, model, np.zeros(2), ITEMS)
+    c = refit("cand", base, rec, sd, model, np.zeros(2), ITEMS, sig, (0.0, 3.0))
+    assert c.theta == pytest.approx(0.8, abs=1e-6) and c.chi2 == pytest.approx(0.0, abs=1e-9)
+    assert b.chi2 == pytest.approx(22.88, abs=0.01)             # the part the factors cannot reach
+    ranking = rank([c], b, 0.01)
+    assert ranking.loc[0, "share_explained"] == pytest.approx(1.0)
+    assert ranking.loc[0, "delta_bic"] == pytest.approx(-22.88 + math.log(5), abs=0.01)
+    v = decide(ranking, _spec())
+    assert v.kind == "named" and v.candidate == "cand"
+
+
+def test_a_wrong_candidate_is_not_named():
+    base, rec, model, sig = _problem(0.8)
+    sd = pd.Series(0.5, index=ITEMS)
+    wrong = pd.Series([1.0, -1.0, 0.5, 0.0, 0.0], index=ITEMS)     # another direction entirely
+    b = refit("base", base, rec, sd, model, np.zeros(2), ITEMS)
+    w = refit("wrong", base, rec, sd, model, np.zeros(2), ITEMS, wrong, (0.0, 3.0))
+    ranking = rank([w], b, 0.01)
+    v = decide(ranking, _spec())
+    assert v.kind == "unexplained" and "not explained by the catalogue" in v.text and "wrong" in v.text
+
+
+def test_candidate_bounds_hold_in_the_refit():
+    base, rec, model, sig = _problem(0.8)
+    c = refit("cand", base, rec, pd.Series(0.5, index=ITEMS), model, np.zeros(2), ITEMS, sig, (0.0, 0.3))
+    assert c.theta == pytest.approx(0.3)
+
+
+def test_clean_residuals_say_none():
+    base, rec, model, sig = _problem(0.0)
+    df = residuals(rec, base, pd.Series(0.5, index=ITEMS))
+    clean, p, zb = base_is_clean(df, ITEMS, 2, 0.01)
+    assert clean and p == pytest.approx(1.0) and zb == pytest.approx(3.09, abs=0.01)   # Bonferroni, 5 items
+    shifted = residuals(_table(rec["mean"] + np.array([2.0, 0, 0, 0, 0]), sd=0.5), base, pd.Series(0.5, index=ITEMS))
+    assert not base_is_clean(shifted, ITEMS, 2, 0.01)[0]
+
+
+def test_signature_is_the_difference_of_means():
+    a, b = _table([1.0, 2, 3, 4, 5]), _table([2.0, 2, 1, 4, 6])
+    assert signature(b, a).tolist() == [1.0, 0.0, -2.0, 0.0, 1.0]
+
+
+def test_item_table_from_real_piles():
+    piles = [profile_from_particles(read_dump(DATA / f"small_pile_hwr_seed{s}.dump")) for s in (1, 2)]
+    obs = build_observables(piles)
+    t = item_table(obs, ["aor_deg", "pile_height_mm", "discharge_rate_g_s"])
+    assert "discharge_rate_g_s" not in t.index                       # no curves given
+    assert t.loc["aor_deg", "n"] == 2 and t.loc["aor_deg", "mean"] == pytest.approx(obs.stats["aor_deg"].mean)
+    assert (t["kind"] == "profile").sum() == 21 and "profile@0.50" in t.index
+
+
+# ---------------------------------------------------------------- schema and catalogue
+def test_defaults_and_errors():
+    s = parse_diagnose(None, "d.yaml", 3)
+    assert [f.key for f in s.factors] == ["friction_rr", "rolling_rr"]
+    assert s.responses == ("aor_deg", "discharge_rate_g_s") and s.held_out == ("profile",)
+    assert [n for n, _ in s.candidates] == list(CATALOGUE)
+    bad = [({"factor": {}}, "diagnose.factor"), ({"responses": ["aor"]}, "diagnose.responses"),
+           ({"held_out": ["aor_deg"]}, "diagnose.held_out"), ({"candidates": ["magic"]}, "diagnose.candidates"),
+           ({"candidates": {"cohesion": {"probe": "x"}}}, "diagnose.candidates.cohesion.probe"),
+           ({"factors": {"friction_rr": [0.8, 0.4]}}, "diagnose.factors.friction_rr"),
+           ({"responses": ["aor_deg"]}, "diagnose.responses"), ({"via": "ruler"}, "diagnose.via"),
+           ({"alpha": 2}, "diagnose.alpha"), ({"attribute_always": "yes"}, "diagnose.attribute_always")]
+    for raw, key in bad:
+        with pytest.raises(ConfigError) as err:
+            parse_diagnose(raw, "d.yaml", 3)
+        assert err.value.key == key, (raw, err.value)
+    with pytest.raises(ConfigError, match="at least 2 seeds"):
+        parse_diagnose(None, "d.yaml", 1)
+
+
+def test_every_candidate_changes_the_design_and_its_base_is_a_no_op(tmp_path):
+    from conftest import CAMPAIGNS
+
+    d = load_design(CAMPAIGNS / "test-small.yaml")
+    for c in CATALOGUE.values():
+        b = c.base(d)
+        assert c.apply(d, b) == d, c.name
+        changed = c.apply(d, c.probe(d))
+        assert changed != d, c.name
+        with pytest.raises(ConfigError, match=f"diagnose.candidates.{c.name}"):
+            c.apply(d, c.bounds(d)[1] + 1.0)
+    assert CATALOGUE["finer_clump"].apply(d, 1.0).sample.spheres_per_grain == 13
+    assert CATALOGUE["cohesion"].apply(d, 4000.0).contact.cohesion == "sjkr"
+    assert CATALOGUE["plate_friction"].apply(d, 0.2).contact.plate_friction == 0.2
