@@ -45,7 +45,7 @@ from scipy import optimize, stats
 from .candidates import CATALOGUE, Candidate
 from .config import Design, SampleSpec
 from .diagnose_spec import DIAG_KEYS, PROFILE, DiagnoseSpec, parse_diagnose
-from .errors import ConfigError, RunError
+from .errors import ConfigError, RicecalError, RunError
 from .factors import Factors
 from .observables import ObservableSet
 from .observables_text import WORDS, summarise
@@ -139,6 +139,7 @@ class Point:
     n_ok: int
     statuses: tuple[str, ...]
     run_dirs: tuple[Path, ...]
+    error: str = ""
 
 
 class Simulator:
@@ -148,10 +149,13 @@ class Simulator:
                  mm_per_px: float, window):
         self.engine, self.workers, self.timeout_s, self.progress = engine, workers, timeout_s, progress
         self.via, self.mm_per_px, self.window = via, mm_per_px, window
-        self.counts = {"run_now": 0, "reused": 0}
+        self.counts = {"run_now": 0, "reused": 0, "sim_wall_s": 0.0}
 
-    def points(self, named: Sequence[tuple[str, Design]], keys: Sequence[str]) -> dict[str, Point]:
-        """Simulate every (label, design) x its seeds in one batch; measure the ok runs."""
+    def points(self, named: Sequence[tuple[str, Design]], keys: Sequence[str], min_ok: int = 2) -> dict[str, Point]:
+        """Simulate every (label, design) x its seeds in one batch; measure the ok runs.
+
+        A point with fewer than ``min_ok`` settled runs (the rest jammed) gets no table.
+        """
         from .runner import prepare_all, run_batch
         from .simrun import observables_from_runs
         from .statepoint import statepoints
@@ -173,6 +177,7 @@ class Simulator:
             mine = [r for r, o in zip(recs, owner) if o == label]
             for r in mine:
                 self.counts["reused" if r.skipped else "run_now"] += 1
+                self.counts["sim_wall_s"] += float((r.result or {}).get("wall_time_s") or 0.0)
             statuses = tuple((r.result or {}).get("status", "missing") for r in mine)
             bad = [r for r, s in zip(mine, statuses) if s not in ("ok", "jammed")]
             if bad:
@@ -180,12 +185,18 @@ class Simulator:
                 raise RunError(f"{label}: run {bad[0].run_dir} {res.get('status', 'missing')}: "
                                f"{' '.join(str(res.get('error', '')).split())}")
             ok = [r.run_dir for r, s in zip(mine, statuses) if s == "ok"]
-            table = None
-            if len(ok) >= 2:
-                obs = observables_from_runs(ok, via=self.via, mm_per_px=self.mm_per_px, label=label,
-                                            window=self.window)
-                table = item_table(obs, keys)
-            out[label] = Point(label, d, table, len(ok), statuses, tuple(r.run_dir for r in mine))
+            table, error = None, ""
+            if len(ok) >= min_ok:
+                try:
+                    obs = observables_from_runs(ok, via=self.via, mm_per_px=self.mm_per_px, label=label,
+                                                window=self.window)
+                    table = item_table(obs, keys)
+                except RicecalError as err:  # e.g. a pile one grain high: no flank to photograph
+                    error = " ".join(str(err).split())
+                    log.warning("%s: its piles cannot be measured (%s); the point is left out", label, error)
+            elif ok != mine:
+                error = f"{len(mine) - len(ok)} of {len(mine)} runs jammed"
+            out[label] = Point(label, d, table, len(ok), statuses, tuple(r.run_dir for r in mine), error)
         return out
 
 
@@ -353,21 +364,45 @@ def rank(refits: Sequence[Refit], base: Refit, alpha: float) -> pd.DataFrame:
     return df.sort_values("delta_bic").reset_index(drop=True) if len(df) else df
 
 
-def decide(ranking: pd.DataFrame, spec: DiagnoseSpec) -> Verdict:
-    """Name the best candidate if it clears every bar, else say the catalogue does not explain it."""
+def screen(ranking: pd.DataFrame, spec: DiagnoseSpec) -> tuple[str | None, str]:
+    """The candidate the linear refit supports (BIC margin and share of the misfit), or None and why not."""
     if not len(ranking):
-        return Verdict("unexplained", None, "not explained by the catalogue: no candidate could be simulated")
+        return None, "no candidate could be simulated"
     best = ranking.iloc[0]
-    bars = {f"it lowers the BIC by {-best.delta_bic:.1f} (needs {spec.bic_margin:g})":
+    bars = {f"it lowers the BIC by only {-best.delta_bic:.1f} (needs {spec.bic_margin:g})":
             best.delta_bic <= -spec.bic_margin,
-            f"it explains {100 * best.share_explained:.0f} % of the misfit (needs {100 * spec.min_share:.0f} %)":
-            best.share_explained >= spec.min_share,
-            f"its residuals are within noise (p {best.p_fit:.3g}, needs {spec.alpha:g})": best.p_fit >= spec.alpha}
-    if all(bars.values()):
-        return Verdict("named", best.candidate, f"missing physics: {best.candidate} — " + "; ".join(bars))
+            f"it explains only {100 * best.share_explained:.0f} % of the misfit in the linear refit "
+            f"(needs {100 * spec.min_share:.0f} %)": best.share_explained >= spec.min_share}
     failed = [k for k, v in bars.items() if not v]
-    return Verdict("unexplained", None, f"not explained by the catalogue: the best candidate, {best.candidate}, "
-                   f"fails because {'; and '.join(failed)}")
+    if failed:
+        return None, f"the best candidate, {best.candidate}, fails because " + " and ".join(failed)
+    return str(best.candidate), (f"{best.candidate} lowers the BIC by {-best.delta_bic:.1f} and explains "
+                                 f"{100 * best.share_explained:.0f} % of the misfit in the linear refit")
+
+
+def confirm(name: str, why: str, before: pd.DataFrame, after: pd.DataFrame | None, fit_items: Sequence[str],
+            held_items: Sequence[str], k: int, spec: DiagnoseSpec) -> Verdict:
+    """The verdict once the screened candidate's recalibrated setting has been simulated.
+
+    Named when the simulation removes at least ``min_share`` of the fitted misfit and lowers the
+    held-out misfit; said plainly whether the residuals left are within noise.
+    """
+    if after is None:
+        return Verdict("unexplained", None, f"not explained by the catalogue: {why}, but its recalibrated "
+                       "setting jammed the outlet; nothing confirmed")
+    (c0, m), (c1, _) = chi2(before, fit_items), chi2(after, fit_items)
+    (h0, nh), (h1, _) = chi2(before, held_items), chi2(after, held_items)
+    share = 1.0 - c1 / c0 if c0 > 0 else 0.0
+    held_ok = nh == 0 or h1 < h0
+    held_txt = f"held-out chi2 {h0:.1f} -> {h1:.1f}" if nh else "no held-out observable"
+    if share < spec.min_share or not held_ok:
+        return Verdict("unexplained", None, f"not explained by the catalogue: {why}, but the recalibrated "
+                       f"simulation removes {100 * share:.0f} % of the fitted misfit ({held_txt})")
+    p_after = float(stats.chi2.sf(c1, max(m - k - 1, 1)))
+    rest = ("the residuals left are within noise" if p_after >= spec.alpha else
+            "the residuals left still exceed the noise: part of the misfit is not explained by the catalogue")
+    return Verdict("named", name, f"missing physics: {name} — the recalibrated model removes {100 * share:.0f} % "
+                   f"of the fitted misfit (chi2 {c0:.1f} -> {c1:.1f}; {held_txt}); {rest} (p {p_after:.3g})")
 
 
 # ---------------------------------------------------------------- the whole diagnosis
@@ -395,6 +430,7 @@ class Diagnosis:
     verdict: Verdict
     after: pd.DataFrame | None
     after_setting: dict | None
+    steps: list[dict]
     counts: dict
     wall_time_s: float
     notes: list[str]
@@ -454,7 +490,7 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
     x = calibration_points(len(factors))
     dseeds = design.seeds[:spec.design_seeds]
     named = [(f"cal{j}", replace(at(base_design, factors, row), seeds=dseeds)) for j, row in enumerate(x)]
-    cal = sim.points(named, keys)
+    cal = sim.points(named, keys, min_ok=1)
     tables = [cal[f"cal{j}"].table for j in range(len(x))]
     if sum(t is not None for t in tables) < len(factors) + 1:
         raise RunError("too few calibration points settled (jammed outlet?); narrow diagnose.factors")
@@ -464,7 +500,8 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
     coded_cal = solve_calibration(model, rec, sd0, responses)
     calp = sim.points([("calibrated", at(base_design, factors, coded_cal))], keys)["calibrated"]
     if calp.table is None:
-        raise RunError(f"the calibrated point jammed or failed in {calp.n_ok} of {len(calp.statuses)} seeds ok")
+        raise RunError(f"the calibrated point gave no measurable pile ({calp.error or 'too few settled runs'}); "
+                       "narrow diagnose.factors or check the recording's rig")
     sd = pooled_sd([rec, calp.table] + [t for t in tables if t is not None])
     base = residuals(rec, calp.table, sd, "base")
     held_items = [i for i in base.index if (i in held_scalars) or (PROFILE in spec.held_out and i.startswith(PROFILE))]
@@ -491,8 +528,8 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
                 if not c.discrete:
                     pt = sim.points([(c.name + "-half", c.apply(cal_design, v))], keys)[c.name + "-half"]
             if pt.table is None:
-                signatures[c.name] = {"probe": v, "status": "jammed", "statuses": pt.statuses}
-                notes.append(f"{c.name}: its probe ({c.describe(v)}) jammed the outlet or failed in most seeds; "
+                signatures[c.name] = {"probe": v, "status": "not measured", "statuses": pt.statuses}
+                notes.append(f"{c.name}: its probe ({c.describe(v)}) gave no measurable pile ({pt.error}); "
                              "not ranked")
                 continue
             sig = signature(pt.table, calp.table)
@@ -502,32 +539,66 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
             r = refit(c.name, calp.table, rec, sd, model, coded_cal, fit_items, sig, tb,
                       fixed_theta=1.0 if c.discrete else None)
             refits.append(r)
-            signatures[c.name] = {"probe": v, "base": b0, "status": "ok", "signature": sig, "refit": r,
+            signatures[c.name] = {"probe": v, "base": b0, "status": "ok", "signature": sig, "refit": r, "point": pt,
                                   "value": b0 + r.theta * step, "design": cal_design}
     ranking = rank(refits, base_fit, spec.alpha)
     if clean:
         verdict = Verdict("none", None, "no missing physics detected: the calibrated base model matches every "
                           f"fitted observable within noise (chi2 p {p_base:.3g} >= {spec.alpha:g}, every |z| < {zb:.2f})")
+        chosen = None
     else:
-        verdict = decide(ranking, spec)
+        chosen, why = screen(ranking, spec)
+        if chosen is None:
+            verdict = Verdict("unexplained", None, f"not explained by the catalogue: {why}")
 
-    # 3. model it
-    after, after_setting = None, None
-    if verdict.kind == "named":
-        s = signatures[verdict.candidate]
-        c = CATALOGUE[verdict.candidate]
-        r: Refit = s["refit"]
-        value = float(np.clip(s["value"], *c.bounds(base_design)))
-        d_new = c.apply(at(base_design, factors, r.coded), value)
-        pt = sim.points([("recalibrated", d_new)], keys)["recalibrated"]
-        after_setting = {"candidate": c.name, "value": value, "words": c.describe(value),
-                         **{f.key: float(f.to_natural(cc)) for f, cc in zip(factors, r.coded)}, "n_ok": pt.n_ok}
-        if pt.table is not None:
-            after = residuals(rec, pt.table, sd, "after")
-        else:
-            notes.append("the recalibrated model jammed in most seeds; no after-fit")
+    # 3. model it: simulate the refitted setting; a secant (Broyden) update of the candidate's
+    # signature from what that run gave, refit, simulate again (``model_steps`` in all)
+    after, after_setting, steps = None, None, []
+    if chosen is not None:
+        c, sg = CATALOGUE[chosen], signatures[chosen]
+        r: Refit = sg["refit"]
+        sig, step, b0 = sg["signature"].copy(), sg["probe"] - sg["base"], sg["base"]
+        lo, hi = c.bounds(base_design)
+        theta_bounds = tuple(sorted(((lo - b0) / step, (hi - b0) / step)))
+        best = None
+        probe_pt = sg["point"]  # the probe itself is a simulated setting of base + candidate
+        res_p = residuals(rec, probe_pt.table, sd, "after")
+        probe_setting = {"candidate": c.name, "value": sg["probe"], "words": c.describe(sg["probe"]), "step": 0,
+                         **{f.key: float(f.to_natural(cc)) for f, cc in zip(factors, coded_cal)},
+                         "n_ok": probe_pt.n_ok}
+        steps.append({**probe_setting, "chi2_fitted": chi2(res_p, fit_items)[0],
+                      "chi2_held_out": chi2(res_p, held_items)[0]})
+        best = (steps[-1]["chi2_fitted"], res_p, probe_setting)
+        for n in range(spec.model_steps):
+            value = float(np.clip(b0 + r.theta * step, lo, hi))
+            if c.discrete:
+                value = float(round(value))
+            d_new = c.apply(at(base_design, factors, r.coded), value)
+            pt = sim.points([(f"model{n + 1}", d_new)], keys)[f"model{n + 1}"]
+            setting = {"candidate": c.name, "value": value, "words": c.describe(value), "step": n + 1,
+                       **{f.key: float(f.to_natural(cc)) for f, cc in zip(factors, r.coded)}, "n_ok": pt.n_ok}
+            if pt.table is None:
+                steps.append({**setting, "chi2_fitted": math.nan, "chi2_held_out": math.nan})
+                notes.append(f"model step {n + 1} ({c.describe(value)}) gave no measurable pile ({pt.error})")
+                break
+            res_n = residuals(rec, pt.table, sd, "after")
+            steps.append({**setting, "chi2_fitted": chi2(res_n, fit_items)[0], "chi2_held_out": chi2(res_n, held_items)[0]})
+            if steps[-1]["chi2_fitted"] < best[0]:
+                best = (steps[-1]["chi2_fitted"], res_n, setting)
+            theta_now = (value - b0) / step
+            if c.discrete or abs(theta_now) < 1e-9 or n + 1 == spec.model_steps:
+                break
+            # what the linear model predicted there against what the run gave: update the signature
+            pred = calp.table["mean"] + pd.Series({i: model.slopes[model.items.index(i)] @ (r.coded - coded_cal)
+                                                   for i in calp.table.index if i in model.items})
+            miss = (pt.table["mean"] - pred).reindex(sig.index)
+            sig = sig + (miss.fillna(0.0) / theta_now)
+            r = refit(c.name, calp.table, rec, sd, model, coded_cal, fit_items, sig, theta_bounds)
+        if best is not None:
+            _, after, after_setting = best
+        verdict = confirm(chosen, why, base, after, fit_items, held_items, len(factors), spec)
     wall = time.monotonic() - t0
     out = out_dir or (design.output_dir / f"diagnose-{recording.folder.name}")
     return Diagnosis(recording, base_design, spec, Path(out), responses, factors, fit_items, held_items, calibration,
                      coded_cal, sd, base, clean, p_base, zb, signatures, ranking, verdict, after, after_setting,
-                     dict(sim.counts), wall, notes)
+                     steps, dict(sim.counts), wall, notes)

@@ -14,6 +14,7 @@
       min_share: 0.5             # ... and explain at least this share of the base misfit
       attribute_always: false    # simulate the candidates' signatures even when residuals are noise
       via: photo                 # measure simulated piles as the camera sees them, or from the dump
+      model_steps: 2             # simulations of the recalibrated model (a secant update between them)
 
 The design's ``seeds`` (at least 2) are the simulation repeats of the calibrated point, of each
 candidate's signature and of the recalibrated model.
@@ -38,7 +39,7 @@ DIAG_KEYS = ("aor_deg", "pile_height_mm", "base_radius_mm", "apex_excess_mm", "a
              "toe_share") + DISCHARGE_KEYS
 PROFILE = "profile"
 KEYS = {"factors", "responses", "held_out", "candidates", "design_seeds", "alpha", "bic_margin", "min_share",
-        "attribute_always", "via"}
+        "attribute_always", "via", "model_steps"}
 
 
 @dataclass(frozen=True)
@@ -55,6 +56,7 @@ class DiagnoseSpec:
     min_share: float = 0.5
     attribute_always: bool = False
     via: str = "photo"
+    model_steps: int = 2
 
 
 def _factors(raw: Any, source) -> tuple[Factor, ...]:
@@ -159,5 +161,6 @@ def parse_diagnose(raw: Any, source: str | None, n_seeds: int) -> DiagnoseSpec:
         raise ConfigError("diagnose.via", f"must be one of {', '.join(VIA)}, got {via!r}", source)
     if not math.isfinite(alpha):
         raise ConfigError("diagnose.alpha", "must be finite", source)
+    steps = int(_num(d.get("model_steps", 2), "diagnose.model_steps", source, lo=1, hi=5, integer=True))
     return DiagnoseSpec(factors, responses, held, _candidates(d.get("candidates"), source), ds, alpha, bic,
-                        share, always, via)
+                        share, always, via, steps)

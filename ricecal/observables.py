@@ -14,7 +14,8 @@ repeat (a lab repeat, or a simulation seed) gives one value per observable:
 - ``toe_share``: the share of each flank's base radius that lies beyond the foot of its
   fitted line (where the line meets the plate), averaged over both flanks
   (positive: a toe spreading past the straight flank; negative: the pile ends before the
-  line meets the plate, e.g. at a step one grain high);
+  line meets the plate, e.g. at a step one grain high; floored at -1, as on an almost flat
+  pile the line's foot runs off to infinity);
 - the whole flank profile: height (mm) against radius from the axis, both flanks folded
   (their mean), on a common grid of r / base radius (each flank by its own base radius)
   or of r in mm; zero beyond the pile;
@@ -47,6 +48,8 @@ from .post import DEFAULT_WINDOW, AORResult, fit_flanks
 
 log = logging.getLogger(__name__)
 
+#: Lowest toe share reported (the flank line meets the plate at twice the base radius or further).
+TOE_FLOOR = -1.0
 #: Share of the pile height, from the top, fitted for the apex curvature.
 APEX_SHARE = 0.2
 #: Default profile grids: r / base radius, and the bin of the mm grid.
@@ -153,7 +156,9 @@ def _toe(fit: AORResult) -> float:
     for a, b, r in ((fit.intercept_left_mm, fit.slope_left, fit.base_radius_left_mm),
                     (fit.intercept_right_mm, fit.slope_right, fit.base_radius_right_mm)):
         if b != 0 and r > 0 and math.isfinite(b):
-            shares.append((r - abs(a / b)) / r)
+            # floored at -1 (the line meets the plate at >= twice the base radius): on an almost
+            # flat pile the foot of the line runs off to infinity and says nothing about a toe
+            shares.append(max(TOE_FLOOR, (r - abs(a / b)) / r))
     return float(np.mean(shares)) if shares else math.nan
 
 

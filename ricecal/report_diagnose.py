@@ -27,7 +27,8 @@ from .store import atomic_write, jsonable, write_json
 def fit_table(dx: Diagnosis) -> pd.DataFrame:
     """chi2 / n on the fitted and held-out items: base model and, if any, the recalibrated one."""
     rows = []
-    for label, df in (("base (calibrated)", dx.base), ("recalibrated with " + (dx.verdict.candidate or ""), dx.after)):
+    tried = (dx.after_setting or {}).get("candidate", "")
+    for label, df in (("base (calibrated)", dx.base), (f"recalibrated with {tried}", dx.after)):
         if df is None:
             continue
         for part, items in (("fitted", dx.fit_items), ("held out", dx.held_items)):
@@ -56,7 +57,7 @@ def _fig_residuals(dx: Diagnosis, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(6.5, 0.35 * len(sc) + 1.5))
     ax.barh(y - 0.2, sc["z"], height=0.4, label="base (calibrated)", color="tab:red")
     if dx.after is not None:
-        ax.barh(y + 0.2, dx.after.loc[sc.index, "z"], height=0.4, label=f"with {dx.verdict.candidate}",
+        ax.barh(y + 0.2, dx.after.loc[sc.index, "z"], height=0.4, label=f"with {dx.after_setting['candidate']}",
                 color="tab:green")
     for v in (-2, 2):
         ax.axvline(v, color="grey", lw=0.8, ls="--")
@@ -78,7 +79,7 @@ def _fig_profile(dx: Diagnosis, path: Path) -> Path:
     ax.plot(pr["r"], pr["simulated"], "r--", label="base (calibrated)")
     if dx.after is not None:
         pa = dx.after[dx.after["kind"] == "profile"]
-        ax.plot(pa["r"], pa["simulated"], "g-.", label=f"with {dx.verdict.candidate}")
+        ax.plot(pa["r"], pa["simulated"], "g-.", label=f"with {dx.after_setting['candidate']}")
     ax.set_xlabel("r / base radius")
     ax.set_ylabel("height, mm (flanks folded)")
     ax.set_title("flank profile" + (" (held out)" if dx.held_items else ""), fontsize=10)
@@ -120,8 +121,10 @@ def markdown(dx: Diagnosis, figures: dict[str, Path | None]) -> str:
              f"{rec.fill_mass_g:g} g of {dx.design.sample.label} (L {rec.grain.length_mm:g}, B {rec.grain.width_mm:g}, "
              f"T {rec.grain.thickness_mm:g} mm), outlet Ø{rec.rig.outlet_diameter_mm:g} mm "
              f"{rec.rig.outlet_height_mm:g} mm above the plate.", "",
-             f"Runtime {dx.wall_time_s / 60:.1f} min; {dx.counts['run_now']} simulations run now, "
-             f"{dx.counts['reused']} reused from the run store.", ""]
+             f"Simulations: {dx.counts['run_now'] + dx.counts['reused']} LIGGGHTS runs, "
+             f"{dx.counts['sim_wall_s'] / 60:.1f} min of LIGGGHTS wall time in all (each run's own "
+             f"`wall_time_s`); this invocation ran {dx.counts['run_now']} of them and reused "
+             f"{dx.counts['reused']} from the run store, in {dx.wall_time_s / 60:.1f} min.", ""]
     if dx.notes:
         lines += ["Notes: " + "; ".join(dx.notes) + ".", ""]
     lines += ["## 1. Base calibration", "",
@@ -157,6 +160,13 @@ def markdown(dx: Diagnosis, figures: dict[str, Path | None]) -> str:
             lines += ["", "Not ranked (probe jammed or failed): " + ", ".join(skipped) + "."]
         lines += [""]
     lines += ["## 4. Fit before and after", ""]
+    if dx.steps:
+        st = pd.DataFrame(dx.steps)
+        cols = ["step", "words", *[f.key for f in dx.factors], "n_ok", "chi2_fitted", "chi2_held_out"]
+        lines += ["Simulated settings of base + candidate: step 0 is the probe itself (at the calibrated "
+                  "factors), step 1 the linear refit, step 2 the refit after a secant update of the signature "
+                  "from step 1. The best fitted chi2 is kept:", "",
+                  _md_table(st[[c for c in cols if c in st.columns]].rename(columns={"words": "setting"})), ""]
     if dx.after is not None:
         lines += [f"Recalibrated: {dx.after_setting['words']}, "
                   + ", ".join(f"{f.key} {dx.after_setting[f.key]:.4g}" for f in dx.factors) + ".", "",
@@ -180,7 +190,7 @@ def write_diagnosis(dx: Diagnosis) -> Path:
         "verdict": dx.verdict.kind, "candidate": dx.verdict.candidate, "text": dx.verdict.text,
         "located": dx.located, "p_base": dx.p_base, "z_bound": dx.z_bound,
         "calibrated": {f.key: float(f.to_natural(c)) for f, c in zip(dx.factors, dx.coded_cal)},
-        "after": dx.after_setting, "fit": fit_table(dx).to_dict("records"),
+        "after": dx.after_setting, "model_steps": dx.steps, "fit": fit_table(dx).to_dict("records"),
         "ranking": dx.ranking.to_dict("records"), "simulations": dx.counts, "wall_time_s": dx.wall_time_s,
         "notes": dx.notes}))
     report = out / "diagnosis.md"

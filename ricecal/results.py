@@ -31,6 +31,27 @@ ENGINE_STATUS = "engine_status.json"
 #: (measured: 980 of 981 grains at dt = 0.7 t_R; a stable run loses 0.1-0.2 %).
 LOST_SHARE_UNSTABLE = 0.05
 FINAL_DUMP = "final.dump"
+#: A loss of more than this share of the spheres between two discharge records (0.02 s) is an
+#: integration blow-up (measured: all at once at dt 0.7 t_R and in a 1 mm tap); grains sliding
+#: off a slippery plate's edge leave a few at a time (at most 2.7 % a record, measured).
+SUDDEN_LOSS_SHARE = 0.10
+DISCHARGE_RECORD = "discharge.txt"
+
+
+def largest_loss_share(run_dir: Path, inserted_spheres: int) -> float:
+    """Largest drop of the sphere count between two records of ``discharge.txt``, as a share.
+
+    Returns 1.0 (treated as sudden) when the record is missing or unreadable.
+    """
+    import numpy as np
+
+    try:
+        data = np.loadtxt(Path(run_dir) / DISCHARGE_RECORD, skiprows=1, ndmin=2)
+    except (OSError, ValueError):
+        return 1.0
+    if data.shape[0] < 2 or data.shape[1] < 3 or inserted_spheres <= 0:
+        return 1.0
+    return float(max(0.0, -np.diff(data[:, 2]).min()) / inserted_spheres)
 
 
 def pile_only(p: Particles, z_max_m: float) -> Particles:
@@ -171,7 +192,13 @@ def build_result(run_dir: Path, prep: PreparedRun, launch: LaunchResult, version
                    f"{n_inserted} grains out of the simulation box; lower jam.tap_amplitude_mm "
                    f"({prep.statepoint.jam.tap_amplitude_mm:g} mm) or simulation.dt_fraction", log_tail=launch.screen_tail)
         return res
-    if n_inserted and res["n_lost_grains"] > LOST_SHARE_UNSTABLE * n_inserted:
+    lost_many = n_inserted and res["n_lost_grains"] > LOST_SHARE_UNSTABLE * n_inserted
+    if lost_many and res["settled"] and largest_loss_share(run_dir, inserted_spheres) <= SUDDEN_LOSS_SHARE:
+        # lost a few at a time and the pile came to rest: grains slid off the plate's edge
+        res["n_grains_off_plate"] = res["n_lost_grains"]
+        log.warning("%s: %d of %d grains slid off the plate (radius %g mm); the pile is what stayed on it",
+                    prep.hash, res["n_lost_grains"], n_inserted, prep.statepoint.rig.plate_radius_mm)
+    elif lost_many:
         res.update(status="failed", error=f"{res['n_lost_grains']} of {n_inserted} grains left the simulation box: "
                    f"the time step {d.dt_s:.3g} s ({prep.statepoint.simulation.dt_fraction:g} x the Rayleigh time) "
                    "is unstable for this clump; lower simulation.dt_fraction", log_tail=launch.screen_tail)

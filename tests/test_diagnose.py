@@ -15,8 +15,8 @@ import pytest
 from conftest import DATA
 from ricecal.candidates import CATALOGUE
 from ricecal.config import load_design
-from ricecal.diagnose import (LinearModel, base_is_clean, calibration_points, decide, fit_linear, item_table,
-                              pooled_sd, rank, refit, residuals, signature, solve_calibration, words)
+from ricecal.diagnose import (LinearModel, base_is_clean, calibration_points, confirm, fit_linear, item_table,
+                              pooled_sd, rank, refit, residuals, screen, signature, solve_calibration, words)
 from ricecal.diagnose_spec import DiagnoseSpec, parse_diagnose
 from ricecal.errors import ConfigError
 from ricecal.observables import build_observables
@@ -88,8 +88,27 @@ def test_refit_recovers_the_concealed_parameter_and_the_base_cannot():
     ranking = rank([c], b, 0.01)
     assert ranking.loc[0, "share_explained"] == pytest.approx(1.0)
     assert ranking.loc[0, "delta_bic"] == pytest.approx(-22.88 + math.log(5), abs=0.01)
-    v = decide(ranking, _spec())
-    assert v.kind == "named" and v.candidate == "cand"
+    name, why = screen(ranking, _spec())
+    assert name == "cand" and "explains 100 %" in why
+
+
+def _frame(means, rec):
+    return residuals(rec, _table(means, sd=0.5), pd.Series(0.5, index=ITEMS))
+
+
+def test_confirm_names_only_what_the_recalibrated_simulation_bears_out():
+    base, rec, model, sig = _problem(0.8)
+    before = _frame(base["mean"], rec)
+    spot_on = _frame(rec["mean"], rec)                                  # the recalibrated run hits the recording
+    v = confirm("cand", "why", before, spot_on, ITEMS[:3], ITEMS[3:], 2, _spec())
+    assert v.kind == "named" and v.candidate == "cand" and "within noise" in v.text
+    half = _frame(base["mean"] + 0.5 * (rec["mean"] - base["mean"]), rec)   # removes 75 % of chi2
+    v = confirm("cand", "why", before, half, ITEMS[:3], ITEMS[3:], 2, _spec())
+    assert v.kind == "named" and "still exceed the noise" in v.text
+    worse_held = _frame(np.r_[rec["mean"].to_numpy()[:3], base["mean"].to_numpy()[3:] - 3.0], rec)
+    v = confirm("cand", "why", before, worse_held, ITEMS[:3], ITEMS[3:], 2, _spec())
+    assert v.kind == "unexplained" and "held-out" in v.text
+    assert confirm("cand", "why", before, None, ITEMS[:3], ITEMS[3:], 2, _spec()).kind == "unexplained"
 
 
 def test_a_wrong_candidate_is_not_named():
@@ -99,8 +118,8 @@ def test_a_wrong_candidate_is_not_named():
     b = refit("base", base, rec, sd, model, np.zeros(2), ITEMS)
     w = refit("wrong", base, rec, sd, model, np.zeros(2), ITEMS, wrong, (0.0, 3.0))
     ranking = rank([w], b, 0.01)
-    v = decide(ranking, _spec())
-    assert v.kind == "unexplained" and "not explained by the catalogue" in v.text and "wrong" in v.text
+    name, why = screen(ranking, _spec())
+    assert name is None and "the best candidate, wrong, fails" in why
 
 
 def test_candidate_bounds_hold_in_the_refit():
@@ -166,3 +185,49 @@ def test_every_candidate_changes_the_design_and_its_base_is_a_no_op(tmp_path):
     assert CATALOGUE["finer_clump"].apply(d, 1.0).sample.spheres_per_grain == 13
     assert CATALOGUE["cohesion"].apply(d, 4000.0).contact.cohesion == "sjkr"
     assert CATALOGUE["plate_friction"].apply(d, 0.2).contact.plate_friction == 0.2
+
+
+def test_a_recording_made_elsewhere_sets_rig_fill_and_mean_grain(tmp_path):
+    """Only the schema: a grains CSV (with its spread), no discharge, another rig and fill mass."""
+    import cv2
+    import yaml
+
+    from conftest import CAMPAIGNS
+    from ricecal.diagnose import design_for_recording
+    from ricecal.observables import observables_from_recording
+    from ricecal.recording import load_recording
+    from ricecal.synthphoto import synth_pile_photo
+
+    (tmp_path / "photos").mkdir()
+    for i, ang in enumerate((28.0, 31.0)):
+        img, _ = synth_pile_photo(ang, seed=i, noise_sigma=6)
+        cv2.imwrite(str(tmp_path / f"photos/r{i}.png"), img)
+    (tmp_path / "grains.csv").write_text((DATA / "grains_hwr.csv").read_text())
+    doc = {"sample": "Huanghuazhan white rice", "grains_csv": "grains.csv", "fill_mass_g": 25.0,
+           "rig": {"outlet_diameter_mm": 12, "tube_length_mm": 40, "outlet_height_mm": 35},
+           "camera": {"mm_per_px": 0.25}, "photos": ["photos/r0.png", "photos/r1.png"]}
+    (tmp_path / "recording.yaml").write_text(yaml.safe_dump(doc))
+    rec = load_recording(tmp_path)
+    assert rec.grain.length_sd_mm > 0                              # the CSV's measured spread
+    d = design_for_recording(load_design(CAMPAIGNS / "diagnose" / "design.yaml"), rec)
+    assert d.fill_mass_g == 25.0 and d.rig.outlet_diameter_mm == 12 and d.rig.outlet_height_mm == 35
+    assert d.sample.grain.length_mm == pytest.approx(rec.grain.length_mm)
+    assert d.sample.grain.length_sd_mm is None                     # the base model: the mean grain
+    assert d.sample.label == "HWR"                                 # not a token: the design's label
+    t = item_table(observables_from_recording(rec), ["aor_deg", "discharge_rate_g_s"])
+    assert "discharge_rate_g_s" not in t.index and t.loc["aor_deg", "mean"] == pytest.approx(29.5, abs=1.0)
+
+
+def test_grains_sliding_off_the_plate_are_told_from_a_blow_up(tmp_path):
+    from ricecal.results import SUDDEN_LOSS_SHARE, largest_loss_share
+
+    head = "t_s n_funnel_spheres n_spheres ke_per_grain_J\n"
+    # measured on the small rig with a 0.05 plate: 9-36 spheres of 1323 at a time
+    (tmp_path / "discharge.txt").write_text(head + "0.44 0 1323 1e-6\n0.46 0 1314 1e-6\n0.48 0 1278 1e-7\n"
+                                            "0.50 0 1260 1e-8\n")
+    assert largest_loss_share(tmp_path, 1323) == pytest.approx(36 / 1323)
+    assert largest_loss_share(tmp_path, 1323) < SUDDEN_LOSS_SHARE
+    # measured in a 1 mm tap of a jammed 40 g funnel: 22032 -> 441 spheres in one record
+    (tmp_path / "discharge.txt").write_text(head + "2.0788768 13860 22032 5e-11\n2.098866 36 441 6e-05\n")
+    assert largest_loss_share(tmp_path, 22068) > SUDDEN_LOSS_SHARE
+    assert largest_loss_share(tmp_path / "missing", 100) == 1.0

@@ -2,6 +2,8 @@
 # Bench rig (~300 long-grain HWR clumps, 4.9 g, 15 mm outlet 20 mm above the plate), the base
 # model's physics at friction_rr 0.6, rolling_rr 0.05 (Table 3 means otherwise). Three lab
 # repeats (their own seeds). `ricecal synth truth-cohesion.yaml ../../runs/diagnose/rec-cohesion`
+# Concealed: sjkr cohesion, energy density 20 kJ/m^3 rice-rice and rice-steel (8 kJ/m^3 was absorbed by the
+# calibrated friction within noise on this rig: docs/diagnose/README.md).
 name: diagnose-truth-cohesion
 output: ../../runs/diagnose/truth
 sample:
@@ -12,7 +14,7 @@ fill_mass_g: 4.9
 rig: {outlet_diameter_mm: 15, tube_length_mm: 10, outlet_height_mm: 20,
       cone_half_angle_deg: 30, top_diameter_mm: 60, plate_radius_mm: 60}
 factors: {friction_rr: 0.6, rolling_rr: 0.05}
-contact: {rolling_friction: cdt, cohesion: sjkr, cohesion_energy_density_rr: 8000, cohesion_energy_density_rs: 8000}
+contact: {rolling_friction: cdt, cohesion: sjkr, cohesion_energy_density_rr: 20000, cohesion_energy_density_rs: 20000}
 simulation: {dt_fraction: 0.5, settle_velocity_mm_s: 2.0, max_settle_time_s: 1.5}
 seeds: [101, 102, 103]
 synth: {seed: 12}

@@ -2,6 +2,7 @@
 # Bench rig (~300 long-grain HWR clumps, 4.9 g, 15 mm outlet 20 mm above the plate), the base
 # model's physics at friction_rr 0.6, rolling_rr 0.05 (Table 3 means otherwise). Three lab
 # repeats (their own seeds). `ricecal synth truth-null.yaml ../../runs/diagnose/rec-null`
+# Concealed: nothing (the base model is the truth).
 name: diagnose-truth-null
 output: ../../runs/diagnose/truth
 sample:

@@ -2,6 +2,7 @@
 # Bench rig (~300 long-grain HWR clumps, 4.9 g, 15 mm outlet 20 mm above the plate), the base
 # model's physics at friction_rr 0.6, rolling_rr 0.05 (Table 3 means otherwise). Three lab
 # repeats (their own seeds). `ricecal synth truth-plate.yaml ../../runs/diagnose/rec-plate`
+# Concealed: rice-plate friction 0.15 (the funnel steel stays 0.45).
 name: diagnose-truth-plate
 output: ../../runs/diagnose/truth
 sample:

@@ -1,0 +1,20 @@
+# Proof case "broken grains" of ricecal diagnose (issue #5): broken kernels concealed in the recording.
+# Bench rig (~300 long-grain HWR clumps, 4.9 g, 15 mm outlet 20 mm above the plate), the base
+# model's physics at friction_rr 0.6, rolling_rr 0.05 (Table 3 means otherwise). Three lab
+# repeats (their own seeds). `ricecal synth truth-broken.yaml ../../runs/diagnose/rec-broken`
+# Concealed: 30 % of the mass is broken grains (half-length pieces), stated nowhere in the recording.
+name: diagnose-truth-broken
+output: ../../runs/diagnose/truth
+sample:
+  label: HWR
+  grain: {length_mm: 6.83, width_mm: 1.98, thickness_mm: 1.70}
+  spheres_per_grain: 9
+  broken_fraction: 0.3
+fill_mass_g: 4.9
+rig: {outlet_diameter_mm: 15, tube_length_mm: 10, outlet_height_mm: 20,
+      cone_half_angle_deg: 30, top_diameter_mm: 60, plate_radius_mm: 60}
+factors: {friction_rr: 0.6, rolling_rr: 0.05}
+contact: {rolling_friction: cdt}
+simulation: {dt_fraction: 0.5, settle_velocity_mm_s: 2.0, max_settle_time_s: 1.5}
+seeds: [101, 102, 103]
+synth: {seed: 15}

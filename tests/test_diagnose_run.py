@@ -1,0 +1,84 @@
+"""``ricecal diagnose`` end to end with the real LIGGGHTS: the small CI proof case (issue #5).
+
+A synthetic lab on the small rig (~150 clumps, 2.4 g) whose plate is slippery
+(rice-plate friction 0.2 instead of the funnel steel's 0.45), stated nowhere in the
+recording. diagnose must calibrate the base model, find the residuals, name
+plate_friction among two candidates, and improve the fit on the fitted observables and on
+the held-out flank profile. About 15 small runs (~4 min on one core).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import pytest
+import yaml
+
+from conftest import CAMPAIGNS, needs_liggghts
+from smallrig import RICECAL
+
+pytestmark = needs_liggghts
+
+RIG = {"outlet_diameter_mm": 15, "tube_length_mm": 10, "outlet_height_mm": 12, "cone_half_angle_deg": 30,
+       "top_diameter_mm": 60, "plate_radius_mm": 60}
+SIM = {"dt_fraction": 0.5, "settle_velocity_mm_s": 2.0, "max_settle_time_s": 1.5}
+
+
+def _base(output) -> dict:
+    d = yaml.safe_load((CAMPAIGNS / "test-small.yaml").read_text())
+    d.update(output=str(output), rig=RIG, simulation=SIM, factors={})
+    return d
+
+
+def _cli(*args, cwd):
+    return subprocess.run([RICECAL, *args], capture_output=True, text=True, timeout=1500, cwd=cwd,
+                          stdin=subprocess.DEVNULL)
+
+
+@pytest.fixture(scope="module")
+def diagnosed(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("diagnose")
+    truth = {**_base(tmp / "truth"), "name": "lab", "factors": {"friction_rr": 0.7, "rolling_rr": 0.08},
+             "contact": {"rolling_friction": "cdt", "plate_friction": 0.2}, "seeds": [201, 202],
+             "synth": {"seed": 5, "balance_interval_s": 0.005}}
+    (tmp / "truth.yaml").write_text(yaml.safe_dump(truth))
+    design = {**_base(tmp / "sim"), "name": "dx", "seeds": [1, 2],
+              "diagnose": {"factors": {"friction_rr": [0.5, 0.9], "rolling_rr": [0.03, 0.15]},
+                           "candidates": ["cohesion", "plate_friction"], "design_seeds": 1}}
+    (tmp / "design.yaml").write_text(yaml.safe_dump(design))
+    s = _cli("synth", str(tmp / "truth.yaml"), str(tmp / "rec"), "--no-progress", cwd=tmp)
+    assert s.returncode == 0, s.stderr[-2000:]
+    d = _cli("diagnose", str(tmp / "rec"), "--design", str(tmp / "design.yaml"), "--out", str(tmp / "out"),
+             "--no-progress", cwd=tmp)
+    assert d.returncode == 0, d.stderr[-2000:]
+    return tmp, d.stdout, json.loads((tmp / "out" / "diagnosis.json").read_text())
+
+
+def test_the_concealed_slippery_plate_is_named(diagnosed):
+    tmp, stdout, dx = diagnosed
+    assert dx["verdict"] == "named", dx["text"]
+    assert dx["candidate"] == "plate_friction"
+    assert stdout.startswith("missing physics: plate_friction")
+    assert dx["ranking"][0]["candidate"] == "plate_friction"
+    assert dx["after"]["value"] < 0.45                      # a plate more slippery than the funnel's steel
+
+
+def test_the_fit_improves_on_fitted_and_held_out_observables(diagnosed):
+    _, _, dx = diagnosed
+    fit = {(r["model"].split(" ")[0], r["observables"]): r["chi2_per_n"] for r in dx["fit"]}
+    assert fit[("recalibrated", "fitted")] < fit[("base", "fitted")]
+    assert fit[("recalibrated", "held out")] < fit[("base", "held out")]
+
+
+def test_the_report_locates_the_residuals_and_has_its_figures(diagnosed):
+    tmp, _, dx = diagnosed
+    report = (tmp / "out" / "diagnosis.md").read_text()
+    for part in ("## 2. Where the residuals lie", "## 3. Candidate physics", "## 4. Fit before and after",
+                 "plate_friction", "cohesion", "held out"):
+        assert part in report
+    assert "SE)" in dx["located"]                           # a located residual with its z
+    for fig in ("residuals.png", "profile.png", "candidates.png", "residuals.csv", "candidates.csv"):
+        assert (tmp / "out" / fig).stat().st_size > 0
+    rec = (tmp / "rec" / "recording.yaml").read_text()
+    assert "friction" not in rec and "plate:" in rec          # the plate named as steel, its physics not
