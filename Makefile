@@ -81,9 +81,10 @@ paper-compare:
 
 # Issue #5: each truth becomes a recording (ricecal synth, its physics stated nowhere), then
 # `ricecal diagnose` calibrates the base model to it and names (or not) the missing physics.
-DIAGNOSE_CASES ?= null cohesion plate wall
+DIAGNOSE_CASES ?= null plate cohesion broken epsd2 wall
 diagnose-proof:
 	@rc=0; for c in $(DIAGNOSE_CASES); do echo "== $$c"; \
 	  ricecal synth campaigns/diagnose/truth-$$c.yaml runs/diagnose/rec-$$c $(if $(WORKERS),-j $(WORKERS)) --no-progress && \
 	  ricecal diagnose runs/diagnose/rec-$$c --design campaigns/diagnose/design.yaml --out docs/diagnose/$$c \
-	    $(if $(WORKERS),-j $(WORKERS)) --no-progress || rc=$$?; [ $$rc -ge 128 ] && exit $$rc; done; exit $$rc
+	    $(if $(WORKERS),-j $(WORKERS)) --no-progress || rc=$$?; [ $$rc -ge 128 ] && exit $$rc; done; \
+	  $(PYTHON) -m ricecal.report_diagnose docs/diagnose campaigns/diagnose $(DIAGNOSE_CASES); exit $$rc

@@ -219,3 +219,61 @@ def diagnose_command(recording: str | Path, design_path: str | Path, out_dir: st
     dx = run_diagnosis(rec, design, Liggghts(site), workers or site.workers, timeout_s=timeout_s or site.timeout_s,
                        progress=progress, out_dir=Path(out_dir) if out_dir else None)
     return dx, write_diagnosis(dx)
+
+
+def write_index(docs_dir: str | Path, truth_dir: str | Path, cases: list[str]) -> Path:
+    """``docs_dir/README.md``: one row per proof case (what was concealed, what diagnose said).
+
+    Each case ``c`` has its truth in ``truth_dir/truth-<c>.yaml`` (whose ``# Concealed:`` comment
+    says what the recording hides) and its diagnosis in ``docs_dir/<c>/diagnosis.json``.
+    """
+    import json
+
+    docs, truths = Path(docs_dir), Path(truth_dir)
+    rows = ["| case | concealed in the recording | verdict | fitted chi2 base -> after | held-out chi2 base -> "
+            "after | runs | LIGGGHTS wall time |", "|---|---|---|---|---|---|---|"]
+    for c in cases:
+        src = truths / f"truth-{c}.yaml"
+        concealed = next((ln.split(":", 1)[1].strip() for ln in src.read_text().splitlines()
+                          if ln.startswith("# Concealed:")), "?") if src.is_file() else "?"
+        f = docs / c / "diagnosis.json"
+        if not f.is_file():
+            rows.append(f"| {c} | {concealed} | not run | | | | |")
+            continue
+        dx = json.loads(f.read_text())
+        fit = {(r["model"].split(" ")[0], r["observables"]): r["chi2"] for r in dx["fit"]}
+        verdict = {"none": "no missing physics", "named": f"**{dx['candidate']}**",
+                   "unexplained": "not explained by the catalogue"}[dx["verdict"]]
+
+        def pair(part):
+            b, a = fit.get(("base", part)), fit.get(("recalibrated", part))
+            return "" if b is None else f"{b:.1f}" + ("" if a is None else f" -> {a:.1f}")
+
+        sims = dx["simulations"]
+        rows.append(f"| [{c}]({c}/diagnosis.md) | {concealed} | {verdict} | {pair('fitted')} | {pair('held out')} | "
+                    f"{sims['run_now'] + sims['reused']} | {sims.get('sim_wall_s', math.nan) / 60:.0f} min |")
+    out = docs / "README.md"
+    atomic_write(out, "# ricecal diagnose: proof cases\n\n"
+                 "Synthetic recordings (`ricecal synth campaigns/diagnose/truth-<case>.yaml`) whose physics is stated "
+                 "nowhere in the recording, diagnosed with `ricecal diagnose runs/diagnose/rec-<case> --design "
+                 "campaigns/diagnose/design.yaml` (`make diagnose-proof`). Bench rig: ~300 HWR clumps, 4.9 g, Ø15 mm "
+                 "outlet 20 mm above the plate; 3 lab repeats, 3 simulation seeds a setting.\n\n"
+                 + "\n".join(rows) + "\n")
+    return out
+
+
+def main(argv=None) -> int:
+    """``python -m ricecal.report_diagnose DOCS_DIR TRUTH_DIR CASE...``: write the proof-case index."""
+    import sys
+
+    args = list(sys.argv[1:] if argv is None else argv)
+    if len(args) < 3:
+        from .errors import InputError
+
+        raise InputError("usage: python -m ricecal.report_diagnose DOCS_DIR TRUTH_DIR CASE...")
+    print(write_index(args[0], args[1], args[2:]))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

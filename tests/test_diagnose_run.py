@@ -1,10 +1,10 @@
 """``ricecal diagnose`` end to end with the real LIGGGHTS: the small CI proof case (issue #5).
 
 A synthetic lab on the small rig (~150 clumps, 2.4 g) whose plate is slippery
-(rice-plate friction 0.2 instead of the funnel steel's 0.45), stated nowhere in the
+(rice-plate friction 0.12 instead of the funnel steel's 0.45), stated nowhere in the
 recording. diagnose must calibrate the base model, find the residuals, name
 plate_friction among two candidates, and improve the fit on the fitted observables and on
-the held-out flank profile. About 15 small runs (~4 min on one core).
+the held-out flank profile. About 22 small runs (~5 min on one core).
 """
 
 from __future__ import annotations
@@ -40,12 +40,12 @@ def _cli(*args, cwd):
 def diagnosed(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("diagnose")
     truth = {**_base(tmp / "truth"), "name": "lab", "factors": {"friction_rr": 0.7, "rolling_rr": 0.08},
-             "contact": {"rolling_friction": "cdt", "plate_friction": 0.2}, "seeds": [201, 202],
+             "contact": {"rolling_friction": "cdt", "plate_friction": 0.12}, "seeds": [201, 202],
              "synth": {"seed": 5, "balance_interval_s": 0.005}}
     (tmp / "truth.yaml").write_text(yaml.safe_dump(truth))
     design = {**_base(tmp / "sim"), "name": "dx", "seeds": [1, 2],
               "diagnose": {"factors": {"friction_rr": [0.5, 0.9], "rolling_rr": [0.03, 0.15]},
-                           "candidates": ["cohesion", "plate_friction"], "design_seeds": 1}}
+                           "candidates": ["cohesion", "plate_friction"], "design_seeds": 2}}
     (tmp / "design.yaml").write_text(yaml.safe_dump(design))
     s = _cli("synth", str(tmp / "truth.yaml"), str(tmp / "rec"), "--no-progress", cwd=tmp)
     assert s.returncode == 0, s.stderr[-2000:]

@@ -2,8 +2,8 @@
 # Bench rig (~300 long-grain HWR clumps, 4.9 g, 15 mm outlet 20 mm above the plate), the base
 # model's physics at friction_rr 0.6, rolling_rr 0.05 (Table 3 means otherwise). Three lab
 # repeats (their own seeds). `ricecal synth truth-cohesion.yaml ../../runs/diagnose/rec-cohesion`
-# Concealed: sjkr cohesion, energy density 20 kJ/m^3 rice-rice and rice-steel (8 kJ/m^3 was absorbed by the
-# calibrated friction within noise on this rig: docs/diagnose/README.md).
+# Concealed: sjkr cohesion 20 kJ/m^3, rice-rice and rice-steel.
+# (At 8 kJ/m^3 the calibrated friction absorbed it within noise on this rig: docs/diagnose/README.md.)
 name: diagnose-truth-cohesion
 output: ../../runs/diagnose/truth
 sample:
