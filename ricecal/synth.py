@@ -19,6 +19,8 @@ a ``synth:`` mapping of how the "lab" measures:
       balance_resolution_g: 0.01  # balance readability, g (0: none)
       label: null               # sample label written (default sample.label)
       seed: 0                   # seed of the imaging and balance noise
+      stated_rig: {}            # rig values the "lab" writes down instead of the true ones
+                                # (e.g. {outlet_height_mm: 20}: a mis-measured rig)
 
 The truth runs go through the normal runner, cached in the design's ``output``. Each
 final pile is rendered as the front camera sees it (:func:`ricecal.photo.render_silhouette`,
@@ -75,6 +77,7 @@ class SynthSpec:
     balance_resolution_g: float = 0.01
     label: str | None = None
     seed: int = 0
+    stated_rig: Mapping[str, float] | None = None
 
 
 #: key -> (lowest, highest, lowest allowed too) of the numeric settings
@@ -102,7 +105,10 @@ def parse_synth(raw: Any, source: str | None = None) -> SynthSpec:
     for key, value in raw.items():
         if key not in names:
             raise ConfigError(f"synth.{key}", f"unknown key; allowed keys are {', '.join(sorted(names))}", source)
-        if value is None and key in ("jpeg_quality", "label"):
+        if value is None and key in ("jpeg_quality", "label", "stated_rig"):
+            continue
+        if key == "stated_rig":
+            kw[key] = _stated_rig(value, source)
             continue
         if key == "polarity":
             if value not in LEVELS:
@@ -123,6 +129,24 @@ def parse_synth(raw: Any, source: str | None = None) -> SynthSpec:
             value = int(value) if whole else float(value)
         kw[key] = value
     return SynthSpec(**kw)
+
+
+def _stated_rig(value: Any, source: str | None) -> dict[str, float]:
+    """Validate ``synth.stated_rig``: rig keys with the numbers the lab writes down."""
+    from .geometry import RigSpec
+
+    if not isinstance(value, Mapping):
+        raise ConfigError("synth.stated_rig", f"must be a mapping of rig keys to numbers, got {value!r}", source)
+    allowed = set(RigSpec().as_dict()) - {"n_segments", "plate"}
+    out = {}
+    for k, v in value.items():
+        if k not in allowed:
+            raise ConfigError(f"synth.stated_rig.{k}", f"unknown rig key; use one of {', '.join(sorted(allowed))}",
+                              source)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            raise ConfigError(f"synth.stated_rig.{k}", f"must be a positive number, got {v!r}", source)
+        out[str(k)] = float(v)
+    return out
 
 
 def frame_size(runs: Sequence[FinishedRun], mm_per_px: float) -> tuple[int, int]:
@@ -225,6 +249,7 @@ def write_recording(design: Design, spec: SynthSpec, runs: Sequence[FinishedRun]
         doc["grain"] = {"length_mm": g.length_mm, "width_mm": g.width_mm, "thickness_mm": g.thickness_mm}
     doc["fill_mass_g"] = design.fill_mass_g
     doc["rig"] = {k: v for k, v in design.rig.as_dict().items() if k != "n_segments"}  # a mesh setting
+    doc["rig"].update(spec.stated_rig or {})  # what the lab wrote down, right or wrong
     doc["camera"] = {"view": "front", "mm_per_px": spec.mm_per_px, "plate_row_px": 0.8 * size[1]}
     doc["photos"] = photos
     if len(curves) == len(runs):

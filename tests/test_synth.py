@@ -138,6 +138,9 @@ def test_recording_from_runs_states_nothing_of_the_truth(tmp_path):
     ({"polarity": "grey"}, "synth.polarity"),
     ({"balance_interval_s": 0}, "synth.balance_interval_s"),
     ({"label": ""}, "synth.label"),
+    ({"stated_rig": {"outlet_height": 20}}, "synth.stated_rig.outlet_height"),
+    ({"stated_rig": {"outlet_height_mm": -20}}, "synth.stated_rig.outlet_height_mm"),
+    ({"stated_rig": [20]}, "synth.stated_rig"),
 ])
 def test_bad_synth_settings_name_the_key(synth, key):
     with pytest.raises(ConfigError) as err:
@@ -236,3 +239,17 @@ def check_measured_back(out: Path, runs_dir: Path, truth: Path) -> None:
     print(df.attrs["summary"])
     assert (df.loc[df["kind"] == "scalar", "z"].abs() < 2.0).all()     # the same piles: nothing differs
     assert (df.loc[df["kind"] == "profile", "residual"].abs() < 0.5).all()  # mm
+
+
+def test_a_stated_rig_is_what_the_recording_says_and_the_balance_keeps_the_true_fall(tmp_path):
+    truth = _truth_yaml(tmp_path, tmp_path / "runs", stated_rig={"outlet_height_mm": 30})
+    design = load_design(truth)
+    spec = parse_synth(design.extra["synth"], design.source)
+    dirs = [_fake_run(tmp_path / "runs" / f"{i:016x}", f"small_pile_hwr_seed{i + 1}.dump", design, s)
+            for i, s in enumerate(SECRET_SEEDS)]
+    out = tmp_path / "recording"
+    write_recording(design, spec, [load_finished_run(d) for d in dirs], out)
+    rec = load_recording(out)
+    assert rec.rig.outlet_height_mm == 30.0                      # as written down
+    first = rec.discharge_curves()[0].pipe(lambda c: c.loc[c["mass_g"] > 0.05, "t_s"].iloc[0])
+    assert first <= 0.02 + 0.049 + 0.04                          # the fall is the true 12 mm one (49 ms)
