@@ -337,7 +337,7 @@ def signature(probe: pd.DataFrame, base: pd.DataFrame) -> pd.Series:
 class Verdict:
     """What diagnose concludes."""
 
-    kind: str  # "none" | "named" | "unexplained"
+    kind: str  # "none" | "named" | "ambiguous" | "unexplained"
     candidate: str | None
     text: str
 
@@ -403,6 +403,73 @@ def confirm(name: str, why: str, before: pd.DataFrame, after: pd.DataFrame | Non
             "the residuals left still exceed the noise: part of the misfit is not explained by the catalogue")
     return Verdict("named", name, f"missing physics: {name} — the recalibrated model removes {100 * share:.0f} % "
                    f"of the fitted misfit (chi2 {c0:.1f} -> {c1:.1f}; {held_txt}); {rest} (p {p_after:.3g})")
+
+
+#: Candidates within this BIC of the best one are simulated too (Kass & Raftery: 6 = strong evidence).
+CONTENDER_BIC = 6.0
+
+
+def contenders(ranking: pd.DataFrame, spec: DiagnoseSpec) -> list[str]:
+    """The screened candidates worth simulating: past the bars and within :data:`CONTENDER_BIC` of the best."""
+    ok = ranking[(ranking["delta_bic"] <= -spec.bic_margin) & (ranking["share_explained"] >= spec.min_share)]
+    if not len(ok):
+        return []
+    best = float(ok["delta_bic"].min())
+    return [str(c) for c in ok.loc[ok["delta_bic"] <= best + CONTENDER_BIC, "candidate"]]
+
+
+def model_candidate(c: Candidate, sg: dict, sim: "Simulator", base_design: Design, factors, coded_cal: np.ndarray,
+                    cal_table: pd.DataFrame, rec: pd.DataFrame, sd: pd.Series, model: LinearModel, keys,
+                    fit_items, held_items, spec: DiagnoseSpec, notes: list[str]):
+    """Simulate a candidate's settings: its probe (already run), the linear refit, then refits after a
+    secant (Broyden) update of its signature from what the last run gave (``model_steps`` in all).
+
+    Returns
+    -------
+    best : (float, DataFrame, dict) or None
+        Fitted chi2, residuals and setting of the best simulated setting.
+    steps : list of dict
+        One row per simulated setting (step 0 = the probe).
+    """
+    r: Refit = sg["refit"]
+    sig, step, b0 = sg["signature"].copy(), sg["probe"] - sg["base"], sg["base"]
+    lo, hi = c.bounds(base_design)
+    theta_bounds = tuple(sorted(((lo - b0) / step, (hi - b0) / step)))
+
+    def row(setting, res):
+        return {**setting, "chi2_fitted": chi2(res, fit_items)[0] if res is not None else math.nan,
+                "chi2_held_out": chi2(res, held_items)[0] if res is not None else math.nan}
+
+    probe_res = residuals(rec, sg["point"].table, sd, "after")
+    setting = {"candidate": c.name, "value": sg["probe"], "words": c.describe(sg["probe"]), "step": 0,
+               **{f.key: float(f.to_natural(cc)) for f, cc in zip(factors, coded_cal)}, "n_ok": sg["point"].n_ok}
+    steps = [row(setting, probe_res)]
+    best = (steps[0]["chi2_fitted"], probe_res, setting)
+    for n in range(spec.model_steps):
+        value = float(np.clip(b0 + r.theta * step, lo, hi))
+        if c.discrete:
+            value = float(round(value))
+        label = f"{c.name}-model{n + 1}"
+        pt = sim.points([(label, c.apply(at(base_design, factors, r.coded), value))], keys)[label]
+        setting = {"candidate": c.name, "value": value, "words": c.describe(value), "step": n + 1,
+                   **{f.key: float(f.to_natural(cc)) for f, cc in zip(factors, r.coded)}, "n_ok": pt.n_ok}
+        if pt.table is None:
+            steps.append(row(setting, None))
+            notes.append(f"{c.name} step {n + 1} ({c.describe(value)}) gave no measurable pile ({pt.error})")
+            break
+        res_n = residuals(rec, pt.table, sd, "after")
+        steps.append(row(setting, res_n))
+        if steps[-1]["chi2_fitted"] < best[0]:
+            best = (steps[-1]["chi2_fitted"], res_n, setting)
+        theta_now = (value - b0) / step
+        if c.discrete or abs(theta_now) < 1e-9 or n + 1 == spec.model_steps:
+            break
+        # what the linear model predicted there against what the run gave: update the signature
+        pred = cal_table["mean"] + pd.Series({i: model.slopes[model.items.index(i)] @ (r.coded - coded_cal)
+                                              for i in cal_table.index if i in model.items})
+        sig = sig + (pt.table["mean"] - pred).reindex(sig.index).fillna(0.0) / theta_now
+        r = refit(c.name, cal_table, rec, sd, model, coded_cal, fit_items, sig, theta_bounds)
+    return best, steps
 
 
 # ---------------------------------------------------------------- the whole diagnosis
@@ -551,52 +618,29 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
         if chosen is None:
             verdict = Verdict("unexplained", None, f"not explained by the catalogue: {why}")
 
-    # 3. model it: simulate the refitted setting; a secant (Broyden) update of the candidate's
-    # signature from what that run gave, refit, simulate again (``model_steps`` in all)
+    # 3. model it: every contender's probe, refitted setting and secant-updated refit simulated
     after, after_setting, steps = None, None, []
     if chosen is not None:
-        c, sg = CATALOGUE[chosen], signatures[chosen]
-        r: Refit = sg["refit"]
-        sig, step, b0 = sg["signature"].copy(), sg["probe"] - sg["base"], sg["base"]
-        lo, hi = c.bounds(base_design)
-        theta_bounds = tuple(sorted(((lo - b0) / step, (hi - b0) / step)))
-        best = None
-        probe_pt = sg["point"]  # the probe itself is a simulated setting of base + candidate
-        res_p = residuals(rec, probe_pt.table, sd, "after")
-        probe_setting = {"candidate": c.name, "value": sg["probe"], "words": c.describe(sg["probe"]), "step": 0,
-                         **{f.key: float(f.to_natural(cc)) for f, cc in zip(factors, coded_cal)},
-                         "n_ok": probe_pt.n_ok}
-        steps.append({**probe_setting, "chi2_fitted": chi2(res_p, fit_items)[0],
-                      "chi2_held_out": chi2(res_p, held_items)[0]})
-        best = (steps[-1]["chi2_fitted"], res_p, probe_setting)
-        for n in range(spec.model_steps):
-            value = float(np.clip(b0 + r.theta * step, lo, hi))
-            if c.discrete:
-                value = float(round(value))
-            d_new = c.apply(at(base_design, factors, r.coded), value)
-            pt = sim.points([(f"model{n + 1}", d_new)], keys)[f"model{n + 1}"]
-            setting = {"candidate": c.name, "value": value, "words": c.describe(value), "step": n + 1,
-                       **{f.key: float(f.to_natural(cc)) for f, cc in zip(factors, r.coded)}, "n_ok": pt.n_ok}
-            if pt.table is None:
-                steps.append({**setting, "chi2_fitted": math.nan, "chi2_held_out": math.nan})
-                notes.append(f"model step {n + 1} ({c.describe(value)}) gave no measurable pile ({pt.error})")
-                break
-            res_n = residuals(rec, pt.table, sd, "after")
-            steps.append({**setting, "chi2_fitted": chi2(res_n, fit_items)[0], "chi2_held_out": chi2(res_n, held_items)[0]})
-            if steps[-1]["chi2_fitted"] < best[0]:
-                best = (steps[-1]["chi2_fitted"], res_n, setting)
-            theta_now = (value - b0) / step
-            if c.discrete or abs(theta_now) < 1e-9 or n + 1 == spec.model_steps:
-                break
-            # what the linear model predicted there against what the run gave: update the signature
-            pred = calp.table["mean"] + pd.Series({i: model.slopes[model.items.index(i)] @ (r.coded - coded_cal)
-                                                   for i in calp.table.index if i in model.items})
-            miss = (pt.table["mean"] - pred).reindex(sig.index)
-            sig = sig + (miss.fillna(0.0) / theta_now)
-            r = refit(c.name, calp.table, rec, sd, model, coded_cal, fit_items, sig, theta_bounds)
-        if best is not None:
-            _, after, after_setting = best
+        modelled = {}
+        for name in contenders(ranking, spec):
+            best, st = model_candidate(CATALOGUE[name], signatures[name], sim, base_design, factors, coded_cal,
+                                       calp.table, rec, sd, model, keys, fit_items, held_items, spec, notes)
+            steps += st
+            if best is not None:
+                modelled[name] = best
+        if modelled:
+            order = sorted(modelled, key=lambda n: modelled[n][0])
+            if len(modelled) > 1:
+                why += f"; simulated, {order[0]} fits best of {', '.join(order)}"
+            chosen = order[0]
+            _, after, after_setting = modelled[chosen]
         verdict = confirm(chosen, why, base, after, fit_items, held_items, len(factors), spec)
+        rivals = [n for n in order[1:] if modelled[n][0] - modelled[chosen][0] < spec.bic_margin] if modelled else []
+        if verdict.kind == "named" and rivals:
+            verdict = Verdict("ambiguous", None, f"not named: {chosen} and {', '.join(rivals)} each explain the "
+                              f"misfit as well when simulated (fitted chi2 {modelled[chosen][0]:.1f} against "
+                              + ", ".join(f"{modelled[n][0]:.1f}" for n in rivals)
+                              + "); the observables cannot tell them apart")
     wall = time.monotonic() - t0
     out = out_dir or (design.output_dir / f"diagnose-{recording.folder.name}")
     return Diagnosis(recording, base_design, spec, Path(out), responses, factors, fit_items, held_items, calibration,

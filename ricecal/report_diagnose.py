@@ -162,10 +162,10 @@ def markdown(dx: Diagnosis, figures: dict[str, Path | None]) -> str:
     lines += ["## 4. Fit before and after", ""]
     if dx.steps:
         st = pd.DataFrame(dx.steps)
-        cols = ["step", "words", *[f.key for f in dx.factors], "n_ok", "chi2_fitted", "chi2_held_out"]
-        lines += ["Simulated settings of base + candidate: step 0 is the probe itself (at the calibrated "
-                  "factors), step 1 the linear refit, step 2 the refit after a secant update of the signature "
-                  "from step 1. The best fitted chi2 is kept:", "",
+        cols = ["candidate", "step", "words", *[f.key for f in dx.factors], "n_ok", "chi2_fitted", "chi2_held_out"]
+        lines += ["Simulated settings of base + candidate, for every candidate within 6 of the best BIC: "
+                  "step 0 is the probe itself (at the calibrated factors), step 1 the linear refit, step 2 the "
+                  "refit after a secant update of the signature from step 1. The best fitted chi2 is kept:", "",
                   _md_table(st[[c for c in cols if c in st.columns]].rename(columns={"words": "setting"})), ""]
     if dx.after is not None:
         lines += [f"Recalibrated: {dx.after_setting['words']}, "
@@ -243,6 +243,7 @@ def write_index(docs_dir: str | Path, truth_dir: str | Path, cases: list[str]) -
         dx = json.loads(f.read_text())
         fit = {(r["model"].split(" ")[0], r["observables"]): r["chi2"] for r in dx["fit"]}
         verdict = {"none": "no missing physics", "named": f"**{dx['candidate']}**",
+                   "ambiguous": "ambiguous (not named)",
                    "unexplained": "not explained by the catalogue"}[dx["verdict"]]
 
         def pair(part):

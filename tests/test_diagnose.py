@@ -231,3 +231,13 @@ def test_grains_sliding_off_the_plate_are_told_from_a_blow_up(tmp_path):
     (tmp_path / "discharge.txt").write_text(head + "2.0788768 13860 22032 5e-11\n2.098866 36 441 6e-05\n")
     assert largest_loss_share(tmp_path, 22068) > SUDDEN_LOSS_SHARE
     assert largest_loss_share(tmp_path / "missing", 100) == 1.0
+
+
+def test_contenders_are_the_candidates_within_strong_evidence_of_the_best():
+    from ricecal.diagnose import contenders
+
+    rk = pd.DataFrame({"candidate": ["a", "b", "c", "d"], "delta_bic": [-21.9, -20.2, -8.0, -30.0],
+                       "share_explained": [0.81, 0.75, 0.35, 0.2]}).sort_values("delta_bic")
+    # d has the best BIC but explains too little; c is past the BIC bar but not the share bar
+    assert contenders(rk, _spec()) == ["a", "b"]
+    assert contenders(rk.assign(share_explained=0.1), _spec()) == []
