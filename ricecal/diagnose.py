@@ -565,6 +565,12 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
     items = list(rec.index)
     model = fit_linear(x, [t if t is not None else pd.DataFrame(columns=["mean"]) for t in tables], items)
     coded_cal = solve_calibration(model, rec, sd0, responses)
+    edge = [f"{f.key} {float(f.to_natural(c)):.4g} ({'low' if c < 0 else 'high'} end)"
+            for f, c in zip(factors, coded_cal) if abs(c) >= 0.999]
+    if edge:
+        notes.append(f"the base calibration stopped at the edge of diagnose.factors: {', '.join(edge)}; the base "
+                     "model cannot meet the recorded responses inside the box (a sign of missing physics, or "
+                     "widen the range)")
     calp = sim.points([("calibrated", at(base_design, factors, coded_cal))], keys)["calibrated"]
     if calp.table is None:
         raise RunError(f"the calibrated point gave no measurable pile ({calp.error or 'too few settled runs'}); "
@@ -611,7 +617,9 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
     ranking = rank(refits, base_fit, spec.alpha)
     if clean:
         verdict = Verdict("none", None, "no missing physics detected: the calibrated base model matches every "
-                          f"fitted observable within noise (chi2 p {p_base:.3g} >= {spec.alpha:g}, every |z| < {zb:.2f})")
+                          f"fitted observable within noise (chi2 p {p_base:.3g} >= {spec.alpha:g}, every |z| < {zb:.2f})"
+                          + (f", but at the edge of diagnose.factors ({', '.join(edge)}): widen the box before "
+                             "trusting the calibrated values" if edge else ""))
         chosen = None
     else:
         chosen, why = screen(ranking, spec)
