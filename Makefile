@@ -81,7 +81,7 @@ paper-compare:
 
 # Issue #5: each truth becomes a recording (ricecal synth, its physics stated nowhere), then
 # `ricecal diagnose` calibrates the base model to it and names (or not) the missing physics.
-DIAGNOSE_CASES ?= null plate cohesion broken epsd2 wall drop
+DIAGNOSE_CASES ?= null plate cohesion wall drop broken epsd2
 diagnose-proof:
 	@rc=0; for c in $(DIAGNOSE_CASES); do echo "== $$c"; \
 	  ricecal synth campaigns/diagnose/truth-$$c.yaml runs/diagnose/rec-$$c $(if $(WORKERS),-j $(WORKERS)) --no-progress && \

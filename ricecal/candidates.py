@@ -10,6 +10,7 @@ name                      parameter (unit)                        deck option
 ========================  ======================================  =====================
 ``cohesion``              cohesion energy density (J/m^3)         ``contact.cohesion: sjkr``
 ``plate_friction``        rice-plate sliding friction (-)         ``contact.plate_friction``
+``wall_friction``         rice-steel friction of the funnel (-)   ``factors.friction_rs`` + plate kept
 ``polydispersity``        size spread sd / mean of L, B, T (-)    ``sample.grain.*_sd_mm``
 ``broken_grains``         mass fraction of broken grains (-)      ``sample.broken_fraction``
 ``finer_clump``           share of the way to the finer clump     ``sample.spheres_per_grain``
@@ -89,6 +90,16 @@ def _plate(d: Design, v: float) -> Design:
     return replace(d, contact=replace(d.contact, plate_friction=None if same else round(v, 6)))
 
 
+def _wall(d: Design, v: float) -> Design:
+    """Funnel and gate steel at friction ``v``; the plate keeps its own (or the base steel) value."""
+    if abs(v - d.factors.friction_rs) < 1e-12:
+        return d
+    plate = d.contact.plate_friction if d.contact.plate_friction is not None else d.factors.friction_rs
+    f = replace(d.factors, friction_rs=round(v, 6))
+    return replace(d, factors=f, runs=tuple(f if r == d.factors else r for r in d.runs),
+                   contact=replace(d.contact, plate_friction=plate))
+
+
 def _spread(d: Design, v: float) -> Design:
     g = d.sample.grain
     sds = [None if v <= 0 else round(v * m, 6) for m in (g.length_mm, g.width_mm, g.thickness_mm)]
@@ -125,6 +136,11 @@ CATALOGUE: dict[str, Candidate] = {c.name: c for c in (
               "slides and spreads differently",
               base=lambda d: d.factors.friction_rs, bounds=lambda d: (0.05, 1.0),
               probe=lambda d: max(0.05, d.factors.friction_rs - 0.3), setter=_plate),
+    Candidate("wall_friction", "rice-steel friction of the funnel wall", "",
+              "the funnel's steel is rougher (or worn, or dusty) than the plate's: friction at the wall holds "
+              "the grains back and slows the discharge while the pile on the plate is unchanged",
+              base=lambda d: d.factors.friction_rs, bounds=lambda d: (0.05, 1.0),
+              probe=lambda d: min(1.0, d.factors.friction_rs + 0.3), setter=_wall),
     Candidate("polydispersity", "size spread (sd / mean of L, B and T)", "",
               "real kernels are not all the mean grain: small ones fill the voids between large ones and large "
               "ones roll further (3 size classes, Gauss-Hermite weights)",

@@ -180,10 +180,10 @@ class Simulator:
                 self.counts["sim_wall_s"] += float((r.result or {}).get("wall_time_s") or 0.0)
             statuses = tuple((r.result or {}).get("status", "missing") for r in mine)
             bad = [r for r, s in zip(mine, statuses) if s not in ("ok", "jammed")]
-            if bad:
-                res = bad[0].result or {}
-                raise RunError(f"{label}: run {bad[0].run_dir} {res.get('status', 'missing')}: "
-                               f"{' '.join(str(res.get('error', '')).split())}")
+            for r in bad:  # a failed seed (e.g. a blow-up) is left out of the point, never measured
+                res = r.result or {}
+                log.warning("%s: run %s %s: %s", label, r.run_dir, res.get("status", "missing"),
+                            " ".join(str(res.get("error", "")).split()))
             ok = [r.run_dir for r, s in zip(mine, statuses) if s == "ok"]
             table, error = None, ""
             if len(ok) >= min_ok:
@@ -194,8 +194,8 @@ class Simulator:
                 except RicecalError as err:  # e.g. a pile one grain high: no flank to photograph
                     error = " ".join(str(err).split())
                     log.warning("%s: its piles cannot be measured (%s); the point is left out", label, error)
-            elif ok != mine:
-                error = f"{len(mine) - len(ok)} of {len(mine)} runs jammed"
+            if len(ok) < len(mine) and not error:
+                error = ", ".join(f"{statuses.count(k)} of {len(mine)} runs {k}" for k in sorted(set(statuses) - {"ok"}))
             out[label] = Point(label, d, table, len(ok), statuses, tuple(r.run_dir for r in mine), error)
         return out
 
@@ -560,7 +560,7 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
     cal = sim.points(named, keys, min_ok=1)
     tables = [cal[f"cal{j}"].table for j in range(len(x))]
     if sum(t is not None for t in tables) < len(factors) + 1:
-        raise RunError("too few calibration points settled (jammed outlet?); narrow diagnose.factors")
+        raise RunError("too few calibration points gave a measurable pile (jammed, failed or flat); narrow diagnose.factors")
     sd0 = pooled_sd([rec] + [t for t in tables if t is not None])
     items = list(rec.index)
     model = fit_linear(x, [t if t is not None else pd.DataFrame(columns=["mean"]) for t in tables], items)
@@ -596,10 +596,12 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
         probes = sim.points([(c.name, c.apply(cal_design, v)) for c, v in cands], keys)
         for c, v in cands:
             pt = probes[c.name]
-            if pt.table is None:  # the probe jammed: try half-way once
-                v = c.base(cal_design) + 0.5 * (v - c.base(cal_design)) if not c.discrete else v
-                if not c.discrete:
-                    pt = sim.points([(c.name + "-half", c.apply(cal_design, v))], keys)[c.name + "-half"]
+            if pt.table is None and not c.discrete:  # the probe jammed, failed or lay flat: half-way, once
+                half = c.base(cal_design) + 0.5 * (v - c.base(cal_design))
+                notes.append(f"{c.name}: the probe {c.describe(v)} gave no measurable pile ({pt.error}); "
+                             f"probed half-way, at {c.describe(half)}")
+                v = half
+                pt = sim.points([(c.name + "-half", c.apply(cal_design, v))], keys)[c.name + "-half"]
             if pt.table is None:
                 signatures[c.name] = {"probe": v, "status": "not measured", "statuses": pt.statuses}
                 notes.append(f"{c.name}: its probe ({c.describe(v)}) gave no measurable pile ({pt.error}); "

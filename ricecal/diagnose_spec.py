@@ -6,7 +6,7 @@
       factors: {friction_rr: [0.4, 0.8], rolling_rr: [0.0, 0.1]}  # calibrated; null: Table 3 range
       responses: [aor_deg, discharge_rate_g_s]   # fitted to the recording by the base calibration
       held_out: [profile]        # never fitted: "profile" (the folded flank profile) and/or scalars
-      candidates: [cohesion, plate_friction, polydispersity, broken_grains, finer_clump]
+      candidates: [cohesion, plate_friction, wall_friction, polydispersity, broken_grains, finer_clump]
                                  # or a mapping name -> {probe: value}; default: the whole catalogue
       design_seeds: 2            # seeds (the design's first ones) per calibration design point
       alpha: 0.01                # significance of "the residuals exceed the noise"

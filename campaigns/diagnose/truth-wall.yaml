@@ -1,8 +1,8 @@
-# Proof case "outside the catalogue" of ricecal diagnose (issue #5): a rougher funnel wall.
+# Proof case "wall" of ricecal diagnose (issue #5): a rougher funnel wall (since session 3 in the catalogue as wall_friction).
 # Bench rig (~300 long-grain HWR clumps, 4.9 g, 15 mm outlet 20 mm above the plate), the base
 # model's physics at friction_rr 0.6, rolling_rr 0.05 (Table 3 means otherwise). Three lab
 # repeats (their own seeds). `ricecal synth truth-wall.yaml ../../runs/diagnose/rec-wall`
-# Concealed: rice-steel friction 0.9 in the funnel and gate (the plate stays 0.45). No candidate is this.
+# Concealed: rice-steel friction 0.9 in the funnel and gate (the plate stays 0.45).
 name: diagnose-truth-wall
 output: ../../runs/diagnose/truth
 sample:
