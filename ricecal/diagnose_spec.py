@@ -31,7 +31,7 @@ from .candidates import CATALOGUE
 from .doe import PAPER_FACTORS, Factor
 from .errors import ConfigError
 from .factors import FACTOR_BY_KEY
-from .observables import DISCHARGE_KEYS, PILE_KEYS
+from .observables import DISCHARGE_KEYS
 from .simrun import VIA
 
 #: Scalar observables diagnose compares (AOR left/right are inside aor_deg's average).

@@ -18,7 +18,8 @@ import numpy as np
 import pandas as pd
 
 from .candidates import CATALOGUE
-from .diagnose import Diagnosis, chi2, words
+from .attribution import chi2, words
+from .diagnose import Diagnosis
 from .figures import plt, save_png
 from .observables_text import WORDS
 from .store import atomic_write, jsonable, write_json

@@ -1,4 +1,4 @@
-"""The statistics of ``ricecal diagnose`` on hand-made tables, and its schema (issue #5).
+"""The statistics of ``ricecal diagnose`` (ricecal.attribution) on hand-made tables, and its schema (issue #5).
 
 The engine-backed proof cases are in tests/test_diagnose_run.py; here the linear refit,
 the ranking and the verdict are checked on problems whose answer is known exactly.
@@ -15,8 +15,8 @@ import pytest
 from conftest import DATA
 from ricecal.candidates import CATALOGUE
 from ricecal.config import load_design
-from ricecal.diagnose import (LinearModel, base_is_clean, calibration_points, confirm, fit_linear, item_table,
-                              pooled_sd, rank, refit, residuals, screen, signature, solve_calibration, words)
+from ricecal.attribution import (LinearModel, base_is_clean, calibration_points, confirm, fit_linear, item_table,
+                                 pooled_sd, rank, refit, residuals, screen, signature, solve_calibration, words)
 from ricecal.diagnose_spec import DiagnoseSpec, parse_diagnose
 from ricecal.errors import ConfigError
 from ricecal.observables import build_observables
@@ -234,7 +234,7 @@ def test_grains_sliding_off_the_plate_are_told_from_a_blow_up(tmp_path):
 
 
 def test_contenders_are_the_candidates_within_strong_evidence_of_the_best():
-    from ricecal.diagnose import contenders
+    from ricecal.attribution import contenders
 
     rk = pd.DataFrame({"candidate": ["a", "b", "c", "d"], "delta_bic": [-21.9, -20.2, -8.0, -30.0],
                        "share_explained": [0.81, 0.75, 0.35, 0.2]}).sort_values("delta_bic")
