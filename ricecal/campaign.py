@@ -65,9 +65,8 @@ from __future__ import annotations
 
 import logging
 import math
-import sys
 from dataclasses import replace
-from typing import Mapping
+from typing import Callable, Mapping
 
 import numpy as np
 import pandas as pd
@@ -468,31 +467,31 @@ def _notes(notes) -> str:
     return "".join(f"\n  note: {n}" for n in notes)
 
 
-def _run_chain(chain: Chain, spec: CampaignSpec) -> None:
-    """The paper's chain: screening, steepest ascent, CCD, target, verification."""
+def _run_chain(chain: Chain, spec: CampaignSpec, say: Callable[[str], None]) -> None:
+    """The paper's chain: screening, steepest ascent, CCD, target, verification; ``say`` tells each stage."""
     selected, effects = chain.screening()
     s = chain.stages["screening"]
-    print(f"screening: {s['n_points']} PB runs, selected {', '.join(selected)} (rule: {s['rule']})"
+    say(f"screening: {s['n_points']} PB runs, selected {', '.join(selected)} (rule: {s['rule']})"
           + _notes(s["notes"]))
     levels = chain.ascent(selected, effects)
     a = chain.stages["steepest_ascent"]
-    print(f"steepest ascent: least error at step {a['best_step']}; CCD levels "
+    say(f"steepest ascent: least error at step {a['best_step']}; CCD levels "
           + ", ".join(f"{k} {lo:g}..{hi:g}" for k, (lo, hi) in levels.items())
           + ("" if a["bracketed"] else " (NOT bracketed)") + _notes(a["notes"][1:]))
     fit = chain.ccd(levels)
-    print(f"ccd: R^2 {fit.r_squared:.4f}, adjusted {fit.r_squared_adj:.4f}; {fit.equation()}"
+    say(f"ccd: R^2 {fit.r_squared:.4f}, adjusted {fit.r_squared_adj:.4f}; {fit.equation()}"
           + _notes(chain.stages["ccd"]["notes"]))
     chosen = chain.target(fit)
-    print(("target: " if chosen["reached"] else "target NOT reached; closest approach: ")
+    say(("target: " if chosen["reached"] else "target NOT reached; closest approach: ")
           + ", ".join(f"{k} = {v:.4g}" for k, v in chosen["natural"].items())
           + f" (model {chosen['predicted']:.2f} deg; {chosen['rule']})" + _notes(chosen["notes"]))
     v = chain.verification(chosen)
-    print(f"verification: AOR {', '.join(f'{x:.2f}' for x in v['aor_deg'])} deg vs {spec.target:g} deg; "
+    say(f"verification: AOR {', '.join(f'{x:.2f}' for x in v['aor_deg'])} deg vs {spec.target:g} deg; "
           f"relative error {', '.join(f'{x:.2f}' for x in v['rel_error_pct'])} % "
           f"(mean {v['mean_rel_error_pct']:.2f} %, max {v['max_rel_error_pct']:.2f} %)")
 
 
-def _run_adaptive(chain: Chain, spec: CampaignSpec) -> None:
+def _run_adaptive(chain: Chain, spec: CampaignSpec, say: Callable[[str], None]) -> None:
     """The adaptive calibration (:mod:`ricecal.adaptive`) through the chain's batches."""
     from .adaptive import AdaptiveSearch
 
@@ -509,18 +508,22 @@ def _run_adaptive(chain: Chain, spec: CampaignSpec) -> None:
     chain.stages["adaptive"].update(models=models, verification_table=table)
     u = SECOND_RESPONSES[spec.adaptive.second]
     if ver.get("n_ok"):
-        print(f"adaptive: {res['simulations']} simulations; verified "
+        say(f"adaptive: {res['simulations']} simulations; verified "
               + ", ".join(f"{k} = {v:.4g}" for k, v in ver["point"].items())
               + f": AOR {ver['mean_aor_deg']:.2f} deg (error of the mean {ver['rel_error_of_mean_pct']:.2f} %), "
               f"{spec.adaptive.second} {ver['mean_second']:.3g} {u} (error {ver['second_rel_error_pct']:.2f} %)"
               + _notes(res["notes"]))
     else:
-        print(f"adaptive: {res['simulations']} simulations; no verified point" + _notes(res["notes"]))
+        say(f"adaptive: {res['simulations']} simulations; no verified point" + _notes(res["notes"]))
 
 
 def run_campaign(design: Design, engine: Liggghts, workers: int, timeout_s: float | None = None,
-                 progress: bool = True) -> int:
+                 progress: bool = True, say: Callable[[str], None] = log.info,
+                 warn: Callable[[str], None] = log.warning) -> int:
     """Run (or continue) the whole chain of ``design.extra['campaign']``; returns the exit code.
+
+    ``say`` receives a line per stage and the closing summary, ``warn`` a stop or the problem
+    count (the CLI prints them to stdout and stderr; by default they are logged).
 
     0: the chain finished (also when the target was not reached: the report says so);
     3: it stopped (too few usable runs, or runs busy in another process); the report
@@ -533,14 +536,14 @@ def run_campaign(design: Design, engine: Liggghts, workers: int, timeout_s: floa
     stopped, fatal = None, None
     try:
         if spec.strategy in ("chain", "both"):
-            _run_chain(chain, spec)
+            _run_chain(chain, spec, say)
         if spec.strategy in ("adaptive", "both"):
-            _run_adaptive(chain, spec)
+            _run_adaptive(chain, spec, say)
     except (CampaignStop, ConfigError) as err:  # a ConfigError found mid-chain: report, then re-raise
         stopped = str(err)
         fatal = err if isinstance(err, ConfigError) else None
         if fatal is None:
-            print(f"ricecal: campaign stopped: {stopped}", file=sys.stderr)
+            warn(f"ricecal: campaign stopped: {stopped}")
     summary = {"name": design.name, "target_aor_deg": spec.target, "stopped": stopped,
                "stages_done": list(chain.stages), "runs": chain.counts, "problems": chain.problems,
                "simulations": chain.sims}
@@ -553,9 +556,9 @@ def run_campaign(design: Design, engine: Liggghts, workers: int, timeout_s: floa
     write_json(chain.out / "campaign.json", jsonable(summary))
     report = write_report(chain.out, design, spec, chain.stages, chain.problems, chain.counts, stopped, comparison)
     if chain.problems:
-        print(f"{len(chain.problems)} run(s) jammed, failed or retried: listed in the report", file=sys.stderr)
-    print(f"runs: {chain.counts['run_now']} run now, {chain.counts['reused']} reused from the store")
-    print(f"report: {report}")
+        warn(f"{len(chain.problems)} run(s) jammed, failed or retried: listed in the report")
+    say(f"runs: {chain.counts['run_now']} run now, {chain.counts['reused']} reused from the store")
+    say(f"report: {report}")
     if fatal is not None:
         raise fatal
     return 3 if stopped else 0

@@ -38,7 +38,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from .campaign import run_campaign  # the calibration chain (stage by stage)
 
         return run_campaign(design, engine, workers, timeout_s=args.timeout or site.timeout_s,
-                            progress=not args.no_progress)
+                            progress=not args.no_progress, say=print,
+                            warn=lambda line: print(line, file=sys.stderr))
     executor = None
     if site.executor != "local" and not args.dry_run:
         from .executors import make_executor

@@ -37,6 +37,11 @@ from ricecal.store import RESULT_NAME, STATEPOINT_NAME, write_json
 STAGE_FILES = ["screening", "steepest_ascent", "ccd", "target", "verification"]
 
 
+
+def _run_campaign(*args, **kw):
+    """run_campaign with the CLI's output: stage lines on stdout, stops and problems on stderr."""
+    return C.run_campaign(*args, say=print, warn=lambda line: print(line, file=sys.stderr), **kw)
+
 def _spec(**campaign):
     return parse_campaign({"target_aor_deg": 32.38, **campaign}, "test.yaml")
 
@@ -95,7 +100,7 @@ def test_youngs_modulus_below_the_engine_limit_is_refused_before_any_run(tmp_pat
     design = load_design(write_design(tmp_path, base="ci.yaml", campaign={"target_aor_deg": 25.0,
                                                                           "screening": {"runs": 12}}))
     with pytest.raises(ConfigError) as err:
-        C.run_campaign(design, None, 1, progress=False)
+        _run_campaign(design, None, 1, progress=False)
     assert err.value.key == "campaign.screening.ranges.X3" and "soft_particles" in str(err.value)
     assert batch.ran == []
 
@@ -267,7 +272,7 @@ class TestChainSynthetic:
         batch = SyntheticBatch(jam=jam)
         monkeypatch.setattr(C, "run_batch", batch)
         design = _design(tmp_path)
-        assert C.run_campaign(design, None, 1, progress=False) == 0
+        assert _run_campaign(design, None, 1, progress=False) == 0
         out = tmp_path / "out" / "campaign"
         for stage in STAGE_FILES:
             assert (out / f"{stage}.csv").is_file() and (out / f"{stage}.json").is_file()
@@ -286,7 +291,7 @@ class TestChainSynthetic:
         assert len(ver["rel_error_pct"]) == 3 and ver["max_rel_error_pct"] < 2.0 and ver["target_reached"]
         assert "verification: AOR" in capsys.readouterr().out
         n_first, tables = len(batch.ran), {s: (out / f"{s}.csv").read_text() for s in STAGE_FILES}
-        assert C.run_campaign(design, None, 1, progress=False) == 0
+        assert _run_campaign(design, None, 1, progress=False) == 0
         assert len(batch.ran) == n_first                                    # nothing run the second time
         assert {s: (out / f"{s}.csv").read_text() for s in STAGE_FILES} == tables
         assert "0 run now" in capsys.readouterr().out
@@ -296,17 +301,17 @@ class TestChainSynthetic:
         full = SyntheticBatch()
         monkeypatch.setattr(C, "run_batch", full)
         (tmp_path / "ref").mkdir()
-        C.run_campaign(load_design(write_design(tmp_path / "ref", base="ci.yaml", seeds=[1, 2],
+        _run_campaign(load_design(write_design(tmp_path / "ref", base="ci.yaml", seeds=[1, 2],
                                                 campaign=dict(design.extra["campaign"]))), None, 1, progress=False)
         first = SyntheticBatch(stop_after=40)           # PB 24 + path 10 runs, then inside the CCD stage
         monkeypatch.setattr(C, "run_batch", first)
         with pytest.raises(KeyboardInterrupt):
-            C.run_campaign(design, None, 1, progress=False)
+            _run_campaign(design, None, 1, progress=False)
         assert (tmp_path / "out" / "campaign" / "steepest_ascent.csv").is_file()
         assert not (tmp_path / "out" / "campaign" / "ccd.csv").exists()
         rest = SyntheticBatch()
         monkeypatch.setattr(C, "run_batch", rest)
-        assert C.run_campaign(design, None, 1, progress=False) == 0
+        assert _run_campaign(design, None, 1, progress=False) == 0
         assert len(first.ran) == 40 and len(first.ran) + len(rest.ran) == len(full.ran)
         assert not set(first.ran) & set(rest.ran)
         ref = pd.read_csv(tmp_path / "ref" / "out" / "campaign" / "verification.csv")
@@ -316,7 +321,7 @@ class TestChainSynthetic:
     def test_unreachable_target_is_reported_not_a_crash(self, tmp_path, monkeypatch, capsys):
         monkeypatch.setattr(C, "run_batch", SyntheticBatch())
         design = _design(tmp_path, target_aor_deg=80.0)
-        assert C.run_campaign(design, None, 1, progress=False) == 0
+        assert _run_campaign(design, None, 1, progress=False) == 0
         out = tmp_path / "out" / "campaign"
         tgt = json.loads((out / "target.json").read_text())
         assert tgt["reached"] is False and "does not reach 80" in tgt["notes"][0]
@@ -326,7 +331,7 @@ class TestChainSynthetic:
 
     def test_too_few_usable_runs_stops_with_a_report(self, tmp_path, monkeypatch, capsys):
         monkeypatch.setattr(C, "run_batch", SyntheticBatch(jam=lambda sp: sp.factors.friction_rr > 0.9))
-        assert C.run_campaign(_design(tmp_path), None, 1, progress=False) == 3
+        assert _run_campaign(_design(tmp_path), None, 1, progress=False) == 3
         html = (tmp_path / "out" / "campaign" / "report.html").read_text()
         assert "The campaign stopped" in html and "a main-effects model needs 11" in html
         assert "campaign stopped" in capsys.readouterr().err
