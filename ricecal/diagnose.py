@@ -197,9 +197,10 @@ def model_candidate(c: Candidate, sg: dict, sim: "Simulator", base_design: Desig
         theta_now = (value - b0) / step
         if c.discrete or abs(theta_now) < 1e-9 or n + 1 == spec.model_steps:
             break
-        # what the linear model predicted there against what the run gave: update the signature
+        # Broyden: what the linear model predicted at the simulated setting (factors and
+        # signature x theta) against what the run gave; the miss per unit theta updates the signature
         pred = cal_table["mean"] + pd.Series({i: model.slopes[model.items.index(i)] @ (r.coded - coded_cal)
-                                              for i in cal_table.index if i in model.items})
+                                              for i in cal_table.index if i in model.items}) + sig * theta_now
         sig = sig + (pt.table["mean"] - pred).reindex(sig.index).fillna(0.0) / theta_now
         r = refit(c.name, cal_table, rec, sd, model, coded_cal, fit_items, sig, theta_bounds)
     return best, steps
