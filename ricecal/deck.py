@@ -103,16 +103,20 @@ def _is_prime(n: int) -> bool:
     return True
 
 
-def liggghts_seeds(seed: int, count: int = 4) -> list[int]:
-    """Distinct primes > 10000 derived from a run seed (LIGGGHTS requires prime seeds)."""
+def _prime_run(n: int, count: int) -> list[int]:
+    """``count`` primes: the first at or after ``n``, each next one at or after the last + 7920."""
     out = []
-    n = 10007 + 7919 * (count * int(seed))
     while len(out) < count:
         if _is_prime(n):
             out.append(n)
             n += 7919
         n += 1
     return out
+
+
+def liggghts_seeds(seed: int, count: int = 4) -> list[int]:
+    """Distinct primes > 10000 derived from a run seed (LIGGGHTS requires prime seeds)."""
+    return _prime_run(10007 + 7919 * (count * int(seed)), count)
 
 
 def template_seeds(seed: int, n_templates: int) -> list[int]:
@@ -124,13 +128,7 @@ def template_seeds(seed: int, n_templates: int) -> list[int]:
     """
     base = liggghts_seeds(seed)
     out = [base[0], base[3]][:n_templates]
-    n = base[3] + 7920
-    while len(out) < n_templates:
-        if _is_prime(n):
-            out.append(n)
-            n += 7919
-        n += 1
-    return out
+    return out + _prime_run(base[3] + 7920, n_templates - len(out))
 
 
 def rayleigh_time(radius_m: float, density_kg_m3: float, shear_modulus_pa: float, poisson: float) -> float:
