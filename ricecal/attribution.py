@@ -59,6 +59,16 @@ def pooled_sd(tables: Sequence[pd.DataFrame]) -> pd.Series:
     return pd.Series({k: math.sqrt(num[k] / den[k]) for k in num if den[k] > 0}, dtype=float)
 
 
+def combined_se(a: pd.Series, b: pd.Series, sd_one: float) -> float:
+    """SE of the difference of two item means (rows ``a``, ``b`` of item tables).
+
+    ``sd_one`` is one repeat's pooled scatter (NaN: unknown, then only the floor counts):
+    max(sd sqrt(1/n_a + 1/n_b), sqrt(floor_a^2 / n_a + floor_b^2 / n_b)).
+    """
+    se_pool = sd_one * math.sqrt(1.0 / a["n"] + 1.0 / b["n"]) if np.isfinite(sd_one) else 0.0
+    return max(se_pool, math.sqrt(a["floor"] ** 2 / a["n"] + b["floor"] ** 2 / b["n"]))
+
+
 def residuals(rec: pd.DataFrame, sim: pd.DataFrame, sd: pd.Series, label: str = "simulated") -> pd.DataFrame:
     """Residual simulated - recorded, SE (pooled scatter, floored by resolution) and z per item.
 
@@ -70,10 +80,7 @@ def residuals(rec: pd.DataFrame, sim: pd.DataFrame, sd: pd.Series, label: str = 
     rows = []
     for i in items:
         a, b = rec.loc[i], sim.loc[i]
-        s = sd.get(i, math.nan)
-        se_pool = s * math.sqrt(1.0 / a["n"] + 1.0 / b["n"]) if np.isfinite(s) else 0.0
-        se_floor = math.sqrt(a["floor"] ** 2 / a["n"] + b["floor"] ** 2 / b["n"])
-        se = max(se_pool, se_floor)
+        se = combined_se(a, b, sd.get(i, math.nan))
         res = b["mean"] - a["mean"]
         z = res / se if se > 0 else (0.0 if res == 0 else math.nan)
         rows.append({"item": i, "observable": PROFILE if a["kind"] == "profile" else i, "kind": a["kind"],
@@ -168,12 +175,9 @@ def refit(name: str, base: pd.DataFrame, rec: pd.DataFrame, sd: pd.Series, model
     all_items = [i for i in base.index if i in model.items and i in rec.index]
     k = model.slopes.shape[1]
 
-    def se(i):
-        s = sd.get(i, 0.0) * math.sqrt(1.0 / rec.loc[i, "n"] + 1.0 / base.loc[i, "n"])
-        return max(s, math.sqrt(rec.loc[i, "floor"] ** 2 / rec.loc[i, "n"] + base.loc[i, "floor"] ** 2 / base.loc[i, "n"]))
-
-    items = [i for i in items if se(i) > 0]
-    w = np.array([1.0 / se(i) for i in items])
+    se = {i: combined_se(rec.loc[i], base.loc[i], sd.get(i, math.nan)) for i in items}
+    items = [i for i in items if se[i] > 0]
+    w = np.array([1.0 / se[i] for i in items])
     J = np.array([model.slopes[model.items.index(i)] for i in items]).reshape(len(items), k)
     r = np.array([rec.loc[i, "mean"] - base.loc[i, "mean"] for i in items])
     lo, hi = -np.ones(k) - coded0, np.ones(k) - coded0

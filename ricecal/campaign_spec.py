@@ -107,27 +107,8 @@ def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> Adaptiv
     """Validate ``campaign.adaptive``; errors name ``campaign.adaptive.<key>``."""
     a = _map(raw, "campaign.adaptive", {"factors", "second_response", "tolerance_pct", "budget", "initial",
                                         "seed", "noise_sd"}, source)
-    fs = []
-    franges = a.get("factors", {"friction_rr": None, "rolling_rr": None})
-    if isinstance(franges, list):
-        franges = {k: None for k in franges}
-    for k, v in _map(franges, "campaign.adaptive.factors", None, source).items():
-        w = f"campaign.adaptive.factors.{k}"
-        base = next(f for f in PAPER_FACTORS if f.key == _key(k, w, source))
-        if v is None:
-            fs.append(base)
-            continue
-        if not isinstance(v, (list, tuple)) or len(v) != 2:
-            raise ConfigError(w, f"must be [low, high] or null (Table 3 range), got {v!r}", source)
-        lo, hi = (_num(x, w, source) for x in v)
-        for x in (lo, hi):
-            try:
-                FACTOR_BY_KEY[base.key].check(x, w)
-            except ConfigError as err:
-                raise ConfigError(w, err.problem, source) from None
-        if not lo < hi:
-            raise ConfigError(w, f"needs low < high, got {v!r}", source)
-        fs.append(base.with_levels(lo, hi))
+    fs = factor_ranges(a.get("factors", {"friction_rr": None, "rolling_rr": None}), "campaign.adaptive.factors",
+                       source)
     if not 1 <= len(fs) <= 4:
         raise ConfigError("campaign.adaptive.factors", f"search 1 to 4 factors, got {len(fs)}", source)
     order = {f.key: i for i, f in enumerate(PAPER_FACTORS)}
@@ -163,6 +144,35 @@ def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> Adaptiv
 
 
 # ---------------------------------------------------------------- schema
+def factor_ranges(raw: Any, where: str, source) -> list[Factor]:
+    """Factors with their searched ranges: ``{key: [low, high] or null}`` or a list of keys.
+
+    ``null`` (or a listed key) keeps the Table 3 range; a range must lie inside the factor's
+    physical limits with low < high. Errors name ``<where>.<key>``. Order as given.
+    """
+    if isinstance(raw, list):
+        raw = {k: None for k in raw}
+    fs = []
+    for k, v in _map(raw, where, None, source).items():
+        w = f"{where}.{k}"
+        base = next(f for f in PAPER_FACTORS if f.key == _key(k, w, source))
+        if v is None:
+            fs.append(base)
+            continue
+        if not isinstance(v, (list, tuple)) or len(v) != 2:
+            raise ConfigError(w, f"must be [low, high] or null (Table 3 range), got {v!r}", source)
+        lo, hi = (_num(x, w, source) for x in v)
+        for x in (lo, hi):
+            try:
+                FACTOR_BY_KEY[base.key].check(x, w)
+            except ConfigError as err:
+                raise ConfigError(w, err.problem, source) from None
+        if not lo < hi:
+            raise ConfigError(w, f"needs low < high, got {v!r}", source)
+        fs.append(base.with_levels(lo, hi))
+    return fs
+
+
 def _key(name: Any, where: str, source) -> str:
     info = FACTOR_BY_KEY.get(str(name)) or FACTOR_BY_SYMBOL.get(str(name))
     if info is None:

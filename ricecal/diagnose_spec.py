@@ -26,11 +26,10 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from .campaign_spec import _key, _map, _num
+from .campaign_spec import _map, _num, factor_ranges
 from .candidates import CATALOGUE
-from .doe import PAPER_FACTORS, Factor
+from .doe import Factor
 from .errors import ConfigError
-from .factors import FACTOR_BY_KEY
 from .observables import DISCHARGE_KEYS
 from .simrun import VIA
 
@@ -60,27 +59,7 @@ class DiagnoseSpec:
 
 
 def _factors(raw: Any, source) -> tuple[Factor, ...]:
-    franges = {"friction_rr": None, "rolling_rr": None} if raw is None else raw
-    if isinstance(franges, list):
-        franges = {k: None for k in franges}
-    fs = []
-    for k, v in _map(franges, "diagnose.factors", None, source).items():
-        w = f"diagnose.factors.{k}"
-        base = next(f for f in PAPER_FACTORS if f.key == _key(k, w, source))
-        if v is None:
-            fs.append(base)
-            continue
-        if not isinstance(v, (list, tuple)) or len(v) != 2:
-            raise ConfigError(w, f"must be [low, high] or null (Table 3 range), got {v!r}", source)
-        lo, hi = (_num(x, w, source) for x in v)
-        for x in (lo, hi):
-            try:
-                FACTOR_BY_KEY[base.key].check(x, w)
-            except ConfigError as err:
-                raise ConfigError(w, err.problem, source) from None
-        if not lo < hi:
-            raise ConfigError(w, f"needs low < high, got {v!r}", source)
-        fs.append(base.with_levels(lo, hi))
+    fs = factor_ranges({"friction_rr": None, "rolling_rr": None} if raw is None else raw, "diagnose.factors", source)
     if not 1 <= len(fs) <= 3:
         raise ConfigError("diagnose.factors", f"calibrate 1 to 3 factors, got {len(fs)}", source)
     return tuple(fs)
