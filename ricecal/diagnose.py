@@ -167,7 +167,6 @@ def model_candidate(c: Candidate, sg: dict, sim: "Simulator", base_design: Desig
     r: Refit = sg["refit"]
     sig, step, b0 = sg["signature"].copy(), sg["probe"] - sg["base"], sg["base"]
     lo, hi = c.bounds(base_design)
-    theta_bounds = tuple(sorted(((lo - b0) / step, (hi - b0) / step)))
 
     def row(setting, res):
         return {**setting, "chi2_fitted": chi2(res, fit_items)[0] if res is not None else math.nan,
@@ -202,7 +201,7 @@ def model_candidate(c: Candidate, sg: dict, sim: "Simulator", base_design: Desig
         pred = cal_table["mean"] + pd.Series({i: model.slopes[model.items.index(i)] @ (r.coded - coded_cal)
                                               for i in cal_table.index if i in model.items}) + sig * theta_now
         sig = sig + (pt.table["mean"] - pred).reindex(sig.index).fillna(0.0) / theta_now
-        r = refit(c.name, cal_table, rec, sd, model, coded_cal, fit_items, sig, theta_bounds)
+        r = refit(c.name, cal_table, rec, sd, model, coded_cal, fit_items, sig, sg["theta_bounds"])
     return best, steps
 
 
@@ -343,7 +342,7 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
                       fixed_theta=1.0 if c.discrete else None)
             refits.append(r)
             signatures[c.name] = {"probe": v, "base": b0, "status": "ok", "signature": sig, "refit": r, "point": pt,
-                                  "value": b0 + r.theta * step, "design": cal_design}
+                                  "value": b0 + r.theta * step, "theta_bounds": tb}
     ranking = rank(refits, base_fit, spec.alpha)
     if clean:
         verdict = Verdict("none", None, "no missing physics detected: the calibrated base model matches every "
