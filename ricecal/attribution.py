@@ -100,6 +100,45 @@ def chi2(df: pd.DataFrame, items: Sequence[str]) -> tuple[float, int]:
     return float(np.sum(z * z)), int(z.size)
 
 
+def chi2_gap(a: pd.DataFrame, b: pd.DataFrame, items: Sequence[str]) -> tuple[float, float]:
+    """chi2(b) - chi2(a) over ``items`` and its standard deviation from the noise of the means.
+
+    ``a`` and ``b`` are :func:`residuals` frames of two simulations against one recording. Each
+    item's SE splits into the recording's and the simulation's share of the variance
+    (``se^2 = v_rec + v_sim`` in the ratio ``1/n_rec : 1/n_sim``); ``z_a`` and ``z_b`` then are
+    Gaussian with the observed z as mean, unit-ish variance and covariance ``v_rec / (se_a se_b)``
+    (the shared recording), and ``Var(z_b^2 - z_a^2)`` is exact for Gaussians:
+    ``2 s_a^4 + 4 mu_a^2 s_a^2 + 2 s_b^4 + 4 mu_b^2 s_b^2 - 4 c^2 - 8 mu_a mu_b c``.
+
+    Returns
+    -------
+    gap, sd : float
+        The chi2 difference (positive: ``a`` fits better) and its SD; a gap of a few SD is one the
+        seeds and lab repeats would not reverse.
+    """
+    common = [i for i in items if i in a.index and i in b.index
+              and np.isfinite(a.loc[i, "z"]) and np.isfinite(b.loc[i, "z"])]
+    gap, var = 0.0, 0.0
+    for i in common:
+        ra, rb = a.loc[i], b.loc[i]
+        inv_r = 1.0 / ra["n_recorded"]
+        sa2, sb2 = float(ra["se"]) ** 2, float(rb["se"]) ** 2
+        if sa2 <= 0 or sb2 <= 0:
+            continue
+        v_rec = sa2 * inv_r / (inv_r + 1.0 / ra["n_simulated"])
+        va, vb = 1.0, 1.0  # z = d / se has unit variance by construction
+        c = v_rec / math.sqrt(sa2 * sb2)
+        mu_a, mu_b = float(ra["z"]), float(rb["z"])
+        gap += mu_b ** 2 - mu_a ** 2
+        var += 2 * va ** 2 + 4 * mu_a ** 2 * va + 2 * vb ** 2 + 4 * mu_b ** 2 * vb - 4 * c ** 2 - 8 * mu_a * mu_b * c
+    return float(gap), float(math.sqrt(max(var, 0.0)))
+
+
+#: A simulated rival within this many SD of the chosen candidate's chi2 (:func:`chi2_gap`) makes the
+#: verdict "ambiguous": one-sided, about 2.5 % that the seeds and repeats alone made the gap.
+RIVAL_SD = 2.0
+
+
 def calibration_points(k: int) -> np.ndarray:
     """Coded 2^k factorial plus centre, (2^k + 1, k)."""
     corners = np.array(list(itertools.product((-1.0, 1.0), repeat=k)))

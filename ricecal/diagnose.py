@@ -42,8 +42,8 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from .attribution import (LinearModel, Refit, Verdict, base_is_clean, calibration_points, chi2, confirm, contenders,
-                          fit_linear, item_table, pooled_sd, rank, refit, residuals, screen, signature,
+from .attribution import (RIVAL_SD, LinearModel, Refit, Verdict, base_is_clean, calibration_points, chi2, chi2_gap,
+                          confirm, contenders, fit_linear, item_table, pooled_sd, rank, refit, residuals, screen, signature,
                           solve_calibration, words)
 from .candidates import CATALOGUE, Candidate
 from .config import Design, SampleSpec
@@ -372,12 +372,20 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
             chosen = order[0]
             _, after, after_setting = modelled[chosen]
         verdict = confirm(chosen, why, base, after, fit_items, held_items, len(factors), spec)
-        rivals = [n for n in order[1:] if modelled[n][0] - modelled[chosen][0] < spec.bic_margin] if modelled else []
+        gaps = {n: chi2_gap(modelled[chosen][1], modelled[n][1], fit_items) for n in order[1:]} if modelled else {}
+        rivals = [n for n, (g, g_sd) in gaps.items() if g < max(spec.bic_margin, RIVAL_SD * g_sd)]
         if verdict.kind == "named" and rivals:
             verdict = Verdict("ambiguous", None, f"not named: {chosen} and {', '.join(rivals)} each explain the "
-                              f"misfit as well when simulated (fitted chi2 {modelled[chosen][0]:.1f} against "
-                              + ", ".join(f"{modelled[n][0]:.1f}" for n in rivals)
-                              + "); the observables cannot tell them apart")
+                              f"misfit about as well when simulated (fitted chi2 {modelled[chosen][0]:.1f} against "
+                              + ", ".join(f"{modelled[n][0]:.1f}" for n in rivals) + "; the gap "
+                              + ", ".join(f"{gaps[n][0]:.1f} is {gaps[n][0] / gaps[n][1]:.1f} SD" if gaps[n][1] > 0
+                                          else f"{gaps[n][0]:.1f}" for n in rivals)
+                              + f" of the seed and repeat noise, needs {RIVAL_SD:g}); the observables cannot "
+                              "tell them apart")
+        elif verdict.kind == "named" and gaps:
+            verdict = replace(verdict, text=verdict.text + "; it beats " + ", ".join(
+                f"{n} by chi2 {g:.1f} ({g / g_sd:.1f} SD)" if g_sd > 0 else f"{n} by chi2 {g:.1f}"
+                for n, (g, g_sd) in gaps.items()))
     wall = time.monotonic() - t0
     out = out_dir or (design.output_dir / f"diagnose-{recording.folder.name}")
     return Diagnosis(recording, base_design, spec, Path(out), responses, factors, fit_items, held_items, calibration,

@@ -15,8 +15,8 @@ import pytest
 from conftest import DATA
 from ricecal.candidates import CATALOGUE
 from ricecal.config import load_design
-from ricecal.attribution import (LinearModel, base_is_clean, calibration_points, confirm, fit_linear, item_table,
-                                 pooled_sd, rank, refit, residuals, screen, signature, solve_calibration, words)
+from ricecal.attribution import (LinearModel, base_is_clean, calibration_points, chi2, chi2_gap, confirm, fit_linear,
+                                 item_table, pooled_sd, rank, refit, residuals, screen, signature, solve_calibration, words)
 from ricecal.diagnose_spec import DiagnoseSpec, parse_diagnose
 from ricecal.errors import ConfigError
 from ricecal.observables import build_observables
@@ -66,6 +66,25 @@ def test_residuals_z_and_words():
     assert df.loc["aor_deg", "z"] == pytest.approx(6.0 / se)
     assert df.loc["base_radius_mm", "z"] == 0.0
     assert words(df).startswith("the simulated AOR is 6.0° steeper")
+
+
+def test_chi2_gap_sd_matches_the_scatter_of_repeated_experiments():
+    """The analytic SD of chi2(b) - chi2(a) against a Monte Carlo of recordings and simulations."""
+    rng = np.random.default_rng(3)
+    sd1 = pd.Series(1.0, index=ITEMS)
+    rec_mu = np.array([30.0, 10.0, 25.0, 12.0, 0.1])
+    a_mu, b_mu = rec_mu + [0.5, -0.3, 0.0, 0.8, 0.0], rec_mu + [2.0, 1.0, -1.5, 0.0, 0.5]
+    rec, a, b = _table(rec_mu, sd=1.0, n=3), _table(a_mu, sd=1.0, n=3), _table(b_mu, sd=1.0, n=3)
+    ra, rb = residuals(rec, a, sd1), residuals(rec, b, sd1)
+    gap, g_sd = chi2_gap(ra, rb, ITEMS)
+    assert gap == pytest.approx(chi2(rb, ITEMS)[0] - chi2(ra, ITEMS)[0])
+    se = math.sqrt(2 / 3)
+    n = 20000   # means of 3 repeats each: recording, simulation a, simulation b
+    r = rec_mu + rng.normal(0, 1 / math.sqrt(3), (n, 5))
+    sa, sb = a_mu + rng.normal(0, 1 / math.sqrt(3), (n, 5)), b_mu + rng.normal(0, 1 / math.sqrt(3), (n, 5))
+    diff = (((sb - r) / se) ** 2).sum(1) - (((sa - r) / se) ** 2).sum(1)
+    assert g_sd == pytest.approx(diff.std(), rel=0.05)
+    assert gap == pytest.approx(diff.mean(), abs=0.1 * g_sd)
 
 
 def _problem(theta_true=0.8):
