@@ -280,14 +280,20 @@ def rank(refits: Sequence[Refit], base: Refit, alpha: float) -> pd.DataFrame:
 
 
 def screen(ranking: pd.DataFrame, spec: DiagnoseSpec) -> tuple[str | None, str]:
-    """The candidate the linear refit supports (BIC margin and share of the misfit), or None and why not."""
+    """The best candidate if the linear refit finds it significant, or None and why not.
+
+    Significant: it lowers the BIC by ``bic_margin`` and its likelihood-ratio p-value is below
+    ``alpha``. The share of the misfit it explains is reported but not required here: a linear
+    extrapolation from one probe understates a nonlinear effect (a strong cohesion), so the
+    ``min_share`` bar is applied to the simulated recalibration (:func:`confirm`) instead.
+    """
     if not len(ranking):
         return None, "no candidate could be simulated"
     best = ranking.iloc[0]
+    p_lr = float(best.p_lr) if "p_lr" in best and np.isfinite(best.p_lr) else 0.0
     bars = {f"it lowers the BIC by only {-best.delta_bic:.1f} (needs {spec.bic_margin:g})":
             best.delta_bic <= -spec.bic_margin,
-            f"it explains only {100 * best.share_explained:.0f} % of the misfit in the linear refit "
-            f"(needs {100 * spec.min_share:.0f} %)": best.share_explained >= spec.min_share}
+            f"its likelihood-ratio p-value is {p_lr:.3g} (needs < {spec.alpha:g})": p_lr < spec.alpha}
     failed = [k for k, v in bars.items() if not v]
     if failed:
         return None, f"the best candidate, {best.candidate}, fails because " + " and ".join(failed)
@@ -325,8 +331,10 @@ CONTENDER_BIC = 6.0
 
 
 def contenders(ranking: pd.DataFrame, spec: DiagnoseSpec) -> list[str]:
-    """The screened candidates worth simulating: past the bars and within :data:`CONTENDER_BIC` of the best."""
-    ok = ranking[(ranking["delta_bic"] <= -spec.bic_margin) & (ranking["share_explained"] >= spec.min_share)]
+    """The screened candidates worth simulating: significant (as in :func:`screen`) and within
+    :data:`CONTENDER_BIC` of the best."""
+    p = ranking["p_lr"].fillna(0.0) if "p_lr" in ranking else pd.Series(0.0, index=ranking.index)
+    ok = ranking[(ranking["delta_bic"] <= -spec.bic_margin) & (p < spec.alpha)]
     if not len(ok):
         return []
     best = float(ok["delta_bic"].min())

@@ -18,11 +18,14 @@
    value around the calibrated point; its signature is the observables' change. Base and
    base + candidate are refitted linearly (bounded least squares on the coded factors and
    the candidate's parameter); ranked by BIC (chi2 + p ln m), with the likelihood-ratio
-   p-value and the share of the base misfit explained. A candidate is *named* when it
-   lowers the BIC by ``bic_margin``, explains ``min_share`` of the misfit and leaves
-   residuals within noise; otherwise "not explained by the catalogue".
-4. **Model it.** The named candidate's refitted point is simulated; the report gives chi2
-   before and after on the fitted observables and on the held-out ones (never fitted).
+   p-value and the share of the base misfit explained. The best one goes on when it is
+   significant (BIC lower by ``bic_margin``, likelihood-ratio p < ``alpha``); otherwise "not
+   explained by the catalogue".
+4. **Model it.** Every significant candidate within :data:`~ricecal.attribution.CONTENDER_BIC`
+   of the best is simulated at its probe, its refitted setting and a secant-updated refit; the
+   best simulated fit is *named* when it removes ``min_share`` of the fitted misfit and lowers
+   the held-out misfit (never fitted), and "ambiguous" when a rival's chi2 is within
+   :data:`~ricecal.attribution.RIVAL_SD` SD of the noise (:func:`~ricecal.attribution.chi2_gap`).
 
 The statistics (item tables, pooled scatter, linear models, refits, verdict) are pure
 functions in :mod:`ricecal.attribution`; this module runs the simulations and composes them.
@@ -242,6 +245,10 @@ class Diagnosis:
         return words(self.base)
 
 
+def _gap_words(gap: float, sd: float) -> str:
+    return f"chi2 gap {gap:.1f}, {gap / sd:.1f} SD" if sd > 0 else f"chi2 gap {gap:.1f}"
+
+
 def _probe_value(c: Candidate, d: Design, given: float | None) -> float:
     v = c.probe(d) if given is None else given
     lo, hi = c.bounds(d)
@@ -376,16 +383,13 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
         rivals = [n for n, (g, g_sd) in gaps.items() if g < max(spec.bic_margin, RIVAL_SD * g_sd)]
         if verdict.kind == "named" and rivals:
             verdict = Verdict("ambiguous", None, f"not named: {chosen} and {', '.join(rivals)} each explain the "
-                              f"misfit about as well when simulated (fitted chi2 {modelled[chosen][0]:.1f} against "
-                              + ", ".join(f"{modelled[n][0]:.1f}" for n in rivals) + "; the gap "
-                              + ", ".join(f"{gaps[n][0]:.1f} is {gaps[n][0] / gaps[n][1]:.1f} SD" if gaps[n][1] > 0
-                                          else f"{gaps[n][0]:.1f}" for n in rivals)
-                              + f" of the seed and repeat noise, needs {RIVAL_SD:g}); the observables cannot "
-                              "tell them apart")
+                              f"misfit about as well when simulated (fitted chi2 {chosen} {modelled[chosen][0]:.1f}, "
+                              + ", ".join(f"{n} {modelled[n][0]:.1f} ({_gap_words(*gaps[n])})" for n in rivals)
+                              + f"; a gap of {RIVAL_SD:g} SD of the seed and repeat noise is needed); the "
+                              "observables cannot tell them apart")
         elif verdict.kind == "named" and gaps:
             verdict = replace(verdict, text=verdict.text + "; it beats " + ", ".join(
-                f"{n} by chi2 {g:.1f} ({g / g_sd:.1f} SD)" if g_sd > 0 else f"{n} by chi2 {g:.1f}"
-                for n, (g, g_sd) in gaps.items()))
+                f"{n} by {_gap_words(g, g_sd)}" for n, (g, g_sd) in gaps.items()))
     wall = time.monotonic() - t0
     out = out_dir or (design.output_dir / f"diagnose-{recording.folder.name}")
     return Diagnosis(recording, base_design, spec, Path(out), responses, factors, fit_items, held_items, calibration,

@@ -255,8 +255,15 @@ def test_grains_sliding_off_the_plate_are_told_from_a_blow_up(tmp_path):
 def test_contenders_are_the_candidates_within_strong_evidence_of_the_best():
     from ricecal.attribution import contenders
 
-    rk = pd.DataFrame({"candidate": ["a", "b", "c", "d"], "delta_bic": [-21.9, -20.2, -8.0, -30.0],
-                       "share_explained": [0.81, 0.75, 0.35, 0.2]}).sort_values("delta_bic")
-    # d has the best BIC but explains too little; c is past the BIC bar but not the share bar
+    rk = pd.DataFrame({"candidate": ["a", "b", "c", "d", "e"], "delta_bic": [-21.9, -20.2, -8.0, -17.0, -1.0],
+                       "p_lr": [1e-6, 2e-6, 1e-3, 0.02, 0.1],
+                       "share_explained": [0.81, 0.75, 0.35, 0.2, 0.05]}).sort_values("delta_bic")
+    # d is within 6 of the best BIC but not significant at alpha 0.01; c is significant but too far
+    # behind; e is past neither bar. The share is not a bar here: confirm() asks it of the simulation.
     assert contenders(rk, _spec()) == ["a", "b"]
-    assert contenders(rk.assign(share_explained=0.1), _spec()) == []
+    assert contenders(rk.assign(share_explained=0.1), _spec()) == ["a", "b"]
+    assert contenders(rk.assign(p_lr=0.5), _spec()) == []
+    name, why = screen(rk.reset_index(drop=True), _spec())
+    assert name == "a" and "explains 81 %" in why
+    name, why = screen(rk.assign(p_lr=0.05).reset_index(drop=True), _spec())
+    assert name is None and "likelihood-ratio p-value is 0.05" in why
