@@ -106,7 +106,7 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
     if args.timeout is not None and not (math.isfinite(args.timeout) and args.timeout > 0):
         raise InputError(f"--timeout must be a positive number of seconds per run, got {args.timeout}")
     dx, report = diagnose_command(args.recording, args.design, args.out, workers=args.workers,
-                                  timeout_s=args.timeout, progress=not args.no_progress)
+                                  timeout_s=args.timeout, progress=not args.no_progress, checks=tuple(args.check))
     print(dx.verdict.text)
     print(f"where: {dx.located}")
     print(f"report: {report}")
@@ -176,6 +176,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--design", required=True, metavar="DESIGN.yaml",
                    help="design YAML: physics, seeds, output and an optional diagnose: section")
     g.add_argument("--out", default=None, help="report folder (default: <design output>/diagnose-<recording>)")
+    g.add_argument("--check", action="append", default=[], metavar="RECORDING_DIR",
+                   help="a recording of the same rice at another fill mass or rig, never fitted: the base and "
+                        "recalibrated models are predicted on it (repeatable)")
     g.add_argument("--workers", "-j", type=int, default=None, help="parallel runs (default: site setting)")
     g.add_argument("--timeout", type=float, default=None, help="wall-time limit per run, s")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -38,7 +38,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Sequence
 
@@ -79,10 +79,15 @@ class Simulator:
     """Runs designs through the normal runner and measures their piles like the recording."""
 
     def __init__(self, engine, workers: int, timeout_s: float | None, progress: bool, via: str,
-                 mm_per_px: float, window):
+                 mm_per_px: float, window, counts: dict | None = None):
         self.engine, self.workers, self.timeout_s, self.progress = engine, workers, timeout_s, progress
         self.via, self.mm_per_px, self.window = via, mm_per_px, window
-        self.counts = {"run_now": 0, "reused": 0, "sim_wall_s": 0.0}
+        self.counts = counts if counts is not None else {"run_now": 0, "reused": 0, "sim_wall_s": 0.0}
+
+    def like(self, recording: Recording) -> "Simulator":
+        """The same simulator measuring piles like ``recording``'s camera (the counts shared)."""
+        return Simulator(self.engine, self.workers, self.timeout_s, self.progress, self.via,
+                         recording.camera.mm_per_px or DEFAULT_MM_PER_PX, self.window, self.counts)
 
     def points(self, named: Sequence[tuple[str, Design]], keys: Sequence[str], min_ok: int = 2) -> dict[str, Point]:
         """Simulate every (label, design) x its seeds in one batch; measure the ok runs.
@@ -162,8 +167,8 @@ def model_candidate(c: Candidate, sg: dict, sim: "Simulator", base_design: Desig
 
     Returns
     -------
-    best : (float, DataFrame, dict) or None
-        Fitted chi2, residuals and setting of the best simulated setting.
+    best : (float, DataFrame, dict, Design) or None
+        Fitted chi2, residuals, setting and design of the best simulated setting.
     steps : list of dict
         One row per simulated setting (step 0 = the probe).
     """
@@ -179,7 +184,7 @@ def model_candidate(c: Candidate, sg: dict, sim: "Simulator", base_design: Desig
     setting = {"candidate": c.name, "value": sg["probe"], "words": c.describe(sg["probe"]), "step": 0,
                **{f.key: float(f.to_natural(cc)) for f, cc in zip(factors, coded_cal)}, "n_ok": sg["point"].n_ok}
     steps = [row(setting, probe_res)]
-    best = (steps[0]["chi2_fitted"], probe_res, setting)
+    best = (steps[0]["chi2_fitted"], probe_res, setting, sg["point"].design)
     for n in range(spec.model_steps):
         value = float(np.clip(b0 + r.theta * step, lo, hi))
         if c.discrete:
@@ -195,7 +200,7 @@ def model_candidate(c: Candidate, sg: dict, sim: "Simulator", base_design: Desig
         res_n = residuals(rec, pt.table, sd, "after")
         steps.append(row(setting, res_n))
         if steps[-1]["chi2_fitted"] < best[0]:
-            best = (steps[-1]["chi2_fitted"], res_n, setting)
+            best = (steps[-1]["chi2_fitted"], res_n, setting, pt.design)
         theta_now = (value - b0) / step
         if c.discrete or abs(theta_now) < 1e-9 or n + 1 == spec.model_steps:
             break
@@ -238,6 +243,7 @@ class Diagnosis:
     counts: dict
     wall_time_s: float
     notes: list[str]
+    checks: list = field(default_factory=list)  # ricecal.diagnose_check.Check, one per check recording
 
     @property
     def located(self) -> str:
@@ -259,8 +265,16 @@ def _probe_value(c: Candidate, d: Design, given: float | None) -> float:
 
 
 def run_diagnosis(recording: Recording, design: Design, engine, workers: int, timeout_s: float | None = None,
-                  progress: bool = True, out_dir: Path | None = None) -> Diagnosis:
-    """Calibrate, locate, attribute and model (module docstring); nothing is written here."""
+                  progress: bool = True, out_dir: Path | None = None, checks: Sequence[Recording] = ()) -> Diagnosis:
+    """Calibrate, locate, attribute and model (module docstring); nothing is written here.
+
+    ``checks`` are recordings of the same rice at another fill or rig, never fitted: the base and
+    recalibrated models are predicted on them (:mod:`ricecal.diagnose_check`).
+    """
+    from .diagnose_check import judge, run_checks, same_rice
+
+    for chk in checks:  # before any simulation: a wrong check recording fails at once
+        same_rice(recording, chk)
     from .observables import observables_from_recording
 
     t0 = time.monotonic()
@@ -363,7 +377,7 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
             verdict = Verdict("unexplained", None, f"not explained by the catalogue: {why}")
 
     # 3. model it: every contender's probe, refitted setting and secant-updated refit simulated
-    after, after_setting, steps = None, None, []
+    after, after_setting, after_design, steps = None, None, None, []
     if chosen is not None:
         modelled = {}
         for name in contenders(ranking, spec):
@@ -377,7 +391,7 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
             if len(modelled) > 1:
                 why += f"; simulated, {order[0]} fits best of {', '.join(order)}"
             chosen = order[0]
-            _, after, after_setting = modelled[chosen]
+            _, after, after_setting, after_design = modelled[chosen]
         verdict = confirm(chosen, why, base, after, fit_items, held_items, len(factors), spec)
         gaps = {n: chi2_gap(modelled[chosen][1], modelled[n][1], fit_items) for n in order[1:]} if modelled else {}
         rivals = [n for n, (g, g_sd) in gaps.items() if g < max(spec.bic_margin, RIVAL_SD * g_sd)]
@@ -390,8 +404,12 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
         elif verdict.kind == "named" and gaps:
             verdict = replace(verdict, text=verdict.text + "; it beats " + ", ".join(
                 f"{n} by {_gap_words(g, g_sd)}" for n, (g, g_sd) in gaps.items()))
+    checked = run_checks(checks, recording, calp.design, after_design if verdict.kind == "named" else None,
+                         sim.like) if checks else []
+    notes += [n for c in checked for n in c.notes]
+    verdict = judge(verdict, checked)
     wall = time.monotonic() - t0
     out = out_dir or (design.output_dir / f"diagnose-{recording.folder.name}")
     return Diagnosis(recording, base_design, spec, Path(out), responses, factors, fit_items, held_items, calibration,
                      coded_cal, sd, base, clean, p_base, zb, signatures, ranking, verdict, after, after_setting,
-                     steps, dict(sim.counts), wall, notes)
+                     steps, dict(sim.counts), wall, notes, checked)

@@ -175,7 +175,36 @@ def markdown(dx: Diagnosis, figures: dict[str, Path | None]) -> str:
     else:
         lines += [_md_table(fit_table(dx)), "",
                   "No candidate named, so no recalibration." if dx.verdict.kind != "named" else "", ""]
+    lines += _check_lines(dx)
     return "\n".join(lines).rstrip() + "\n"
+
+
+def check_table(dx: Diagnosis) -> pd.DataFrame:
+    """One row per check recording and model: chi2 over every observable, never fitted."""
+    rows = []
+    for c in dx.checks:
+        rows.append({"check recording": c.name, "rig": c.rig_words, "model": "base (calibrated)",
+                     "chi2": c.chi2_base, "n": c.n, "chi2_per_n": c.chi2_base / c.n if c.n else math.nan})
+        if c.after is not None:
+            rows.append({"check recording": c.name, "rig": c.rig_words,
+                         "model": f"recalibrated with {dx.after_setting['candidate']}", "chi2": c.chi2_after,
+                         "n": c.n, "chi2_per_n": c.chi2_after / c.n if c.n else math.nan})
+    return pd.DataFrame(rows)
+
+
+def _check_lines(dx: Diagnosis) -> list[str]:
+    if not dx.checks:
+        return []
+    lines = ["## 5. Check recordings (never fitted)", "",
+             "The calibrated base model and the recalibrated one, simulated at each check recording's rig and "
+             "fill with nothing refitted, against every observable of that recording:", "",
+             _md_table(check_table(dx)), ""]
+    for c in dx.checks:
+        if c.base is not None:
+            lines += [f"{c.name}, base: {words(c.base)}.", ""]
+        if c.after is not None:
+            lines += [f"{c.name}, recalibrated: {words(c.after)}.", ""]
+    return lines
 
 
 def write_diagnosis(dx: Diagnosis) -> Path:
@@ -187,20 +216,26 @@ def write_diagnosis(dx: Diagnosis) -> Path:
     atomic_write(out / "residuals.csv", residual_frame(dx).to_csv())
     atomic_write(out / "candidates.csv", dx.ranking.to_csv(index=False))
     atomic_write(out / "calibration.csv", dx.calibration.to_csv(index=False))
+    for c in dx.checks:
+        frames = {k: v for k, v in (("base", c.base), ("after", c.after)) if v is not None}
+        if frames:
+            atomic_write(out / f"check-{c.name}.csv", pd.concat(
+                {k: v[["recorded", "simulated", "se", "z"]] for k, v in frames.items()}, axis=1).to_csv())
     write_json(out / "diagnosis.json", jsonable({
         "verdict": dx.verdict.kind, "candidate": dx.verdict.candidate, "text": dx.verdict.text,
         "located": dx.located, "p_base": dx.p_base, "z_bound": dx.z_bound,
         "calibrated": {f.key: float(f.to_natural(c)) for f, c in zip(dx.factors, dx.coded_cal)},
         "after": dx.after_setting, "model_steps": dx.steps, "fit": fit_table(dx).to_dict("records"),
         "ranking": dx.ranking.to_dict("records"), "simulations": dx.counts, "wall_time_s": dx.wall_time_s,
-        "notes": dx.notes}))
+        "notes": dx.notes, "checks": check_table(dx).to_dict("records")}))
     report = out / "diagnosis.md"
     atomic_write(report, markdown(dx, figs))
     return report
 
 
 def diagnose_command(recording: str | Path, design_path: str | Path, out_dir: str | Path | None = None,
-                     workers: int | None = None, timeout_s: float | None = None, progress: bool = True):
+                     workers: int | None = None, timeout_s: float | None = None, progress: bool = True,
+                     checks: tuple[str | Path, ...] = ()):
     """Implementation of ``ricecal diagnose``: load, run the diagnosis, write it.
 
     Returns
@@ -215,10 +250,11 @@ def diagnose_command(recording: str | Path, design_path: str | Path, out_dir: st
     from .site import load_site
 
     rec = load_recording(recording)
+    check_recs = tuple(load_recording(c) for c in checks)
     design = load_design(design_path)
     site = load_site()
     dx = run_diagnosis(rec, design, Liggghts(site), workers or site.workers, timeout_s=timeout_s or site.timeout_s,
-                       progress=progress, out_dir=Path(out_dir) if out_dir else None)
+                       progress=progress, out_dir=Path(out_dir) if out_dir else None, checks=check_recs)
     return dx, write_diagnosis(dx)
 
 
@@ -232,14 +268,15 @@ def write_index(docs_dir: str | Path, truth_dir: str | Path, cases: list[str]) -
 
     docs, truths = Path(docs_dir), Path(truth_dir)
     rows = ["| case | concealed in the recording | verdict | fitted chi2 base -> after | held-out chi2 base -> "
-            "after | runs | LIGGGHTS wall time |", "|---|---|---|---|---|---|---|"]
+            "after | check recording chi2 base -> after | runs | LIGGGHTS wall time |",
+            "|---|---|---|---|---|---|---|---|"]
     for c in cases:
         src = truths / f"truth-{c}.yaml"
         concealed = next((ln.split(":", 1)[1].strip() for ln in src.read_text().splitlines()
                           if ln.startswith("# Concealed:")), "?") if src.is_file() else "?"
         f = docs / c / "diagnosis.json"
         if not f.is_file():
-            rows.append(f"| {c} | {concealed} | not run | | | | |")
+            rows.append(f"| {c} | {concealed} | not run | | | | | |")
             continue
         dx = json.loads(f.read_text())
         fit = {(r["model"].split(" ")[0], r["observables"]): r["chi2"] for r in dx["fit"]}
@@ -251,9 +288,14 @@ def write_index(docs_dir: str | Path, truth_dir: str | Path, cases: list[str]) -
             b, a = fit.get(("base", part)), fit.get(("recalibrated", part))
             return "" if b is None else f"{b:.1f}" + ("" if a is None else f" -> {a:.1f}")
 
+        checks: dict[str, dict] = {}
+        for r in dx.get("checks", []):
+            e = checks.setdefault(r["check recording"], {"rig": r["rig"].split(",")[0], "chi2": []})
+            e["chi2"].append(f"{r['chi2']:.1f}")
+        check = "; ".join(f"{' -> '.join(e['chi2'])} ({e['rig']})" for e in checks.values())
         sims = dx["simulations"]
         rows.append(f"| [{c}]({c}/diagnosis.md) | {concealed} | {verdict} | {pair('fitted')} | {pair('held out')} | "
-                    f"{sims['run_now'] + sims['reused']} | {sims.get('sim_wall_s', math.nan) / 60:.0f} min |")
+                    f"{check} | {sims['run_now'] + sims['reused']} | {sims.get('sim_wall_s', math.nan) / 60:.0f} min |")
     out = docs / "README.md"
     atomic_write(out, "# ricecal diagnose: proof cases\n\n"
                  "Synthetic recordings (`ricecal synth campaigns/diagnose/truth-<case>.yaml`) whose physics is stated "

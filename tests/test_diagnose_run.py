@@ -4,7 +4,9 @@ A synthetic lab on the small rig (~150 clumps, 2.4 g) whose plate is slippery
 (rice-plate friction 0.12 instead of the funnel steel's 0.45), stated nowhere in the
 recording. diagnose must calibrate the base model, find the residuals, name
 plate_friction among two candidates, and improve the fit on the fitted observables and on
-the held-out flank profile. About 22 small runs (~5 min on one core).
+the held-out flank profile; and predict a check recording of the same lab at another drop
+height (18 mm instead of 12) better than the base model, never fitting it. About 28 small
+runs (~6 min on one core).
 """
 
 from __future__ import annotations
@@ -43,14 +45,19 @@ def diagnosed(tmp_path_factory):
              "contact": {"rolling_friction": "cdt", "plate_friction": 0.12}, "seeds": [201, 202],
              "synth": {"seed": 5, "balance_interval_s": 0.005}}
     (tmp / "truth.yaml").write_text(yaml.safe_dump(truth))
+    check = {**truth, "name": "lab-check", "rig": {**RIG, "outlet_height_mm": 18}, "seeds": [203, 204],
+             "synth": {"seed": 6, "balance_interval_s": 0.005}}
+    (tmp / "truth-check.yaml").write_text(yaml.safe_dump(check))
     design = {**_base(tmp / "sim"), "name": "dx", "seeds": [1, 2],
               "diagnose": {"factors": {"friction_rr": [0.5, 0.9], "rolling_rr": [0.03, 0.15]},
                            "candidates": ["cohesion", "plate_friction"], "design_seeds": 2}}
     (tmp / "design.yaml").write_text(yaml.safe_dump(design))
     s = _cli("synth", str(tmp / "truth.yaml"), str(tmp / "rec"), "--no-progress", cwd=tmp)
     assert s.returncode == 0, s.stderr[-2000:]
+    s = _cli("synth", str(tmp / "truth-check.yaml"), str(tmp / "rec-check"), "--no-progress", cwd=tmp)
+    assert s.returncode == 0, s.stderr[-2000:]
     d = _cli("diagnose", str(tmp / "rec"), "--design", str(tmp / "design.yaml"), "--out", str(tmp / "out"),
-             "--no-progress", cwd=tmp)
+             "--check", str(tmp / "rec-check"), "--no-progress", cwd=tmp)
     assert d.returncode == 0, d.stderr[-2000:]
     return tmp, d.stdout, json.loads((tmp / "out" / "diagnosis.json").read_text())
 
@@ -69,6 +76,17 @@ def test_the_fit_improves_on_fitted_and_held_out_observables(diagnosed):
     fit = {(r["model"].split(" ")[0], r["observables"]): r["chi2_per_n"] for r in dx["fit"]}
     assert fit[("recalibrated", "fitted")] < fit[("base", "fitted")]
     assert fit[("recalibrated", "held out")] < fit[("base", "held out")]
+
+
+def test_the_check_recording_at_another_drop_height_is_predicted_better(diagnosed):
+    tmp, _, dx = diagnosed
+    (base, after) = dx["checks"]
+    assert base["check recording"] == "rec-check" and "18 mm above the plate" in base["rig"]
+    assert base["model"].startswith("base") and after["model"] == "recalibrated with plate_friction"
+    assert after["chi2"] < base["chi2"] and base["n"] > 10       # scalars and profile bins, none fitted
+    assert "it predicts the check recording(s) better" in dx["text"]
+    assert "## 5. Check recordings" in (tmp / "out" / "diagnosis.md").read_text()
+    assert (tmp / "out" / "check-rec-check.csv").stat().st_size > 0
 
 
 def test_the_report_locates_the_residuals_and_has_its_figures(diagnosed):

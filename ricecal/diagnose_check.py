@@ -1,0 +1,130 @@
+"""Check recordings: a diagnosis predicted on recordings it was not fitted to.
+
+``ricecal diagnose REC --design D --check REC2`` fits everything to ``REC``; ``REC2`` is the
+same rice recorded at another fill mass or drop height (another rig the schema allows). The
+calibrated base model and the recalibrated model (base + the named candidate, if any) are
+simulated at ``REC2``'s rig and fill, with nothing refitted, and compared with it on every
+observable (scalars and flank-profile bins). A missing physics that is really there predicts
+the second recording better; a candidate that only absorbed the first recording's misfit does
+not, and :func:`judge` then withdraws the name.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Sequence
+
+import pandas as pd
+
+from .attribution import Verdict, chi2, item_table, pooled_sd, residuals
+from .config import Design
+from .diagnose_spec import DIAG_KEYS
+from .errors import ConfigError
+from .recording import Recording
+
+#: Largest relative difference of the mean L, B, T between a recording and its check recording.
+GRAIN_TOLERANCE = 0.01
+
+
+@dataclass(frozen=True)
+class Check:
+    """One check recording and how the base and recalibrated models predict it.
+
+    ``base`` and ``after`` are :func:`ricecal.attribution.residuals` frames (``after`` None
+    when nothing was named); ``chi2_*`` are over every item of the check recording.
+    """
+
+    recording: Recording
+    base: pd.DataFrame
+    after: pd.DataFrame | None
+    chi2_base: float
+    chi2_after: float
+    n: int
+    notes: tuple[str, ...] = ()
+
+    @property
+    def name(self) -> str:
+        return self.recording.folder.name
+
+    @property
+    def rig_words(self) -> str:
+        r = self.recording
+        return (f"{r.fill_mass_g:g} g, outlet Ø{r.rig.outlet_diameter_mm:g} mm "
+                f"{r.rig.outlet_height_mm:g} mm above the plate")
+
+
+def same_rice(rec: Recording, chk: Recording) -> None:
+    """Raise unless ``chk`` records the rice of ``rec`` (mean L, B, T within :data:`GRAIN_TOLERANCE`)."""
+    a, b = rec.grain, chk.grain
+    for what, x, y in (("length_mm", a.length_mm, b.length_mm), ("width_mm", a.width_mm, b.width_mm),
+                       ("thickness_mm", a.thickness_mm, b.thickness_mm)):
+        if abs(y - x) > GRAIN_TOLERANCE * x:
+            raise ConfigError(f"grain.{what}", f"the check recording's grain ({y:g} mm) is not the diagnosed "
+                              f"recording's ({x:g} mm); a check recording is the same rice at another fill "
+                              "mass or rig", chk.folder / "recording.yaml")
+
+
+def on_rig_of(design: Design, chk: Recording) -> Design:
+    """``design`` (its physics, candidate and sample kept) at the check recording's rig and fill."""
+    return replace(design, rig=chk.rig, fill_mass_g=chk.fill_mass_g)
+
+
+def run_checks(checks: Sequence[Recording], recording: Recording, base: Design, after: Design | None,
+               make_sim) -> list[Check]:
+    """Simulate ``base`` and ``after`` at every check recording's rig and compare.
+
+    Parameters
+    ----------
+    checks : sequence of Recording
+        The check recordings (validated against ``recording`` by :func:`same_rice`).
+    base, after : Design
+        The calibrated base model and the recalibrated model (None: nothing named).
+    make_sim : callable
+        ``make_sim(recording) -> Simulator`` measuring simulated piles like that recording's camera.
+    """
+    from .observables import observables_from_recording
+
+    out = []
+    for chk in checks:
+        same_rice(recording, chk)
+        obs = observables_from_recording(chk)
+        keys = [k for k in DIAG_KEYS if k in obs.stats]
+        rec = item_table(obs, keys)
+        sim = make_sim(chk)
+        named = [("check-base", on_rig_of(base, chk))] + ([("check-after", on_rig_of(after, chk))] if after else [])
+        pts = sim.points(named, keys)
+        notes = tuple(f"{chk.folder.name}: the {lbl[6:]} model gave no measurable pile there ({p.error})"
+                      for lbl, p in pts.items() if p.table is None)
+        tables = [p.table for p in pts.values() if p.table is not None]
+        sd = pooled_sd([rec] + tables)
+        b = residuals(rec, pts["check-base"].table, sd, "base") if pts["check-base"].table is not None else None
+        a = (residuals(rec, pts["check-after"].table, sd, "after")
+             if after is not None and pts["check-after"].table is not None else None)
+        items = list(rec.index)
+        cb, n = chi2(b, items) if b is not None else (math.nan, 0)
+        ca = chi2(a, items)[0] if a is not None else math.nan
+        out.append(Check(chk, b, a, cb, ca, n, notes))
+    return out
+
+
+def judge(verdict: Verdict, checks: Sequence[Check]) -> Verdict:
+    """A named candidate must predict every check recording better than the base model does.
+
+    Otherwise the name is withdrawn ("unexplained"): it absorbed the fitted recording's misfit
+    without being the physics. Other verdicts get the check numbers appended.
+    """
+    if not checks:
+        return verdict
+    txt = "; ".join(f"check {c.name} ({c.rig_words}): chi2 {c.chi2_base:.1f}"
+                    + (f" -> {c.chi2_after:.1f}" if math.isfinite(c.chi2_after) else "") + f" on {c.n}"
+                    for c in checks)
+    if verdict.kind != "named":
+        return replace(verdict, text=f"{verdict.text}; {txt}")
+    worse = [c for c in checks if not (math.isfinite(c.chi2_after) and math.isfinite(c.chi2_base)
+                                       and c.chi2_after < c.chi2_base)]
+    if worse:
+        return Verdict("unexplained", None, f"not confirmed: {verdict.candidate} fits the diagnosed recording "
+                       f"({verdict.text.split(' — ', 1)[-1]}), but does not predict the check recording "
+                       f"{', '.join(c.name for c in worse)} better than the base model ({txt})")
+    return replace(verdict, text=f"{verdict.text}; it predicts the check recording(s) better: {txt}")

@@ -1,0 +1,77 @@
+"""Check recordings of ``ricecal diagnose --check``: the same-rice rule and the verdict they give.
+
+The simulations behind a check are the normal runner's (covered by tests/test_diagnose_run.py);
+here the pure parts, on recordings written from synthetic photos.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+import pytest
+import yaml
+
+from ricecal.attribution import Verdict, residuals
+from ricecal.diagnose_check import Check, judge, on_rig_of, same_rice
+from ricecal.errors import ConfigError
+
+
+def _recording(folder, fill_g=4.9, length_mm=6.83, outlet_height_mm=20):
+    import cv2
+
+    from ricecal.recording import load_recording
+    from ricecal.synthphoto import synth_pile_photo
+
+    (folder / "photos").mkdir(parents=True)
+    for i, ang in enumerate((20.0, 22.0)):
+        img, _ = synth_pile_photo(ang, seed=i, noise_sigma=4)
+        cv2.imwrite(str(folder / f"photos/r{i}.png"), img)
+    doc = {"sample": "HWR", "grain": {"length_mm": length_mm, "width_mm": 1.98, "thickness_mm": 1.70},
+           "fill_mass_g": fill_g, "rig": {"outlet_diameter_mm": 15, "tube_length_mm": 10,
+                                          "outlet_height_mm": outlet_height_mm},
+           "camera": {"mm_per_px": 0.125}, "photos": ["photos/r0.png", "photos/r1.png"]}
+    (folder / "recording.yaml").write_text(yaml.safe_dump(doc))
+    return load_recording(folder)
+
+
+def test_a_check_recording_must_be_the_same_rice(tmp_path):
+    rec = _recording(tmp_path / "a")
+    same_rice(rec, _recording(tmp_path / "b", fill_g=7.5, length_mm=6.85))          # 0.3 %: the same rice
+    with pytest.raises(ConfigError) as e:
+        same_rice(rec, _recording(tmp_path / "c", length_mm=5.9))
+    assert "grain.length_mm" in str(e.value) and "c/recording.yaml" in str(e.value)
+
+
+def test_the_check_design_keeps_the_physics_and_takes_the_rig(tmp_path):
+    from conftest import CAMPAIGNS
+    from ricecal.candidates import CATALOGUE
+    from ricecal.config import load_design
+
+    chk = _recording(tmp_path / "b", fill_g=7.5, outlet_height_mm=35)
+    d = CATALOGUE["cohesion"].apply(load_design(CAMPAIGNS / "diagnose" / "design.yaml"), 9000.0)
+    c = on_rig_of(d, chk)
+    assert c.fill_mass_g == 7.5 and c.rig.outlet_height_mm == 35
+    assert c.contact == d.contact and c.factors == d.factors and c.sample == d.sample
+
+
+def _check(rec, chi2_base, chi2_after):
+    items = ["aor_deg"]
+    t = pd.DataFrame({"kind": ["scalar"], "r": [math.nan], "mean": [20.0], "sd": [1.0], "n": [3],
+                      "floor": [0.1]}, index=items)
+    frame = residuals(t, t, pd.Series(1.0, index=items))
+    return Check(rec, frame, frame if math.isfinite(chi2_after) else None, chi2_base, chi2_after, 1)
+
+
+def test_a_name_is_withdrawn_when_the_check_recording_is_not_predicted_better(tmp_path):
+    rec = _recording(tmp_path / "chk", fill_g=7.5)
+    named = Verdict("named", "cohesion", "missing physics: cohesion — the recalibrated model removes 66 %")
+    v = judge(named, [_check(rec, 80.0, 30.0)])
+    assert v.kind == "named" and v.candidate == "cohesion" and "chi2 80.0 -> 30.0" in v.text
+    assert "7.5 g" in v.text
+    v = judge(named, [_check(rec, 80.0, 95.0)])
+    assert v.kind == "unexplained" and v.candidate is None and "does not predict the check recording chk" in v.text
+    none = Verdict("none", None, "no missing physics detected")
+    v = judge(none, [_check(rec, 12.0, math.nan)])
+    assert v.kind == "none" and v.text.endswith("chi2 12.0 on 1")
+    assert judge(named, []) is named
