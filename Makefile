@@ -81,10 +81,15 @@ paper-compare:
 
 # Issue #5: each truth becomes a recording (ricecal synth, its physics stated nowhere), then
 # `ricecal diagnose` calibrates the base model to it and names (or not) the missing physics.
-DIAGNOSE_CASES ?= null plate cohesion wall drop broken epsd2
+# A case with a truth-<case>-check.yaml (the same lab at another fill mass) also gets that
+# recording, passed as --check: predicted, never fitted.
+DIAGNOSE_CASES ?= null plate moist cohesion wall drop broken epsd2
 diagnose-proof:
-	@rc=0; for c in $(DIAGNOSE_CASES); do echo "== $$c"; \
+	@rc=0; for c in $(DIAGNOSE_CASES); do echo "== $$c"; chk=""; \
+	  if [ -f campaigns/diagnose/truth-$$c-check.yaml ]; then chk="--check runs/diagnose/rec-$$c-check"; \
+	    ricecal synth campaigns/diagnose/truth-$$c-check.yaml runs/diagnose/rec-$$c-check \
+	      $(if $(WORKERS),-j $(WORKERS)) --no-progress || rc=$$?; fi; \
 	  ricecal synth campaigns/diagnose/truth-$$c.yaml runs/diagnose/rec-$$c $(if $(WORKERS),-j $(WORKERS)) --no-progress && \
-	  ricecal diagnose runs/diagnose/rec-$$c --design campaigns/diagnose/design.yaml --out docs/diagnose/$$c \
+	  ricecal diagnose runs/diagnose/rec-$$c --design campaigns/diagnose/design.yaml --out docs/diagnose/$$c $$chk \
 	    $(if $(WORKERS),-j $(WORKERS)) --no-progress || rc=$$?; [ $$rc -ge 128 ] && exit $$rc; done; \
 	  $(PYTHON) -m ricecal.report_diagnose docs/diagnose campaigns/diagnose $(DIAGNOSE_CASES); exit $$rc

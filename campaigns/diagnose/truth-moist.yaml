@@ -1,0 +1,20 @@
+# Proof case "moist" of ricecal diagnose (issue #5): grains wet from water-mist polishing, the
+# moisture concealed in the recording (truth-cohesion.yaml is the same at half the strength).
+# Bench rig (~300 long-grain HWR clumps, 4.9 g, 15 mm outlet 20 mm above the plate), the base
+# model's physics at friction_rr 0.6, rolling_rr 0.05 (Table 3 means otherwise). Three lab
+# repeats (their own seeds). `ricecal synth truth-moist.yaml ../../runs/diagnose/rec-moist`
+# Concealed: sjkr cohesion 40 kJ/m^3, rice-rice and rice-steel.
+name: diagnose-truth-moist
+output: ../../runs/diagnose/truth
+sample:
+  label: HWR
+  grain: {length_mm: 6.83, width_mm: 1.98, thickness_mm: 1.70}
+  spheres_per_grain: 9
+fill_mass_g: 4.9
+rig: {outlet_diameter_mm: 15, tube_length_mm: 10, outlet_height_mm: 20,
+      cone_half_angle_deg: 30, top_diameter_mm: 60, plate_radius_mm: 60}
+factors: {friction_rr: 0.6, rolling_rr: 0.05}
+contact: {rolling_friction: cdt, cohesion: sjkr, cohesion_energy_density_rr: 40000, cohesion_energy_density_rs: 40000}
+simulation: {dt_fraction: 0.5, settle_velocity_mm_s: 2.0, max_settle_time_s: 1.5}
+seeds: [101, 102, 103]
+synth: {seed: 17}
