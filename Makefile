@@ -14,7 +14,7 @@ help:
 	@echo "make campaign-ci / campaign-quick   the calibration chain, small rig (<= 10 min) / mid-size (<= 30 min)"
 	@echo "make campaign-hwr / campaign-dwr    the paper's calibration chain at 40 g (~10-16 h on 2 cores)"
 	@echo "make paper-campaign   the paper's Table 6 and verification settings and the modelling variants at 40 g"
-	@echo "                      (campaigns/paper/*.yaml: 66 runs, to be measured; ~8-10 h on 2 cores expected)"
+	@echo "                      (campaigns/paper/*.yaml: 69 runs of 11-35 min each on one core, ~15 core-hours)"
 	@echo "make paper-compare    paper-campaign, then the table and plot against the paper (docs/paper-comparison/)"
 	@echo "make diagnose-proof   the #5 proof cases: synthetic recordings with concealed effects, diagnosed"
 	@echo "                      (campaigns/diagnose/: reports in docs/diagnose/<case>/)"
@@ -66,7 +66,8 @@ bench:
 # run store (runs/paper), so a rerun runs only what is missing. paper-compare runs nothing itself:
 # `ricecal paper-compare campaigns/paper/*.yaml` alone tabulates whatever is done ("not run" rows).
 PAPER_CAMPAIGNS := $(addprefix campaigns/paper/,table6-hwr.yaml table6-dwr.yaml verification-hwr.yaml \
-                   verification-dwr.yaml modelling-hwr.yaml modelling-dwr.yaml clump-hwr.yaml clump-dwr.yaml)
+                   verification-dwr.yaml modelling-hwr.yaml modelling-dwr.yaml clump-hwr.yaml clump-dwr.yaml \
+                   timestep-dwr.yaml)
 PAPER_OUT ?= docs/paper-comparison
 
 # every file is run even if one has a failed run (exit 3); the exit code is the last non-zero one
