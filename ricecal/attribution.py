@@ -252,7 +252,7 @@ def signature(probe: pd.DataFrame, base: pd.DataFrame) -> pd.Series:
 class Verdict:
     """What diagnose concludes."""
 
-    kind: str  # "none" | "named" | "ambiguous" | "unexplained"
+    kind: str  # "none" | "named" | "ambiguous" | "unexplained" | "unconfirmed" (a check recording)
     candidate: str | None
     text: str
 

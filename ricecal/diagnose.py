@@ -46,8 +46,8 @@ import numpy as np
 import pandas as pd
 
 from .attribution import (RIVAL_SD, LinearModel, Refit, Verdict, base_is_clean, calibration_points, chi2, chi2_gap,
-                          confirm, contenders, fit_linear, item_table, pooled_sd, rank, refit, residuals, screen, signature,
-                          solve_calibration, words)
+                          confirm, contenders, fit_linear, item_table, pooled_sd, rank, refit, residuals, screen,
+                          signature, solve_calibration, words)
 from .candidates import CATALOGUE, Candidate
 from .config import Design, SampleSpec
 from .diagnose_spec import DIAG_KEYS, PROFILE, DiagnoseSpec, parse_diagnose
@@ -271,7 +271,7 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
     ``checks`` are recordings of the same rice at another fill or rig, never fitted: the base and
     recalibrated models are predicted on them (:mod:`ricecal.diagnose_check`).
     """
-    from .diagnose_check import judge, run_checks, same_rice
+    from .diagnose_check import break_tie, judge, run_checks, same_rice
 
     for chk in checks:  # before any simulation: a wrong check recording fails at once
         same_rice(recording, chk)
@@ -404,6 +404,16 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
         elif verdict.kind == "named" and gaps:
             verdict = replace(verdict, text=verdict.text + "; it beats " + ", ".join(
                 f"{n} by {_gap_words(g, g_sd)}" for n, (g, g_sd) in gaps.items()))
+    if verdict.kind == "ambiguous" and checks:
+        tie = [chosen] + rivals
+        winner, why_tie = break_tie(checks, {n: modelled[n][3] for n in tie}, sim.like)
+        if winner is None:
+            verdict = replace(verdict, text=f"{verdict.text}; {why_tie}")
+        else:
+            _, after, after_setting, after_design = modelled[winner]
+            verdict = confirm(winner, f"{why}; {why_tie}", base, after, fit_items, held_items, len(factors), spec)
+            if verdict.kind == "named":
+                verdict = replace(verdict, text=f"{verdict.text}; {why_tie}")
     checked = run_checks(checks, recording, calp.design, after_design if verdict.kind == "named" else None,
                          sim.like) if checks else []
     notes += [n for c in checked for n in c.notes]

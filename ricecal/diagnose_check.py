@@ -7,6 +7,12 @@ simulated at ``REC2``'s rig and fill, with nothing refitted, and compared with i
 observable (scalars and flank-profile bins). A missing physics that is really there predicts
 the second recording better; a candidate that only absorbed the first recording's misfit does
 not, and :func:`judge` then withdraws the name.
+
+When the diagnosed recording cannot tell two or more simulated candidates apart
+("ambiguous"), :func:`break_tie` simulates each at the check recordings' rigs; one that
+predicts them better by more than the noise is chosen. The check recordings have then
+taken part in the choice (the report says so); the diagnosed recording's held-out flank
+profile stays unfitted and unchosen-on.
 """
 
 from __future__ import annotations
@@ -111,7 +117,7 @@ def run_checks(checks: Sequence[Recording], recording: Recording, base: Design, 
 def judge(verdict: Verdict, checks: Sequence[Check]) -> Verdict:
     """A named candidate must predict every check recording better than the base model does.
 
-    Otherwise the name is withdrawn ("unexplained"): it absorbed the fitted recording's misfit
+    Otherwise the name is withdrawn ("unconfirmed"): it absorbed the fitted recording's misfit
     without being the physics. Other verdicts get the check numbers appended.
     """
     if not checks:
@@ -124,7 +130,65 @@ def judge(verdict: Verdict, checks: Sequence[Check]) -> Verdict:
     worse = [c for c in checks if not (math.isfinite(c.chi2_after) and math.isfinite(c.chi2_base)
                                        and c.chi2_after < c.chi2_base)]
     if worse:
-        return Verdict("unexplained", None, f"not confirmed: {verdict.candidate} fits the diagnosed recording "
+        return Verdict("unconfirmed", None, f"not confirmed: {verdict.candidate} fits the diagnosed recording "
                        f"({verdict.text.split(' — ', 1)[-1]}), but does not predict the check recording "
                        f"{', '.join(c.name for c in worse)} better than the base model ({txt})")
     return replace(verdict, text=f"{verdict.text}; it predicts the check recording(s) better: {txt}")
+
+
+def break_tie(checks: Sequence[Recording], designs: dict[str, Design], make_sim) -> tuple[str | None, str]:
+    """Among candidates the diagnosed recording cannot tell apart, the one the check recordings single out.
+
+    Each candidate's recalibrated design is simulated at every check recording's rig and fill
+    (nothing refitted) and its chi2 summed over the check recordings' items. The best must beat
+    every other by :data:`ricecal.attribution.RIVAL_SD` SD of the noise
+    (:func:`ricecal.attribution.chi2_gap`, variances added over the check recordings). The
+    check recordings then have chosen the candidate; the flank profile of the diagnosed
+    recording stays held out.
+
+    Returns
+    -------
+    winner, words : str or None, str
+        The candidate (None: still a tie) and the numbers in words.
+    """
+    from .attribution import RIVAL_SD, chi2_gap
+    from .observables import observables_from_recording
+
+    totals = {n: 0.0 for n in designs}
+    frames: dict[str, list] = {n: [] for n in designs}
+    item_sets = []
+    for chk in checks:
+        obs = observables_from_recording(chk)
+        keys = [k for k in DIAG_KEYS if k in obs.stats]
+        rec = item_table(obs, keys)
+        pts = make_sim(chk).points([(f"tie-{n}", on_rig_of(d, chk)) for n, d in designs.items()], keys)
+        sd = pooled_sd([rec] + [p.table for p in pts.values() if p.table is not None])
+        items = list(rec.index)
+        item_sets.append(items)
+        for n in designs:
+            t = pts[f"tie-{n}"].table
+            if t is None:
+                totals[n] = math.inf
+                frames[n].append(None)
+                continue
+            res = residuals(rec, t, sd, n)
+            frames[n].append(res)
+            totals[n] += chi2(res, items)[0]
+    order = sorted(designs, key=lambda n: totals[n])
+    best = order[0]
+    if not math.isfinite(totals[best]):
+        return None, "no candidate could be measured on the check recording(s)"
+    gaps = {}
+    for n in order[1:]:
+        if not math.isfinite(totals[n]):
+            gaps[n] = (math.inf, 0.0)
+            continue
+        parts = [chi2_gap(a, b, items) for a, b, items in zip(frames[best], frames[n], item_sets)]
+        gaps[n] = (sum(g for g, _ in parts), math.sqrt(sum(s * s for _, s in parts)))
+    told = all(g >= max(2.0, RIVAL_SD * s) for g, s in gaps.values())
+    txt = (f"on the check recording(s) {', '.join(c.folder.name for c in checks)}: chi2 {best} {totals[best]:.1f}, "
+           + ", ".join(f"{n} {totals[n]:.1f}" + (f" (gap {g / s:.1f} SD)" if s > 0 and math.isfinite(g) else "")
+                       for n, (g, s) in gaps.items()))
+    if told:
+        return best, f"{best} chosen over {', '.join(gaps)}, which fit the diagnosed recording as well, {txt}"
+    return None, f"the check recording(s) do not tell them apart either ({txt}; {RIVAL_SD:g} SD needed)"

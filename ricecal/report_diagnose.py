@@ -282,7 +282,8 @@ def write_index(docs_dir: str | Path, truth_dir: str | Path, cases: list[str]) -
         fit = {(r["model"].split(" ")[0], r["observables"]): r["chi2"] for r in dx["fit"]}
         verdict = {"none": "no missing physics", "named": f"**{dx['candidate']}**",
                    "ambiguous": "ambiguous (not named)",
-                   "unexplained": "not explained by the catalogue"}[dx["verdict"]]
+                   "unexplained": "not explained by the catalogue",
+                   "unconfirmed": "not confirmed by the check recording"}[dx["verdict"]]
 
         def pair(part):
             b, a = fit.get(("base", part)), fit.get(("recalibrated", part))

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
@@ -70,8 +71,47 @@ def test_a_name_is_withdrawn_when_the_check_recording_is_not_predicted_better(tm
     assert v.kind == "named" and v.candidate == "cohesion" and "chi2 80.0 -> 30.0" in v.text
     assert "7.5 g" in v.text
     v = judge(named, [_check(rec, 80.0, 95.0)])
-    assert v.kind == "unexplained" and v.candidate is None and "does not predict the check recording chk" in v.text
+    assert v.kind == "unconfirmed" and v.candidate is None and "does not predict the check recording chk" in v.text
     none = Verdict("none", None, "no missing physics detected")
     v = judge(none, [_check(rec, 12.0, math.nan)])
     assert v.kind == "none" and v.text.endswith("chi2 12.0 on 1")
     assert judge(named, []) is named
+
+
+class _Tables:
+    """Stands in for diagnose.Simulator in the pure tie-break rule: returns given item tables (no engine)."""
+
+    def __init__(self, shifts: dict[str, float], rec_table):
+        self.shifts, self.rec = shifts, rec_table
+
+    def points(self, named, keys):
+        from types import SimpleNamespace
+
+        out = {}
+        for label, _ in named:
+            t = self.rec.copy()
+            scale = np.maximum(t["sd"].fillna(0.0), t["floor"])          # each item's one-repeat scatter
+            t["mean"] = t["mean"] + self.shifts[label.removeprefix("tie-")] * scale
+            out[label] = SimpleNamespace(table=t, error="")
+        return out
+
+
+def test_the_check_recording_breaks_a_tie_only_by_more_than_the_noise(tmp_path):
+    from conftest import CAMPAIGNS
+    from ricecal.attribution import item_table
+    from ricecal.config import load_design
+    from ricecal.diagnose_check import break_tie
+    from ricecal.diagnose_spec import DIAG_KEYS
+    from ricecal.observables import observables_from_recording
+
+    chk = _recording(tmp_path / "chk", fill_g=7.5)
+    obs = observables_from_recording(chk)
+    rec = item_table(obs, [k for k in DIAG_KEYS if k in obs.stats])
+    d = load_design(CAMPAIGNS / "diagnose" / "design.yaml")
+    designs = {"a": d, "b": d}
+    # a hits the check recording, b is off by 3 sd on every item: told apart
+    winner, txt = break_tie([chk], designs, lambda _: _Tables({"a": 0.0, "b": 3.0}, rec))
+    assert winner == "a" and "a chosen over b" in txt and "chk" in txt
+    # both within a fraction of the noise: still a tie
+    winner, txt = break_tie([chk], designs, lambda _: _Tables({"a": 0.0, "b": 0.3}, rec))
+    assert winner is None and "do not tell them apart either" in txt
