@@ -302,7 +302,9 @@ def write_index(docs_dir: str | Path, truth_dir: str | Path, cases: list[str]) -
                  "Synthetic recordings (`ricecal synth campaigns/diagnose/truth-<case>.yaml`) whose physics is stated "
                  "nowhere in the recording, diagnosed with `ricecal diagnose runs/diagnose/rec-<case> --design "
                  "campaigns/diagnose/design.yaml` (`make diagnose-proof`). Bench rig: ~300 HWR clumps, 4.9 g, Ø15 mm "
-                 "outlet 20 mm above the plate; 3 lab repeats, 3 simulation seeds a setting. What the cases show "
+                 "outlet 20 mm above the plate; 3 lab repeats, 3 simulation seeds a setting. A case with "
+                 "`truth-<case>-check.yaml` also has a check recording (the same truth at another fill), passed as "
+                 "`--check` and never fitted. What the cases show "
                  "and where diagnose is weak: the repository README, section \"Proof cases\".\n\n"
                  + "\n".join(rows) + "\n")
     return out
