@@ -126,17 +126,23 @@ def chi2_gap(a: pd.DataFrame, b: pd.DataFrame, items: Sequence[str]) -> tuple[fl
         if sa2 <= 0 or sb2 <= 0:
             continue
         v_rec = sa2 * inv_r / (inv_r + 1.0 / ra["n_simulated"])
-        va, vb = 1.0, 1.0  # z = d / se has unit variance by construction
         c = v_rec / math.sqrt(sa2 * sb2)
         mu_a, mu_b = float(ra["z"]), float(rb["z"])
         gap += mu_b ** 2 - mu_a ** 2
-        var += 2 * va ** 2 + 4 * mu_a ** 2 * va + 2 * vb ** 2 + 4 * mu_b ** 2 * vb - 4 * c ** 2 - 8 * mu_a * mu_b * c
+        # s_a = s_b = 1: z = d / se has unit variance by construction
+        var += 4 + 4 * mu_a ** 2 + 4 * mu_b ** 2 - 4 * c ** 2 - 8 * mu_a * mu_b * c
     return float(gap), float(math.sqrt(max(var, 0.0)))
 
 
 #: A simulated rival within this many SD of the chosen candidate's chi2 (:func:`chi2_gap`) makes the
 #: verdict "ambiguous": one-sided, about 2.5 % that the seeds and repeats alone made the gap.
 RIVAL_SD = 2.0
+
+
+def told_apart(gap: float, sd: float, margin: float) -> bool:
+    """Whether a chi2 gap (:func:`chi2_gap`) separates two simulated candidates: at least ``margin``
+    (``diagnose.bic_margin``) and :data:`RIVAL_SD` of its noise SD."""
+    return gap >= max(margin, RIVAL_SD * sd)
 
 
 def calibration_points(k: int) -> np.ndarray:

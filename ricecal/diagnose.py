@@ -47,7 +47,7 @@ import pandas as pd
 
 from .attribution import (RIVAL_SD, LinearModel, Refit, Verdict, base_is_clean, calibration_points, chi2, chi2_gap,
                           confirm, contenders, fit_linear, item_table, pooled_sd, rank, refit, residuals, screen,
-                          signature, solve_calibration, words)
+                          signature, solve_calibration, told_apart, words)
 from .candidates import CATALOGUE, Candidate
 from .config import Design, SampleSpec
 from .diagnose_spec import DIAG_KEYS, PROFILE, DiagnoseSpec, parse_diagnose
@@ -271,10 +271,9 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
     ``checks`` are recordings of the same rice at another fill or rig, never fitted: the base and
     recalibrated models are predicted on them (:mod:`ricecal.diagnose_check`).
     """
-    from .diagnose_check import break_tie, judge, run_checks, same_rice
+    from .diagnose_check import break_tie, judge, load_checks, run_checks
 
-    for chk in checks:  # before any simulation: a wrong check recording fails at once
-        same_rice(recording, chk)
+    checks = load_checks(recording, checks)  # before any simulation: a wrong check recording fails at once
     from .observables import observables_from_recording
 
     t0 = time.monotonic()
@@ -394,7 +393,7 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
             _, after, after_setting, after_design = modelled[chosen]
         verdict = confirm(chosen, why, base, after, fit_items, held_items, len(factors), spec)
         gaps = {n: chi2_gap(modelled[chosen][1], modelled[n][1], fit_items) for n in order[1:]} if modelled else {}
-        rivals = [n for n, (g, g_sd) in gaps.items() if g < max(spec.bic_margin, RIVAL_SD * g_sd)]
+        rivals = [n for n, (g, g_sd) in gaps.items() if not told_apart(g, g_sd, spec.bic_margin)]
         if verdict.kind == "named" and rivals:
             verdict = Verdict("ambiguous", None, f"not named: {chosen} and {', '.join(rivals)} each explain the "
                               f"misfit about as well when simulated (fitted chi2 {chosen} {modelled[chosen][0]:.1f}, "
@@ -406,7 +405,7 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
                 f"{n} by {_gap_words(g, g_sd)}" for n, (g, g_sd) in gaps.items()))
     if verdict.kind == "ambiguous" and checks:
         tie = [chosen] + rivals
-        winner, why_tie = break_tie(checks, {n: modelled[n][3] for n in tie}, sim.like)
+        winner, why_tie = break_tie(checks, {n: modelled[n][3] for n in tie}, sim.like, spec.bic_margin)
         if winner is None:
             verdict = replace(verdict, text=f"{verdict.text}; {why_tie}")
         else:
@@ -414,7 +413,7 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
             verdict = confirm(winner, f"{why}; {why_tie}", base, after, fit_items, held_items, len(factors), spec)
             if verdict.kind == "named":
                 verdict = replace(verdict, text=f"{verdict.text}; {why_tie}")
-    checked = run_checks(checks, recording, calp.design, after_design if verdict.kind == "named" else None,
+    checked = run_checks(checks, calp.design, after_design if verdict.kind == "named" else None,
                          sim.like) if checks else []
     notes += [n for c in checked for n in c.notes]
     verdict = judge(verdict, checked)

@@ -76,41 +76,67 @@ def on_rig_of(design: Design, chk: Recording) -> Design:
     return replace(design, rig=chk.rig, fill_mass_g=chk.fill_mass_g)
 
 
-def run_checks(checks: Sequence[Recording], recording: Recording, base: Design, after: Design | None,
-               make_sim) -> list[Check]:
-    """Simulate ``base`` and ``after`` at every check recording's rig and compare.
+@dataclass(frozen=True)
+class CheckRecording:
+    """A check recording measured once: its observable keys and item table."""
 
-    Parameters
-    ----------
-    checks : sequence of Recording
-        The check recordings (validated against ``recording`` by :func:`same_rice`).
-    base, after : Design
-        The calibrated base model and the recalibrated model (None: nothing named).
-    make_sim : callable
-        ``make_sim(recording) -> Simulator`` measuring simulated piles like that recording's camera.
-    """
+    recording: Recording
+    keys: tuple[str, ...]
+    table: pd.DataFrame
+
+    @property
+    def name(self) -> str:
+        return self.recording.folder.name
+
+
+def load_checks(recording: Recording, checks: Sequence[Recording]) -> list[CheckRecording]:
+    """Validate every check recording against ``recording`` (:func:`same_rice`) and measure it once."""
     from .observables import observables_from_recording
 
     out = []
     for chk in checks:
         same_rice(recording, chk)
         obs = observables_from_recording(chk)
-        keys = [k for k in DIAG_KEYS if k in obs.stats]
-        rec = item_table(obs, keys)
-        sim = make_sim(chk)
-        named = [("check-base", on_rig_of(base, chk))] + ([("check-after", on_rig_of(after, chk))] if after else [])
-        pts = sim.points(named, keys)
-        notes = tuple(f"{chk.folder.name}: the {lbl[6:]} model gave no measurable pile there ({p.error})"
-                      for lbl, p in pts.items() if p.table is None)
-        tables = [p.table for p in pts.values() if p.table is not None]
-        sd = pooled_sd([rec] + tables)
-        b = residuals(rec, pts["check-base"].table, sd, "base") if pts["check-base"].table is not None else None
-        a = (residuals(rec, pts["check-after"].table, sd, "after")
-             if after is not None and pts["check-after"].table is not None else None)
-        items = list(rec.index)
+        keys = tuple(k for k in DIAG_KEYS if k in obs.stats)
+        out.append(CheckRecording(chk, keys, item_table(obs, keys)))
+    return out
+
+
+def _predict(chk: CheckRecording, designs: dict[str, Design], make_sim) -> tuple[list[str], dict, tuple[str, ...]]:
+    """Simulate every design at ``chk``'s rig and fill (one batch) and compare with it.
+
+    Returns the check recording's items, a residual frame per design (None: no measurable
+    pile) with the scatter pooled over the recording and these simulations, and notes.
+    """
+    pts = make_sim(chk.recording).points([(f"check-{n}", on_rig_of(d, chk.recording)) for n, d in designs.items()],
+                                         chk.keys)
+    tables = {n: pts[f"check-{n}"].table for n in designs}
+    sd = pooled_sd([chk.table] + [t for t in tables.values() if t is not None])
+    frames = {n: residuals(chk.table, t, sd, n) if t is not None else None for n, t in tables.items()}
+    notes = tuple(f"{chk.name}: the {n} model gave no measurable pile there ({pts[f'check-{n}'].error})"
+                  for n, t in tables.items() if t is None)
+    return list(chk.table.index), frames, notes
+
+
+def run_checks(checks: Sequence[CheckRecording], base: Design, after: Design | None, make_sim) -> list[Check]:
+    """Simulate ``base`` and ``after`` at every check recording's rig and compare.
+
+    Parameters
+    ----------
+    checks : sequence of CheckRecording
+        The check recordings (:func:`load_checks`).
+    base, after : Design
+        The calibrated base model and the recalibrated model (None: nothing named).
+    make_sim : callable
+        ``make_sim(recording) -> Simulator`` measuring simulated piles like that recording's camera.
+    """
+    out = []
+    for chk in checks:
+        items, frames, notes = _predict(chk, {"base": base, **({"after": after} if after else {})}, make_sim)
+        b, a = frames["base"], frames.get("after")
         cb, n = chi2(b, items) if b is not None else (math.nan, 0)
         ca = chi2(a, items)[0] if a is not None else math.nan
-        out.append(Check(chk, b, a, cb, ca, n, notes))
+        out.append(Check(chk.recording, b, a, cb, ca, n, notes))
     return out
 
 
@@ -136,44 +162,33 @@ def judge(verdict: Verdict, checks: Sequence[Check]) -> Verdict:
     return replace(verdict, text=f"{verdict.text}; it predicts the check recording(s) better: {txt}")
 
 
-def break_tie(checks: Sequence[Recording], designs: dict[str, Design], make_sim) -> tuple[str | None, str]:
+def break_tie(checks: Sequence[CheckRecording], designs: dict[str, Design], make_sim,
+              margin: float) -> tuple[str | None, str]:
     """Among candidates the diagnosed recording cannot tell apart, the one the check recordings single out.
 
     Each candidate's recalibrated design is simulated at every check recording's rig and fill
     (nothing refitted) and its chi2 summed over the check recordings' items. The best must beat
-    every other by :data:`ricecal.attribution.RIVAL_SD` SD of the noise
-    (:func:`ricecal.attribution.chi2_gap`, variances added over the check recordings). The
-    check recordings then have chosen the candidate; the flank profile of the diagnosed
-    recording stays held out.
+    every other as :func:`ricecal.attribution.told_apart` asks (``margin`` and
+    :data:`~ricecal.attribution.RIVAL_SD` SD of the noise, variances added over the check
+    recordings). The check recordings then have chosen the candidate; the flank profile of
+    the diagnosed recording stays held out.
 
     Returns
     -------
     winner, words : str or None, str
         The candidate (None: still a tie) and the numbers in words.
     """
-    from .attribution import RIVAL_SD, chi2_gap
-    from .observables import observables_from_recording
+    from .attribution import RIVAL_SD, chi2_gap, told_apart
 
     totals = {n: 0.0 for n in designs}
     frames: dict[str, list] = {n: [] for n in designs}
     item_sets = []
     for chk in checks:
-        obs = observables_from_recording(chk)
-        keys = [k for k in DIAG_KEYS if k in obs.stats]
-        rec = item_table(obs, keys)
-        pts = make_sim(chk).points([(f"tie-{n}", on_rig_of(d, chk)) for n, d in designs.items()], keys)
-        sd = pooled_sd([rec] + [p.table for p in pts.values() if p.table is not None])
-        items = list(rec.index)
+        items, res, _ = _predict(chk, designs, make_sim)
         item_sets.append(items)
         for n in designs:
-            t = pts[f"tie-{n}"].table
-            if t is None:
-                totals[n] = math.inf
-                frames[n].append(None)
-                continue
-            res = residuals(rec, t, sd, n)
-            frames[n].append(res)
-            totals[n] += chi2(res, items)[0]
+            frames[n].append(res[n])
+            totals[n] += chi2(res[n], items)[0] if res[n] is not None else math.inf
     order = sorted(designs, key=lambda n: totals[n])
     best = order[0]
     if not math.isfinite(totals[best]):
@@ -185,8 +200,8 @@ def break_tie(checks: Sequence[Recording], designs: dict[str, Design], make_sim)
             continue
         parts = [chi2_gap(a, b, items) for a, b, items in zip(frames[best], frames[n], item_sets)]
         gaps[n] = (sum(g for g, _ in parts), math.sqrt(sum(s * s for _, s in parts)))
-    told = all(g >= max(2.0, RIVAL_SD * s) for g, s in gaps.values())
-    txt = (f"on the check recording(s) {', '.join(c.folder.name for c in checks)}: chi2 {best} {totals[best]:.1f}, "
+    told = all(told_apart(g, s, margin) for g, s in gaps.values())
+    txt = (f"on the check recording(s) {', '.join(c.name for c in checks)}: chi2 {best} {totals[best]:.1f}, "
            + ", ".join(f"{n} {totals[n]:.1f}" + (f" (gap {g / s:.1f} SD)" if s > 0 and math.isfinite(g) else "")
                        for n, (g, s) in gaps.items()))
     if told:

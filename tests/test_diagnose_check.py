@@ -91,27 +91,24 @@ class _Tables:
         for label, _ in named:
             t = self.rec.copy()
             scale = np.maximum(t["sd"].fillna(0.0), t["floor"])          # each item's one-repeat scatter
-            t["mean"] = t["mean"] + self.shifts[label.removeprefix("tie-")] * scale
+            t["mean"] = t["mean"] + self.shifts[label.removeprefix("check-")] * scale
             out[label] = SimpleNamespace(table=t, error="")
         return out
 
 
 def test_the_check_recording_breaks_a_tie_only_by_more_than_the_noise(tmp_path):
     from conftest import CAMPAIGNS
-    from ricecal.attribution import item_table
     from ricecal.config import load_design
-    from ricecal.diagnose_check import break_tie
-    from ricecal.diagnose_spec import DIAG_KEYS
-    from ricecal.observables import observables_from_recording
+    from ricecal.diagnose_check import break_tie, load_checks
 
-    chk = _recording(tmp_path / "chk", fill_g=7.5)
-    obs = observables_from_recording(chk)
-    rec = item_table(obs, [k for k in DIAG_KEYS if k in obs.stats])
+    rec0 = _recording(tmp_path / "rec")
+    (chk,) = load_checks(rec0, [_recording(tmp_path / "chk", fill_g=7.5)])
+    rec = chk.table
     d = load_design(CAMPAIGNS / "diagnose" / "design.yaml")
     designs = {"a": d, "b": d}
     # a hits the check recording, b is off by 3 sd on every item: told apart
-    winner, txt = break_tie([chk], designs, lambda _: _Tables({"a": 0.0, "b": 3.0}, rec))
+    winner, txt = break_tie([chk], designs, lambda _: _Tables({"a": 0.0, "b": 3.0}, rec), 2.0)
     assert winner == "a" and "a chosen over b" in txt and "chk" in txt
     # both within a fraction of the noise: still a tie
-    winner, txt = break_tie([chk], designs, lambda _: _Tables({"a": 0.0, "b": 0.3}, rec))
+    winner, txt = break_tie([chk], designs, lambda _: _Tables({"a": 0.0, "b": 0.3}, rec), 2.0)
     assert winner is None and "do not tell them apart either" in txt
