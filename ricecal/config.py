@@ -94,8 +94,8 @@ class SampleSpec:
         (default 0.5); used only when ``broken_fraction`` > 0.
 
     A sample whose grain has a standard deviation > 0 (``sample.grain.*_sd_mm``, or a grains
-    CSV with ``sample.size_classes_from_csv: true``) is simulated as three size classes; broken grains are one more clump template
-    (:func:`ricecal.grain.grain_mixture`).
+    CSV with ``sample.size_classes_from_csv: true``) is simulated as three size classes;
+    broken grains are one more clump template (:func:`ricecal.grain.grain_mixture`).
     """
 
     label: str
