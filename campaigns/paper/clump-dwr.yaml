@@ -1,12 +1,15 @@
 # Modelling choice of issue #8: clump construction. The Table 6 middle settings (steps 3 and 4;
 # the paper's EDEM gives 34.01 and 35.18 deg) for DWR as in table6-dwr.yaml, but with a finer clump:
 # 11 spheres per grain on the long axis instead of the paper's 7 (clump volume -2.1 % of the
-# ellipsoid's against -4.9 %). Its end spheres are smaller, so the time step is too. Compare with
-# steps 3 and 4 of table6-dwr.yaml. 2 settings x 3 seeds = 6 runs.
+# ellipsoid's against -4.9 %). Its end spheres are smaller, so the time step is too.
+# Time step: dt_fraction 0.25. At 0.5, both settings blew up (seed 1, 2026-12-12; runs/paper/
+# ee5286ad8ad04c1e and 38c274d945e6e4da lost nearly every sphere 0.10-0.16 s after the gate
+# opened, when the first grains hit the plate). Compare with steps 3 and 4 of timestep-dwr.yaml
+# (7 spheres at the same dt_fraction), not with table6-dwr.yaml. 2 settings x 3 seeds = 6 runs.
 # Full scale: 40 g through the paper's funnel (50 mm tube, 15 mm outlet 50 mm above a
 # stainless-steel plate); grain: Table 1 means; cdt rolling friction; other factors at Table 3 means.
-# Wall time: to be measured; expected ~1.8x a 7-sphere run (11/7 the spheres, a 13 % smaller
-# time step): ~20-30 min per run on one idle core at dt_fraction 0.5.
+# Wall time: to be measured; expected ~3.6x a 7-sphere run at dt 0.5 (11/7 the spheres, a 13 %
+# smaller Rayleigh time, half its fraction).
 # All campaigns/paper/*.yaml write into one run store (runs/paper). `make paper-compare`
 # runs them all and writes the comparison (ricecal paper-compare, into docs/paper-comparison/).
 name: paper-clump-dwr
@@ -20,7 +23,7 @@ rig: {outlet_diameter_mm: 15, tube_length_mm: 50, outlet_height_mm: 50,
       cone_half_angle_deg: 30, top_diameter_mm: 80}
 factors: {}          # Table 3 means; each run below sets friction_rr and rolling_rr
 contact: {rolling_friction: cdt}
-simulation: {dt_fraction: 0.5}
+simulation: {dt_fraction: 0.25}
 seeds: [1, 2, 3]
 runs:
   - {friction_rr: 0.55, rolling_rr: 0.03}     # step 3: paper 34.01 deg

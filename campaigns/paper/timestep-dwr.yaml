@@ -1,9 +1,12 @@
-# DWR at Table 6 step 6 (friction_rr 0.70, rolling_rr 0.075) with half the time step
-# (dt_fraction 0.25 of the Rayleigh time instead of 0.5), otherwise exactly table6-dwr.yaml.
-# Why: at dt 0.5 t_R, seed 1 of that step blew up at the start of the discharge on 2026-12-12
-# (runs/paper/c3f3e951b7140f42: 13769 of 13769 spheres in the box at t = 0.58 s, 49 at 0.62 s,
-# no tap before it), so the paper-settings row has no AOR there. This file asks whether the
-# smaller step runs it, and what it gives. 3 runs, ~25 min each on one core.
+# DWR at Table 6 steps 3, 4 and 6 with half the time step (dt_fraction 0.25 of the Rayleigh
+# time instead of 0.5), otherwise exactly table6-dwr.yaml.
+# Why step 6: at dt 0.5 t_R, seed 1 of that step blew up at the start of the discharge on
+# 2026-12-12 (runs/paper/c3f3e951b7140f42: 13769 of 13769 spheres in the box at t = 0.58 s, 49 at
+# 0.62 s, no tap before it), so the paper-settings row has no AOR there; at dt 0.25 it ran.
+# Why steps 3 and 4: the same steps at dt 0.5 ran clean, so these runs measure what halving the
+# time step does to the AOR (time-step convergence), and they are the reference for the 11-sphere
+# clump of clump-dwr.yaml, which needs dt 0.25 (it blew up at dt 0.5 at both steps).
+# 9 runs, ~12-25 min each on one core.
 name: paper-timestep-dwr
 output: ../../runs/paper
 sample:
@@ -13,9 +16,11 @@ sample:
 fill_mass_g: 40.0
 rig: {outlet_diameter_mm: 15, tube_length_mm: 50, outlet_height_mm: 50,
       cone_half_angle_deg: 30, top_diameter_mm: 80}
-factors: {}          # Table 3 means; the run below sets friction_rr and rolling_rr
+factors: {}          # Table 3 means; each run below sets friction_rr and rolling_rr
 contact: {rolling_friction: cdt}
 simulation: {dt_fraction: 0.25}
 seeds: [1, 2, 3]
 runs:
+  - {friction_rr: 0.55, rolling_rr: 0.03}     # step 3: paper 34.01 deg
+  - {friction_rr: 0.60, rolling_rr: 0.045}    # step 4: paper 35.18 deg
   - {friction_rr: 0.70, rolling_rr: 0.075}    # step 6: paper 39.79 deg
