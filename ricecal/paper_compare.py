@@ -287,32 +287,45 @@ def _sorted(table: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+def reference_variant(variant: str) -> str:
+    """The variant a modelling variant is measured against: the same one without its first choice.
+
+    :func:`variant_of` lists what differs from the paper's settings in a fixed order (rolling
+    friction, clump, cohesion, fill mass, rig, time step), so ``11-sphere clump, dt_fraction 0.25``
+    is measured against ``dt_fraction 0.25`` (the clump alone differs), and ``epsd2 rolling
+    friction`` or ``dt_fraction 0.25`` against the paper settings.
+    """
+    parts = variant.split(", ")
+    return ", ".join(parts[1:]) or PAPER_VARIANT
+
+
 def variant_effects(table: pd.DataFrame) -> pd.DataFrame:
-    """Each modelling variant against the paper-settings runs at the same setting.
+    """Each modelling variant against its reference variant (:func:`reference_variant`), same setting.
 
     Returns
     -------
     DataFrame
-        ``variety, variant, setting, reference_aor_deg, variant_aor_deg, effect_deg,
-        effect_se_deg`` (variant minus reference; standard error from the two seed sds,
+        ``variety, variant, reference, setting, reference_aor_deg, variant_aor_deg, effect_deg,
+        effect_se_deg`` (variant minus reference, deg; standard error from the two seed sds,
         NaN unless both sides have at least two ``ok`` seeds). Only settings where both
         have a mean.
     """
-    ref = table[table["variant"] == PAPER_VARIANT].set_index(["variety", "setting"])
+    ref = table.set_index(["variety", "variant", "setting"])
     rows = []
     for _, r in table[(table["variant"] != PAPER_VARIANT) & (table["setting"] != "other")].iterrows():
-        key = (r["variety"], r["setting"])
+        base = reference_variant(r["variant"])
+        key = (r["variety"], base, r["setting"])
         if key not in ref.index or not (math.isfinite(r["ricecal_aor_deg"])
                                         and math.isfinite(ref.loc[key, "ricecal_aor_deg"])):
             continue
         a, b = ref.loc[key], r
         se = math.sqrt(a["seed_sd_deg"] ** 2 / a["n_ok"] + b["seed_sd_deg"] ** 2 / b["n_ok"]) \
             if min(a["n_ok"], b["n_ok"]) >= 2 else math.nan
-        rows.append({"variety": key[0], "variant": r["variant"], "setting": key[1],
+        rows.append({"variety": key[0], "variant": r["variant"], "reference": base, "setting": key[2],
                      "reference_aor_deg": a["ricecal_aor_deg"], "variant_aor_deg": b["ricecal_aor_deg"],
                      "effect_deg": b["ricecal_aor_deg"] - a["ricecal_aor_deg"], "effect_se_deg": se})
-    return pd.DataFrame(rows, columns=["variety", "variant", "setting", "reference_aor_deg", "variant_aor_deg",
-                                       "effect_deg", "effect_se_deg"])
+    return pd.DataFrame(rows, columns=["variety", "variant", "reference", "setting", "reference_aor_deg",
+                                       "variant_aor_deg", "effect_deg", "effect_se_deg"])
 
 
 def trend_check(table: pd.DataFrame) -> pd.DataFrame:

@@ -36,8 +36,8 @@ MD_COLUMNS = (
 )
 
 EFFECT_COLUMNS = (
-    ("variety", "variety", "{}"), ("variant", "variant", "{}"), ("setting", "setting", "{}"),
-    ("reference_aor_deg", "paper settings / °", "{:.2f}"), ("variant_aor_deg", "variant / °", "{:.2f}"),
+    ("variety", "variety", "{}"), ("variant", "variant", "{}"), ("reference", "against", "{}"),
+    ("setting", "setting", "{}"), ("reference_aor_deg", "reference / °", "{:.2f}"), ("variant_aor_deg", "variant / °", "{:.2f}"),
     ("effect_deg", "effect / °", "{:+.2f}"), ("effect_se_deg", "± se / °", "{:.2f}"),
 )
 
@@ -91,10 +91,10 @@ def markdown_report(table: pd.DataFrame, trend: pd.DataFrame, runs: pd.DataFrame
         "",
         *[f"- {s}" for s in trend["statement"]],
         "",
-        "## Modelling choices (variant minus paper settings, same setting)",
+        "## Modelling choices (variant minus its reference variant, same setting)",
         "",
         markdown_table(effects, EFFECT_COLUMNS) if not effects.empty else "No variant has a mean at a setting "
-        "where the paper-settings runs have one yet.\n",
+        "where its reference variant has one yet.\n",
     ]
     return "\n".join(parts)
 

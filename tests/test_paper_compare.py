@@ -18,13 +18,16 @@ from ricecal.deck import prepare
 from ricecal.errors import InputError
 from ricecal.factors import Factors
 from ricecal.paper_compare import (NO_CAMPAIGN, NOT_RUN, PAPER_VARIANT, collect_runs, compare_table, paper_settings,
-                                   paper_table6, trend_check, variant_effects, variant_of)
+                                   paper_table6, reference_variant, trend_check, variant_effects,
+                                   variant_of)
 from ricecal.paper_plot import markdown_table, write_outputs
 from ricecal.statepoint import statepoints
 
 PAPER = CAMPAIGNS / "paper"
 MAIN = ["table6-hwr", "table6-dwr", "verification-hwr", "verification-dwr"]
-VARIANTS = ["modelling-hwr", "modelling-dwr", "clump-hwr", "clump-dwr"]
+VARIANTS = ["modelling-hwr", "modelling-dwr", "clump-hwr", "clump-dwr", "timestep-dwr"]
+#: The campaign files at half the reference time step (the DWR runs that blew up at 0.5).
+HALF_STEP = {"clump-dwr", "timestep-dwr"}
 
 
 def _design(name: str):
@@ -61,7 +64,8 @@ def test_campaign_files_are_the_paper_settings(name):
     variety = name.split("-")[1].upper()
     assert d.sample.label == variety
     assert d.output_dir == (CAMPAIGNS.parent / "runs" / "paper").resolve()  # one shared run store
-    assert d.fill_mass_g == 40.0 and d.simulation.dt_fraction == 0.5 and d.seeds == (1, 2, 3)
+    assert d.fill_mass_g == 40.0 and d.seeds == (1, 2, 3)
+    assert d.simulation.dt_fraction == (0.25 if name in HALF_STEP else 0.5)
     rig = d.rig.as_dict()
     assert (rig["outlet_diameter_mm"], rig["tube_length_mm"], rig["outlet_height_mm"],
             rig["cone_half_angle_deg"], rig["top_diameter_mm"]) == (15, 50, 50, 30, 80)
@@ -71,8 +75,10 @@ def test_campaign_files_are_the_paper_settings(name):
     for f in d.runs:  # only the two friction factors move; the seven others at the Table 3 means
         assert {k: v for k, v in f.to_dict().items() if k not in ("friction_rr", "rolling_rr")} == \
             {k: v for k, v in means.items() if k not in ("friction_rr", "rolling_rr")}
-    expected_variant = {"modelling": "epsd2 rolling friction",
+    expected_variant = {"modelling": "epsd2 rolling friction", "timestep": "dt_fraction 0.25",
                         "clump": f"{13 if variety == 'HWR' else 11}-sphere clump"}.get(name.split("-")[0], PAPER_VARIANT)
+    if name == "clump-dwr":
+        expected_variant += ", dt_fraction 0.25"
     assert variant_of(d) == expected_variant
 
 
@@ -86,13 +92,15 @@ def test_table6_files_follow_the_table():
         for kind in ("modelling", "clump"):  # the Table 6 middle settings, steps 3 and 4
             runs = [(f.friction_rr, f.rolling_rr) for f in _design(f"{kind}-{variety}").runs]
             assert runs == [(0.55, 0.03), (0.6, 0.045)]
+    assert [(f.friction_rr, f.rolling_rr) for f in _design("timestep-dwr").runs] == [(0.55, 0.03), (0.6, 0.045),
+                                                                                    (0.7, 0.075)]
 
 
-def test_state_points_42_main_66_in_all(tmp_path):
+def test_state_points_42_main_75_in_all(tmp_path):
     main_hashes = [h for n in MAIN for h in _hashes(_design(n), tmp_path)]
     assert len(main_hashes) == 42 and len(set(main_hashes)) == 42  # 36 Table 6 + 6 verification
     variant_hashes = [h for n in VARIANTS for h in _hashes(_design(n), tmp_path)]
-    assert len(set(main_hashes) | set(variant_hashes)) == 66
+    assert len(set(main_hashes) | set(variant_hashes)) == 75  # + 4 files x 6 + timestep-dwr's 9
 
 
 def test_collect_runs_of_an_empty_store_is_all_not_run(tmp_path):
@@ -174,6 +182,25 @@ def test_variant_effects_literal():
     assert (e["variety"], e["variant"], e["setting"]) == ("DWR", "epsd2 rolling friction", "step 3")
     assert (e["reference_aor_deg"], e["variant_aor_deg"], e["effect_deg"]) == (35.0, 30.5, -4.5)
     assert e["effect_se_deg"] == pytest.approx(math.sqrt(2.0 / 2 + 0.5 / 2))  # sd^2: 2 and 0.5, two seeds each
+
+
+
+def test_variant_effects_against_reference_variant():
+    """A clump at dt 0.25 is measured against 7 spheres at dt 0.25, and dt 0.25 against dt 0.5."""
+    clump, dt = "11-sphere clump, dt_fraction 0.25", "dt_fraction 0.25"
+    assert reference_variant(clump) == dt and reference_variant(dt) == PAPER_VARIANT
+    assert reference_variant("epsd2 rolling friction") == PAPER_VARIANT
+    runs = pd.DataFrame([
+        _run("a", "DWR", 0.55, 0.03, "ok", 30.0, seed=1),
+        _run("b", "DWR", 0.55, 0.03, "ok", 32.0, seed=1, variant=dt),
+        _run("c", "DWR", 0.55, 0.03, "ok", 35.0, seed=1, variant=clump),
+        _run("d", "DWR", 0.70, 0.075, "ok", 36.0, seed=1, variant=clump),  # no dt-0.25 run at step 6
+        _run("e", "DWR", 0.70, 0.075, "failed", None, seed=1),
+    ])
+    eff = variant_effects(compare_table(runs)).set_index(["variant", "setting"])
+    assert sorted(eff.index) == [(clump, "step 3"), (dt, "step 3")]
+    assert (eff.loc[(clump, "step 3"), "reference"], eff.loc[(clump, "step 3"), "effect_deg"]) == (dt, 3.0)
+    assert (eff.loc[(dt, "step 3"), "reference"], eff.loc[(dt, "step 3"), "effect_deg"]) == (PAPER_VARIANT, 2.0)
 
 
 TREND_HWR = [31.0, 33.0, 35.0, 34.0, 37.0, 38.0]
