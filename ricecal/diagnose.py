@@ -159,9 +159,38 @@ def at(design: Design, factors: Sequence, coded: Sequence[float]) -> Design:
     return replace(design, factors=f, runs=(f,))
 
 
-def model_candidate(c: Candidate, sg: dict, sim: "Simulator", base_design: Design, factors, coded_cal: np.ndarray,
-                    cal_table: pd.DataFrame, rec: pd.DataFrame, sd: pd.Series, model: LinearModel, keys,
-                    fit_items, held_items, spec: DiagnoseSpec, notes: list[str]):
+@dataclass(frozen=True)
+class Calibrated:
+    """The calibrated base model and what every later stage compares with.
+
+    ``rec`` is the recording's item table and ``sd`` the pooled repeat scatter of every item;
+    ``model`` the linear model of the observables on the coded ``factors`` around the box, and
+    ``coded_cal`` the calibrated coded point, simulated as ``point``; ``base`` the residuals of
+    that point against the recording.
+    """
+
+    sim: "Simulator"
+    spec: DiagnoseSpec
+    base_design: Design
+    factors: tuple
+    keys: list[str]
+    rec: pd.DataFrame
+    model: LinearModel
+    coded_cal: np.ndarray
+    point: Point
+    sd: pd.Series
+    base: pd.DataFrame
+    fit_items: list[str]
+    held_items: list[str]
+    calibration: pd.DataFrame
+    edge: list[str]
+
+    def natural(self, coded: np.ndarray) -> dict[str, float]:
+        """The calibrated factors at a coded point, natural units, by factor key."""
+        return {f.key: float(f.to_natural(c)) for f, c in zip(self.factors, coded)}
+
+
+def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
     """Simulate a candidate's settings: its probe (already run), the linear refit, then refits after a
     secant (Broyden) update of its signature from what the last run gave (``model_steps`` in all).
 
@@ -174,44 +203,44 @@ def model_candidate(c: Candidate, sg: dict, sim: "Simulator", base_design: Desig
     """
     r: Refit = sg["refit"]
     sig, step, b0 = sg["signature"].copy(), sg["probe"] - sg["base"], sg["base"]
-    lo, hi = c.bounds(base_design)
+    lo, hi = c.bounds(cb.base_design)
+    cal_table, model = cb.point.table, cb.model
 
     def row(setting, res):
-        return {**setting, "chi2_fitted": chi2(res, fit_items)[0] if res is not None else math.nan,
-                "chi2_held_out": chi2(res, held_items)[0] if res is not None else math.nan}
+        return {**setting, "chi2_fitted": chi2(res, cb.fit_items)[0] if res is not None else math.nan,
+                "chi2_held_out": chi2(res, cb.held_items)[0] if res is not None else math.nan}
 
-    probe_res = residuals(rec, sg["point"].table, sd, "after")
+    probe_res = residuals(cb.rec, sg["point"].table, cb.sd, "after")
     setting = {"candidate": c.name, "value": sg["probe"], "words": c.describe(sg["probe"]), "step": 0,
-               **{f.key: float(f.to_natural(cc)) for f, cc in zip(factors, coded_cal)}, "n_ok": sg["point"].n_ok}
+               **cb.natural(cb.coded_cal), "n_ok": sg["point"].n_ok}
     steps = [row(setting, probe_res)]
     best = (steps[0]["chi2_fitted"], probe_res, setting, sg["point"].design)
-    for n in range(spec.model_steps):
+    for n in range(cb.spec.model_steps):
         value = float(np.clip(b0 + r.theta * step, lo, hi))
         if c.discrete:
             value = float(round(value))
         label = f"{c.name}-model{n + 1}"
-        pt = sim.points([(label, c.apply(at(base_design, factors, r.coded), value))], keys)[label]
+        pt = cb.sim.points([(label, c.apply(at(cb.base_design, cb.factors, r.coded), value))], cb.keys)[label]
         setting = {"candidate": c.name, "value": value, "words": c.describe(value), "step": n + 1,
-                   **{f.key: float(f.to_natural(cc)) for f, cc in zip(factors, r.coded)}, "n_ok": pt.n_ok}
+                   **cb.natural(r.coded), "n_ok": pt.n_ok}
         if pt.table is None:
             steps.append(row(setting, None))
             notes.append(f"{c.name} step {n + 1} ({c.describe(value)}) gave no measurable pile ({pt.error})")
             break
-        res_n = residuals(rec, pt.table, sd, "after")
+        res_n = residuals(cb.rec, pt.table, cb.sd, "after")
         steps.append(row(setting, res_n))
         if steps[-1]["chi2_fitted"] < best[0]:
             best = (steps[-1]["chi2_fitted"], res_n, setting, pt.design)
         theta_now = (value - b0) / step
-        if c.discrete or abs(theta_now) < 1e-9 or n + 1 == spec.model_steps:
+        if c.discrete or abs(theta_now) < 1e-9 or n + 1 == cb.spec.model_steps:
             break
         # Broyden: what the linear model predicted at the simulated setting (factors and
         # signature x theta) against what the run gave; the miss per unit theta updates the signature
-        pred = cal_table["mean"] + pd.Series({i: model.slopes[model.items.index(i)] @ (r.coded - coded_cal)
+        pred = cal_table["mean"] + pd.Series({i: model.slopes[model.items.index(i)] @ (r.coded - cb.coded_cal)
                                               for i in cal_table.index if i in model.items}) + sig * theta_now
         sig = sig + (pt.table["mean"] - pred).reindex(sig.index).fillna(0.0) / theta_now
-        r = refit(c.name, cal_table, rec, sd, model, coded_cal, fit_items, sig, sg["theta_bounds"])
+        r = refit(c.name, cal_table, cb.rec, cb.sd, model, cb.coded_cal, cb.fit_items, sig, sg["theta_bounds"])
     return best, steps
-
 
 
 # ---------------------------------------------------------------- the whole diagnosis
@@ -264,6 +293,161 @@ def _probe_value(c: Candidate, d: Design, given: float | None) -> float:
     return v
 
 
+def calibrate(sim: Simulator, spec: DiagnoseSpec, design: Design, base_design: Design, factors: tuple,
+              responses: tuple[str, ...], rec: pd.DataFrame, keys: list[str], held_scalars: list[str],
+              notes: list[str]) -> Calibrated:
+    """Stage 1: the factorial plus centre, its linear model, the calibrated point simulated.
+
+    Raises
+    ------
+    RunError
+        If too few calibration points, or the calibrated point, gave a measurable pile.
+    """
+    x = calibration_points(len(factors))
+    dseeds = design.seeds[:spec.design_seeds]
+    named = [(f"cal{j}", replace(at(base_design, factors, row), seeds=dseeds)) for j, row in enumerate(x)]
+    cal = sim.points(named, keys, min_ok=1)
+    tables = [cal[f"cal{j}"].table for j in range(len(x))]
+    if sum(t is not None for t in tables) < len(factors) + 1:
+        raise RunError("too few calibration points gave a measurable pile (jammed, failed or flat); narrow diagnose.factors")
+    sd0 = pooled_sd([rec] + [t for t in tables if t is not None])
+    model = fit_linear(x, [t if t is not None else pd.DataFrame(columns=["mean"]) for t in tables], list(rec.index))
+    coded_cal = solve_calibration(model, rec, sd0, responses)
+    edge = [f"{f.key} {float(f.to_natural(c)):.4g} ({'low' if c < 0 else 'high'} end)"
+            for f, c in zip(factors, coded_cal) if abs(c) >= 0.999]
+    if edge:
+        notes.append(f"the base calibration stopped at the edge of diagnose.factors: {', '.join(edge)}; the base "
+                     "model cannot meet the recorded responses inside the box (a sign of missing physics, or "
+                     "widen the range)")
+    calp = sim.points([("calibrated", at(base_design, factors, coded_cal))], keys)["calibrated"]
+    if calp.table is None:
+        raise RunError(f"the calibrated point gave no measurable pile ({calp.error or 'too few settled runs'}); "
+                       "narrow diagnose.factors or check the recording's rig")
+    sd = pooled_sd([rec, calp.table] + [t for t in tables if t is not None])
+    base = residuals(rec, calp.table, sd, "base")
+    held_items = [i for i in base.index if (i in held_scalars) or (PROFILE in spec.held_out and i.startswith(PROFILE))]
+    fit_items = [i for i in keys if i not in held_scalars and i in base.index]
+    calibration = pd.DataFrame([{"point": f"cal{j}", **{f"{f.symbol}_coded": c for f, c in zip(factors, row)},
+                                 **{f.key: float(f.to_natural(c)) for f, c in zip(factors, row)},
+                                 "n_ok": cal[f"cal{j}"].n_ok,
+                                 **({r: tables[j].loc[r, "mean"] for r in responses if r in tables[j].index}
+                                    if tables[j] is not None else {})} for j, row in enumerate(x)])
+    return Calibrated(sim, spec, base_design, factors, keys, rec, model, coded_cal, calp, sd, base, fit_items,
+                      held_items, calibration, edge)
+
+
+def attribute(cb: Calibrated, notes: list[str]) -> tuple[dict[str, dict], list[Refit]]:
+    """Stage 2: every candidate probed around the calibrated point, its signature refitted.
+
+    Returns
+    -------
+    signatures : dict
+        By candidate name: probe value, status, and for a measured probe its signature, refit,
+        point, refitted value and theta bounds.
+    refits : list of Refit
+        The refits of the measured candidates, for :func:`ricecal.attribution.rank`.
+    """
+    cal_design, spec = cb.point.design, cb.spec
+    signatures: dict[str, dict] = {}
+    refits: list[Refit] = []
+    cands = [(CATALOGUE[n], _probe_value(CATALOGUE[n], cal_design, probe)) for n, probe in spec.candidates]
+    probes = cb.sim.points([(c.name, c.apply(cal_design, v)) for c, v in cands], cb.keys)
+    for c, v in cands:
+        pt = probes[c.name]
+        if pt.table is None and not c.discrete:  # the probe jammed, failed or lay flat: half-way, once
+            half = c.base(cal_design) + 0.5 * (v - c.base(cal_design))
+            notes.append(f"{c.name}: the probe {c.describe(v)} gave no measurable pile ({pt.error}); "
+                         f"probed half-way, at {c.describe(half)}")
+            v = half
+            pt = cb.sim.points([(c.name + "-half", c.apply(cal_design, v))], cb.keys)[c.name + "-half"]
+        if pt.table is None:
+            signatures[c.name] = {"probe": v, "status": "not measured", "statuses": pt.statuses}
+            notes.append(f"{c.name}: its probe ({c.describe(v)}) gave no measurable pile ({pt.error}); "
+                         "not ranked")
+            continue
+        sig = signature(pt.table, cb.point.table)
+        b0, lo, hi = c.base(cal_design), *c.bounds(cal_design)
+        step = v - b0
+        tb = tuple(sorted(((lo - b0) / step, (hi - b0) / step)))
+        r = refit(c.name, cb.point.table, cb.rec, cb.sd, cb.model, cb.coded_cal, cb.fit_items, sig, tb,
+                  fixed_theta=1.0 if c.discrete else None)
+        refits.append(r)
+        signatures[c.name] = {"probe": v, "base": b0, "status": "ok", "signature": sig, "refit": r, "point": pt,
+                              "value": b0 + r.theta * step, "theta_bounds": tb}
+    return signatures, refits
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """Stages 3-4: the verdict and the model it names (``after`` is None when none was simulated)."""
+
+    verdict: Verdict
+    after: pd.DataFrame | None
+    after_setting: dict | None
+    steps: list[dict]
+    checks: list
+
+
+def decide(cb: Calibrated, ranking: pd.DataFrame, signatures: dict[str, dict], clean: bool, p_base: float,
+           zb: float, checks: Sequence, notes: list[str]) -> Outcome:
+    """Stages 3-4: screen, simulate the contenders, confirm, rule out rivals, break a tie and judge
+    by the check recordings (:mod:`ricecal.diagnose_check`)."""
+    from .diagnose_check import break_tie, judge, run_checks
+
+    spec, n_k = cb.spec, len(cb.factors)
+    after, after_setting, after_design, steps = None, None, None, []
+    if clean:
+        edge = cb.edge
+        verdict = Verdict("none", None, "no missing physics detected: the calibrated base model matches every "
+                          f"fitted observable within noise (chi2 p {p_base:.3g} >= {spec.alpha:g}, every |z| < {zb:.2f})"
+                          + (f", but at the edge of diagnose.factors ({', '.join(edge)}): widen the box before "
+                             "trusting the calibrated values" if edge else ""))
+        chosen = None
+    else:
+        chosen, why = screen(ranking, spec)
+        if chosen is None:
+            verdict = Verdict("unexplained", None, f"not explained by the catalogue: {why}")
+    if chosen is not None:  # 3. model it: every contender's probe, refitted setting and secant-updated refit
+        modelled = {}
+        for name in contenders(ranking, spec):
+            best, st = model_candidate(CATALOGUE[name], signatures[name], cb, notes)
+            steps += st
+            if best is not None:
+                modelled[name] = best
+        if modelled:
+            order = sorted(modelled, key=lambda n: modelled[n][0])
+            if len(modelled) > 1:
+                why += f"; simulated, {order[0]} fits best of {', '.join(order)}"
+            chosen = order[0]
+            _, after, after_setting, after_design = modelled[chosen]
+        verdict = confirm(chosen, why, cb.base, after, cb.fit_items, cb.held_items, n_k, spec)
+        gaps = {n: chi2_gap(modelled[chosen][1], modelled[n][1], cb.fit_items) for n in order[1:]} if modelled else {}
+        rivals = [n for n, (g, g_sd) in gaps.items() if not told_apart(g, g_sd, spec.bic_margin)]
+        if verdict.kind == "named" and rivals:
+            verdict = Verdict("ambiguous", None, f"not named: {chosen} and {', '.join(rivals)} each explain the "
+                              f"misfit about as well when simulated (fitted chi2 {chosen} {modelled[chosen][0]:.1f}, "
+                              + ", ".join(f"{n} {modelled[n][0]:.1f} ({_gap_words(*gaps[n])})" for n in rivals)
+                              + f"; a gap of {RIVAL_SD:g} SD of the seed and repeat noise is needed); the "
+                              "observables cannot tell them apart")
+        elif verdict.kind == "named" and gaps:
+            verdict = replace(verdict, text=verdict.text + "; it beats " + ", ".join(
+                f"{n} by {_gap_words(g, g_sd)}" for n, (g, g_sd) in gaps.items()))
+    if verdict.kind == "ambiguous" and checks:  # 4. a tie broken by the check recordings, or left
+        tie = [chosen] + rivals
+        winner, why_tie = break_tie(checks, {n: modelled[n][3] for n in tie}, cb.sim.like, spec.bic_margin)
+        if winner is None:
+            verdict = replace(verdict, text=f"{verdict.text}; {why_tie}")
+        else:
+            _, after, after_setting, after_design = modelled[winner]
+            verdict = confirm(winner, f"{why}; {why_tie}", cb.base, after, cb.fit_items, cb.held_items, n_k, spec)
+            if verdict.kind == "named":
+                verdict = replace(verdict, text=f"{verdict.text}; {why_tie}")
+    checked = run_checks(checks, cb.point.design, after_design if verdict.kind == "named" else None,
+                         cb.sim.like) if checks else []
+    notes += [n for c in checked for n in c.notes]
+    return Outcome(judge(verdict, checked), after, after_setting, steps, checked)
+
+
 def run_diagnosis(recording: Recording, design: Design, engine, workers: int, timeout_s: float | None = None,
                   progress: bool = True, out_dir: Path | None = None, checks: Sequence[Recording] = ()) -> Diagnosis:
     """Calibrate, locate, attribute and model (module docstring); nothing is written here.
@@ -271,11 +455,10 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
     ``checks`` are recordings of the same rice at another fill or rig, never fitted: the base and
     recalibrated models are predicted on them (:mod:`ricecal.diagnose_check`).
     """
-    from .diagnose_check import break_tie, judge, load_checks, run_checks
-
-    checks = load_checks(recording, checks)  # before any simulation: a wrong check recording fails at once
+    from .diagnose_check import load_checks
     from .observables import observables_from_recording
 
+    checks = load_checks(recording, checks)  # before any simulation: a wrong check recording fails at once
     t0 = time.monotonic()
     spec = parse_diagnose(design.extra.get("diagnose"), design.source, len(design.seeds))
     notes: list[str] = []
@@ -296,129 +479,17 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
                      f", not {', '.join(f.key for f in factors[len(responses):])}")
         factors = factors[:len(responses)]
     held_scalars = [h for h in spec.held_out if h != PROFILE]
-    fit_items = [k for k in keys if k not in held_scalars]
     sim = Simulator(engine, workers, timeout_s, progress, spec.via,
                     recording.camera.mm_per_px or DEFAULT_MM_PER_PX, design.post.window)
 
-    # 1. base calibration
-    x = calibration_points(len(factors))
-    dseeds = design.seeds[:spec.design_seeds]
-    named = [(f"cal{j}", replace(at(base_design, factors, row), seeds=dseeds)) for j, row in enumerate(x)]
-    cal = sim.points(named, keys, min_ok=1)
-    tables = [cal[f"cal{j}"].table for j in range(len(x))]
-    if sum(t is not None for t in tables) < len(factors) + 1:
-        raise RunError("too few calibration points gave a measurable pile (jammed, failed or flat); narrow diagnose.factors")
-    sd0 = pooled_sd([rec] + [t for t in tables if t is not None])
-    items = list(rec.index)
-    model = fit_linear(x, [t if t is not None else pd.DataFrame(columns=["mean"]) for t in tables], items)
-    coded_cal = solve_calibration(model, rec, sd0, responses)
-    edge = [f"{f.key} {float(f.to_natural(c)):.4g} ({'low' if c < 0 else 'high'} end)"
-            for f, c in zip(factors, coded_cal) if abs(c) >= 0.999]
-    if edge:
-        notes.append(f"the base calibration stopped at the edge of diagnose.factors: {', '.join(edge)}; the base "
-                     "model cannot meet the recorded responses inside the box (a sign of missing physics, or "
-                     "widen the range)")
-    calp = sim.points([("calibrated", at(base_design, factors, coded_cal))], keys)["calibrated"]
-    if calp.table is None:
-        raise RunError(f"the calibrated point gave no measurable pile ({calp.error or 'too few settled runs'}); "
-                       "narrow diagnose.factors or check the recording's rig")
-    sd = pooled_sd([rec, calp.table] + [t for t in tables if t is not None])
-    base = residuals(rec, calp.table, sd, "base")
-    held_items = [i for i in base.index if (i in held_scalars) or (PROFILE in spec.held_out and i.startswith(PROFILE))]
-    fit_items = [i for i in fit_items if i in base.index]
-    clean, p_base, zb = base_is_clean(base, fit_items, len(factors), spec.alpha)
-    calibration = pd.DataFrame([{"point": f"cal{j}", **{f"{f.symbol}_coded": c for f, c in zip(factors, row)},
-                                 **{f.key: float(f.to_natural(c)) for f, c in zip(factors, row)},
-                                 "n_ok": cal[f"cal{j}"].n_ok,
-                                 **({r: tables[j].loc[r, "mean"] for r in responses if r in tables[j].index}
-                                    if tables[j] is not None else {})} for j, row in enumerate(x)])
-
-    # 2. attribution
-    base_fit = refit("base", calp.table, rec, sd, model, coded_cal, fit_items)
-    signatures: dict[str, dict] = {}
-    refits: list[Refit] = []
-    if not clean or spec.attribute_always:
-        cal_design = calp.design
-        cands = [(CATALOGUE[n], _probe_value(CATALOGUE[n], cal_design, probe)) for n, probe in spec.candidates]
-        probes = sim.points([(c.name, c.apply(cal_design, v)) for c, v in cands], keys)
-        for c, v in cands:
-            pt = probes[c.name]
-            if pt.table is None and not c.discrete:  # the probe jammed, failed or lay flat: half-way, once
-                half = c.base(cal_design) + 0.5 * (v - c.base(cal_design))
-                notes.append(f"{c.name}: the probe {c.describe(v)} gave no measurable pile ({pt.error}); "
-                             f"probed half-way, at {c.describe(half)}")
-                v = half
-                pt = sim.points([(c.name + "-half", c.apply(cal_design, v))], keys)[c.name + "-half"]
-            if pt.table is None:
-                signatures[c.name] = {"probe": v, "status": "not measured", "statuses": pt.statuses}
-                notes.append(f"{c.name}: its probe ({c.describe(v)}) gave no measurable pile ({pt.error}); "
-                             "not ranked")
-                continue
-            sig = signature(pt.table, calp.table)
-            b0, lo, hi = c.base(cal_design), *c.bounds(cal_design)
-            step = v - b0
-            tb = tuple(sorted(((lo - b0) / step, (hi - b0) / step)))
-            r = refit(c.name, calp.table, rec, sd, model, coded_cal, fit_items, sig, tb,
-                      fixed_theta=1.0 if c.discrete else None)
-            refits.append(r)
-            signatures[c.name] = {"probe": v, "base": b0, "status": "ok", "signature": sig, "refit": r, "point": pt,
-                                  "value": b0 + r.theta * step, "theta_bounds": tb}
+    cb = calibrate(sim, spec, design, base_design, factors, responses, rec, keys, held_scalars, notes)
+    clean, p_base, zb = base_is_clean(cb.base, cb.fit_items, len(factors), spec.alpha)
+    base_fit = refit("base", cb.point.table, rec, cb.sd, cb.model, cb.coded_cal, cb.fit_items)
+    signatures, refits = attribute(cb, notes) if (not clean or spec.attribute_always) else ({}, [])
     ranking = rank(refits, base_fit, spec.alpha)
-    if clean:
-        verdict = Verdict("none", None, "no missing physics detected: the calibrated base model matches every "
-                          f"fitted observable within noise (chi2 p {p_base:.3g} >= {spec.alpha:g}, every |z| < {zb:.2f})"
-                          + (f", but at the edge of diagnose.factors ({', '.join(edge)}): widen the box before "
-                             "trusting the calibrated values" if edge else ""))
-        chosen = None
-    else:
-        chosen, why = screen(ranking, spec)
-        if chosen is None:
-            verdict = Verdict("unexplained", None, f"not explained by the catalogue: {why}")
-
-    # 3. model it: every contender's probe, refitted setting and secant-updated refit simulated
-    after, after_setting, after_design, steps = None, None, None, []
-    if chosen is not None:
-        modelled = {}
-        for name in contenders(ranking, spec):
-            best, st = model_candidate(CATALOGUE[name], signatures[name], sim, base_design, factors, coded_cal,
-                                       calp.table, rec, sd, model, keys, fit_items, held_items, spec, notes)
-            steps += st
-            if best is not None:
-                modelled[name] = best
-        if modelled:
-            order = sorted(modelled, key=lambda n: modelled[n][0])
-            if len(modelled) > 1:
-                why += f"; simulated, {order[0]} fits best of {', '.join(order)}"
-            chosen = order[0]
-            _, after, after_setting, after_design = modelled[chosen]
-        verdict = confirm(chosen, why, base, after, fit_items, held_items, len(factors), spec)
-        gaps = {n: chi2_gap(modelled[chosen][1], modelled[n][1], fit_items) for n in order[1:]} if modelled else {}
-        rivals = [n for n, (g, g_sd) in gaps.items() if not told_apart(g, g_sd, spec.bic_margin)]
-        if verdict.kind == "named" and rivals:
-            verdict = Verdict("ambiguous", None, f"not named: {chosen} and {', '.join(rivals)} each explain the "
-                              f"misfit about as well when simulated (fitted chi2 {chosen} {modelled[chosen][0]:.1f}, "
-                              + ", ".join(f"{n} {modelled[n][0]:.1f} ({_gap_words(*gaps[n])})" for n in rivals)
-                              + f"; a gap of {RIVAL_SD:g} SD of the seed and repeat noise is needed); the "
-                              "observables cannot tell them apart")
-        elif verdict.kind == "named" and gaps:
-            verdict = replace(verdict, text=verdict.text + "; it beats " + ", ".join(
-                f"{n} by {_gap_words(g, g_sd)}" for n, (g, g_sd) in gaps.items()))
-    if verdict.kind == "ambiguous" and checks:
-        tie = [chosen] + rivals
-        winner, why_tie = break_tie(checks, {n: modelled[n][3] for n in tie}, sim.like, spec.bic_margin)
-        if winner is None:
-            verdict = replace(verdict, text=f"{verdict.text}; {why_tie}")
-        else:
-            _, after, after_setting, after_design = modelled[winner]
-            verdict = confirm(winner, f"{why}; {why_tie}", base, after, fit_items, held_items, len(factors), spec)
-            if verdict.kind == "named":
-                verdict = replace(verdict, text=f"{verdict.text}; {why_tie}")
-    checked = run_checks(checks, calp.design, after_design if verdict.kind == "named" else None,
-                         sim.like) if checks else []
-    notes += [n for c in checked for n in c.notes]
-    verdict = judge(verdict, checked)
+    out = decide(cb, ranking, signatures, clean, p_base, zb, checks, notes)
     wall = time.monotonic() - t0
-    out = out_dir or (design.output_dir / f"diagnose-{recording.folder.name}")
-    return Diagnosis(recording, base_design, spec, Path(out), responses, factors, fit_items, held_items, calibration,
-                     coded_cal, sd, base, clean, p_base, zb, signatures, ranking, verdict, after, after_setting,
-                     steps, dict(sim.counts), wall, notes, checked)
+    return Diagnosis(recording, base_design, spec, Path(out_dir or (design.output_dir / f"diagnose-{recording.folder.name}")),
+                     responses, cb.factors, cb.fit_items, cb.held_items, cb.calibration, cb.coded_cal, cb.sd, cb.base,
+                     clean, p_base, zb, signatures, ranking, out.verdict, out.after, out.after_setting, out.steps,
+                     dict(sim.counts), wall, notes, out.checks)
