@@ -328,6 +328,39 @@ def variant_effects(table: pd.DataFrame) -> pd.DataFrame:
                                        "variant_aor_deg", "effect_deg", "effect_se_deg"])
 
 
+#: The AOR measurement choices: (name, words, minuend, subtrahend), per run, deg.
+MEASUREMENTS = (
+    ("photo", "photo-like silhouette minus the envelope (rendered front photo, same fit)", "aor_photo_deg", "aor_deg"),
+    ("azimuthal", "azimuthal mean minus the front envelope (every view direction)", "aor_azimuthal_deg", "aor_deg"),
+    ("flanks", "left flank minus right flank (the front envelope is their mean)", "aor_left_deg", "aor_right_deg"),
+)
+
+
+def measurement_effects(runs: pd.DataFrame) -> pd.DataFrame:
+    """The AOR measurement as a modelling choice: one way of measuring against another, per run.
+
+    Paired within each ``ok`` run (same pile), so seed scatter cancels; over every variant and
+    setting of a variety (:data:`MEASUREMENTS`).
+
+    Returns
+    -------
+    DataFrame
+        ``variety, measurement, description, n_runs, mean_diff_deg, sd_diff_deg, max_abs_diff_deg``.
+    """
+    ok = runs[runs["status"] == "ok"]
+    rows = []
+    for v in VARIETIES:
+        g = ok[ok["variety"] == v]
+        for name, words, a, b in MEASUREMENTS:
+            d = (g[a] - g[b]).dropna() if a in g and b in g else pd.Series(dtype=float)
+            rows.append({"variety": v, "measurement": name, "description": words, "n_runs": len(d),
+                         "mean_diff_deg": float(d.mean()) if len(d) else math.nan,
+                         "sd_diff_deg": float(d.std(ddof=1)) if len(d) > 1 else math.nan,
+                         "max_abs_diff_deg": float(d.abs().max()) if len(d) else math.nan})
+    return pd.DataFrame(rows, columns=["variety", "measurement", "description", "n_runs", "mean_diff_deg",
+                                       "sd_diff_deg", "max_abs_diff_deg"])
+
+
 def trend_check(table: pd.DataFrame) -> pd.DataFrame:
     """Does ricecal reproduce the paper's trend along Table 6 (paper settings variant)?
 

@@ -16,7 +16,8 @@ from typing import Any, Sequence
 import pandas as pd
 
 from .figures import plt, save_png
-from .paper_compare import NOT_RUN, PAPER_VARIANT, PHYSICAL_AOR_DEG, VARIETIES, paper_table6, variant_effects
+from .paper_compare import (NOT_RUN, PAPER_VARIANT, PHYSICAL_AOR_DEG, VARIETIES, measurement_effects, paper_table6,
+                            variant_effects)
 from .store import atomic_write
 
 log = logging.getLogger(__name__)
@@ -39,6 +40,12 @@ EFFECT_COLUMNS = (
     ("variety", "variety", "{}"), ("variant", "variant", "{}"), ("reference", "against", "{}"),
     ("setting", "setting", "{}"), ("reference_aor_deg", "reference / °", "{:.2f}"), ("variant_aor_deg", "variant / °", "{:.2f}"),
     ("effect_deg", "effect / °", "{:+.2f}"), ("effect_se_deg", "± se / °", "{:.2f}"),
+)
+
+MEASUREMENT_COLUMNS = (
+    ("variety", "variety", "{}"), ("description", "measurement", "{}"), ("n_runs", "runs", "{:d}"),
+    ("mean_diff_deg", "mean difference / °", "{:+.2f}"), ("sd_diff_deg", "sd / °", "{:.2f}"),
+    ("max_abs_diff_deg", "max |diff| / °", "{:.2f}"),
 )
 
 
@@ -95,6 +102,9 @@ def markdown_report(table: pd.DataFrame, trend: pd.DataFrame, runs: pd.DataFrame
         "",
         markdown_table(effects, EFFECT_COLUMNS) if not effects.empty else "No variant has a mean at a setting "
         "where its reference variant has one yet.\n",
+        "## AOR measurement (two ways of measuring the same pile, paired per run)",
+        "",
+        markdown_table(measurement_effects(runs), MEASUREMENT_COLUMNS),
     ]
     return "\n".join(parts)
 

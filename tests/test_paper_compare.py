@@ -17,7 +17,8 @@ from ricecal.config import load_design
 from ricecal.deck import prepare
 from ricecal.errors import InputError
 from ricecal.factors import Factors
-from ricecal.paper_compare import (NO_CAMPAIGN, NOT_RUN, PAPER_VARIANT, collect_runs, compare_table, paper_settings,
+from ricecal.paper_compare import (NO_CAMPAIGN, NOT_RUN, PAPER_VARIANT, collect_runs, compare_table,
+                                   measurement_effects, paper_settings,
                                    paper_table6, reference_variant, trend_check, variant_effects,
                                    variant_of)
 from ricecal.paper_plot import markdown_table, write_outputs
@@ -201,6 +202,21 @@ def test_variant_effects_against_reference_variant():
     assert sorted(eff.index) == [(clump, "step 3"), (dt, "step 3")]
     assert (eff.loc[(clump, "step 3"), "reference"], eff.loc[(clump, "step 3"), "effect_deg"]) == (dt, 3.0)
     assert (eff.loc[(dt, "step 3"), "reference"], eff.loc[(dt, "step 3"), "effect_deg"]) == (PAPER_VARIANT, 2.0)
+
+
+
+def test_measurement_effects_are_paired_per_run():
+    runs = pd.DataFrame([_run("a", "HWR", 0.55, 0.03, "ok", 34.0), _run("b", "HWR", 0.6, 0.045, "ok", 36.0),
+                         _run("c", "HWR", 0.6, 0.045, "failed"), _run("d", "DWR", 0.55, 0.03, NOT_RUN)])
+    runs["aor_photo_deg"] = [34.5, 35.9, math.nan, math.nan]
+    m = measurement_effects(runs).set_index(["variety", "measurement"])
+    assert m.loc[("HWR", "photo"), "n_runs"] == 2  # the failed run does not count
+    assert m.loc[("HWR", "photo"), "mean_diff_deg"] == pytest.approx(0.2)  # +0.5 and -0.1
+    assert m.loc[("HWR", "photo"), "max_abs_diff_deg"] == pytest.approx(0.5)
+    assert m.loc[("HWR", "azimuthal"), "mean_diff_deg"] == pytest.approx(-0.5)
+    assert m.loc[("HWR", "flanks"), "mean_diff_deg"] == pytest.approx(-2.0)  # left aor-1, right aor+1
+    assert m.loc[("HWR", "flanks"), "sd_diff_deg"] == pytest.approx(0.0)
+    assert m.loc[("DWR", "photo"), "n_runs"] == 0 and math.isnan(m.loc[("DWR", "photo"), "mean_diff_deg"])
 
 
 TREND_HWR = [31.0, 33.0, 35.0, 34.0, 37.0, 38.0]
