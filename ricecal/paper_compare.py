@@ -361,13 +361,51 @@ def measurement_effects(runs: pd.DataFrame) -> pd.DataFrame:
                                        "sd_diff_deg", "max_abs_diff_deg"])
 
 
+def run_level_slope(x: Sequence[float], means: Sequence[float], sds: Sequence[float],
+                    ns: Sequence[int]) -> tuple[float, float, float, float, int]:
+    """Least-squares slope of every run's AOR on the paper's AOR, from the per-step summaries.
+
+    The runs of a step share its ``x`` (the paper's AOR), so the run-level ordinary
+    least-squares fit follows from the step means, sds and counts: the slope is the fit to the
+    means weighted by ``n``, and its residual sum of squares adds the within-step scatter
+    (sum of (n - 1) sd^2) to the weighted lack of fit of the means. Its standard error thus
+    holds both the seed noise and any departure from a straight line.
+
+    Returns
+    -------
+    slope, se, ci_lo, ci_hi : float
+        Slope (deg per deg), its standard error and 95 % confidence interval (Student t with
+        N - 2 degrees of freedom); NaN where not defined (fewer than 2 steps, or N < 3).
+    n_runs : int
+        N, the ``ok`` runs in the fit.
+    """
+    from scipy import stats
+
+    x, m, sd, n = (np.asarray(v, dtype=float) for v in (x, means, sds, ns))
+    keep = np.isfinite(x) & np.isfinite(m) & (n > 0)
+    x, m, sd, n = x[keep], m[keep], np.where(np.isfinite(sd[keep]), sd[keep], 0.0), n[keep]
+    N = int(n.sum())
+    if len(x) < 2:
+        return math.nan, math.nan, math.nan, math.nan, N
+    xb, mb = np.average(x, weights=n), np.average(m, weights=n)
+    sxx = float(np.sum(n * (x - xb) ** 2))
+    slope = float(np.sum(n * (x - xb) * (m - mb)) / sxx)
+    if N < 3:
+        return slope, math.nan, math.nan, math.nan, N
+    rss = float(np.sum((n - 1) * sd ** 2) + np.sum(n * (m - (mb + slope * (x - xb))) ** 2))
+    se = math.sqrt(rss / (N - 2) / sxx)
+    t = float(stats.t.ppf(0.975, N - 2))
+    return slope, se, slope - t * se, slope + t * se, N
+
+
 def trend_check(table: pd.DataFrame) -> pd.DataFrame:
     """Does ricecal reproduce the paper's trend along Table 6 (paper settings variant)?
 
     For each variety: Spearman's rank correlation between the paper's and ricecal's AOR over
     the steps that have a ricecal mean, the least-squares slope of ricecal's AOR on the
     paper's (1: the same sensitivity to the two frictions), and the sign agreement of the
-    successive differences (step k to k+1, where both steps have one). A ricecal difference
+    successive differences (step k to k+1, where both steps have one). The slope is fitted to
+    every ``ok`` run (:func:`run_level_slope`), with its 95 % interval. A ricecal difference
     counts as *resolved* when it exceeds twice its seed standard error (both steps with at
     least two ``ok`` seeds). The verdict: *reproduced* if every change agrees in sign and
     rho > 0; *not reproduced* if rho <= 0 or fewer than half agree; else *partly reproduced*.
@@ -375,8 +413,8 @@ def trend_check(table: pd.DataFrame) -> pd.DataFrame:
     Returns
     -------
     DataFrame
-        ``variety, n_steps, spearman_rho, spearman_p, slope, n_pairs, n_sign_agree,
-        n_resolved, statement`` (the verdict in words).
+        ``variety, n_steps, spearman_rho, spearman_p, slope, slope_se, slope_ci_lo, slope_ci_hi,
+        n_runs, n_pairs, n_sign_agree, n_resolved, statement`` (the verdict in words).
     """
     from scipy import stats
 
@@ -385,11 +423,14 @@ def trend_check(table: pd.DataFrame) -> pd.DataFrame:
         t = table[(table["variety"] == v) & (table["variant"] == PAPER_VARIANT) & table["step"].notna()]
         t = t.assign(step=t["step"].astype(int)).sort_values("step")
         have = t[t["ricecal_aor_deg"].notna()]
-        rho = p = slope = math.nan
+        rho = p = math.nan
+        slope, slope_se, lo, hi, n_runs = run_level_slope(have["paper_aor_deg"], have["ricecal_aor_deg"],
+                                                          have["seed_sd_deg"], have["n_ok"])
         if len(have) >= 3:
             res = stats.spearmanr(have["paper_aor_deg"], have["ricecal_aor_deg"])
             rho, p = float(res.statistic), float(res.pvalue)
-            slope = float(np.polyfit(have["paper_aor_deg"], have["ricecal_aor_deg"], 1)[0])
+        else:
+            slope = slope_se = lo = hi = math.nan
         by_step = have.set_index("step")
         pairs, agree, resolved, against = 0, 0, 0, []
         for k in by_step.index:
@@ -405,24 +446,34 @@ def trend_check(table: pd.DataFrame) -> pd.DataFrame:
             if np.sign(dp) != np.sign(dr):
                 against.append(f"step {k}->{k + 1} (paper {dp:+.2f}, ricecal {dr:+.2f} deg)")
         out.append({"variety": v, "n_steps": len(have), "spearman_rho": rho, "spearman_p": p, "slope": slope,
+                    "slope_se": slope_se, "slope_ci_lo": lo, "slope_ci_hi": hi, "n_runs": n_runs,
                     "n_pairs": pairs, "n_sign_agree": agree, "n_resolved": resolved,
-                    "statement": _statement(v, len(have), rho, slope, pairs, agree, resolved, against)})
+                    "statement": _statement(v, len(have), rho, (slope, lo, hi, n_runs), pairs, agree, resolved,
+                                            against)})
     return pd.DataFrame(out)
 
 
-def _statement(v: str, n: int, rho: float, slope: float, pairs: int, agree: int, resolved: int,
-               against: list[str]) -> str:
+def _statement(v: str, n: int, rho: float, fit: tuple[float, float, float, int], pairs: int, agree: int,
+               resolved: int, against: list[str]) -> str:
     if n < 3 or pairs == 0:
         return (f"{v}: ricecal has a mean AOR at {n} of the 6 Table 6 steps; too few (3 or more, with at least "
                 "two consecutive steps, are needed) to judge the trend.")
+    slope, lo, hi, n_runs = fit
     rising = rho > 0 if math.isfinite(rho) else True  # rho is undefined when one side is constant
     verdict = "the paper's trend is reproduced" if agree == pairs and rising else \
         "the paper's trend is not reproduced" if not rising or agree < pairs / 2 else \
         "the paper's trend is partly reproduced"
+    if math.isfinite(lo):
+        ci = f", 95 % interval {lo:.2f} to {hi:.2f} over {n_runs} runs: "
+        ci += ("less sensitive to the two frictions than EDEM" if hi < 1 else
+               "more sensitive than EDEM" if lo > 1 else "consistent with EDEM's 1") + \
+            (", and no resolved rise" if lo <= 0 else "")
+    else:
+        ci = f", {n_runs} runs: too few for an interval"
     text = (f"{v}: {verdict} over {n} of the 6 Table 6 steps: Spearman rho {rho:+.2f} between the paper's and "
             f"ricecal's AOR; the step-to-step changes agree in sign in {agree} of {pairs}, and {resolved} of "
             f"ricecal's {pairs} changes exceed twice their seed standard error; ricecal's AOR changes by "
-            f"{slope:.2f} deg per degree of the paper's (least-squares slope).")
+            f"{slope:.2f} deg per degree of the paper's (least-squares slope{ci}).")
     return text + (" Against the paper: " + "; ".join(against) + "." if against else "")
 
 

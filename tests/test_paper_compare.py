@@ -19,7 +19,7 @@ from ricecal.errors import InputError
 from ricecal.factors import Factors
 from ricecal.paper_compare import (NO_CAMPAIGN, NOT_RUN, PAPER_VARIANT, collect_runs, compare_table,
                                    measurement_effects, paper_settings,
-                                   paper_table6, reference_variant, trend_check, variant_effects,
+                                   paper_table6, reference_variant, run_level_slope, trend_check, variant_effects,
                                    variant_of)
 from ricecal.paper_plot import markdown_table, write_outputs
 from ricecal.statepoint import statepoints
@@ -245,12 +245,31 @@ def test_trend_check_words_and_numbers():
     assert d["n_steps"] == 2 and math.isnan(d["spearman_rho"]) and "too few" in d["statement"]
 
 
+
+def test_run_level_slope_is_ols_on_the_runs():
+    """From step summaries, the same slope, se and 95 % interval as statsmodels' OLS on every run."""
+    import statsmodels.api as sm
+
+    x, runs = [30.0, 33.0, 36.0, 39.0], [[30.0, 32.0], [31.0, 34.0, 33.0], [35.0], [34.0, 38.0, 37.0]]
+    means = [np.mean(r) for r in runs]
+    sds = [np.std(r, ddof=1) if len(r) > 1 else math.nan for r in runs]
+    slope, se, lo, hi, n = run_level_slope(x, means, sds, [len(r) for r in runs])
+    xs = np.repeat(x, [len(r) for r in runs])
+    ols = sm.OLS(np.concatenate(runs), sm.add_constant(xs)).fit()
+    assert n == 9
+    assert slope == pytest.approx(ols.params[1]) and se == pytest.approx(ols.bse[1])
+    assert (lo, hi) == pytest.approx(tuple(ols.conf_int(0.05)[1]))
+    assert math.isnan(run_level_slope([30.0, 33.0], [31.0, 32.0], [math.nan] * 2, [1, 1])[1])  # N = 2: no se
+
+
 def test_trend_reproduced_and_not():
     up = trend_check(_trend_table([30, 31, 32, 33, 34, 35], [35, 34, 33, 32, 31, 30], sd=2.0)).set_index("variety")
     assert "trend is reproduced" in up.loc["HWR", "statement"] and up.loc["HWR", "n_resolved"] == 0
     assert up.loc["DWR", "spearman_rho"] == pytest.approx(-1.0)
     assert "trend is not reproduced" in up.loc["DWR", "statement"]
     assert up.loc["DWR", "n_sign_agree"] == 0
+    assert up.loc["DWR", "slope_ci_hi"] < 0 and up.loc["DWR", "n_runs"] == 18  # 6 steps x 3 seeds
+    assert "less sensitive to the two frictions than EDEM, and no resolved rise" in up.loc["DWR", "statement"]
 
 
 def test_markdown_table_literal():
