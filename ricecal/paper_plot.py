@@ -13,6 +13,7 @@ import math
 from pathlib import Path
 from typing import Any, Sequence
 
+import numpy as np
 import pandas as pd
 
 from .figures import plt, save_png
@@ -109,8 +110,18 @@ def markdown_report(table: pd.DataFrame, trend: pd.DataFrame, runs: pd.DataFrame
     return "\n".join(parts)
 
 
-def plot_table6(table: pd.DataFrame, path: Path) -> Path:
-    """Paper AOR against ricecal AOR along Table 6 (and the verification point), per variety."""
+def _missing_words(row: pd.Series) -> str:
+    """Why a setting has no ricecal mean: what its runs did."""
+    parts = [f"{int(row[c])} {w}" for c, w in (("n_failed", "failed"), ("n_jammed", "jammed")) if row.get(c, 0) > 0]
+    return ", ".join(parts) or NOT_RUN
+
+
+def plot_table6(table: pd.DataFrame, path: Path, runs: pd.DataFrame | None = None) -> Path:
+    """Paper AOR against ricecal AOR along Table 6 (and the verification point), per variety.
+
+    ricecal's seed mean ± sd per setting and variant; with ``runs``, every ``ok`` run as a small
+    dot beside it. A paper setting without a ricecal mean says why (failed, jammed, not run).
+    """
     t6 = paper_table6()
     fig, axes = plt.subplots(1, len(VARIETIES), figsize=(11, 4.2), sharey=True)
     for ax, v in zip(axes, VARIETIES):
@@ -137,9 +148,16 @@ def plot_table6(table: pd.DataFrame, path: Path) -> Path:
                 if not part.empty:
                     ax.errorbar(part["x"] + 0.12 * i, part["ricecal_aor_deg"], yerr=part["seed_sd_deg"].fillna(0),
                                 fmt=fmt, color=color, capsize=3, label=label)
-        for x in paper.loc[paper["ricecal_aor_deg"].isna(), "x"]:
-            ax.annotate(NOT_RUN, (x, 0.02), xycoords=("data", "axes fraction"), ha="center", va="bottom",
-                        fontsize=7, color="0.4", rotation=90)
+            if runs is not None:
+                ok = runs[(runs["variety"] == v) & (runs["variant"] == name) & (runs["status"] == "ok")]
+                for _, r in d.iterrows():
+                    same = ok[((ok["friction_rr"] - r["friction_rr"]).abs() < 1e-9)
+                              & ((ok["rolling_rr"] - r["rolling_rr"]).abs() < 1e-9)]
+                    ax.plot(np.full(len(same), r["x"] + 0.12 * i + 0.06), same["aor_deg"], ".", color=color,
+                            ms=5, alpha=0.8, mew=0)
+        for _, r in paper[paper["ricecal_aor_deg"].isna()].iterrows():
+            ax.annotate(_missing_words(r), (r["x"], 0.02), xycoords=("data", "axes fraction"), ha="center",
+                        va="bottom", fontsize=7, color="0.4", rotation=90)
         ax.set_xticks([int(r.step) for r in t6.itertuples()] + [7.5])
         ax.set_xticklabels([f"{int(r.step)}\n{r.friction_rr:.2f}\n{r.rolling_rr:.3f}" for r in t6.itertuples()]
                            + ["verif."], fontsize=7)
@@ -147,7 +165,7 @@ def plot_table6(table: pd.DataFrame, path: Path) -> Path:
         ax.set_title(v)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper left")
-    axes[0].set_ylabel("AOR / deg (ricecal: seed mean ± sd)")
+    axes[0].set_ylabel("AOR / deg (ricecal: seed mean ± sd" + (", dots: runs)" if runs is not None else ")"))
     return save_png(fig, path)
 
 
@@ -160,6 +178,6 @@ def write_outputs(table: pd.DataFrame, trend: pd.DataFrame, runs: pd.DataFrame, 
     atomic_write(files["table"], table.to_csv(index=False))
     atomic_write(files["runs"], runs.to_csv(index=False))
     atomic_write(files["markdown"], markdown_report(table, trend, runs))
-    plot_table6(table, files["plot"])
+    plot_table6(table, files["plot"], runs)
     log.info("paper comparison written to %s", out_dir)
     return files
