@@ -207,6 +207,11 @@ def _mean(s: pd.Series) -> float:
     return float(s.mean()) if len(s) else math.nan
 
 
+def _sd(col: pd.Series) -> float:
+    v = pd.to_numeric(col, errors="coerce").dropna()
+    return float(v.std(ddof=1)) if len(v) >= 2 else math.nan
+
+
 def compare_table(runs: pd.DataFrame, settings: pd.DataFrame | None = None,
                   include_unrun_settings: bool = True) -> pd.DataFrame:
     """Paper against ricecal, one row per variety, variant and (friction_rr, rolling_rr).
@@ -256,7 +261,7 @@ def compare_table(runs: pd.DataFrame, settings: pd.DataFrame | None = None,
             "ricecal_aor_deg": mean, "seed_sd_deg": float(aor.std(ddof=1)) if len(aor) >= 2 else math.nan,
             "difference_deg": mean - paper,
             "aor_left_deg": _mean(ok["aor_left_deg"]), "aor_right_deg": _mean(ok["aor_right_deg"]),
-            "aor_azimuthal_deg": _mean(ok["aor_azimuthal_deg"]),
+            "aor_azimuthal_deg": _mean(ok["aor_azimuthal_deg"]), "azimuthal_sd_deg": _sd(ok["aor_azimuthal_deg"]),
             "aor_photo_deg": _mean(ok["aor_photo_deg"]) if "aor_photo_deg" in ok else math.nan,
             "wall_time_s": _mean(g.loc[g["status"] != NOT_RUN, "wall_time_s"]),
             "status": NOT_RUN if n_not == len(g) else "partial" if n_not else "done",
@@ -398,8 +403,17 @@ def run_level_slope(x: Sequence[float], means: Sequence[float], sds: Sequence[fl
     return slope, se, slope - t * se, slope + t * se, N
 
 
-def trend_check(table: pd.DataFrame) -> pd.DataFrame:
+#: The AOR estimates the trend is checked on: (mean column, seed-sd column, words).
+TREND_MEASURES = {"front": ("ricecal_aor_deg", "seed_sd_deg", "AOR"),
+                  "azimuthal": ("aor_azimuthal_deg", "azimuthal_sd_deg", "azimuthal-mean AOR")}
+
+
+def trend_check(table: pd.DataFrame, measure: str = "front") -> pd.DataFrame:
     """Does ricecal reproduce the paper's trend along Table 6 (paper settings variant)?
+
+    ``measure`` picks ricecal's estimate (:data:`TREND_MEASURES`): ``front``, the left/right
+    flank fit of the front envelope as the paper's photographs saw the pile, or ``azimuthal``,
+    the mean over every view direction, which scatters less between seeds.
 
     For each variety: Spearman's rank correlation between the paper's and ricecal's AOR over
     the steps that have a ricecal mean, the least-squares slope of ricecal's AOR on the
@@ -413,42 +427,50 @@ def trend_check(table: pd.DataFrame) -> pd.DataFrame:
     Returns
     -------
     DataFrame
-        ``variety, n_steps, spearman_rho, spearman_p, slope, slope_se, slope_ci_lo, slope_ci_hi,
-        n_runs, n_pairs, n_sign_agree, n_resolved, statement`` (the verdict in words).
+        ``variety, measure, n_steps, spearman_rho, spearman_p, slope, slope_se, slope_ci_lo,
+        slope_ci_hi, n_runs, n_pairs, n_sign_agree, n_resolved, statement`` (the verdict in words).
+
+    Raises
+    ------
+    InputError
+        If ``measure`` is not one of :data:`TREND_MEASURES`.
     """
     from scipy import stats
 
+    if measure not in TREND_MEASURES:
+        raise InputError(f"trend measure {measure!r}: use one of {', '.join(TREND_MEASURES)}")
+    col, sd_col, words = TREND_MEASURES[measure]
     out = []
     for v in VARIETIES:
         t = table[(table["variety"] == v) & (table["variant"] == PAPER_VARIANT) & table["step"].notna()]
         t = t.assign(step=t["step"].astype(int)).sort_values("step")
-        have = t[t["ricecal_aor_deg"].notna()]
+        have = t[t[col].notna()]
         rho = p = math.nan
-        slope, slope_se, lo, hi, n_runs = run_level_slope(have["paper_aor_deg"], have["ricecal_aor_deg"],
-                                                          have["seed_sd_deg"], have["n_ok"])
-        if len(have) >= 3:
-            res = stats.spearmanr(have["paper_aor_deg"], have["ricecal_aor_deg"])
-            rho, p = float(res.statistic), float(res.pvalue)
-        else:
+        slope, slope_se, lo, hi, n_runs = run_level_slope(have["paper_aor_deg"], have[col], have[sd_col],
+                                                          have["n_ok"])
+        if len(have) < 3:
             slope = slope_se = lo = hi = math.nan
+        elif have[col].nunique() > 1:  # rho is undefined when ricecal's AOR is constant
+            res = stats.spearmanr(have["paper_aor_deg"], have[col])
+            rho, p = float(res.statistic), float(res.pvalue)
         by_step = have.set_index("step")
         pairs, agree, resolved, against = 0, 0, 0, []
         for k in by_step.index:
             if k + 1 not in by_step.index:
                 continue
             a, b = by_step.loc[k], by_step.loc[k + 1]
-            dp, dr = b["paper_aor_deg"] - a["paper_aor_deg"], b["ricecal_aor_deg"] - a["ricecal_aor_deg"]
-            se = math.sqrt(sum(r["seed_sd_deg"] ** 2 / r["n_ok"] for r in (a, b))) if min(a["n_ok"], b["n_ok"]) >= 2 \
+            dp, dr = b["paper_aor_deg"] - a["paper_aor_deg"], b[col] - a[col]
+            se = math.sqrt(sum(r[sd_col] ** 2 / r["n_ok"] for r in (a, b))) if min(a["n_ok"], b["n_ok"]) >= 2 \
                 else math.nan
             pairs += 1
             agree += int(np.sign(dp) == np.sign(dr))
             resolved += int(math.isfinite(se) and abs(dr) > 2 * se)
             if np.sign(dp) != np.sign(dr):
                 against.append(f"step {k}->{k + 1} (paper {dp:+.2f}, ricecal {dr:+.2f} deg)")
-        out.append({"variety": v, "n_steps": len(have), "spearman_rho": rho, "spearman_p": p, "slope": slope,
+        out.append({"variety": v, "measure": measure, "n_steps": len(have), "spearman_rho": rho, "spearman_p": p, "slope": slope,
                     "slope_se": slope_se, "slope_ci_lo": lo, "slope_ci_hi": hi, "n_runs": n_runs,
                     "n_pairs": pairs, "n_sign_agree": agree, "n_resolved": resolved,
-                    "statement": _statement(v, len(have), rho, (slope, lo, hi, n_runs), pairs, agree, resolved,
+                    "statement": _statement(v if measure == "front" else f"{v} ({words})", len(have), rho, (slope, lo, hi, n_runs), pairs, agree, resolved,
                                             against)})
     return pd.DataFrame(out)
 
@@ -499,6 +521,6 @@ def paper_compare(design_paths: Sequence[str | Path], out_dir: str | Path) -> di
 
     runs = collect(design_paths)
     table = compare_table(runs)
-    trend = trend_check(table)
+    trend = pd.concat([trend_check(table, m) for m in TREND_MEASURES], ignore_index=True)
     files = write_outputs(table, trend, runs, Path(out_dir))
     return {"table": table, "trend": trend, "runs": runs, "files": files}

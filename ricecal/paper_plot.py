@@ -23,7 +23,7 @@ from .store import atomic_write
 
 log = logging.getLogger(__name__)
 
-TABLE_CSV, RUNS_CSV, TABLE_MD, PLOT_PNG = "table.csv", "runs.csv", "table.md", "aor-table6.png"
+TABLE_CSV, RUNS_CSV, TREND_CSV, TABLE_MD, PLOT_PNG = "table.csv", "runs.csv", "trend.csv", "table.md", "aor-table6.png"
 #: Columns of the markdown table: (column, header, format).
 MD_COLUMNS = (
     ("variety", "variety", "{}"), ("variant", "variant", "{}"), ("setting", "setting", "{}"),
@@ -170,12 +170,13 @@ def plot_table6(table: pd.DataFrame, path: Path, runs: pd.DataFrame | None = Non
 
 
 def write_outputs(table: pd.DataFrame, trend: pd.DataFrame, runs: pd.DataFrame, out_dir: Path) -> dict[str, Path]:
-    """Write ``table.csv``, ``runs.csv``, ``table.md`` and ``aor-table6.png`` into ``out_dir``."""
+    """Write ``table.csv``, ``runs.csv``, ``trend.csv``, ``table.md`` and ``aor-table6.png`` into ``out_dir``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    files = {"table": out_dir / TABLE_CSV, "runs": out_dir / RUNS_CSV, "markdown": out_dir / TABLE_MD,
-             "plot": out_dir / PLOT_PNG}
+    files = {"table": out_dir / TABLE_CSV, "runs": out_dir / RUNS_CSV, "trend": out_dir / TREND_CSV,
+             "markdown": out_dir / TABLE_MD, "plot": out_dir / PLOT_PNG}
     atomic_write(files["table"], table.to_csv(index=False))
+    atomic_write(files["trend"], trend.to_csv(index=False))
     atomic_write(files["runs"], runs.to_csv(index=False))
     atomic_write(files["markdown"], markdown_report(table, trend, runs))
     plot_table6(table, files["plot"], runs)

@@ -272,6 +272,20 @@ def test_trend_reproduced_and_not():
     assert "less sensitive to the two frictions than EDEM, and no resolved rise" in up.loc["DWR", "statement"]
 
 
+
+def test_trend_on_the_azimuthal_mean():
+    t = _trend_table(TREND_HWR, [30, 31, 32, 33, 34, 35])
+    t["aor_azimuthal_deg"], t["azimuthal_sd_deg"] = list(reversed(TREND_HWR)) + [32.0] * 6, 1.0
+    tr = trend_check(t, "azimuthal").set_index("variety")
+    assert (tr["measure"] == "azimuthal").all()
+    assert tr.loc["HWR", "spearman_rho"] < 0 and tr.loc["HWR", "statement"].startswith(
+        "HWR (azimuthal-mean AOR): the paper's trend is not reproduced")
+    assert tr.loc["DWR", "slope"] == pytest.approx(0.0, abs=1e-12)  # flat: rho undefined, slope 0
+    assert trend_check(t).set_index("variety").loc["HWR", "spearman_rho"] > 0  # the front AOR rises
+    with pytest.raises(InputError, match="trend measure 'side'"):
+        trend_check(t, "side")
+
+
 def test_markdown_table_literal():
     df = pd.DataFrame({"variety": ["HWR", "DWR"], "ricecal_aor_deg": [32.444, math.nan], "n_ok": [3, 0],
                        "wall_time_s": [720.0, math.nan], "difference_deg": [0.5, math.nan]})
@@ -287,7 +301,7 @@ def test_write_outputs(tmp_path):
     trend = trend_check(table)
     runs = pd.DataFrame([_run("a", "HWR", 0.45, 0.0, "ok", 31.0), _run("b", "HWR", 0.5, 0.015, NOT_RUN)])
     files = write_outputs(table, trend, runs, tmp_path / "out")
-    assert {p.name for p in files.values()} == {"table.csv", "runs.csv", "table.md", "aor-table6.png"}
+    assert {p.name for p in files.values()} == {"table.csv", "runs.csv", "trend.csv", "table.md", "aor-table6.png"}
     assert files["plot"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     md = files["markdown"].read_text()
     assert "1 of 2 runs have a result" in md and "## Trend along Table 6" in md and "partly reproduced" in md
