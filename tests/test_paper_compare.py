@@ -18,10 +18,10 @@ from ricecal.deck import prepare
 from ricecal.errors import InputError
 from ricecal.factors import Factors
 from ricecal.paper_compare import (NO_CAMPAIGN, NOT_RUN, PAPER_VARIANT, collect_runs, compare_table,
-                                   measurement_effects, paper_settings,
-                                   paper_table6, reference_variant, run_level_slope, trend_check, variant_effects,
-                                   variant_of)
+                                   measurement_effects, paper_settings, paper_table6, reference_variant,
+                                   variant_effects, variant_of)
 from ricecal.paper_plot import markdown_table, write_outputs
+from ricecal.paper_trend import run_level_slope, trend_check
 from ricecal.statepoint import statepoints
 
 PAPER = CAMPAIGNS / "paper"

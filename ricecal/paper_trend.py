@@ -1,0 +1,150 @@
+"""Does ricecal reproduce the paper's trend along Table 6? Rank correlation, run-level slope, signs.
+
+The paper publishes one EDEM AOR per steepest-ascent step (Table 6); ricecal has seeds per
+step (:func:`ricecal.paper_compare.compare_table`). These functions judge the trend on a
+chosen ricecal estimate (front photo or azimuthal mean) and say it in words.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+
+from .errors import InputError
+from .paper_compare import PAPER_VARIANT, VARIETIES
+
+
+def run_level_slope(x: Sequence[float], means: Sequence[float], sds: Sequence[float],
+                    ns: Sequence[int]) -> tuple[float, float, float, float, int]:
+    """Least-squares slope of every run's AOR on the paper's AOR, from the per-step summaries.
+
+    The runs of a step share its ``x`` (the paper's AOR), so the run-level ordinary
+    least-squares fit follows from the step means, sds and counts: the slope is the fit to the
+    means weighted by ``n``, and its residual sum of squares adds the within-step scatter
+    (sum of (n - 1) sd^2) to the weighted lack of fit of the means. Its standard error thus
+    holds both the seed noise and any departure from a straight line.
+
+    Returns
+    -------
+    slope, se, ci_lo, ci_hi : float
+        Slope (deg per deg), its standard error and 95 % confidence interval (Student t with
+        N - 2 degrees of freedom); NaN where not defined (fewer than 2 steps, or N < 3).
+    n_runs : int
+        N, the ``ok`` runs in the fit.
+    """
+    from scipy import stats
+
+    x, m, sd, n = (np.asarray(v, dtype=float) for v in (x, means, sds, ns))
+    keep = np.isfinite(x) & np.isfinite(m) & (n > 0)
+    x, m, sd, n = x[keep], m[keep], np.where(np.isfinite(sd[keep]), sd[keep], 0.0), n[keep]
+    N = int(n.sum())
+    if len(x) < 2:
+        return math.nan, math.nan, math.nan, math.nan, N
+    xb, mb = np.average(x, weights=n), np.average(m, weights=n)
+    sxx = float(np.sum(n * (x - xb) ** 2))
+    slope = float(np.sum(n * (x - xb) * (m - mb)) / sxx)
+    if N < 3:
+        return slope, math.nan, math.nan, math.nan, N
+    rss = float(np.sum((n - 1) * sd ** 2) + np.sum(n * (m - (mb + slope * (x - xb))) ** 2))
+    se = math.sqrt(rss / (N - 2) / sxx)
+    t = float(stats.t.ppf(0.975, N - 2))
+    return slope, se, slope - t * se, slope + t * se, N
+
+
+#: The AOR estimates the trend is checked on: (mean column, seed-sd column, words).
+TREND_MEASURES = {"front": ("ricecal_aor_deg", "seed_sd_deg", "AOR"),
+                  "azimuthal": ("aor_azimuthal_deg", "azimuthal_sd_deg", "azimuthal-mean AOR")}
+
+
+def trend_check(table: pd.DataFrame, measure: str = "front") -> pd.DataFrame:
+    """Does ricecal reproduce the paper's trend along Table 6 (paper settings variant)?
+
+    ``measure`` picks ricecal's estimate (:data:`TREND_MEASURES`): ``front``, the left/right
+    flank fit of the front envelope as the paper's photographs saw the pile, or ``azimuthal``,
+    the mean over every view direction, which scatters less between seeds.
+
+    For each variety: Spearman's rank correlation between the paper's and ricecal's AOR over
+    the steps that have a ricecal mean, the least-squares slope of ricecal's AOR on the
+    paper's (1: the same sensitivity to the two frictions), and the sign agreement of the
+    successive differences (step k to k+1, where both steps have one). The slope is fitted to
+    every ``ok`` run (:func:`run_level_slope`), with its 95 % interval. A ricecal difference
+    counts as *resolved* when it exceeds twice its seed standard error (both steps with at
+    least two ``ok`` seeds). The verdict: *reproduced* if every change agrees in sign and
+    rho > 0; *not reproduced* if rho <= 0 or fewer than half agree; else *partly reproduced*.
+
+    Returns
+    -------
+    DataFrame
+        ``variety, measure, n_steps, spearman_rho, spearman_p, slope, slope_se, slope_ci_lo,
+        slope_ci_hi, n_runs, n_pairs, n_sign_agree, n_resolved, statement`` (the verdict in words).
+
+    Raises
+    ------
+    InputError
+        If ``measure`` is not one of :data:`TREND_MEASURES`.
+    """
+    from scipy import stats
+
+    if measure not in TREND_MEASURES:
+        raise InputError(f"trend measure {measure!r}: use one of {', '.join(TREND_MEASURES)}")
+    col, sd_col, words = TREND_MEASURES[measure]
+    out = []
+    for v in VARIETIES:
+        t = table[(table["variety"] == v) & (table["variant"] == PAPER_VARIANT) & table["step"].notna()]
+        t = t.assign(step=t["step"].astype(int)).sort_values("step")
+        have = t[t[col].notna()]
+        rho = p = math.nan
+        slope, slope_se, lo, hi, n_runs = run_level_slope(have["paper_aor_deg"], have[col], have[sd_col],
+                                                          have["n_ok"])
+        if len(have) < 3:
+            slope = slope_se = lo = hi = math.nan
+        elif have[col].nunique() > 1:  # rho is undefined when ricecal's AOR is constant
+            res = stats.spearmanr(have["paper_aor_deg"], have[col])
+            rho, p = float(res.statistic), float(res.pvalue)
+        by_step = have.set_index("step")
+        pairs, agree, resolved, against = 0, 0, 0, []
+        for k in by_step.index:
+            if k + 1 not in by_step.index:
+                continue
+            a, b = by_step.loc[k], by_step.loc[k + 1]
+            dp, dr = b["paper_aor_deg"] - a["paper_aor_deg"], b[col] - a[col]
+            se = math.sqrt(sum(r[sd_col] ** 2 / r["n_ok"] for r in (a, b))) if min(a["n_ok"], b["n_ok"]) >= 2 \
+                else math.nan
+            pairs += 1
+            agree += int(np.sign(dp) == np.sign(dr))
+            resolved += int(math.isfinite(se) and abs(dr) > 2 * se)
+            if np.sign(dp) != np.sign(dr):
+                against.append(f"step {k}->{k + 1} (paper {dp:+.2f}, ricecal {dr:+.2f} deg)")
+        out.append({"variety": v, "measure": measure, "n_steps": len(have), "spearman_rho": rho, "spearman_p": p, "slope": slope,
+                    "slope_se": slope_se, "slope_ci_lo": lo, "slope_ci_hi": hi, "n_runs": n_runs,
+                    "n_pairs": pairs, "n_sign_agree": agree, "n_resolved": resolved,
+                    "statement": _statement(v if measure == "front" else f"{v} ({words})", len(have), rho, (slope, lo, hi, n_runs), pairs, agree, resolved,
+                                            against)})
+    return pd.DataFrame(out)
+
+
+def _statement(v: str, n: int, rho: float, fit: tuple[float, float, float, int], pairs: int, agree: int,
+               resolved: int, against: list[str]) -> str:
+    if n < 3 or pairs == 0:
+        return (f"{v}: ricecal has a mean AOR at {n} of the 6 Table 6 steps; too few (3 or more, with at least "
+                "two consecutive steps, are needed) to judge the trend.")
+    slope, lo, hi, n_runs = fit
+    rising = rho > 0 if math.isfinite(rho) else True  # rho is undefined when one side is constant
+    verdict = "the paper's trend is reproduced" if agree == pairs and rising else \
+        "the paper's trend is not reproduced" if not rising or agree < pairs / 2 else \
+        "the paper's trend is partly reproduced"
+    if math.isfinite(lo):
+        ci = f", 95 % interval {lo:.2f} to {hi:.2f} over {n_runs} runs: "
+        ci += ("less sensitive to the two frictions than EDEM" if hi < 1 else
+               "more sensitive than EDEM" if lo > 1 else "consistent with EDEM's 1") + \
+            (", and no resolved rise" if lo <= 0 else "")
+    else:
+        ci = f", {n_runs} runs: too few for an interval"
+    text = (f"{v}: {verdict} over {n} of the 6 Table 6 steps: Spearman rho {rho:+.2f} between the paper's and "
+            f"ricecal's AOR; the step-to-step changes agree in sign in {agree} of {pairs}, and {resolved} of "
+            f"ricecal's {pairs} changes exceed twice their seed standard error; ricecal's AOR changes by "
+            f"{slope:.2f} deg per degree of the paper's (least-squares slope{ci}).")
+    return text + (" Against the paper: " + "; ".join(against) + "." if against else "")
