@@ -50,7 +50,7 @@ NOT_RUN = "not run"
 NO_CAMPAIGN = "not run (no campaign)"
 _TOL = 1e-9
 _RESULT_COLS = ("aor_deg", "aor_left_deg", "aor_right_deg", "aor_azimuthal_deg", "aor_photo_deg", "taps",
-                "wall_time_s")
+                "wall_time_s", "pile_height_mm")
 
 
 def paper_table6(path: str | Path | None = None) -> pd.DataFrame:
@@ -263,6 +263,7 @@ def compare_table(runs: pd.DataFrame, settings: pd.DataFrame | None = None,
             "aor_left_deg": _mean(ok["aor_left_deg"]), "aor_right_deg": _mean(ok["aor_right_deg"]),
             "aor_azimuthal_deg": _mean(ok["aor_azimuthal_deg"]), "azimuthal_sd_deg": _sd(ok["aor_azimuthal_deg"]),
             "aor_photo_deg": _mean(ok["aor_photo_deg"]) if "aor_photo_deg" in ok else math.nan,
+            "pile_height_mm": _mean(ok["pile_height_mm"]), "height_sd_mm": _sd(ok["pile_height_mm"]),
             "wall_time_s": _mean(g.loc[g["status"] != NOT_RUN, "wall_time_s"]),
             "status": NOT_RUN if n_not == len(g) else "partial" if n_not else "done",
         })

@@ -33,7 +33,8 @@ MD_COLUMNS = (
     ("n_ok", "ok", "{:d}"), ("n_jammed", "jammed", "{:d}"), ("n_failed", "failed", "{:d}"),
     ("n_not_run", "not run", "{:d}"), ("taps_total", "taps", "{:d}"),
     ("aor_left_deg", "left / °", "{:.2f}"), ("aor_right_deg", "right / °", "{:.2f}"),
-    ("aor_azimuthal_deg", "azimuthal / °", "{:.2f}"), ("aor_photo_deg", "photo-like / °", "{:.2f}"), ("wall_time_s", "wall / min", "min"),
+    ("aor_azimuthal_deg", "azimuthal / °", "{:.2f}"), ("aor_photo_deg", "photo-like / °", "{:.2f}"),
+    ("pile_height_mm", "height / mm", "{:.1f}"), ("wall_time_s", "wall / min", "min"),
     ("status", "status", "{}"),
 )
 

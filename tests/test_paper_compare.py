@@ -134,6 +134,7 @@ def _run(h, variety, fr, rr, status, aor=None, taps=0, seed=1, variant=PAPER_VAR
             "friction_rr": fr, "rolling_rr": rr, "status": status,
             "aor_deg": aor if ok else math.nan, "aor_left_deg": aor - 1 if ok else math.nan,
             "aor_right_deg": aor + 1 if ok else math.nan, "aor_azimuthal_deg": aor - 0.5 if ok else math.nan,
+            "pile_height_mm": aor / 1.5 if ok else math.nan,
             "taps": taps if status != NOT_RUN else math.nan, "wall_time_s": wall if status != NOT_RUN else math.nan,
             "held_at_means": held}
 
@@ -157,6 +158,7 @@ def test_compare_table_counts_means_and_missing():
     assert s3["ricecal_aor_deg"] == 36.0 and s3["seed_sd_deg"] == pytest.approx(math.sqrt(2.0))
     assert s3["difference_deg"] == pytest.approx(36.0 - 36.22)
     assert (s3["aor_left_deg"], s3["aor_right_deg"], s3["aor_azimuthal_deg"]) == (35.0, 37.0, 35.5)
+    assert s3["pile_height_mm"] == pytest.approx(36.0 / 1.5)
     assert s3["status"] == "done" and s3["wall_time_s"] == 600.0
     ver = t.loc[("HWR", PAPER_VARIANT, "verification")]
     assert (ver["n_ok"], ver["n_not_run"], ver["status"], ver["ricecal_aor_deg"]) == (1, 1, "partial", 33.0)
