@@ -38,6 +38,7 @@ from .errors import ConfigError, InputError
 from .factors import Factors
 from .geometry import RigSpec
 from .grain import BROKEN_FRACTION_RANGE, BROKEN_SHARE_RANGE, GrainDims, grain_mixture
+from .rolling import ROLLING_LEVERS
 
 log = logging.getLogger(__name__)
 
@@ -128,6 +129,12 @@ class ContactSpec:
         Rice–plate static friction, rolling friction and restitution when the plate differs
         from the funnel's steel (another finish, dust, a film of bran); ``None``: the
         rice–steel factor (X8, X9, X7). Any of them makes the plate a third atom type.
+    rolling_lever : {"sphere", "edem"}
+        What the rolling-friction coefficients mean. ``sphere`` (default): LIGGGHTS' own, the
+        torque's lever is the contacting spheres' radius. ``edem``: the values are EDEM's
+        standard rolling friction, whose lever is the contact point's distance from the
+        grain's centre of mass; the deck multiplies them by the clump's mean lever ratio
+        (:mod:`ricecal.rolling`), so the mean torque is EDEM's.
     """
 
     rolling_friction: str = "cdt"
@@ -137,6 +144,7 @@ class ContactSpec:
     plate_friction: float | None = None
     plate_rolling_friction: float | None = None
     plate_restitution: float | None = None
+    rolling_lever: str = "sphere"
 
     @property
     def has_plate(self) -> bool:
@@ -358,11 +366,15 @@ PLATE_KEYS = {"plate_friction": 2.0, "plate_rolling_friction": 1.0, "plate_resti
 
 
 def _contact(data: Mapping[str, Any], source: str | None) -> ContactSpec:
-    _check_keys(data, {"rolling_friction", "cohesion", "cohesion_energy_density_rr",
+    _check_keys(data, {"rolling_friction", "rolling_lever", "cohesion", "cohesion_energy_density_rr",
                        "cohesion_energy_density_rs", *PLATE_KEYS}, "contact.", source)
     model = data.get("rolling_friction", "cdt")
     if model not in ROLLING_MODELS:
         raise ConfigError("contact.rolling_friction", f"must be one of {', '.join(ROLLING_MODELS)}, got {model!r}", source)
+    lever = data.get("rolling_lever", "sphere")
+    if lever not in ROLLING_LEVERS:
+        raise ConfigError("contact.rolling_lever", f"must be one of {', '.join(ROLLING_LEVERS)} (sphere: LIGGGHTS' "
+                          f"own coefficients; edem: EDEM standard rolling friction values), got {lever!r}", source)
     coh = data.get("cohesion")
     if coh is not None and coh not in COHESION_MODELS:
         raise ConfigError("contact.cohesion", f"must be one of {', '.join(COHESION_MODELS)} or absent, got {coh!r}", source)
@@ -372,7 +384,7 @@ def _contact(data: Mapping[str, Any], source: str | None) -> ContactSpec:
                      hi=1e9, open_lo=False)
     plate = {k: (None if data.get(k) is None else _number(data, k, 0.0, f"contact.{k}", source, hi=hi, open_lo=False))
              for k, hi in PLATE_KEYS.items()}
-    return ContactSpec(model, coh, ced_rr, ced_rs, **plate)
+    return ContactSpec(model, coh, ced_rr, ced_rs, **plate, rolling_lever=lever)
 
 
 def _simulation(data: Mapping[str, Any], source: str | None) -> SimSpec:

@@ -35,6 +35,7 @@ from .factors import FACTOR_BY_KEY, STEEL_POISSON, STEEL_SHEAR_MODULUS_PA, young
 from .config import SampleSpec
 from .geometry import RigMeshes, RigSpec, write_rig_meshes
 from .grain import Clump, GrainTemplate, grain_mixture, number_fractions
+from .rolling import RollingLevers, rolling_levers
 from .statepoint import StatePoint, identity, sha256_bytes
 
 log = logging.getLogger(__name__)
@@ -165,6 +166,7 @@ class DerivedRun:
     templates: tuple[GrainTemplate, ...]
     number_fractions: tuple[float, ...]
     bound_volume_m3: float
+    rolling_levers: RollingLevers | None = None  # with contact.rolling_lever edem only
 
     @property
     def n_spheres_per_grain(self) -> int:
@@ -237,8 +239,9 @@ def derive(sp: StatePoint) -> DerivedRun:
     dt = float(f"{sp.simulation.dt_fraction * t_r:.3g}")
     check_steps = max(1, int(round(sp.simulation.check_interval_s / dt)))
     v = sp.simulation.settle_velocity_mm_s * 1e-3
+    levers = rolling_levers([t.clump for t in templates], fractions) if sp.contact.rolling_lever == "edem" else None
     return DerivedRun(clump_for(sp.sample), mass, n_clumps, r_min, max(bounds), t_r, dt, check_steps,
-                      0.5 * mass * v * v, templates, fractions, bound_vol)
+                      0.5 * mass * v * v, templates, fractions, bound_vol, levers)
 
 
 def _template_context(d: DerivedRun, seed: int) -> list[dict[str, Any]]:
@@ -285,18 +288,26 @@ def _context(sp: StatePoint, d: DerivedRun, sp_hash: str) -> dict[str, Any]:
         coh = {"model": sp.contact.cohesion, "rr": sp.contact.cohesion_energy_density_rr,
                "rs": sp.contact.cohesion_energy_density_rs}
     plate = None
+    lev = d.rolling_levers  # EDEM standard rolling friction values: scaled to LIGGGHTS' lever (ricecal.rolling)
+    k_rr, k_rs = (lev.pair_ratio, lev.wall_ratio) if lev is not None else (1.0, 1.0)
     if sp.contact.has_plate:
         c = sp.contact
         plate = {"friction": f.friction_rs if c.plate_friction is None else c.plate_friction,
-                 "rolling": f.rolling_rs if c.plate_rolling_friction is None else c.plate_rolling_friction,
+                 "rolling": k_rs * (f.rolling_rs if c.plate_rolling_friction is None else c.plate_rolling_friction),
                  "restitution": f.restitution_rs if c.plate_restitution is None else c.plate_restitution}
+    factors = {**f.to_dict(), "shear_modulus_pa": f.shear_modulus_pa}
+    extra = []
+    if lev is not None:
+        factors.update(rolling_rr=float(f"{k_rr * f.rolling_rr:.6g}"), rolling_rs=float(f"{k_rs * f.rolling_rs:.6g}"))
+        extra = [("edem_rolling_rr", f.rolling_rr), ("edem_rolling_rs", f.rolling_rs),
+                 ("edem_lever_ratio_rr", float(f"{k_rr:.6g}")), ("edem_lever_ratio_rs", float(f"{k_rs:.6g}"))]
     return {
         "template_name": TEMPLATE_NAME,
         "plate": plate,
         "ricecal_version": __version__,
         "statepoint_hash": sp_hash,
-        "f": {**f.to_dict(), "shear_modulus_pa": f.shear_modulus_pa},
-        "extra_variables": [],
+        "f": factors,
+        "extra_variables": extra,
         "steel": {"youngs_modulus_pa": youngs_modulus(STEEL_SHEAR_MODULUS_PA, STEEL_POISSON),
                   "poisson_ratio": STEEL_POISSON},
         "dt_s": d.dt_s,

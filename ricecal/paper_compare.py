@@ -116,6 +116,8 @@ def variant_of(design: Design) -> str:
     parts = []
     if design.contact.rolling_friction != REFERENCE_ROLLING:
         parts.append(f"{design.contact.rolling_friction} rolling friction")
+    if design.contact.rolling_lever == "edem":
+        parts.append("EDEM rolling lever")
     if design.sample.spheres_per_grain != PAPER_SPHERES[v]:
         parts.append(f"{design.sample.spheres_per_grain}-sphere clump")
     if design.contact.cohesion:
@@ -297,7 +299,7 @@ def reference_variant(variant: str) -> str:
     """The variant a modelling variant is measured against: the same one without its first choice.
 
     :func:`variant_of` lists what differs from the paper's settings in a fixed order (rolling
-    friction, clump, cohesion, fill mass, rig, time step), so ``11-sphere clump, dt_fraction 0.25``
+    friction, rolling lever, clump, cohesion, fill mass, rig, time step), so ``11-sphere clump, dt_fraction 0.25``
     is measured against ``dt_fraction 0.25`` (the clump alone differs), and ``epsd2 rolling
     friction`` or ``dt_fraction 0.25`` against the paper settings.
     """

@@ -89,7 +89,8 @@ class StatePoint:
             "fill_mass_g": self.fill_mass_g,
             "factors": self.factors.to_dict(),
             # optional contact terms are left out when unused, so adding one keeps old identities
-            "contact": {k: v for k, v in asdict(self.contact).items() if not (k.startswith("plate_") and v is None)},
+            "contact": {k: v for k, v in asdict(self.contact).items()
+                        if not ((k.startswith("plate_") and v is None) or (k == "rolling_lever" and v == "sphere"))},
             "simulation": asdict(self.simulation),
             "jam": asdict(self.jam),
             "seed": self.seed,

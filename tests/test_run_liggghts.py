@@ -108,7 +108,7 @@ def test_liggghts_failure_is_recorded_and_batch_goes_on(tmp_path):
 
 def test_plate_coefficients_and_cohesion_run_in_liggghts(tmp_path):
     """The optional contact terms are real deck options: LIGGGHTS accepts and runs them."""
-    design = write_design(tmp_path, contact={"rolling_friction": "cdt", "plate_friction": 0.25,
+    design = write_design(tmp_path, contact={"rolling_friction": "cdt", "rolling_lever": "edem", "plate_friction": 0.25,
                                              "plate_rolling_friction": 0.02, "cohesion": "sjkr",
                                              "cohesion_energy_density_rr": 2e3,
                                              "cohesion_energy_density_rs": 1e3}, seeds=[1])
@@ -118,8 +118,14 @@ def test_plate_coefficients_and_cohesion_run_in_liggghts(tmp_path):
     assert row["status"] in ("ok", "jammed"), row
     deck = next((tmp_path / "out").glob("*/in.deck")).read_text()
     assert "primitive type 3" in deck and "cohesion sjkr rolling_friction cdt" in deck
+    assert "variable edem_rolling_rr" in deck  # EDEM-lever rolling coefficients, scaled in the deck
     log = next((tmp_path / "out").glob("*/log.liggghts")).read_text()
     assert "RICECAL done" in log
+    run_dir = next((tmp_path / "out").glob("*/result.json")).parent
+    res = json.loads((run_dir / "result.json").read_text())
+    given = json.loads((run_dir / "statepoint.json").read_text())["statepoint"]["factors"]["rolling_rr"]
+    assert res["rolling_lever_ratio_rr"] > 2.0  # a clump's lever to its centre is longer than r1 r2/(r1+r2)
+    assert res["liggghts_rolling_rr"] == pytest.approx(res["rolling_lever_ratio_rr"] * given, rel=1e-9)
 
 
 
