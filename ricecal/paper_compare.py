@@ -388,10 +388,12 @@ def paper_compare(design_paths: Sequence[str | Path], out_dir: str | Path) -> di
         ``table`` and ``trend`` (DataFrames), ``runs`` (per run), ``files`` (written paths).
     """
     from .paper_plot import write_outputs
-    from .paper_trend import TREND_MEASURES, trend_check
+    from .paper_trend import TREND_MEASURES, trend_check, trend_variants
 
     runs = collect(design_paths)
     table = compare_table(runs)
-    trend = pd.concat([trend_check(table, m) for m in TREND_MEASURES], ignore_index=True)
+    trend = pd.concat([trend_check(table, m, v) for v in trend_variants(table) for m in TREND_MEASURES],
+                      ignore_index=True)
+    trend = trend[(trend["variant"] == PAPER_VARIANT) | (trend["n_steps"] >= 3)].reset_index(drop=True)
     files = write_outputs(table, trend, runs, Path(out_dir))
     return {"table": table, "trend": trend, "runs": runs, "files": files}

@@ -59,12 +59,13 @@ TREND_MEASURES = {"front": ("ricecal_aor_deg", "seed_sd_deg", "AOR"),
                   "azimuthal": ("aor_azimuthal_deg", "azimuthal_sd_deg", "azimuthal-mean AOR")}
 
 
-def trend_check(table: pd.DataFrame, measure: str = "front") -> pd.DataFrame:
+def trend_check(table: pd.DataFrame, measure: str = "front", variant: str = PAPER_VARIANT) -> pd.DataFrame:
     """Does ricecal reproduce the paper's trend along Table 6 (paper settings variant)?
 
     ``measure`` picks ricecal's estimate (:data:`TREND_MEASURES`): ``front``, the left/right
     flank fit of the front envelope as the paper's photographs saw the pile, or ``azimuthal``,
-    the mean over every view direction, which scatters less between seeds.
+    the mean over every view direction, which scatters less between seeds. ``variant`` picks
+    the model variant whose Table 6 runs are judged (default: the paper's settings).
 
     For each variety: Spearman's rank correlation between the paper's and ricecal's AOR over
     the steps that have a ricecal mean, the least-squares slope of ricecal's AOR on the
@@ -78,7 +79,7 @@ def trend_check(table: pd.DataFrame, measure: str = "front") -> pd.DataFrame:
     Returns
     -------
     DataFrame
-        ``variety, measure, n_steps, spearman_rho, spearman_p, slope, slope_se, slope_ci_lo,
+        ``variety, variant, measure, n_steps, spearman_rho, spearman_p, slope, slope_se, slope_ci_lo,
         slope_ci_hi, n_runs, n_pairs, n_sign_agree, n_resolved, statement`` (the verdict in words).
 
     Raises
@@ -93,7 +94,7 @@ def trend_check(table: pd.DataFrame, measure: str = "front") -> pd.DataFrame:
     col, sd_col, words = TREND_MEASURES[measure]
     out = []
     for v in VARIETIES:
-        t = table[(table["variety"] == v) & (table["variant"] == PAPER_VARIANT) & table["step"].notna()]
+        t = table[(table["variety"] == v) & (table["variant"] == variant) & table["step"].notna()]
         t = t.assign(step=t["step"].astype(int)).sort_values("step")
         have = t[t[col].notna()]
         rho = p = math.nan
@@ -118,12 +119,21 @@ def trend_check(table: pd.DataFrame, measure: str = "front") -> pd.DataFrame:
             resolved += int(math.isfinite(se) and abs(dr) > 2 * se)
             if np.sign(dp) != np.sign(dr):
                 against.append(f"step {k}->{k + 1} (paper {dp:+.2f}, ricecal {dr:+.2f} deg)")
-        out.append({"variety": v, "measure": measure, "n_steps": len(have), "spearman_rho": rho, "spearman_p": p, "slope": slope,
+        label = v + ("" if variant == PAPER_VARIANT else f", {variant}") + ("" if measure == "front" else f" ({words})")
+        out.append({"variety": v, "variant": variant, "measure": measure, "n_steps": len(have), "spearman_rho": rho, "spearman_p": p, "slope": slope,
                     "slope_se": slope_se, "slope_ci_lo": lo, "slope_ci_hi": hi, "n_runs": n_runs,
                     "n_pairs": pairs, "n_sign_agree": agree, "n_resolved": resolved,
-                    "statement": _statement(v if measure == "front" else f"{v} ({words})", len(have), rho, (slope, lo, hi, n_runs), pairs, agree, resolved,
+                    "statement": _statement(label, len(have), rho, (slope, lo, hi, n_runs), pairs, agree, resolved,
                                             against)})
     return pd.DataFrame(out)
+
+
+def trend_variants(table: pd.DataFrame, min_steps: int = 3) -> list[str]:
+    """The paper settings, then every other variant with a ricecal mean at ``min_steps`` Table 6 steps."""
+    t = table[table["step"].notna() & table["ricecal_aor_deg"].notna()]
+    counts = t.groupby(["variant", "variety"])["step"].nunique()
+    others = sorted({v for (v, _), n in counts.items() if n >= min_steps and v != PAPER_VARIANT})
+    return [PAPER_VARIANT, *others]
 
 
 def _statement(v: str, n: int, rho: float, fit: tuple[float, float, float, int], pairs: int, agree: int,

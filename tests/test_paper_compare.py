@@ -21,12 +21,12 @@ from ricecal.paper_compare import (NO_CAMPAIGN, NOT_RUN, PAPER_VARIANT, collect_
                                    measurement_effects, paper_settings, paper_table6, reference_variant,
                                    variant_effects, variant_of)
 from ricecal.paper_plot import markdown_table, write_outputs
-from ricecal.paper_trend import run_level_slope, trend_check
+from ricecal.paper_trend import run_level_slope, trend_check, trend_variants
 from ricecal.statepoint import statepoints
 
 PAPER = CAMPAIGNS / "paper"
 MAIN = ["table6-hwr", "table6-dwr", "verification-hwr", "verification-dwr"]
-VARIANTS = ["modelling-hwr", "modelling-dwr", "clump-hwr", "clump-dwr", "timestep-dwr"]
+VARIANTS = ["modelling-hwr", "modelling-dwr", "clump-hwr", "clump-dwr", "timestep-dwr", "lever-dwr"]
 #: The campaign files at half the reference time step (the DWR runs that blew up at 0.5).
 HALF_STEP = {"clump-dwr", "timestep-dwr"}
 
@@ -77,6 +77,7 @@ def test_campaign_files_are_the_paper_settings(name):
         assert {k: v for k, v in f.to_dict().items() if k not in ("friction_rr", "rolling_rr")} == \
             {k: v for k, v in means.items() if k not in ("friction_rr", "rolling_rr")}
     expected_variant = {"modelling": "epsd2 rolling friction", "timestep": "dt_fraction 0.25",
+                        "lever": "EDEM rolling lever",
                         "clump": f"{13 if variety == 'HWR' else 11}-sphere clump"}.get(name.split("-")[0], PAPER_VARIANT)
     if name == "clump-dwr":
         expected_variant += ", dt_fraction 0.25"
@@ -95,13 +96,15 @@ def test_table6_files_follow_the_table():
             assert runs == [(0.55, 0.03), (0.6, 0.045)]
     assert [(f.friction_rr, f.rolling_rr) for f in _design("timestep-dwr").runs] == [(0.55, 0.03), (0.6, 0.045),
                                                                                     (0.7, 0.075)]
+    assert [(f.friction_rr, f.rolling_rr) for f in _design("lever-dwr").runs] == \
+        [(f.friction_rr, f.rolling_rr) for f in _design("table6-dwr").runs]
 
 
-def test_state_points_42_main_75_in_all(tmp_path):
+def test_state_points_42_main_93_in_all(tmp_path):
     main_hashes = [h for n in MAIN for h in _hashes(_design(n), tmp_path)]
     assert len(main_hashes) == 42 and len(set(main_hashes)) == 42  # 36 Table 6 + 6 verification
     variant_hashes = [h for n in VARIANTS for h in _hashes(_design(n), tmp_path)]
-    assert len(set(main_hashes) | set(variant_hashes)) == 75  # + 4 files x 6 + timestep-dwr's 9
+    assert len(set(main_hashes) | set(variant_hashes)) == 93  # + 4 files x 6, timestep-dwr's 9, lever-dwr's 18
 
 
 def test_collect_runs_of_an_empty_store_is_all_not_run(tmp_path):
@@ -286,6 +289,18 @@ def test_trend_on_the_azimuthal_mean():
     assert trend_check(t).set_index("variety").loc["HWR", "spearman_rho"] > 0  # the front AOR rises
     with pytest.raises(InputError, match="trend measure 'side'"):
         trend_check(t, "side")
+
+
+
+def test_trend_of_another_variant_and_which_variants_qualify():
+    t = _trend_table(TREND_HWR, [math.nan] * 6)
+    lever = t.assign(variant="EDEM rolling lever", ricecal_aor_deg=[30, 32, 34, 36, 38, 40] + [math.nan] * 6)
+    few = t.assign(variant="epsd2 rolling friction", ricecal_aor_deg=[math.nan, math.nan, 31, 36] + [math.nan] * 8)
+    table = pd.concat([t, lever, few], ignore_index=True)
+    assert trend_variants(table) == [PAPER_VARIANT, "EDEM rolling lever"]  # epsd2 has 2 steps only
+    tr = trend_check(table, "front", "EDEM rolling lever").set_index("variety")
+    assert tr.loc["HWR", "statement"].startswith("HWR, EDEM rolling lever: the paper's trend is reproduced")
+    assert tr.loc["HWR", "n_sign_agree"] == 5
 
 
 def test_markdown_table_literal():
