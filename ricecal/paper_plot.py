@@ -144,7 +144,9 @@ def plot_table6(table: pd.DataFrame, path: Path, runs: pd.DataFrame | None = Non
             if d.empty:
                 continue
             color = f"C{i}"
-            for part, fmt, label in ((d[d["setting"] != "verification"], "o-" if i == 0 else "^", f"ricecal, {name}"),
+            steps_line = i == 0 or d["step"].notna().sum() >= 3  # a Table 6 series: joined by a line
+            for part, fmt, label in ((d[d["setting"] != "verification"], ("o-" if i == 0 else "^--") if steps_line
+                                      else "^", f"ricecal, {name}"),
                                      (d[d["setting"] == "verification"], "D", None)):
                 if not part.empty:
                     ax.errorbar(part["x"] + 0.12 * i, part["ricecal_aor_deg"], yerr=part["seed_sd_deg"].fillna(0),
