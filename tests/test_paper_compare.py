@@ -26,7 +26,7 @@ from ricecal.statepoint import statepoints
 
 PAPER = CAMPAIGNS / "paper"
 MAIN = ["table6-hwr", "table6-dwr", "verification-hwr", "verification-dwr"]
-VARIANTS = ["modelling-hwr", "modelling-dwr", "clump-hwr", "clump-dwr", "timestep-dwr", "lever-dwr"]
+VARIANTS = ["modelling-hwr", "modelling-dwr", "clump-hwr", "clump-dwr", "timestep-dwr", "lever-dwr", "lever-hwr"]
 #: The campaign files at half the reference time step (the DWR runs that blew up at 0.5).
 HALF_STEP = {"clump-dwr", "timestep-dwr"}
 
@@ -96,15 +96,16 @@ def test_table6_files_follow_the_table():
             assert runs == [(0.55, 0.03), (0.6, 0.045)]
     assert [(f.friction_rr, f.rolling_rr) for f in _design("timestep-dwr").runs] == [(0.55, 0.03), (0.6, 0.045),
                                                                                     (0.7, 0.075)]
-    assert [(f.friction_rr, f.rolling_rr) for f in _design("lever-dwr").runs] == \
-        [(f.friction_rr, f.rolling_rr) for f in _design("table6-dwr").runs]
+    for variety in ("hwr", "dwr"):
+        assert [(f.friction_rr, f.rolling_rr) for f in _design(f"lever-{variety}").runs] == \
+            [(f.friction_rr, f.rolling_rr) for f in _design(f"table6-{variety}").runs]
 
 
-def test_state_points_42_main_93_in_all(tmp_path):
+def test_state_points_42_main_111_in_all(tmp_path):
     main_hashes = [h for n in MAIN for h in _hashes(_design(n), tmp_path)]
     assert len(main_hashes) == 42 and len(set(main_hashes)) == 42  # 36 Table 6 + 6 verification
     variant_hashes = [h for n in VARIANTS for h in _hashes(_design(n), tmp_path)]
-    assert len(set(main_hashes) | set(variant_hashes)) == 93  # + 4 files x 6, timestep-dwr's 9, lever-dwr's 18
+    assert len(set(main_hashes) | set(variant_hashes)) == 111  # + 4 files x 6, timestep-dwr 9, lever-* 2 x 18
 
 
 def test_collect_runs_of_an_empty_store_is_all_not_run(tmp_path):

@@ -1,0 +1,32 @@
+# Modelling choice of issue #8: the rolling-friction lever arm. The six Table 6 settings for DWR
+# exactly as table6-dwr.yaml, but with the paper's rolling coefficients read as EDEM's
+# "standard rolling friction" (contact.rolling_lever: edem). EDEM's torque is mu_r F_n R_i with
+# R_i the contact point's distance from the grain's centre of mass; LIGGGHTS' cdt uses the
+# contacting spheres' r1 r2/(r1 + r2) (r1 against a wall). ricecal.rolling averages both over
+# the clump's exposed surface: for this 9-sphere clump EDEM's torque is 4.38x LIGGGHTS' between
+# grains and 2.16x against steel, so the deck multiplies rolling_rr and rolling_rs by those.
+# Compare with table6-hwr.yaml (same settings, LIGGGHTS' own lever): does the EDEM lever bring
+# back the paper's rise along Table 6? 6 settings x 3 seeds = 18 runs.
+# Full scale: 40 g through the paper's funnel (50 mm tube, 15 mm outlet 50 mm above a
+# stainless-steel plate); grain: Table 1 means; cdt; the other seven factors at Table 3 means.
+# Wall time: ~20-25 min per run on one core at dt_fraction 0.5 (the table6-hwr runs took 19-35).
+name: paper-lever-hwr
+output: ../../runs/paper
+sample:
+  label: HWR
+  grain: {length_mm: 6.83, width_mm: 1.98, thickness_mm: 1.70}
+  spheres_per_grain: 9
+fill_mass_g: 40.0
+rig: {outlet_diameter_mm: 15, tube_length_mm: 50, outlet_height_mm: 50,
+      cone_half_angle_deg: 30, top_diameter_mm: 80}
+factors: {}          # Table 3 means; each run below sets friction_rr and rolling_rr (EDEM's)
+contact: {rolling_friction: cdt, rolling_lever: edem}
+simulation: {dt_fraction: 0.5}
+seeds: [1, 2, 3]
+runs:
+  - {friction_rr: 0.45, rolling_rr: 0.0}      # step 1: paper 30.15 deg
+  - {friction_rr: 0.50, rolling_rr: 0.015}    # step 2: paper 32.94 deg
+  - {friction_rr: 0.55, rolling_rr: 0.03}     # step 3: paper 36.22 deg
+  - {friction_rr: 0.60, rolling_rr: 0.045}    # step 4: paper 38.72 deg
+  - {friction_rr: 0.65, rolling_rr: 0.06}     # step 5: paper 42.06 deg
+  - {friction_rr: 0.70, rolling_rr: 0.075}    # step 6: paper 42.65 deg
