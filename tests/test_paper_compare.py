@@ -96,16 +96,16 @@ def test_table6_files_follow_the_table():
             assert runs == [(0.55, 0.03), (0.6, 0.045)]
     assert [(f.friction_rr, f.rolling_rr) for f in _design("timestep-dwr").runs] == [(0.55, 0.03), (0.6, 0.045),
                                                                                     (0.7, 0.075)]
-    for variety in ("hwr", "dwr"):
+    for variety in ("hwr", "dwr"):  # the Table 6 steps, then the verification point
         assert [(f.friction_rr, f.rolling_rr) for f in _design(f"lever-{variety}").runs] == \
-            [(f.friction_rr, f.rolling_rr) for f in _design(f"table6-{variety}").runs]
+            [(f.friction_rr, f.rolling_rr) for f in _design(f"table6-{variety}").runs + _design(f"verification-{variety}").runs]
 
 
-def test_state_points_42_main_111_in_all(tmp_path):
+def test_state_points_42_main_117_in_all(tmp_path):
     main_hashes = [h for n in MAIN for h in _hashes(_design(n), tmp_path)]
     assert len(main_hashes) == 42 and len(set(main_hashes)) == 42  # 36 Table 6 + 6 verification
     variant_hashes = [h for n in VARIANTS for h in _hashes(_design(n), tmp_path)]
-    assert len(set(main_hashes) | set(variant_hashes)) == 111  # + 4 files x 6, timestep-dwr 9, lever-* 2 x 18
+    assert len(set(main_hashes) | set(variant_hashes)) == 117  # + 4 files x 6, timestep-dwr 9, lever-* 2 x 21
 
 
 def test_collect_runs_of_an_empty_store_is_all_not_run(tmp_path):

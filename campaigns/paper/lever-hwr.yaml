@@ -6,7 +6,8 @@
 # the clump's exposed surface: for this 9-sphere clump EDEM's torque is 4.38x LIGGGHTS' between
 # grains and 2.16x against steel, so the deck multiplies rolling_rr and rolling_rs by those.
 # Compare with table6-hwr.yaml (same settings, LIGGGHTS' own lever): does the EDEM lever bring
-# back the paper's rise along Table 6? 6 settings x 3 seeds = 18 runs.
+# back the paper's rise along Table 6, and the paper's AOR at its calibrated point (the
+# verification setting, last run)? 7 settings x 3 seeds = 21 runs.
 # Full scale: 40 g through the paper's funnel (50 mm tube, 15 mm outlet 50 mm above a
 # stainless-steel plate); grain: Table 1 means; cdt; the other seven factors at Table 3 means.
 # Wall time: ~20-25 min per run on one core at dt_fraction 0.5 (the table6-hwr runs took 19-35).
@@ -30,3 +31,4 @@ runs:
   - {friction_rr: 0.60, rolling_rr: 0.045}    # step 4: paper 38.72 deg
   - {friction_rr: 0.65, rolling_rr: 0.06}     # step 5: paper 42.06 deg
   - {friction_rr: 0.70, rolling_rr: 0.075}    # step 6: paper 42.65 deg
+  - {friction_rr: 0.50, rolling_rr: 0.0146}   # verification: paper 33.31 deg (EDEM, mean of 3)
