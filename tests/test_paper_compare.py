@@ -97,8 +97,9 @@ def test_table6_files_follow_the_table():
     assert [(f.friction_rr, f.rolling_rr) for f in _design("timestep-dwr").runs] == [(0.55, 0.03), (0.6, 0.045),
                                                                                     (0.7, 0.075)]
     for variety in ("hwr", "dwr"):  # the Table 6 steps, then the verification point
+        paper = _design(f"table6-{variety}").runs + _design(f"verification-{variety}").runs
         assert [(f.friction_rr, f.rolling_rr) for f in _design(f"lever-{variety}").runs] == \
-            [(f.friction_rr, f.rolling_rr) for f in _design(f"table6-{variety}").runs + _design(f"verification-{variety}").runs]
+            [(f.friction_rr, f.rolling_rr) for f in paper]
 
 
 def test_state_points_42_main_117_in_all(tmp_path):
