@@ -125,6 +125,9 @@ def plot_table6(table: pd.DataFrame, path: Path, runs: pd.DataFrame | None = Non
     """
     t6 = paper_table6()
     fig, axes = plt.subplots(1, len(VARIETIES), figsize=(11, 4.2), sharey=True)
+    every = [PAPER_VARIANT] + sorted(set(table["variant"]) - {PAPER_VARIANT})
+    palette = [f"C{k}" for k in (0, 1, 2, 4, 5, 6, 8, 9)]  # C3 is tab:red, the physical AOR's line
+    colors = {name: palette[k % len(palette)] for k, name in enumerate(every)}  # the same in both panels
     for ax, v in zip(axes, VARIETIES):
         t = table[table["variety"] == v].copy()
         t["x"] = pd.to_numeric(t["step"], errors="coerce").astype(float)
@@ -143,7 +146,7 @@ def plot_table6(table: pd.DataFrame, path: Path, runs: pd.DataFrame | None = Non
             d = t[(t["variant"] == name) & t["ricecal_aor_deg"].notna()].sort_values("x")
             if d.empty:
                 continue
-            color = f"C{i}"
+            color = colors[name]
             steps_line = i == 0 or d["step"].notna().sum() >= 3  # a Table 6 series: joined by a line
             for part, fmt, label in ((d[d["setting"] != "verification"], ("o-" if i == 0 else "^--") if steps_line
                                       else "^", f"ricecal, {name}"),
