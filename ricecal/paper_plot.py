@@ -117,61 +117,79 @@ def _missing_words(row: pd.Series) -> str:
     return ", ".join(parts) or NOT_RUN
 
 
+#: The plot's rows: (mean column, seed-sd column, per-run column, words); a row whose columns
+#: the table lacks is left out.
+PLOT_MEASURES = (("ricecal_aor_deg", "seed_sd_deg", "aor_deg", "front envelope AOR (the paper's measure)"),
+                 ("aor_azimuthal_deg", "azimuthal_sd_deg", "aor_azimuthal_deg", "azimuthal-mean AOR"))
+
+
+def _panel(ax, t: pd.DataFrame, runs: pd.DataFrame | None, v: str, colors: dict[str, str],
+           cols: tuple[str, str, str, str]) -> None:
+    """One variety and one AOR measure: the paper's Table 6 line, then every variant's means."""
+    mean_col, sd_col, run_col, words = cols
+    paper = t[t["variant"] == PAPER_VARIANT].sort_values("x")
+    steps = paper[paper["setting"] != "verification"]
+    ax.plot(steps["x"], steps["paper_aor_deg"], "ks-", label="paper (EDEM), Table 6")
+    ver = paper[paper["setting"] == "verification"]
+    if not ver.empty:
+        ax.errorbar(ver["x"], ver["paper_aor_deg"], yerr=ver["paper_sd_deg"].fillna(0), fmt="kD", capsize=3,
+                    label="paper verification (mean ± sd of 3)")
+    ax.axhline(PHYSICAL_AOR_DEG[v], color="tab:red", ls="--", lw=1, label=f"physical {PHYSICAL_AOR_DEG[v]:g}°")
+    variants = [PAPER_VARIANT] + sorted(set(t["variant"]) - {PAPER_VARIANT})
+    for i, name in enumerate(variants):
+        d = t[(t["variant"] == name) & t[mean_col].notna()].sort_values("x")
+        if d.empty:
+            continue
+        color = colors[name]
+        steps_line = i == 0 or d["step"].notna().sum() >= 3  # a Table 6 series: joined by a line
+        for part, fmt, label in ((d[d["setting"] != "verification"], ("o-" if i == 0 else "^--") if steps_line
+                                  else "^", f"ricecal, {name}"),
+                                 (d[d["setting"] == "verification"], "D", None)):
+            if not part.empty:
+                ax.errorbar(part["x"] + 0.12 * i, part[mean_col], yerr=part[sd_col].fillna(0),
+                            fmt=fmt, color=color, capsize=3, label=label)
+        if runs is not None and run_col in runs:
+            ok = runs[(runs["variety"] == v) & (runs["variant"] == name) & (runs["status"] == "ok")]
+            for _, r in d.iterrows():
+                same = ok[((ok["friction_rr"] - r["friction_rr"]).abs() < 1e-9)
+                          & ((ok["rolling_rr"] - r["rolling_rr"]).abs() < 1e-9)]
+                ax.plot(np.full(len(same), r["x"] + 0.12 * i + 0.06), same[run_col], ".", color=color,
+                        ms=5, alpha=0.8, mew=0)
+    for _, r in paper[paper[mean_col].isna()].iterrows():
+        ax.annotate(_missing_words(r), (r["x"], 0.02), xycoords=("data", "axes fraction"), ha="center",
+                    va="bottom", fontsize=7, color="0.4", rotation=90)
+    ax.set_title(f"{v}: {words}", fontsize=9)
+    ax.grid(alpha=0.3)
+
+
 def plot_table6(table: pd.DataFrame, path: Path, runs: pd.DataFrame | None = None) -> Path:
     """Paper AOR against ricecal AOR along Table 6 (and the verification point), per variety.
 
-    ricecal's seed mean ± sd per setting and variant; with ``runs``, every ``ok`` run as a small
-    dot beside it. A paper setting without a ricecal mean says why (failed, jammed, not run).
+    One row per AOR measure (:data:`PLOT_MEASURES`: the front envelope, then the azimuthal mean),
+    one column per variety. ricecal's seed mean ± sd per setting and variant; with ``runs``,
+    every ``ok`` run as a small dot beside it. A paper setting without a ricecal mean says why
+    (failed, jammed, not run).
     """
     t6 = paper_table6()
-    fig, axes = plt.subplots(1, len(VARIETIES), figsize=(11, 4.2), sharey=True)
+    measures = [m for m in PLOT_MEASURES if m[0] in table and m[1] in table]
+    fig, axes = plt.subplots(len(measures), len(VARIETIES), figsize=(11, 4.2 * len(measures)), sharey=True,
+                             squeeze=False)
     every = [PAPER_VARIANT] + sorted(set(table["variant"]) - {PAPER_VARIANT})
     palette = [f"C{k}" for k in (0, 1, 2, 4, 5, 6, 8, 9)]  # C3 is tab:red, the physical AOR's line
-    colors = {name: palette[k % len(palette)] for k, name in enumerate(every)}  # the same in both panels
-    for ax, v in zip(axes, VARIETIES):
-        t = table[table["variety"] == v].copy()
-        t["x"] = pd.to_numeric(t["step"], errors="coerce").astype(float)
-        t.loc[t["setting"] == "verification", "x"] = 7.5
-        t = t[t["x"].notna()]
-        paper = t[t["variant"] == PAPER_VARIANT].sort_values("x")
-        steps = paper[paper["setting"] != "verification"]
-        ax.plot(steps["x"], steps["paper_aor_deg"], "ks-", label="paper (EDEM), Table 6")
-        ver = paper[paper["setting"] == "verification"]
-        if not ver.empty:
-            ax.errorbar(ver["x"], ver["paper_aor_deg"], yerr=ver["paper_sd_deg"].fillna(0), fmt="kD", capsize=3,
-                        label="paper verification (mean ± sd of 3)")
-        ax.axhline(PHYSICAL_AOR_DEG[v], color="tab:red", ls="--", lw=1, label=f"physical {PHYSICAL_AOR_DEG[v]:g}°")
-        variants = [PAPER_VARIANT] + sorted(set(t["variant"]) - {PAPER_VARIANT})
-        for i, name in enumerate(variants):
-            d = t[(t["variant"] == name) & t["ricecal_aor_deg"].notna()].sort_values("x")
-            if d.empty:
-                continue
-            color = colors[name]
-            steps_line = i == 0 or d["step"].notna().sum() >= 3  # a Table 6 series: joined by a line
-            for part, fmt, label in ((d[d["setting"] != "verification"], ("o-" if i == 0 else "^--") if steps_line
-                                      else "^", f"ricecal, {name}"),
-                                     (d[d["setting"] == "verification"], "D", None)):
-                if not part.empty:
-                    ax.errorbar(part["x"] + 0.12 * i, part["ricecal_aor_deg"], yerr=part["seed_sd_deg"].fillna(0),
-                                fmt=fmt, color=color, capsize=3, label=label)
-            if runs is not None:
-                ok = runs[(runs["variety"] == v) & (runs["variant"] == name) & (runs["status"] == "ok")]
-                for _, r in d.iterrows():
-                    same = ok[((ok["friction_rr"] - r["friction_rr"]).abs() < 1e-9)
-                              & ((ok["rolling_rr"] - r["rolling_rr"]).abs() < 1e-9)]
-                    ax.plot(np.full(len(same), r["x"] + 0.12 * i + 0.06), same["aor_deg"], ".", color=color,
-                            ms=5, alpha=0.8, mew=0)
-        for _, r in paper[paper["ricecal_aor_deg"].isna()].iterrows():
-            ax.annotate(_missing_words(r), (r["x"], 0.02), xycoords=("data", "axes fraction"), ha="center",
-                        va="bottom", fontsize=7, color="0.4", rotation=90)
-        ax.set_xticks([int(r.step) for r in t6.itertuples()] + [7.5])
-        ax.set_xticklabels([f"{int(r.step)}\n{r.friction_rr:.2f}\n{r.rolling_rr:.3f}" for r in t6.itertuples()]
-                           + ["verif."], fontsize=7)
-        ax.set_xlabel("Table 6 step (μs rr, μr rr)")
-        ax.set_title(v)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="upper left")
-    axes[0].set_ylabel("AOR / deg (ricecal: seed mean ± sd" + (", dots: runs)" if runs is not None else ")"))
+    colors = {name: palette[k % len(palette)] for k, name in enumerate(every)}  # the same in every panel
+    for row, cols in zip(axes, measures):
+        for ax, v in zip(row, VARIETIES):
+            t = table[table["variety"] == v].copy()
+            t["x"] = pd.to_numeric(t["step"], errors="coerce").astype(float)
+            t.loc[t["setting"] == "verification", "x"] = 7.5
+            _panel(ax, t[t["x"].notna()], runs, v, colors, cols)
+            ax.set_xticks([int(r.step) for r in t6.itertuples()] + [7.5])
+            ax.set_xticklabels([f"{int(r.step)}\n{r.friction_rr:.2f}\n{r.rolling_rr:.3f}" for r in t6.itertuples()]
+                               + ["verif."], fontsize=7)
+            ax.set_xlabel("Table 6 step (μs rr, μr rr)")
+            ax.legend(fontsize=7, loc="upper left")
+        row[0].set_ylabel("AOR / deg (ricecal: seed mean ± sd" + (", dots: runs)" if runs is not None else ")"))
+    fig.tight_layout()
     return save_png(fig, path)
 
 
