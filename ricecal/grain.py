@@ -371,6 +371,12 @@ class Clump:
         return math.pi * self._moments()[0]
 
     @property
+    def centroid_x_mm(self) -> float:
+        """x of the union's centre of volume (the centre of mass at uniform density), mm."""
+        v0, v1, _, _ = self._moments()
+        return v1 / v0
+
+    @property
     def volume_error(self) -> float | None:
         """Clump volume / ellipsoid volume - 1 (negative: the clump is smaller); None without an ellipsoid."""
         return None if self.ellipsoid is None else self.volume_mm3 / self.ellipsoid.volume_mm3 - 1.0
@@ -384,8 +390,8 @@ class Clump:
         """Principal moments of inertia (I_xx axial, I_yy, I_zz) about the centre of mass, kg m^2."""
         rho = _number(density_kg_m3, "density_kg_m3", "Clump.principal_inertia_kg_m2",
                       unit="density in kg/m^3")
-        v0, v1, v2, v4 = self._moments()  # disc of radius^2 rho2: area pi rho2, polar moment pi rho2^2/2
-        xc = v1 / v0
+        v0, _, v2, v4 = self._moments()  # disc of radius^2 rho2: area pi rho2, polar moment pi rho2^2/2
+        xc = self.centroid_x_mm
         i_axial = rho * math.pi * v4 / 2.0 * 1e-15
         i_trans = rho * math.pi * (v4 / 4.0 + v2 - xc * xc * v0) * 1e-15
         return i_axial, i_trans, i_trans

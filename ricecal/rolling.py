@@ -72,17 +72,9 @@ class RollingLevers:
 
 def _surface(clump: Clump) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Quadrature of the exposed surface: weights (mm^2), lever to the centre of mass (mm), sphere radius (mm)."""
-    c, r = np.array(clump.centres_mm), np.array(clump.radii_mm)
-    pieces = _envelope(c, r)
-    # centre of mass of the union: first moment of the cross-section area along x
-    num = den = 0.0
-    for x0, x1, ck, rk in pieces:
-        x = 0.5 * (x1 - x0) * _GL_X + 0.5 * (x0 + x1)
-        w = 0.5 * (x1 - x0) * _GL_W * (rk * rk - (x - ck) ** 2)
-        num, den = num + float(np.dot(w, x)), den + float(w.sum())
-    xc = num / den
+    xc = clump.centroid_x_mm
     ws, levers, radii = [], [], []
-    for x0, x1, ck, rk in pieces:
+    for x0, x1, ck, rk in _envelope(np.array(clump.centres_mm), np.array(clump.radii_mm)):
         x = 0.5 * (x1 - x0) * _GL_X + 0.5 * (x0 + x1)
         ws.append(2.0 * math.pi * rk * 0.5 * (x1 - x0) * _GL_W)  # zone area 2 pi r dx
         levers.append(np.sqrt(np.maximum((x - xc) ** 2 + rk * rk - (x - ck) ** 2, 0.0)))
