@@ -289,18 +289,19 @@ def _context(sp: StatePoint, d: DerivedRun, sp_hash: str) -> dict[str, Any]:
                "rs": sp.contact.cohesion_energy_density_rs}
     plate = None
     lev = d.rolling_levers  # EDEM standard rolling friction values: scaled to LIGGGHTS' lever (ricecal.rolling)
-    k_rr, k_rs = (lev.pair_ratio, lev.wall_ratio) if lev is not None else (1.0, 1.0)
     if sp.contact.has_plate:
         c = sp.contact
+        rolling_rp = f.rolling_rs if c.plate_rolling_friction is None else c.plate_rolling_friction
         plate = {"friction": f.friction_rs if c.plate_friction is None else c.plate_friction,
-                 "rolling": k_rs * (f.rolling_rs if c.plate_rolling_friction is None else c.plate_rolling_friction),
+                 "rolling": rolling_rp if lev is None else lev.rice_steel(rolling_rp),
                  "restitution": f.restitution_rs if c.plate_restitution is None else c.plate_restitution}
     factors = {**f.to_dict(), "shear_modulus_pa": f.shear_modulus_pa}
     extra = []
     if lev is not None:
-        factors.update(rolling_rr=float(f"{k_rr * f.rolling_rr:.6g}"), rolling_rs=float(f"{k_rs * f.rolling_rs:.6g}"))
+        factors.update(rolling_rr=lev.rice_rice(f.rolling_rr), rolling_rs=lev.rice_steel(f.rolling_rs))
         extra = [("edem_rolling_rr", f.rolling_rr), ("edem_rolling_rs", f.rolling_rs),
-                 ("edem_lever_ratio_rr", float(f"{k_rr:.6g}")), ("edem_lever_ratio_rs", float(f"{k_rs:.6g}"))]
+                 ("edem_lever_ratio_rr", float(f"{lev.pair_ratio:.6g}")),
+                 ("edem_lever_ratio_rs", float(f"{lev.wall_ratio:.6g}"))]
     return {
         "template_name": TEMPLATE_NAME,
         "plate": plate,

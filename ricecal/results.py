@@ -150,7 +150,7 @@ def build_result(run_dir: Path, prep: PreparedRun, launch: LaunchResult, version
     if d.rolling_levers is not None:  # contact.rolling_lever edem: what LIGGGHTS was given
         lev, f = d.rolling_levers, prep.statepoint.factors
         res.update(rolling_lever_ratio_rr=lev.pair_ratio, rolling_lever_ratio_rs=lev.wall_ratio,
-                   liggghts_rolling_rr=lev.pair_ratio * f.rolling_rr, liggghts_rolling_rs=lev.wall_ratio * f.rolling_rs)
+                   liggghts_rolling_rr=lev.rice_rice(f.rolling_rr), liggghts_rolling_rs=lev.rice_steel(f.rolling_rs))
     if len(d.templates) > 1:  # only for a mixture: a single-template result keeps its keys
         res["grain_templates"] = grain_templates(d, prep.statepoint.factors.density_kg_m3)
     if launch.timed_out:

@@ -69,6 +69,16 @@ class RollingLevers:
         """EDEM torque / LIGGGHTS cdt torque at the same mu_r, grain–wall contacts."""
         return self.com_lever_mm / self.wall_radius_mm
 
+    def rice_rice(self, mu_r: float) -> float:
+        """The LIGGGHTS coefficient for EDEM's grain–grain ``mu_r``: ``mu_r`` x :attr:`pair_ratio`,
+        to the 6 significant digits the deck writes."""
+        return float(f"{mu_r * self.pair_ratio:.6g}")
+
+    def rice_steel(self, mu_r: float) -> float:
+        """The LIGGGHTS coefficient for EDEM's grain–wall ``mu_r`` (funnel, gate, plate): ``mu_r`` x
+        :attr:`wall_ratio`, to the 6 significant digits the deck writes."""
+        return float(f"{mu_r * self.wall_ratio:.6g}")
+
 
 def _surface(clump: Clump) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Quadrature of the exposed surface: weights (mm^2), lever to the centre of mass (mm), sphere radius (mm)."""

@@ -125,7 +125,10 @@ def test_plate_coefficients_and_cohesion_run_in_liggghts(tmp_path):
     res = json.loads((run_dir / "result.json").read_text())
     given = json.loads((run_dir / "statepoint.json").read_text())["statepoint"]["factors"]["rolling_rr"]
     assert res["rolling_lever_ratio_rr"] > 2.0  # a clump's lever to its centre is longer than r1 r2/(r1+r2)
-    assert res["liggghts_rolling_rr"] == pytest.approx(res["rolling_lever_ratio_rr"] * given, rel=1e-9)
+    assert res["liggghts_rolling_rr"] == float(f"{res['rolling_lever_ratio_rr'] * given:.6g}")  # the deck's value
+    assert f"variable rolling_rr      equal {res['liggghts_rolling_rr']}\n" in deck
+    plate_rp = float(f"{res['rolling_lever_ratio_rs'] * 0.02:.6g}")  # plate_rolling_friction 0.02, EDEM lever
+    assert f"variable rolling_rp      equal {plate_rp}\n" in deck
 
 
 
