@@ -21,6 +21,10 @@ from .geometry import RigSpec
 #: Bump when the meaning of a state point changes (e.g. a new deck stage).
 STATEPOINT_VERSION = 1
 HASH_LENGTH = 16
+#: Contact terms added after the first identities: left out of a state point at their default,
+#: so adding each one kept every older run's identity.
+CONTACT_OMITTED_AT_DEFAULT = ("plate_friction", "plate_rolling_friction", "plate_restitution", "rolling_lever")
+_CONTACT_DEFAULTS = asdict(ContactSpec())
 
 
 def _canon(value: Any) -> Any:
@@ -88,9 +92,8 @@ class StatePoint:
             "rig": self.rig.as_dict(),
             "fill_mass_g": self.fill_mass_g,
             "factors": self.factors.to_dict(),
-            # optional contact terms are left out when unused, so adding one keeps old identities
             "contact": {k: v for k, v in asdict(self.contact).items()
-                        if not ((k.startswith("plate_") and v is None) or (k == "rolling_lever" and v == "sphere"))},
+                        if not (k in CONTACT_OMITTED_AT_DEFAULT and v == _CONTACT_DEFAULTS[k])},
             "simulation": asdict(self.simulation),
             "jam": asdict(self.jam),
             "seed": self.seed,
