@@ -260,7 +260,7 @@ def compare_table(runs: pd.DataFrame, settings: pd.DataFrame | None = None,
             "n_seeds": len(g), "n_ok": len(ok), "n_jammed": int((g["status"] == "jammed").sum()),
             "n_failed": int(g["status"].isin(["failed", "timeout"]).sum()), "n_not_run": n_not,
             "taps_total": int(pd.to_numeric(g["taps"], errors="coerce").fillna(0).sum()),
-            "ricecal_aor_deg": mean, "seed_sd_deg": float(aor.std(ddof=1)) if len(aor) >= 2 else math.nan,
+            "ricecal_aor_deg": mean, "seed_sd_deg": _sd(aor),
             "difference_deg": mean - paper,
             "aor_left_deg": _mean(ok["aor_left_deg"]), "aor_right_deg": _mean(ok["aor_right_deg"]),
             "aor_azimuthal_deg": _mean(ok["aor_azimuthal_deg"]), "azimuthal_sd_deg": _sd(ok["aor_azimuthal_deg"]),
@@ -362,8 +362,7 @@ def measurement_effects(runs: pd.DataFrame) -> pd.DataFrame:
         for name, words, a, b in MEASUREMENTS:
             d = (g[a] - g[b]).dropna() if a in g and b in g else pd.Series(dtype=float)
             rows.append({"variety": v, "measurement": name, "description": words, "n_runs": len(d),
-                         "mean_diff_deg": float(d.mean()) if len(d) else math.nan,
-                         "sd_diff_deg": float(d.std(ddof=1)) if len(d) > 1 else math.nan,
+                         "mean_diff_deg": _mean(d), "sd_diff_deg": _sd(d),
                          "max_abs_diff_deg": float(d.abs().max()) if len(d) else math.nan})
     return pd.DataFrame(rows, columns=["variety", "measurement", "description", "n_runs", "mean_diff_deg",
                                        "sd_diff_deg", "max_abs_diff_deg"])
@@ -388,12 +387,10 @@ def paper_compare(design_paths: Sequence[str | Path], out_dir: str | Path) -> di
         ``table`` and ``trend`` (DataFrames), ``runs`` (per run), ``files`` (written paths).
     """
     from .paper_plot import write_outputs
-    from .paper_trend import TREND_MEASURES, trend_check, trend_variants
+    from .paper_trend import trend_table
 
     runs = collect(design_paths)
     table = compare_table(runs)
-    trend = pd.concat([trend_check(table, m, v) for v in trend_variants(table) for m in TREND_MEASURES],
-                      ignore_index=True)
-    trend = trend[(trend["variant"] == PAPER_VARIANT) | (trend["n_steps"] >= 3)].reset_index(drop=True)
+    trend = trend_table(table)
     files = write_outputs(table, trend, runs, Path(out_dir))
     return {"table": table, "trend": trend, "runs": runs, "files": files}

@@ -120,8 +120,8 @@ def trend_check(table: pd.DataFrame, measure: str = "front", variant: str = PAPE
             if np.sign(dp) != np.sign(dr):
                 against.append(f"step {k}->{k + 1} (paper {dp:+.2f}, ricecal {dr:+.2f} deg)")
         label = v + ("" if variant == PAPER_VARIANT else f", {variant}") + ("" if measure == "front" else f" ({words})")
-        out.append({"variety": v, "variant": variant, "measure": measure, "n_steps": len(have), "spearman_rho": rho, "spearman_p": p, "slope": slope,
-                    "slope_se": slope_se, "slope_ci_lo": lo, "slope_ci_hi": hi, "n_runs": n_runs,
+        out.append({"variety": v, "variant": variant, "measure": measure, "n_steps": len(have),
+                    "spearman_rho": rho, "spearman_p": p, "slope": slope, "slope_se": slope_se, "slope_ci_lo": lo, "slope_ci_hi": hi, "n_runs": n_runs,
                     "n_pairs": pairs, "n_sign_agree": agree, "n_resolved": resolved,
                     "statement": _statement(label, len(have), rho, (slope, lo, hi, n_runs), pairs, agree, resolved,
                                             against)})
@@ -134,6 +134,14 @@ def trend_variants(table: pd.DataFrame, min_steps: int = 3) -> list[str]:
     counts = t.groupby(["variant", "variety"])["step"].nunique()
     others = sorted({v for (v, _), n in counts.items() if n >= min_steps and v != PAPER_VARIANT})
     return [PAPER_VARIANT, *others]
+
+
+def trend_table(table: pd.DataFrame, min_steps: int = 3) -> pd.DataFrame:
+    """:func:`trend_check` of every measure for the paper settings (both varieties) and for each
+    other variety and variant with a ricecal mean at ``min_steps`` Table 6 steps or more."""
+    trend = pd.concat([trend_check(table, m, v) for v in trend_variants(table, min_steps) for m in TREND_MEASURES],
+                      ignore_index=True)
+    return trend[(trend["variant"] == PAPER_VARIANT) | (trend["n_steps"] >= min_steps)].reset_index(drop=True)
 
 
 def _statement(v: str, n: int, rho: float, fit: tuple[float, float, float, int], pairs: int, agree: int,

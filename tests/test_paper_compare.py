@@ -21,7 +21,7 @@ from ricecal.paper_compare import (NO_CAMPAIGN, NOT_RUN, PAPER_VARIANT, collect_
                                    measurement_effects, paper_settings, paper_table6, reference_variant,
                                    variant_effects, variant_of)
 from ricecal.paper_plot import markdown_table, write_outputs
-from ricecal.paper_trend import run_level_slope, trend_check, trend_variants
+from ricecal.paper_trend import run_level_slope, trend_check, trend_table, trend_variants
 from ricecal.statepoint import statepoints
 
 PAPER = CAMPAIGNS / "paper"
@@ -303,6 +303,12 @@ def test_trend_of_another_variant_and_which_variants_qualify():
     tr = trend_check(table, "front", "EDEM rolling lever").set_index("variety")
     assert tr.loc["HWR", "statement"].startswith("HWR, EDEM rolling lever: the paper's trend is reproduced")
     assert tr.loc["HWR", "n_sign_agree"] == 5
+    table["aor_azimuthal_deg"], table["azimuthal_sd_deg"] = table["ricecal_aor_deg"], table["seed_sd_deg"]
+    whole = trend_table(table)  # paper settings for both varieties; the lever only where it has >= 3 steps
+    assert list(zip(whole["variety"], whole["variant"], whole["measure"])) == [
+        ("HWR", PAPER_VARIANT, "front"), ("DWR", PAPER_VARIANT, "front"),
+        ("HWR", PAPER_VARIANT, "azimuthal"), ("DWR", PAPER_VARIANT, "azimuthal"),
+        ("HWR", "EDEM rolling lever", "front"), ("HWR", "EDEM rolling lever", "azimuthal")]
 
 
 def test_markdown_table_literal():
