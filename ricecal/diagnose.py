@@ -159,6 +159,11 @@ def at(design: Design, factors: Sequence, coded: Sequence[float]) -> Design:
     return replace(design, factors=f, runs=(f,))
 
 
+def natural(factors: Sequence, coded: Sequence[float]) -> dict[str, float]:
+    """Factors at a coded point in natural units, by factor key."""
+    return {f.key: float(f.to_natural(c)) for f, c in zip(factors, coded)}
+
+
 @dataclass(frozen=True)
 class Calibrated:
     """The calibrated base model and what every later stage compares with.
@@ -187,7 +192,7 @@ class Calibrated:
 
     def natural(self, coded: np.ndarray) -> dict[str, float]:
         """The calibrated factors at a coded point, natural units, by factor key."""
-        return {f.key: float(f.to_natural(c)) for f, c in zip(self.factors, coded)}
+        return natural(self.factors, coded)
 
 
 def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
@@ -328,7 +333,7 @@ def calibrate(sim: Simulator, spec: DiagnoseSpec, design: Design, base_design: D
     held_items = [i for i in base.index if (i in held_scalars) or (PROFILE in spec.held_out and i.startswith(PROFILE))]
     fit_items = [i for i in keys if i not in held_scalars and i in base.index]
     calibration = pd.DataFrame([{"point": f"cal{j}", **{f"{f.symbol}_coded": c for f, c in zip(factors, row)},
-                                 **{f.key: float(f.to_natural(c)) for f, c in zip(factors, row)},
+                                 **natural(factors, row),
                                  "n_ok": cal[f"cal{j}"].n_ok,
                                  **({r: tables[j].loc[r, "mean"] for r in responses if r in tables[j].index}
                                     if tables[j] is not None else {})} for j, row in enumerate(x)])

@@ -19,7 +19,7 @@ import pandas as pd
 
 from .candidates import CATALOGUE
 from .attribution import chi2, words
-from .diagnose import Diagnosis
+from .diagnose import Diagnosis, natural
 from .figures import plt, save_png
 from .observables_text import WORDS
 from .store import atomic_write, jsonable, write_json
@@ -224,7 +224,7 @@ def write_diagnosis(dx: Diagnosis) -> Path:
     write_json(out / "diagnosis.json", jsonable({
         "verdict": dx.verdict.kind, "candidate": dx.verdict.candidate, "text": dx.verdict.text,
         "located": dx.located, "p_base": dx.p_base, "z_bound": dx.z_bound,
-        "calibrated": {f.key: float(f.to_natural(c)) for f, c in zip(dx.factors, dx.coded_cal)},
+        "calibrated": natural(dx.factors, dx.coded_cal),
         "after": dx.after_setting, "model_steps": dx.steps, "fit": fit_table(dx).to_dict("records"),
         "ranking": dx.ranking.to_dict("records"), "simulations": dx.counts, "wall_time_s": dx.wall_time_s,
         "notes": dx.notes, "checks": check_table(dx).to_dict("records")}))
