@@ -27,6 +27,8 @@ from ricecal.statepoint import statepoints
 PAPER = CAMPAIGNS / "paper"
 MAIN = ["table6-hwr", "table6-dwr", "verification-hwr", "verification-dwr"]
 VARIANTS = ["modelling-hwr", "modelling-dwr", "clump-hwr", "clump-dwr", "timestep-dwr", "lever-dwr", "lever-hwr"]
+#: A spare seed (4) for each Table 6 setting that lost a seed to a blow-up.
+SPARE = ["table6-hwr-seed4", "table6-dwr-seed4"]
 #: The campaign files at half the reference time step (the DWR runs that blew up at 0.5).
 HALF_STEP = {"clump-dwr", "timestep-dwr"}
 
@@ -102,11 +104,24 @@ def test_table6_files_follow_the_table():
             [(f.friction_rr, f.rolling_rr) for f in paper]
 
 
+@pytest.mark.parametrize("name", SPARE)
+def test_spare_seed_files_differ_from_table6_only_in_the_seed(name):
+    spare, base = _design(name), _design(name.removesuffix("-seed4"))
+    assert spare.seeds == (4,) and spare.output_dir == base.output_dir and variant_of(spare) == variant_of(base)
+    seed1 = {(sp.factors.friction_rr, sp.factors.rolling_rr): sp for sp in statepoints(base) if sp.seed == 1}
+    spares = list(statepoints(spare))
+    assert len(spares) == 1
+    for sp in spares:
+        assert dataclasses.replace(sp, seed=1) == seed1[(sp.factors.friction_rr, sp.factors.rolling_rr)]
+
+
 def test_state_points_42_main_117_in_all(tmp_path):
     main_hashes = [h for n in MAIN for h in _hashes(_design(n), tmp_path)]
     assert len(main_hashes) == 42 and len(set(main_hashes)) == 42  # 36 Table 6 + 6 verification
     variant_hashes = [h for n in VARIANTS for h in _hashes(_design(n), tmp_path)]
     assert len(set(main_hashes) | set(variant_hashes)) == 117  # + 4 files x 6, timestep-dwr 9, lever-* 2 x 21
+    spare_hashes = [h for n in SPARE for h in _hashes(_design(n), tmp_path)]
+    assert len(set(main_hashes) | set(variant_hashes) | set(spare_hashes)) == 119
 
 
 def test_collect_runs_of_an_empty_store_is_all_not_run(tmp_path):

@@ -1,0 +1,22 @@
+# Spare seed for the Table 6 settings of table6-hwr.yaml that lost a seed to a numerical blow-up
+# (status "failed": the grains left the box at the first plate impact, at dt_fraction 0.5), so
+# that each still has three ok seeds. The rule: a blown-up seed is kept in the table as failed,
+# and the setting gets the next seed (4) here, at the same time step: the state point differs
+# from table6-hwr.yaml's only in the seed. Mixing in a run at a smaller time step instead would
+# change the model (timestep-dwr.yaml measures what dt does).
+# One run per setting below, ~10 min (DWR) or ~27 min (HWR) on one core beside another run.
+name: paper-table6-hwr-seed4
+output: ../../runs/paper
+sample:
+  label: HWR
+  grain: {length_mm: 6.83, width_mm: 1.98, thickness_mm: 1.70}
+  spheres_per_grain: 9
+fill_mass_g: 40.0
+rig: {outlet_diameter_mm: 15, tube_length_mm: 50, outlet_height_mm: 50,
+      cone_half_angle_deg: 30, top_diameter_mm: 80}
+factors: {}          # Table 3 means; each run below sets friction_rr and rolling_rr
+contact: {rolling_friction: cdt}
+simulation: {dt_fraction: 0.5}
+seeds: [4]
+runs:
+  - {friction_rr: 0.55, rolling_rr: 0.03}     # step 3: paper 36.22 deg (seed 2 blew up: runs/paper/1697fdbf7dd96362)
