@@ -19,6 +19,7 @@ import pandas as pd
 from .figures import plt, save_png
 from .paper_compare import (NOT_RUN, PAPER_VARIANT, PHYSICAL_AOR_DEG, VARIETIES, measurement_effects, paper_table6,
                             variant_effects)
+from .paper_trend import MIN_TREND_STEPS
 from .store import atomic_write
 
 log = logging.getLogger(__name__)
@@ -141,7 +142,7 @@ def _panel(ax, t: pd.DataFrame, runs: pd.DataFrame | None, v: str, colors: dict[
         if d.empty:
             continue
         color = colors[name]
-        steps_line = i == 0 or d["step"].notna().sum() >= 3  # a Table 6 series: joined by a line
+        steps_line = i == 0 or d["step"].notna().sum() >= MIN_TREND_STEPS  # a Table 6 series: a line
         for part, fmt, label in ((d[d["setting"] != "verification"], ("o-" if i == 0 else "^--") if steps_line
                                   else "^", f"ricecal, {name}"),
                                  (d[d["setting"] == "verification"], "D", None)):

@@ -128,7 +128,11 @@ def trend_check(table: pd.DataFrame, measure: str = "front", variant: str = PAPE
     return pd.DataFrame(out)
 
 
-def trend_variants(table: pd.DataFrame, min_steps: int = 3) -> list[str]:
+#: A variant's Table 6 series is judged (and plotted as a series) from this many steps with a mean.
+MIN_TREND_STEPS = 3
+
+
+def trend_variants(table: pd.DataFrame, min_steps: int = MIN_TREND_STEPS) -> list[str]:
     """The paper settings, then every other variant with a ricecal mean at ``min_steps`` Table 6 steps."""
     t = table[table["step"].notna() & table["ricecal_aor_deg"].notna()]
     counts = t.groupby(["variant", "variety"])["step"].nunique()
@@ -136,7 +140,7 @@ def trend_variants(table: pd.DataFrame, min_steps: int = 3) -> list[str]:
     return [PAPER_VARIANT, *others]
 
 
-def trend_table(table: pd.DataFrame, min_steps: int = 3) -> pd.DataFrame:
+def trend_table(table: pd.DataFrame, min_steps: int = MIN_TREND_STEPS) -> pd.DataFrame:
     """:func:`trend_check` of every measure for the paper settings (both varieties) and for each
     other variety and variant with a ricecal mean at ``min_steps`` Table 6 steps or more."""
     trend = pd.concat([trend_check(table, m, v) for v in trend_variants(table, min_steps) for m in TREND_MEASURES],
