@@ -1,5 +1,5 @@
 """Command line: ``ricecal run``, ``ricecal analyze``, ``ricecal measure``, ``ricecal synth``,
-``ricecal paper-compare``.
+``ricecal paper-compare``, ``ricecal stability``.
 
 Errors print one line and exit non-zero (2 bad input, 3 failed run); ``--debug``
 shows the traceback. No ``sys.exit`` below this module.
@@ -127,6 +127,32 @@ def _cmd_paper_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_stability(args: argparse.Namespace) -> int:
+    from .dumpio import read_dump
+    from .stability import cluster_stability, load_run
+
+    clump, factors, t_r = load_run(args.run_dir)
+    try:
+        core = [int(m) for m in args.mol.split(",")]
+    except ValueError:
+        raise InputError(f"stability: --mol {args.mol!r} is not a comma-separated list of clump ids (mol)") from None
+    cs = cluster_stability(read_dump(args.dump), core, clump, factors, t_r, tangential=not args.sliding)
+    plate = int((cs.contacts["kind"] == "plate").sum()) if len(cs.contacts) else 0
+    print(f"step {cs.step}: clumps {', '.join(map(str, cs.bodies))} move ({len(cs.contacts)} contacts, {plate} with the "
+          f"plate); Rayleigh time {t_r:.4g} s")
+    for frac in args.dt_fraction:
+        g = cs.growth(frac)
+        print(f"dt_fraction {frac:g}: growth per step {g:.3f} ({'unstable' if g > 1 + 1e-6 else 'stable'})")
+    crit = cs.critical_dt_fraction()
+    print(f"critical dt_fraction {crit:.3f}")
+    modes = cs.mode_shares(max(args.dt_fraction))
+    top = modes.loc[(modes["translation"] + modes["rotation"]).idxmax()]
+    print(f"fastest mode at dt_fraction {max(args.dt_fraction):g}: clump {int(top['mol'])} "
+          f"({top['rotation']:.0%} of the mode in its rotation, {top['translation']:.0%} in its translation), "
+          f"eigenvalue {top['eigenvalue_real']:+.3f}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``ricecal`` command."""
     p = argparse.ArgumentParser(prog="ricecal", description="Calibrate DEM parameters of grain from "
@@ -190,6 +216,16 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--out", default="docs/paper-comparison",
                    help="folder for table.csv, runs.csv, table.md and aor-table6.png (default: docs/paper-comparison)")
     c.set_defaults(func=_cmd_paper_compare)
+
+    t = sub.add_parser("stability", help="growth per time step of the linearised contacts around chosen clumps "
+                       "of a dump (why a run blew up; ricecal.stability)")
+    t.add_argument("run_dir", metavar="RUN_DIR", help="the run's directory (statepoint.json, clump.txt, result.json)")
+    t.add_argument("dump", metavar="DUMP", help="a dump custom snapshot with id mol x y z radius")
+    t.add_argument("--mol", required=True, help="comma-separated clump ids (mol) to analyse")
+    t.add_argument("--dt-fraction", type=float, nargs="+", default=[0.25, 0.35, 0.5],
+                   help="time steps to test, in Rayleigh times (default: 0.25 0.35 0.5)")
+    t.add_argument("--sliding", action="store_true", help="every tangential contact sliding (no tangential spring)")
+    t.set_defaults(func=_cmd_stability)
     return p
 
 

@@ -1,0 +1,120 @@
+"""ricecal.stability: the linearised LIGGGHTS time step, on analytic cases and on the blow-up of a real run.
+
+tests/data/blowup/d.18890.txt and d.18896.txt are two steps of LIGGGHTS' own dump (`dump custom`,
+every atom within 8 mm of (5, 4, 2) mm) from rerunning runs/paper/c3f3e951b7140f42 (DWR, Table 6
+step 6, seed 1, dt 0.5 t_R) unchanged but for the dump; the rerun reproduced the original's
+discharge record to the last digit and blew up at the same step (18908-18916, the whole box lost
+by 18938). Clump 114 falls onto clump 553, which lies on the plate.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ricecal.cli import main
+from ricecal.config import load_design
+from ricecal.deck import derive
+from ricecal.dumpio import read_dump
+from ricecal.errors import InputError
+from ricecal.factors import Factors
+from ricecal.grain import Clump
+from ricecal.particles import Particles
+from ricecal.stability import ContactMaterials, cluster_stability, leapfrog_growth, load_run
+from ricecal.statepoint import statepoints
+
+ROOT = Path(__file__).resolve().parent
+BLOWUP = ROOT / "data" / "blowup"
+
+
+def _scalar(omega_dt: float, g: float) -> float:
+    """Growth of one oscillator, dt = 1: ω dt = omega_dt, damping gain c dt / m = g."""
+    return leapfrog_growth(np.eye(1), np.array([[omega_dt ** 2]]), np.array([[g]]), 1.0)
+
+
+def test_leapfrog_boundary_undamped_and_damped():
+    assert _scalar(1.99, 0.0) <= 1 + 1e-9 < _scalar(2.01, 0.0)          # ω dt = 2
+    # with damping the period-2 boundary is (ω dt)^2 + 2 g = 4: g = 1 -> ω dt = sqrt 2
+    assert _scalar(math.sqrt(2) - 0.01, 1.0) < 1 < _scalar(math.sqrt(2) + 0.01, 1.0)
+    assert _scalar(0.0, 1.99) <= 1 + 1e-9 < _scalar(0.0, 2.01)           # damping alone: g = 2
+    assert _scalar(1.0, 0.5) < 1                                         # damped and inside: decays
+
+
+def test_contact_materials_are_liggghts_combinations():
+    f = Factors()  # Table 3 means: G 2.375 MPa, ν 0.25, e_rr 0.4
+    y, g, beta = ContactMaterials.from_factors(f).effective(wall=False)
+    youngs = 2 * 2.375e6 * 1.25
+    assert y == pytest.approx(youngs / (2 * (1 - 0.25 ** 2)))          # 3.1667e6 Pa
+    assert g == pytest.approx(youngs / (4 * (2 - 0.25) * (1 + 0.25)))  # 6.7857e5 Pa
+    assert beta == pytest.approx(0.28000, abs=1e-5)                     # -ln 0.4 / sqrt(ln^2 0.4 + pi^2)
+    y_w, _, beta_w = ContactMaterials.from_factors(f).effective(wall=True)
+    assert youngs / (1 - 0.25 ** 2) < y_w * 1.0001 and y_w < youngs / (1 - 0.25 ** 2) * 1.001  # steel ~rigid
+    assert beta_w == pytest.approx(-math.log(0.45) / math.sqrt(math.log(0.45) ** 2 + math.pi ** 2))
+
+
+def test_one_sphere_on_the_plate_matches_the_closed_form():
+    """A one-sphere clump pressed 50 µm into the plate, normal contact only: dt_c from ω² dt² + 2 g = 4."""
+    r, delta, f = 1e-3, 50e-6, Factors()
+    clump = Clump((0.0,), (r * 1e3,))
+    p = Particles(np.array([[0.0, 0.0, r - delta]]), np.array([r]), mol=np.array([1]), timestep=7)
+    t_r = 1e-4  # s: the unit of the time-step fractions below
+    cs = cluster_stability(p, [1], clump, f, t_r, tangential=False)
+    assert cs.bodies == (1,) and len(cs.contacts) == 1 and cs.step == 7
+    y_w, _, beta = ContactMaterials.from_factors(f).effective(wall=True)
+    m = clump.mass_kg(f.density_kg_m3)
+    sn = 2 * y_w * math.sqrt(r * delta)
+    a, b = sn / m, 2 * math.sqrt(5 / 6) * beta * math.sqrt(sn * m) / m
+    dt_c = (-b + math.sqrt(b * b + 4 * a)) / a  # a dt^2 + 2 b dt = 4
+    assert cs.critical_dt_fraction() == pytest.approx(dt_c / t_r, rel=1e-3)
+
+
+def _dwr_step6():
+    sp = next(s for s in statepoints(load_design(ROOT.parent / "campaigns" / "paper" / "table6-dwr.yaml"))
+              if s.seed == 1 and s.factors.friction_rr == 0.7)
+    return sp, derive(sp)
+
+
+def test_the_dwr_blowup_is_predicted_at_its_step():
+    sp, d = _dwr_step6()
+    assert d.dt_s == pytest.approx(3.16e-5) and sp.simulation.dt_fraction == 0.5
+    before = cluster_stability(read_dump(BLOWUP / "d.18890.txt"), [553, 114], d.clump, sp.factors, d.rayleigh_time_s)
+    onset = cluster_stability(read_dump(BLOWUP / "d.18896.txt"), [553, 114], d.clump, sp.factors, d.rayleigh_time_s)
+    assert before.growth(0.5) < 1 + 1e-6 and before.critical_dt_fraction() > 0.55
+    assert onset.growth(0.5) == pytest.approx(1.52, abs=0.02)   # the run's step: grows ~1.5x a step
+    assert onset.critical_dt_fraction() == pytest.approx(0.427, abs=0.005)
+    assert onset.growth(0.25) < 1 + 1e-6                       # the half step of timestep-dwr.yaml is stable
+    modes = onset.mode_shares(0.5).set_index("mol")
+    assert modes["eigenvalue_real"].iloc[0] < -1                # period 2: the sign alternates every step
+    assert modes.loc[114, "rotation"] > 0.6 and modes["translation"].sum() < 0.01
+    # without the tangential springs (all contacts sliding) the same snapshot is still stable at 0.5
+    sliding = cluster_stability(read_dump(BLOWUP / "d.18896.txt"), [553, 114], d.clump, sp.factors,
+                                d.rayleigh_time_s, tangential=False)
+    assert sliding.growth(0.5) < 1 + 1e-6
+
+
+def test_cli_on_a_run_directory(tmp_path, capsys):
+    sp, d = _dwr_step6()
+    (tmp_path / "statepoint.json").write_text(json.dumps({"statepoint": sp.to_dict()}))
+    (tmp_path / "result.json").write_text(json.dumps({"rayleigh_time_s": d.rayleigh_time_s}))
+    d.clump.write_multisphere(tmp_path / "clump.txt")
+    clump, factors, t_r = load_run(tmp_path)
+    assert factors == sp.factors and t_r == d.rayleigh_time_s and clump.n_spheres == 7
+    assert main(["stability", str(tmp_path), str(BLOWUP / "d.18896.txt"), "--mol", "553,114"]) == 0
+    out = capsys.readouterr().out
+    assert "dt_fraction 0.5: growth per step 1.5" in out and "(unstable)" in out
+    assert "critical dt_fraction 0.42" in out and "clump 114" in out
+    assert main(["stability", str(tmp_path), str(BLOWUP / "d.18896.txt"), "--mol", "9999"]) == 2
+    assert "clump 9999 has 0 spheres" in capsys.readouterr().err
+    (tmp_path / "clump.txt").unlink()
+    with pytest.raises(InputError, match="clump.txt is missing"):
+        load_run(tmp_path)
+
+
+def test_needs_mol_column():
+    p = Particles(np.zeros((1, 3)), np.ones(1))
+    with pytest.raises(InputError, match="no `mol` column"):
+        cluster_stability(p, [1], Clump((0.0,), (1.0,)), Factors(), 1.0)
