@@ -3,8 +3,9 @@
 tests/data/blowup/d.18890.txt and d.18896.txt are two steps of LIGGGHTS' own dump (`dump custom`,
 every atom within 8 mm of (5, 4, 2) mm) from rerunning runs/paper/c3f3e951b7140f42 (DWR, Table 6
 step 6, seed 1, dt 0.5 t_R) unchanged but for the dump; the rerun reproduced the original's
-discharge record to the last digit and blew up at the same step (18908-18916, the whole box lost
-by 18938). Clump 114 falls onto clump 553, which lies on the plate.
+discharge record to the last digit and blew up at the same step: the largest sphere force grew
+from 0.12 N (step 18896) to 170 N (18916), and 1727 of 13769 spheres were left in the box at 18958.
+Clump 114 falls onto clump 553, which lies on the plate.
 """
 
 from __future__ import annotations
