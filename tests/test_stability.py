@@ -1,11 +1,16 @@
 """ricecal.stability: the linearised LIGGGHTS time step, on analytic cases and on the blow-up of a real run.
 
-tests/data/blowup/d.18890.txt and d.18896.txt are two steps of LIGGGHTS' own dump (`dump custom`,
+tests/data/blowup/dwr.18890.txt and dwr.18896.txt are two steps of LIGGGHTS' own dump (`dump custom`,
 every atom within 8 mm of (5, 4, 2) mm) from rerunning runs/paper/c3f3e951b7140f42 (DWR, Table 6
 step 6, seed 1, dt 0.5 t_R) unchanged but for the dump; the rerun reproduced the original's
 discharge record to the last digit and blew up at the same step: the largest sphere force grew
 from 0.12 N (step 18896) to 170 N (18916), and 1727 of 13769 spheres were left in the box at 18958.
 Clump 114 falls onto clump 553, which lies on the plate.
+
+hwr.38660.txt and hwr.38680.txt: the same for runs/paper/1697fdbf7dd96362 (HWR, Table 6 step 3,
+seed 2, dt 0.5 t_R), cut to the whole clumps with a sphere within 7 mm of clump 106 (the cut
+gives the same result as the whole dump). There the largest sphere force grew from 0.14 N (step
+38660) to 0.49 N (38685) and 17 N (38692); 22 068 spheres became 54 within the next 0.02 s.
 """
 
 from __future__ import annotations
@@ -82,8 +87,8 @@ def _dwr_step6():
 def test_the_dwr_blowup_is_predicted_at_its_step():
     sp, d = _dwr_step6()
     assert d.dt_s == pytest.approx(3.16e-5) and sp.simulation.dt_fraction == 0.5
-    before = cluster_stability(read_dump(BLOWUP / "d.18890.txt"), [553, 114], d.clump, sp.factors, d.rayleigh_time_s)
-    onset = cluster_stability(read_dump(BLOWUP / "d.18896.txt"), [553, 114], d.clump, sp.factors, d.rayleigh_time_s)
+    before = cluster_stability(read_dump(BLOWUP / "dwr.18890.txt"), [553, 114], d.clump, sp.factors, d.rayleigh_time_s)
+    onset = cluster_stability(read_dump(BLOWUP / "dwr.18896.txt"), [553, 114], d.clump, sp.factors, d.rayleigh_time_s)
     assert before.growth(0.5) < 1 + 1e-6 and before.critical_dt_fraction() > 0.55
     assert onset.growth(0.5) == pytest.approx(1.52, abs=0.02)   # the run's step: grows ~1.5x a step
     assert onset.critical_dt_fraction() == pytest.approx(0.427, abs=0.005)
@@ -92,9 +97,23 @@ def test_the_dwr_blowup_is_predicted_at_its_step():
     assert modes["eigenvalue_real"].iloc[0] < -1                # period 2: the sign alternates every step
     assert modes.loc[114, "rotation"] > 0.6 and modes["translation"].sum() < 0.01
     # without the tangential springs (all contacts sliding) the same snapshot is still stable at 0.5
-    sliding = cluster_stability(read_dump(BLOWUP / "d.18896.txt"), [553, 114], d.clump, sp.factors,
+    sliding = cluster_stability(read_dump(BLOWUP / "dwr.18896.txt"), [553, 114], d.clump, sp.factors,
                                 d.rayleigh_time_s, tangential=False)
     assert sliding.growth(0.5) < 1 + 1e-6
+
+
+def test_the_hwr_blowup_is_predicted_at_its_step():
+    sp = next(s for s in statepoints(load_design(ROOT.parent / "campaigns" / "paper" / "table6-hwr.yaml"))
+              if s.seed == 2 and s.factors.friction_rr == 0.55)
+    d = derive(sp)
+    assert d.dt_s == pytest.approx(2.36e-5) and d.clump.n_spheres == 9
+    runs = [cluster_stability(read_dump(BLOWUP / f"hwr.{step}.txt"), [106], d.clump, sp.factors, d.rayleigh_time_s)
+            for step in (38660, 38680)]
+    crit = [cs.critical_dt_fraction() for cs in runs]
+    assert crit[0] == pytest.approx(0.505, abs=0.003) and crit[1] == pytest.approx(0.409, abs=0.003)  # crosses 0.5
+    assert runs[0].growth(0.5) < 1 and runs[1].growth(0.5) == pytest.approx(1.65, abs=0.02)
+    assert all(cs.growth(0.25) < 1 for cs in runs)
+    assert runs[1].mode_shares(0.5)["eigenvalue_real"].iloc[0] < -1
 
 
 def test_cli_on_a_run_directory(tmp_path, capsys):
@@ -104,11 +123,11 @@ def test_cli_on_a_run_directory(tmp_path, capsys):
     d.clump.write_multisphere(tmp_path / "clump.txt")
     clump, factors, t_r = load_run(tmp_path)
     assert factors == sp.factors and t_r == d.rayleigh_time_s and clump.n_spheres == 7
-    assert main(["stability", str(tmp_path), str(BLOWUP / "d.18896.txt"), "--mol", "553,114"]) == 0
+    assert main(["stability", str(tmp_path), str(BLOWUP / "dwr.18896.txt"), "--mol", "553,114"]) == 0
     out = capsys.readouterr().out
     assert "dt_fraction 0.5: growth per step 1.5" in out and "(unstable)" in out
     assert "critical dt_fraction 0.42" in out and "clump 114" in out
-    assert main(["stability", str(tmp_path), str(BLOWUP / "d.18896.txt"), "--mol", "9999"]) == 2
+    assert main(["stability", str(tmp_path), str(BLOWUP / "dwr.18896.txt"), "--mol", "9999"]) == 2
     assert "clump 9999 has 0 spheres" in capsys.readouterr().err
     (tmp_path / "clump.txt").unlink()
     with pytest.raises(InputError, match="clump.txt is missing"):
