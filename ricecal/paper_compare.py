@@ -307,6 +307,21 @@ def reference_variant(variant: str) -> str:
     return ", ".join(parts[1:]) or PAPER_VARIANT
 
 
+def pooled_seed_sd(table: pd.DataFrame) -> dict[str, tuple[float, int]]:
+    """Seed sd of the front AOR pooled over every row of a variety with two ``ok`` seeds or more.
+
+    s_p^2 = sum (n_i - 1) s_i^2 / sum (n_i - 1) over the rows (settings and variants), deg;
+    returns ``{variety: (s_p, degrees of freedom)}`` (NaN, 0 if no row has two seeds). It
+    assumes one seed scatter for every setting of a variety, the usual ANOVA residual.
+    """
+    out = {}
+    for v, g in table.groupby("variety"):
+        g = g[(g["n_ok"] >= 2) & g["seed_sd_deg"].notna()]
+        df = int((g["n_ok"] - 1).sum())
+        out[v] = (math.sqrt(float(((g["n_ok"] - 1) * g["seed_sd_deg"] ** 2).sum()) / df) if df else math.nan, df)
+    return out
+
+
 def variant_effects(table: pd.DataFrame) -> pd.DataFrame:
     """Each modelling variant against its reference variant (:func:`reference_variant`), same setting.
 
@@ -314,11 +329,13 @@ def variant_effects(table: pd.DataFrame) -> pd.DataFrame:
     -------
     DataFrame
         ``variety, variant, reference, setting, reference_aor_deg, variant_aor_deg, effect_deg,
-        effect_se_deg`` (variant minus reference, deg; standard error from the two seed sds,
-        NaN unless both sides have at least two ``ok`` seeds). Only settings where both
-        have a mean.
+        effect_se_deg, effect_se_pooled_deg, pooled_df`` (variant minus reference, deg). The
+        first standard error is from the two rows' own seed sds, NaN unless both sides have
+        at least two ``ok`` seeds; the pooled one is :func:`pooled_seed_sd` x sqrt(1/n_a + 1/n_b),
+        so it exists for one seed a side too. Only settings where both have a mean.
     """
     ref = table.set_index(["variety", "variant", "setting"])
+    pooled = pooled_seed_sd(table)
     rows = []
     for _, r in table[(table["variant"] != PAPER_VARIANT) & (table["setting"] != "other")].iterrows():
         base = reference_variant(r["variant"])
@@ -331,9 +348,12 @@ def variant_effects(table: pd.DataFrame) -> pd.DataFrame:
             if min(a["n_ok"], b["n_ok"]) >= 2 else math.nan
         rows.append({"variety": key[0], "variant": r["variant"], "reference": base, "setting": key[2],
                      "reference_aor_deg": a["ricecal_aor_deg"], "variant_aor_deg": b["ricecal_aor_deg"],
-                     "effect_deg": b["ricecal_aor_deg"] - a["ricecal_aor_deg"], "effect_se_deg": se})
+                     "effect_deg": b["ricecal_aor_deg"] - a["ricecal_aor_deg"], "effect_se_deg": se,
+                     "effect_se_pooled_deg": pooled[key[0]][0] * math.sqrt(1 / a["n_ok"] + 1 / b["n_ok"]),
+                     "pooled_df": pooled[key[0]][1]})
     return pd.DataFrame(rows, columns=["variety", "variant", "reference", "setting", "reference_aor_deg",
-                                       "variant_aor_deg", "effect_deg", "effect_se_deg"])
+                                       "variant_aor_deg", "effect_deg", "effect_se_deg", "effect_se_pooled_deg",
+                                       "pooled_df"])
 
 
 #: The AOR measurement choices: (name, words, minuend, subtrahend), per run, deg.

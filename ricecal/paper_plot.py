@@ -43,6 +43,7 @@ EFFECT_COLUMNS = (
     ("variety", "variety", "{}"), ("variant", "variant", "{}"), ("reference", "against", "{}"),
     ("setting", "setting", "{}"), ("reference_aor_deg", "reference / °", "{:.2f}"), ("variant_aor_deg", "variant / °", "{:.2f}"),
     ("effect_deg", "effect / °", "{:+.2f}"), ("effect_se_deg", "± se / °", "{:.2f}"),
+    ("effect_se_pooled_deg", "± se, pooled seed sd / °", "{:.2f}"),
 )
 
 MEASUREMENT_COLUMNS = (

@@ -18,7 +18,8 @@ from ricecal.deck import prepare
 from ricecal.errors import InputError
 from ricecal.factors import Factors
 from ricecal.paper_compare import (NO_CAMPAIGN, NOT_RUN, PAPER_VARIANT, collect_runs, compare_table,
-                                   measurement_effects, paper_settings, paper_table6, reference_variant,
+                                   measurement_effects, paper_settings, paper_table6, pooled_seed_sd,
+                                   reference_variant,
                                    variant_effects, variant_of)
 from ricecal.paper_plot import markdown_table, write_outputs
 from ricecal.paper_trend import run_level_slope, trend_check, trend_table, trend_variants
@@ -205,6 +206,24 @@ def test_variant_effects_literal():
     assert (e["variety"], e["variant"], e["setting"]) == ("DWR", "epsd2 rolling friction", "step 3")
     assert (e["reference_aor_deg"], e["variant_aor_deg"], e["effect_deg"]) == (35.0, 30.5, -4.5)
     assert e["effect_se_deg"] == pytest.approx(math.sqrt(2.0 / 2 + 0.5 / 2))  # sd^2: 2 and 0.5, two seeds each
+    # pooled over the two rows with two seeds: (1 * 2 + 1 * 0.5) / 2 = 1.25, so se = sqrt(1.25 (1/2 + 1/2))
+    assert (e["effect_se_pooled_deg"], e["pooled_df"]) == (pytest.approx(math.sqrt(1.25)), 2)
+
+
+def test_pooled_seed_sd_gives_one_seed_effects_an_error():
+    runs = pd.DataFrame([
+        _run("a", "HWR", 0.55, 0.03, "ok", 34.0, seed=1), _run("b", "HWR", 0.55, 0.03, "ok", 37.0, seed=2),
+        _run("c", "HWR", 0.55, 0.03, "ok", 35.5, seed=3),                                  # sd 1.5, 2 df
+        _run("d", "HWR", 0.6, 0.045, "ok", 38.0, seed=1), _run("e", "HWR", 0.6, 0.045, "ok", 40.0, seed=2),  # sd^2 2
+        _run("f", "HWR", 0.55, 0.03, "ok", 31.0, seed=1, variant="epsd2 rolling friction"),  # one seed
+    ])
+    table = compare_table(runs)
+    sp, df = pooled_seed_sd(table)["HWR"]
+    assert df == 3 and sp == pytest.approx(math.sqrt((2 * 1.5 ** 2 + 1 * 2.0) / 3))
+    e = variant_effects(table).iloc[0]
+    assert math.isnan(e["effect_se_deg"])                        # one seed on the variant's side
+    assert e["effect_se_pooled_deg"] == pytest.approx(sp * math.sqrt(1 / 3 + 1 / 1))
+    assert e["effect_deg"] == pytest.approx(31.0 - 35.5)
 
 
 
