@@ -3,6 +3,8 @@
 # means, 7-sphere clump. One full run takes ~25-45 min on one core; the chain is 20 + 6 + 13 + 3
 # runs (fewer when CCD points coincide with path steps): ~10-16 h on 2 cores. A rerun continues
 # where it stopped. Don't run it in CI; campaigns/quick.yaml and ci.yaml are the small versions.
+# Time step: the default dt_fraction 0.25 (since 2026-12-13; at 0.5, 2 of 28 full-scale runs with
+# the paper's clumps blew up: docs/paper-comparison.md). That doubles the wall times above.
 #
 # Campaign schema (ricecal.campaign; every key optional except target_aor_deg):
 #   target_aor_deg        physical AOR, deg (HWR 32.38)

@@ -12,4 +12,5 @@ rig: {outlet_diameter_mm: 15, tube_length_mm: 50, outlet_height_mm: 50,
       cone_half_angle_deg: 30, top_diameter_mm: 80}
 factors: {friction_rr: 0.5, rolling_rr: 0.0146}
 contact: {rolling_friction: cdt}
+simulation: {dt_fraction: 0.5}   # the time step these runs were made with (the default was 0.5 until 2026-12-13)
 seeds: [1]

@@ -159,9 +159,10 @@ class SimSpec:
     Parameters
     ----------
     dt_fraction : float
-        Time step as a fraction of the Rayleigh time of the smallest sphere. Default 0.5:
-        measured stable with the 9-sphere HWR clump, AOR within seed scatter of 0.25;
-        0.7 blew up (README, "Time step").
+        Time step as a fraction of the Rayleigh time of the smallest sphere. Default 0.25
+        (0.5 until 2026-12-13): at 0.5, 2 of 28 full-scale runs with the paper's clumps blew
+        up, and the linearised step of both blown-up clusters was stable only below 0.41-0.43
+        (``ricecal stability``; docs/paper-comparison.md). 0.7 blew up on a mid-size pile.
     settle_velocity_mm_s : float
         The pile counts as settled when the mean translational kinetic energy per grain
         is below that of a grain moving at this speed, mm/s.
@@ -175,7 +176,7 @@ class SimSpec:
         Also write ``final.vtu`` for ParaView.
     """
 
-    dt_fraction: float = 0.5
+    dt_fraction: float = 0.25
     settle_velocity_mm_s: float = 5.0
     check_interval_s: float = 0.02
     max_fill_time_s: float = 2.0

@@ -17,6 +17,7 @@ rig: {outlet_diameter_mm: 15, tube_length_mm: 50, outlet_height_mm: 25,
       cone_half_angle_deg: 30, top_diameter_mm: 80}
 factors: {}            # held factors: Table 3 means
 contact: {rolling_friction: cdt}
+simulation: {dt_fraction: 0.5}   # the time step these runs were made with (the default was 0.5 until 2026-12-13)
 seeds: [1]
 campaign:
   target_aor_deg: 27.23
