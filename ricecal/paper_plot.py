@@ -81,6 +81,35 @@ def markdown_table(df: pd.DataFrame, columns: Sequence[tuple[str, str, str]] = M
     return "\n".join(lines) + "\n"
 
 
+def trend_summary_markdown(trend: pd.DataFrame) -> str:
+    """The trend statements as one table: runs, Spearman ρ, slope with its 95 % interval, sign agreement."""
+    lines = ["| variety | variant | AOR measure | steps | runs | Spearman ρ | slope (95 % interval) | "
+             "step changes with the paper's sign |", "|---|---|---|---:|---:|---:|---|---:|"]
+    for _, r in trend.iterrows():
+        slope = "–" if not np.isfinite(r["slope"]) else (
+            f"{r['slope']:.2f} ({r['slope_ci_lo']:.2f} to {r['slope_ci_hi']:.2f})" if np.isfinite(r["slope_ci_lo"])
+            else f"{r['slope']:.2f}")
+        rho = "–" if not np.isfinite(r["spearman_rho"]) else f"{r['spearman_rho']:+.2f}"
+        lines.append(f"| {r['variety']} | {r['variant']} | {r['measure']} | {int(r['n_steps'])} | {int(r['n_runs'])} "
+                     f"| {rho} | {slope} | {int(r['n_sign_agree'])} of {int(r['n_pairs'])} |")
+    return "\n".join(lines) + "\n"
+
+
+def paper_rows_markdown(table: pd.DataFrame) -> str:
+    """The paper-settings rows in short: paper AOR, ricecal front mean (seed sd), ok of run, azimuthal, height."""
+    t = table[table["variant"] == PAPER_VARIANT]
+    lines = ["| | setting | μs, μr | paper (EDEM) | ricecal front, mean (sd) | ok of run | azimuthal mean | pile height |",
+             "|---|---|---|---:|---:|---:|---:|---:|"]
+    for _, r in t.iterrows():
+        run = int(r["n_seeds"] - r["n_not_run"])
+        sd = r.get("seed_sd_deg", math.nan)
+        front = _cell(r["ricecal_aor_deg"], "{:.2f}") + (f" ({sd:.2f})" if np.isfinite(sd) else "")
+        lines.append(f"| {r['variety']} | {r['setting']} | {r['friction_rr']:.2f}, {r['rolling_rr']:g} | "
+                     f"{_cell(r['paper_aor_deg'], '{:.2f}')} | {front} | {int(r['n_ok'])} of {run} | "
+                     f"{_cell(r.get('aor_azimuthal_deg'), '{:.2f}')} | {_cell(r.get('pile_height_mm'), '{:.1f}')} mm |")
+    return "\n".join(lines) + "\n"
+
+
 def markdown_report(table: pd.DataFrame, trend: pd.DataFrame, runs: pd.DataFrame) -> str:
     """The markdown file: the table, the trend statements, the modelling-choice effects."""
     effects = variant_effects(table)
@@ -102,6 +131,10 @@ def markdown_report(table: pd.DataFrame, trend: pd.DataFrame, runs: pd.DataFrame
         "",
         *[f"- {s}" for s in trend["statement"]],
         "",
+        trend_summary_markdown(trend) if not trend.empty else "",
+        "## The paper-settings rows in short",
+        "",
+        paper_rows_markdown(table),
         "## Modelling choices (variant minus its reference variant, same setting)",
         "",
         markdown_table(effects, EFFECT_COLUMNS) if not effects.empty else "No variant has a mean at a setting "

@@ -21,7 +21,7 @@ from ricecal.paper_compare import (NO_CAMPAIGN, NOT_RUN, PAPER_VARIANT, collect_
                                    measurement_effects, paper_settings, paper_table6, pooled_seed_sd,
                                    reference_variant,
                                    variant_effects, variant_of)
-from ricecal.paper_plot import markdown_table, write_outputs
+from ricecal.paper_plot import markdown_table, paper_rows_markdown, trend_summary_markdown, write_outputs
 from ricecal.paper_trend import run_level_slope, trend_check, trend_table, trend_variants
 from ricecal.statepoint import statepoints
 
@@ -354,6 +354,25 @@ def test_markdown_table_literal():
                                         "| HWR | 32.44 | 3 | 12.0 | +0.50 |\n| DWR | – | 0 | – | – |\n")
 
 
+def test_summary_tables_literal():
+    runs = pd.DataFrame([_run("a", "DWR", 0.55, 0.03, "ok", 34.0, seed=1), _run("b", "DWR", 0.55, 0.03, "ok", 36.0, seed=2),
+                         _run("c", "DWR", 0.55, 0.03, "failed", seed=3)])
+    table = compare_table(runs)
+    rows = paper_rows_markdown(table).splitlines()
+    assert len(rows) == 2 + 14                                                        # every paper setting
+    assert "| DWR | step 1 | 0.45, 0 | 28.98 | – | 0 of 0 | – | – mm |" in rows   # no campaign: nothing filled in
+    assert "| DWR | step 3 | 0.55, 0.03 | 34.01 | 35.00 (1.41) | 2 of 3 | 34.50 | 23.3 mm |" in rows
+    trend = pd.DataFrame([{"variety": "HWR", "variant": PAPER_VARIANT, "measure": "front", "n_steps": 6, "n_runs": 17,
+                           "spearman_rho": 0.6, "slope": 0.41, "slope_ci_lo": 0.06, "slope_ci_hi": 0.77,
+                           "n_pairs": 5, "n_sign_agree": 3},
+                          {"variety": "DWR", "variant": "EDEM rolling lever", "measure": "azimuthal", "n_steps": 2,
+                           "n_runs": 2, "spearman_rho": math.nan, "slope": math.nan, "slope_ci_lo": math.nan,
+                           "slope_ci_hi": math.nan, "n_pairs": 1, "n_sign_agree": 0}])
+    assert trend_summary_markdown(trend).splitlines()[2:] == [
+        "| HWR | paper settings | front | 6 | 17 | +0.60 | 0.41 (0.06 to 0.77) | 3 of 5 |",
+        "| DWR | EDEM rolling lever | azimuthal | 2 | 2 | – | – | 0 of 1 |"]
+
+
 def test_write_outputs(tmp_path):
     table = _trend_table(TREND_HWR, [math.nan] * 6).assign(
         n_seeds=3, n_jammed=0, n_failed=0, n_not_run=0, taps_total=0, status="done")
@@ -364,6 +383,7 @@ def test_write_outputs(tmp_path):
     assert files["plot"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     md = files["markdown"].read_text()
     assert "1 of 2 runs have a result" in md and "## Trend along Table 6" in md and "partly reproduced" in md
+    assert "## The paper-settings rows in short" in md and "| Spearman ρ |" in md
     assert len(pd.read_csv(files["table"])) == 12
 
 
