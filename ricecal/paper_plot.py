@@ -84,14 +84,21 @@ def markdown_table(df: pd.DataFrame, columns: Sequence[tuple[str, str, str]] = M
 def trend_summary_markdown(trend: pd.DataFrame) -> str:
     """The trend statements as one table: runs, Spearman ρ, slope with its 95 % interval, sign agreement."""
     lines = ["| variety | variant | AOR measure | steps | runs | Spearman ρ | slope (95 % interval) | "
-             "step changes with the paper's sign |", "|---|---|---|---:|---:|---:|---|---:|"]
+             "agreement would give | slope corrected for that | step changes with the paper's sign |",
+             "|---|---|---|---:|---:|---:|---|---:|---|---:|"]
+
+    def interval(r: pd.Series, c: str, lo: str, hi: str) -> str:
+        if not np.isfinite(r.get(c, math.nan)):
+            return "–"
+        return f"{r[c]:.2f} ({r[lo]:.2f} to {r[hi]:.2f})" if np.isfinite(r[lo]) else f"{r[c]:.2f}"
+
     for _, r in trend.iterrows():
-        slope = "–" if not np.isfinite(r["slope"]) else (
-            f"{r['slope']:.2f} ({r['slope_ci_lo']:.2f} to {r['slope_ci_hi']:.2f})" if np.isfinite(r["slope_ci_lo"])
-            else f"{r['slope']:.2f}")
         rho = "–" if not np.isfinite(r["spearman_rho"]) else f"{r['spearman_rho']:+.2f}"
         lines.append(f"| {r['variety']} | {r['variant']} | {r['measure']} | {int(r['n_steps'])} | {int(r['n_runs'])} "
-                     f"| {rho} | {slope} | {int(r['n_sign_agree'])} of {int(r['n_pairs'])} |")
+                     f"| {rho} | {interval(r, 'slope', 'slope_ci_lo', 'slope_ci_hi')} "
+                     f"| {_cell(r.get('reliability'), '{:.2f}')} "
+                     f"| {interval(r, 'slope_corrected', 'corrected_ci_lo', 'corrected_ci_hi')} "
+                     f"| {int(r['n_sign_agree'])} of {int(r['n_pairs'])} |")
     return "\n".join(lines) + "\n"
 
 

@@ -54,12 +54,45 @@ def run_level_slope(x: Sequence[float], means: Sequence[float], sds: Sequence[fl
     return slope, se, slope - t * se, slope + t * se, N
 
 
+#: Draws of the paper's single-run scatter in :func:`reliability` (fixed seed: reproducible).
+RELIABILITY_DRAWS = 20000
+
+
+def reliability(x: Sequence[float], ns: Sequence[int], paper_sd: float) -> float:
+    """The slope that agreement with EDEM would show, given the paper's single-run scatter.
+
+    The paper's Table 6 has one EDEM run per step, so each x carries that run's seed scatter
+    (sd ``paper_sd``, deg), and a least-squares slope on such x is attenuated (regression
+    dilution): if LIGGGHTS and EDEM agreed, the expected slope would be below 1. For many
+    steps it is 1 - paper_sd^2 / var(x); for six steps it is found by simulation: the x
+    without their scatter are taken as the observed ones shrunk about their mean to the
+    variance var(x) - paper_sd^2, scatter is added (``RELIABILITY_DRAWS`` draws, fixed seed),
+    and the run-weighted (``ns``) slope of the unscattered on the scattered x is averaged.
+    NaN if ``paper_sd`` is not finite, fewer than 3 steps, or the scatter swamps the spread.
+    """
+    x, n = np.asarray(x, dtype=float), np.asarray(ns, dtype=float)
+    keep = np.isfinite(x) & (n > 0)
+    x, n = x[keep], n[keep]
+    if len(x) < 3 or not math.isfinite(paper_sd):
+        return math.nan
+    xb = np.average(x, weights=n)
+    var = float(np.average((x - xb) ** 2, weights=n))
+    if paper_sd ** 2 >= var:
+        return math.nan
+    truth = xb + math.sqrt(1.0 - paper_sd ** 2 / var) * (x - xb)
+    obs = truth + np.random.default_rng(20261213).normal(0.0, paper_sd, (RELIABILITY_DRAWS, len(x)))
+    dt = truth - np.average(truth, weights=n)
+    do = obs - (obs @ n / n.sum())[:, None]
+    return float(np.mean((do * dt * n).sum(axis=1) / (do * do * n).sum(axis=1)))
+
+
 #: The AOR estimates the trend is checked on: (mean column, seed-sd column, words).
 TREND_MEASURES = {"front": ("ricecal_aor_deg", "seed_sd_deg", "AOR"),
                   "azimuthal": ("aor_azimuthal_deg", "azimuthal_sd_deg", "azimuthal-mean AOR")}
 
 
-def trend_check(table: pd.DataFrame, measure: str = "front", variant: str = PAPER_VARIANT) -> pd.DataFrame:
+def trend_check(table: pd.DataFrame, measure: str = "front", variant: str = PAPER_VARIANT,
+                paper_sd: dict[str, float] | None = None) -> pd.DataFrame:
     """Does ricecal reproduce the paper's trend along Table 6 (paper settings variant)?
 
     ``measure`` picks ricecal's estimate (:data:`TREND_MEASURES`): ``front``, the left/right
@@ -76,11 +109,18 @@ def trend_check(table: pd.DataFrame, measure: str = "front", variant: str = PAPE
     least two ``ok`` seeds). The verdict: *reproduced* if every change agrees in sign and
     rho > 0; *not reproduced* if rho <= 0 or fewer than half agree; else *partly reproduced*.
 
+    The paper's AOR are single EDEM runs with their own scatter, which dilutes the slope
+    (:func:`reliability`). ``paper_sd`` gives that scatter per variety, deg; by default it is
+    ricecal's own front-AOR seed sd pooled over the table's rows of the variety
+    (:func:`ricecal.paper_compare.pooled_seed_sd`), i.e. EDEM is assumed to scatter like
+    LIGGGHTS. The slope divided by λ (and its interval) is the dilution-corrected slope.
+
     Returns
     -------
     DataFrame
         ``variety, variant, measure, n_steps, spearman_rho, spearman_p, slope, slope_se, slope_ci_lo,
-        slope_ci_hi, n_runs, n_pairs, n_sign_agree, n_resolved, statement`` (the verdict in words).
+        slope_ci_hi, n_runs, n_pairs, n_sign_agree, n_resolved, paper_sd_deg, reliability,
+        slope_corrected, corrected_ci_lo, corrected_ci_hi, statement`` (the verdict in words).
 
     Raises
     ------
@@ -92,6 +132,9 @@ def trend_check(table: pd.DataFrame, measure: str = "front", variant: str = PAPE
     if measure not in TREND_MEASURES:
         raise InputError(f"trend measure {measure!r}: use one of {', '.join(TREND_MEASURES)}")
     col, sd_col, words = TREND_MEASURES[measure]
+    if paper_sd is None:
+        from .paper_compare import pooled_seed_sd
+        paper_sd = {v: sd for v, (sd, _) in pooled_seed_sd(table).items()}
     out = []
     for v in VARIETIES:
         t = table[(table["variety"] == v) & (table["variant"] == variant) & table["step"].notna()]
@@ -120,11 +163,16 @@ def trend_check(table: pd.DataFrame, measure: str = "front", variant: str = PAPE
             if np.sign(dp) != np.sign(dr):
                 against.append(f"step {k}->{k + 1} (paper {dp:+.2f}, ricecal {dr:+.2f} deg)")
         label = v + ("" if variant == PAPER_VARIANT else f", {variant}") + ("" if measure == "front" else f" ({words})")
+        sd_paper = float(paper_sd.get(v, math.nan))
+        lam = reliability(have["paper_aor_deg"], have["n_ok"], sd_paper)
+        corr = (slope / lam, lo / lam, hi / lam) if math.isfinite(lam) else (math.nan,) * 3
         out.append({"variety": v, "variant": variant, "measure": measure, "n_steps": len(have),
-                    "spearman_rho": rho, "spearman_p": p, "slope": slope, "slope_se": slope_se, "slope_ci_lo": lo, "slope_ci_hi": hi, "n_runs": n_runs,
-                    "n_pairs": pairs, "n_sign_agree": agree, "n_resolved": resolved,
+                    "spearman_rho": rho, "spearman_p": p, "slope": slope, "slope_se": slope_se, "slope_ci_lo": lo,
+                    "slope_ci_hi": hi, "n_runs": n_runs, "n_pairs": pairs, "n_sign_agree": agree,
+                    "n_resolved": resolved, "paper_sd_deg": sd_paper, "reliability": lam,
+                    "slope_corrected": corr[0], "corrected_ci_lo": corr[1], "corrected_ci_hi": corr[2],
                     "statement": _statement(label, len(have), rho, (slope, lo, hi, n_runs), pairs, agree, resolved,
-                                            against)})
+                                            against, (sd_paper, lam, *corr))})
     return pd.DataFrame(out)
 
 
@@ -148,8 +196,14 @@ def trend_table(table: pd.DataFrame, min_steps: int = MIN_TREND_STEPS) -> pd.Dat
     return trend[(trend["variant"] == PAPER_VARIANT) | (trend["n_steps"] >= min_steps)].reset_index(drop=True)
 
 
+def _sensitivity(lo: float, hi: float) -> str:
+    return ("less sensitive to the two frictions than EDEM" if hi < 1 else
+            "more sensitive than EDEM" if lo > 1 else "consistent with EDEM's 1")
+
+
 def _statement(v: str, n: int, rho: float, fit: tuple[float, float, float, int], pairs: int, agree: int,
-               resolved: int, against: list[str]) -> str:
+               resolved: int, against: list[str],
+               dilution: tuple[float, float, float, float, float] = (math.nan,) * 5) -> str:
     if n < 3 or pairs == 0:
         return (f"{v}: ricecal has a mean AOR at {n} of the 6 Table 6 steps; too few (3 or more, with at least "
                 "two consecutive steps, are needed) to judge the trend.")
@@ -160,13 +214,16 @@ def _statement(v: str, n: int, rho: float, fit: tuple[float, float, float, int],
         "the paper's trend is partly reproduced"
     if math.isfinite(lo):
         ci = f", 95 % interval {lo:.2f} to {hi:.2f} over {n_runs} runs: "
-        ci += ("less sensitive to the two frictions than EDEM" if hi < 1 else
-               "more sensitive than EDEM" if lo > 1 else "consistent with EDEM's 1") + \
-            (", and no resolved rise" if lo <= 0 else "")
+        ci += _sensitivity(lo, hi) + (", and no resolved rise" if lo <= 0 else "")
     else:
         ci = f", {n_runs} runs: too few for an interval"
     text = (f"{v}: {verdict} over {n} of the 6 Table 6 steps: Spearman rho {rho:+.2f} between the paper's and "
             f"ricecal's AOR; the step-to-step changes agree in sign in {agree} of {pairs}, and {resolved} of "
             f"ricecal's {pairs} changes exceed twice their seed standard error; ricecal's AOR changes by "
             f"{slope:.2f} deg per degree of the paper's (least-squares slope{ci}).")
+    sd_paper, lam, c, c_lo, c_hi = dilution
+    if math.isfinite(lam) and math.isfinite(c_lo):
+        text += (f" If the paper's single EDEM runs scatter like ricecal's front AOR (sd {sd_paper:.2f} deg), "
+                 f"agreement would show as a slope of {lam:.2f}, not 1; corrected for that, {c:.2f} "
+                 f"({c_lo:.2f} to {c_hi:.2f}): {_sensitivity(c_lo, c_hi)}.")
     return text + (" Against the paper: " + "; ".join(against) + "." if against else "")

@@ -22,7 +22,7 @@ from ricecal.paper_compare import (NO_CAMPAIGN, NOT_RUN, PAPER_VARIANT, collect_
                                    reference_variant,
                                    variant_effects, variant_of)
 from ricecal.paper_plot import markdown_table, paper_rows_markdown, trend_summary_markdown, write_outputs
-from ricecal.paper_trend import run_level_slope, trend_check, trend_table, trend_variants
+from ricecal.paper_trend import reliability, run_level_slope, trend_check, trend_table, trend_variants
 from ricecal.statepoint import statepoints
 
 PAPER = CAMPAIGNS / "paper"
@@ -303,6 +303,35 @@ def test_run_level_slope_is_ols_on_the_runs():
     assert math.isnan(run_level_slope([30.0, 33.0], [31.0, 32.0], [math.nan] * 2, [1, 1])[1])  # N = 2: no se
 
 
+def test_reliability_is_the_regression_dilution():
+    """One noisy x per step: the expected slope of the unscattered on the scattered x."""
+    assert reliability([30.0, 35.0, 40.0], [3] * 3, 0.0) == pytest.approx(1.0)
+    assert math.isnan(reliability([30.0, 35.0, 40.0], [3] * 3, 10.0)) and math.isnan(
+        reliability([30.0, 35.0, 40.0], [3] * 3, math.nan)) and math.isnan(reliability([30.0, 35.0], [3] * 2, 1.0))
+    many = np.linspace(30.0, 45.0, 300)                               # many steps: 1 - sd^2 / var(x)
+    assert reliability(many, [1] * 300, 2.0) == pytest.approx(1 - 4.0 / np.var(many), abs=0.005)
+    x = np.array([30.15, 32.94, 36.22, 38.72, 42.06, 42.65])          # HWR Table 6, 3 runs a step
+    truth = x.mean() + math.sqrt(1 - 4.0 / np.var(x)) * (x - x.mean())
+    rng = np.random.default_rng(1)                                    # an independent Monte Carlo of the same
+    slopes = [np.polyfit(truth + rng.normal(0, 2.0, 6), truth, 1)[0] for _ in range(20000)]
+    assert reliability(x, [3] * 6, 2.0) == pytest.approx(np.mean(slopes), abs=0.005)
+    assert 1 - 4.0 / np.var(x) < reliability(x, [3] * 6, 2.0) < 1    # six steps dilute less than the limit
+
+
+def test_trend_corrected_for_the_papers_single_runs():
+    table = _trend_table([30.0, 32.0, 34.0, 36.0, 38.0, 40.0], [30.0, 32.0, 34.0, 36.0, 38.0, 40.0], sd=0.5)
+    table["paper_aor_deg"] = table["paper_aor_deg"].where(table["variety"] != "HWR", table["ricecal_aor_deg"])
+    t = trend_check(table, paper_sd={"HWR": 2.0, "DWR": math.nan}).set_index("variety")
+    lam = reliability([30.0, 32.0, 34.0, 36.0, 38.0, 40.0], [3] * 6, 2.0)
+    assert t.loc["HWR", "reliability"] == pytest.approx(lam) and t.loc["HWR", "paper_sd_deg"] == 2.0
+    assert t.loc["HWR", "slope_corrected"] == pytest.approx(t.loc["HWR", "slope"] / lam)
+    assert t.loc["HWR", "corrected_ci_hi"] == pytest.approx(t.loc["HWR", "slope_ci_hi"] / lam)
+    assert f"slope of {lam:.2f}, not 1; corrected for that" in t.loc["HWR", "statement"]
+    assert math.isnan(t.loc["DWR", "slope_corrected"]) and "corrected" not in t.loc["DWR", "statement"]
+    default = trend_check(table).set_index("variety")                 # default: the pooled seed sd, here 0.5
+    assert default.loc["HWR", "paper_sd_deg"] == pytest.approx(0.5)
+
+
 def test_trend_reproduced_and_not():
     up = trend_check(_trend_table([30, 31, 32, 33, 34, 35], [35, 34, 33, 32, 31, 30], sd=2.0)).set_index("variety")
     assert "trend is reproduced" in up.loc["HWR", "statement"] and up.loc["HWR", "n_resolved"] == 0
@@ -368,9 +397,12 @@ def test_summary_tables_literal():
                           {"variety": "DWR", "variant": "EDEM rolling lever", "measure": "azimuthal", "n_steps": 2,
                            "n_runs": 2, "spearman_rho": math.nan, "slope": math.nan, "slope_ci_lo": math.nan,
                            "slope_ci_hi": math.nan, "n_pairs": 1, "n_sign_agree": 0}])
+    trend["reliability"] = [0.67, math.nan]
+    trend["slope_corrected"], trend["corrected_ci_lo"], trend["corrected_ci_hi"] = [0.62, math.nan], [0.09, math.nan], \
+        [1.14, math.nan]
     assert trend_summary_markdown(trend).splitlines()[2:] == [
-        "| HWR | paper settings | front | 6 | 17 | +0.60 | 0.41 (0.06 to 0.77) | 3 of 5 |",
-        "| DWR | EDEM rolling lever | azimuthal | 2 | 2 | – | – | 0 of 1 |"]
+        "| HWR | paper settings | front | 6 | 17 | +0.60 | 0.41 (0.06 to 0.77) | 0.67 | 0.62 (0.09 to 1.14) | 3 of 5 |",
+        "| DWR | EDEM rolling lever | azimuthal | 2 | 2 | – | – | – | – | 0 of 1 |"]
 
 
 def test_write_outputs(tmp_path):
