@@ -28,6 +28,9 @@ from ricecal.statepoint import statepoints
 PAPER = CAMPAIGNS / "paper"
 MAIN = ["table6-hwr", "table6-dwr", "verification-hwr", "verification-dwr"]
 VARIANTS = ["modelling-hwr", "modelling-dwr", "clump-hwr", "clump-dwr", "timestep-dwr", "lever-dwr", "lever-hwr"]
+#: The variants' seeds (the paper settings and verification points have three).
+SEEDS = {"modelling-hwr": (1,), "modelling-dwr": (1,), "clump-hwr": (1,), "clump-dwr": (1,), "timestep-dwr": (1,),
+         "lever-dwr": (1, 2), "lever-hwr": (1,)}
 #: A spare seed (4) for each Table 6 setting that lost a seed to a blow-up.
 SPARE = ["table6-hwr-seed4", "table6-dwr-seed4"]
 #: The campaign files at half the reference time step (the DWR runs that blew up at 0.5).
@@ -68,7 +71,7 @@ def test_campaign_files_are_the_paper_settings(name):
     variety = name.split("-")[1].upper()
     assert d.sample.label == variety
     assert d.output_dir == (CAMPAIGNS.parent / "runs" / "paper").resolve()  # one shared run store
-    assert d.fill_mass_g == 40.0 and d.seeds == (1, 2, 3)
+    assert d.fill_mass_g == 40.0 and d.seeds == SEEDS.get(name, (1, 2, 3))
     assert d.simulation.dt_fraction == (0.25 if name in HALF_STEP else 0.5)
     rig = d.rig.as_dict()
     assert (rig["outlet_diameter_mm"], rig["tube_length_mm"], rig["outlet_height_mm"],
@@ -116,13 +119,14 @@ def test_spare_seed_files_differ_from_table6_only_in_the_seed(name):
         assert dataclasses.replace(sp, seed=1) == seed1[(sp.factors.friction_rr, sp.factors.rolling_rr)]
 
 
-def test_state_points_42_main_117_in_all(tmp_path):
+def test_state_points_42_main_76_in_all(tmp_path):
     main_hashes = [h for n in MAIN for h in _hashes(_design(n), tmp_path)]
     assert len(main_hashes) == 42 and len(set(main_hashes)) == 42  # 36 Table 6 + 6 verification
     variant_hashes = [h for n in VARIANTS for h in _hashes(_design(n), tmp_path)]
-    assert len(set(main_hashes) | set(variant_hashes)) == 117  # + 4 files x 6, timestep-dwr 9, lever-* 2 x 21
+    # + modelling/clump 4 files x 2, timestep-dwr 3, lever-dwr 7 x 2, lever-hwr 7
+    assert len(set(main_hashes) | set(variant_hashes)) == 42 + 8 + 3 + 14 + 7
     spare_hashes = [h for n in SPARE for h in _hashes(_design(n), tmp_path)]
-    assert len(set(main_hashes) | set(variant_hashes) | set(spare_hashes)) == 119
+    assert len(set(main_hashes) | set(variant_hashes) | set(spare_hashes)) == 42 + 32 + 2
 
 
 def test_collect_runs_of_an_empty_store_is_all_not_run(tmp_path):

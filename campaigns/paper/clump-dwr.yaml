@@ -5,13 +5,16 @@
 # Time step: dt_fraction 0.25. At 0.5, both settings blew up (seed 1, 2026-12-12; runs/paper/
 # ee5286ad8ad04c1e and 38c274d945e6e4da lost nearly every sphere 0.10-0.16 s after the gate
 # opened, when the first grains hit the plate). Compare with steps 3 and 4 of timestep-dwr.yaml
-# (7 spheres at the same dt_fraction), not with table6-dwr.yaml. 2 settings x 3 seeds = 6 runs.
+# (7 spheres at the same dt_fraction), not with table6-dwr.yaml. 2 settings x 1 seed = 2 runs.
 # Full scale: 40 g through the paper's funnel (50 mm tube, 15 mm outlet 50 mm above a
 # stainless-steel plate); grain: Table 1 means; cdt rolling friction; other factors at Table 3 means.
 # Wall time: to be measured; expected ~3.6x a 7-sphere run at dt 0.5 (11/7 the spheres, a 13 %
 # smaller Rayleigh time, half its fraction).
 # All campaigns/paper/*.yaml write into one run store (runs/paper). `make paper-compare`
 # runs them all and writes the comparison (ricecal paper-compare, into docs/paper-comparison/).
+# Seeds: one (2026-12-13). A variant's effect is measured against the seed sd pooled over the
+# variety's settings (paper_compare.pooled_seed_sd; the paper settings have three seeds each), so
+# that the comparison fits the machine: seeds 2 and 3 of every variant were ~13 core-hours more.
 name: paper-clump-dwr
 output: ../../runs/paper
 sample:
@@ -24,7 +27,7 @@ rig: {outlet_diameter_mm: 15, tube_length_mm: 50, outlet_height_mm: 50,
 factors: {}          # Table 3 means; each run below sets friction_rr and rolling_rr
 contact: {rolling_friction: cdt}
 simulation: {dt_fraction: 0.25}
-seeds: [1, 2, 3]
+seeds: [1]
 runs:
   - {friction_rr: 0.55, rolling_rr: 0.03}     # step 3: paper 34.01 deg
   - {friction_rr: 0.60, rolling_rr: 0.045}    # step 4: paper 35.18 deg

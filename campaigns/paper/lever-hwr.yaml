@@ -7,10 +7,13 @@
 # grains and 2.16x against steel, so the deck multiplies rolling_rr and rolling_rs by those.
 # Compare with table6-hwr.yaml (same settings, LIGGGHTS' own lever): does the EDEM lever bring
 # back the paper's rise along Table 6, and the paper's AOR at its calibrated point (the
-# verification setting, last run)? 7 settings x 3 seeds = 21 runs.
+# verification setting, last run)? 7 settings x 1 seed = 7 runs.
 # Full scale: 40 g through the paper's funnel (50 mm tube, 15 mm outlet 50 mm above a
 # stainless-steel plate); grain: Table 1 means; cdt; the other seven factors at Table 3 means.
 # Wall time: ~20-25 min per run on one core at dt_fraction 0.5 (the table6-hwr runs took 19-35).
+# Seeds: one (2026-12-13). A variant's effect is measured against the seed sd pooled over the
+# variety's settings (paper_compare.pooled_seed_sd; the paper settings have three seeds each), so
+# that the comparison fits the machine: seeds 2 and 3 of every variant were ~13 core-hours more.
 name: paper-lever-hwr
 output: ../../runs/paper
 sample:
@@ -23,7 +26,7 @@ rig: {outlet_diameter_mm: 15, tube_length_mm: 50, outlet_height_mm: 50,
 factors: {}          # Table 3 means; each run below sets friction_rr and rolling_rr (EDEM's)
 contact: {rolling_friction: cdt, rolling_lever: edem}
 simulation: {dt_fraction: 0.5}
-seeds: [1, 2, 3]
+seeds: [1]
 runs:
   - {friction_rr: 0.45, rolling_rr: 0.0}      # step 1: paper 30.15 deg
   - {friction_rr: 0.50, rolling_rr: 0.015}    # step 2: paper 32.94 deg

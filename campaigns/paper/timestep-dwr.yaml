@@ -6,7 +6,10 @@
 # Why steps 3 and 4: the same steps at dt 0.5 ran clean, so these runs measure what halving the
 # time step does to the AOR (time-step convergence), and they are the reference for the 11-sphere
 # clump of clump-dwr.yaml, which needs dt 0.25 (it blew up at dt 0.5 at both steps).
-# 9 runs, ~12-25 min each on one core.
+# 3 runs, ~12-25 min each on one core.
+# Seeds: one (2026-12-13). A variant's effect is measured against the seed sd pooled over the
+# variety's settings (paper_compare.pooled_seed_sd; the paper settings have three seeds each), so
+# that the comparison fits the machine: seeds 2 and 3 of every variant were ~13 core-hours more.
 name: paper-timestep-dwr
 output: ../../runs/paper
 sample:
@@ -19,7 +22,7 @@ rig: {outlet_diameter_mm: 15, tube_length_mm: 50, outlet_height_mm: 50,
 factors: {}          # Table 3 means; each run below sets friction_rr and rolling_rr
 contact: {rolling_friction: cdt}
 simulation: {dt_fraction: 0.25}
-seeds: [1, 2, 3]
+seeds: [1]
 runs:
   - {friction_rr: 0.55, rolling_rr: 0.03}     # step 3: paper 34.01 deg
   - {friction_rr: 0.60, rolling_rr: 0.045}    # step 4: paper 35.18 deg
