@@ -124,3 +124,70 @@ def rolling_levers(clumps: Sequence[Clump], number_fractions: Sequence[float] | 
 
 
 __all__ = ["ROLLING_LEVERS", "RollingLevers", "rolling_levers"]
+
+
+@dataclass(frozen=True)
+class PileLevers:
+    """EDEM/LIGGGHTS rolling-lever ratios over the contacts of one snapshot (see :func:`pile_levers`).
+
+    ``*_ratio``: mean EDEM lever / mean LIGGGHTS lever over the contacts; ``*_ratio_force``: the
+    same with each contact weighted by its Hertz normal force (∝ sqrt(r_eff) δ^1.5), as the
+    torque is.
+    """
+
+    n_pair: int
+    n_plate: int
+    pair_ratio: float
+    pair_ratio_force: float
+    plate_ratio: float
+    plate_ratio_force: float
+
+
+def pile_levers(particles, plate_z_m: float = 0.0) -> PileLevers:
+    """The lever ratios of :class:`RollingLevers`, measured on the contacts of a settled pile.
+
+    :func:`rolling_levers` assumes every exposed surface point equally likely to touch; this
+    counts the contacts a dump actually has. Between grains (two spheres of different clumps
+    overlapping), EDEM's lever is each contact point's distance from its grain's centre, both
+    grains counted, LIGGGHTS' r_i r_j / (r_i + r_j); against the plate (a sphere below
+    ``plate_z_m`` + r), the contact point's distance from the centre against r_i. A grain's
+    centre is the mean of its spheres' centres, which is its centre of mass for a symmetric
+    clump (the paper's).
+
+    Parameters
+    ----------
+    particles : ricecal.particles.Particles
+        A snapshot with ``mol`` (clump ids), positions and radii in m.
+    """
+    from scipy.spatial import cKDTree
+
+    from .errors import InputError
+
+    if particles.mol is None:
+        raise InputError("pile_levers: the dump has no `mol` column; dump `id mol x y z radius`")
+    pos, rad, mol = particles.positions_m, particles.radii_m, particles.mol
+    ids, inverse = np.unique(mol, return_inverse=True)
+    centres = np.stack([np.bincount(inverse, weights=pos[:, k]) for k in range(3)], axis=1) / \
+        np.bincount(inverse)[:, None]
+    com = centres[inverse]
+    pairs = cKDTree(pos).query_pairs(2.0 * float(rad.max()), output_type="ndarray")
+    i, j = (pairs[:, 0], pairs[:, 1]) if len(pairs) else (np.array([], int), np.array([], int))
+    d = pos[j] - pos[i]
+    dist = np.linalg.norm(d, axis=1)
+    overlap = rad[i] + rad[j] - dist
+    keep = (mol[i] != mol[j]) & (overlap > 0)
+    i, j, d, dist, overlap = i[keep], j[keep], d[keep], dist[keep], overlap[keep]
+    point = pos[i] + d / dist[:, None] * (rad[i] - overlap / 2)[:, None]
+    lever = 0.5 * (np.linalg.norm(point - com[i], axis=1) + np.linalg.norm(point - com[j], axis=1))
+    r_eff = rad[i] * rad[j] / (rad[i] + rad[j])
+    force = np.sqrt(r_eff) * overlap ** 1.5
+    w = pos[:, 2] - plate_z_m < rad
+    p_point = np.column_stack([pos[w, 0], pos[w, 1], np.full(int(w.sum()), plate_z_m)])
+    p_lever = np.linalg.norm(p_point - com[w], axis=1)
+    p_force = np.sqrt(rad[w]) * (rad[w] - (pos[w, 2] - plate_z_m)) ** 1.5
+
+    def ratio(num, den, weights):
+        return float(np.sum(weights * num) / np.sum(weights * den)) if len(num) else math.nan
+
+    return PileLevers(len(i), int(w.sum()), ratio(lever, r_eff, np.ones_like(lever)), ratio(lever, r_eff, force),
+                      ratio(p_lever, rad[w], np.ones_like(p_lever)), ratio(p_lever, rad[w], p_force))

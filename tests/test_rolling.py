@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -83,3 +85,22 @@ def test_bad_rolling_lever_names_the_key(tmp_path):
     with pytest.raises(ConfigError) as err:
         load_design(write_design(tmp_path, contact={"rolling_lever": "centre"}))
     assert err.value.key == "contact.rolling_lever" and "edem" in str(err.value)
+
+
+def test_pile_levers_literal():
+    """A 3-sphere rod lying on the plate and a sphere beside its middle, all 0.1 mm deep."""
+    from ricecal.errors import InputError
+    from ricecal.particles import Particles
+    from ricecal.rolling import pile_levers
+
+    mm = 1e-3
+    pos = np.array([[-2.0, 0, 0.9], [0.0, 0, 0.9], [2.0, 0, 0.9], [0.0, 1.9, 0.9]]) * mm
+    p = Particles(pos, np.full(4, 1.0 * mm), mol=np.array([1, 1, 1, 2]))
+    lev = pile_levers(p)
+    assert (lev.n_pair, lev.n_plate) == (1, 4)                      # the rod's own spheres do not count
+    # the pair's contact point is 0.95 mm from both centres; r_eff = 0.5 mm
+    assert lev.pair_ratio == pytest.approx(0.95 / 0.5) and lev.pair_ratio_force == pytest.approx(0.95 / 0.5)
+    plate = (2 * math.hypot(2.0, 0.9) + 0.9 + 0.9) / 4              # ends, middle, the lone sphere; r = 1 mm
+    assert lev.plate_ratio == pytest.approx(plate) and lev.plate_ratio_force == pytest.approx(plate)
+    with pytest.raises(InputError, match="no `mol` column"):
+        pile_levers(Particles(pos, np.full(4, 1.0 * mm)))
