@@ -159,35 +159,23 @@ def pile_levers(particles, plate_z_m: float = 0.0) -> PileLevers:
     particles : ricecal.particles.Particles
         A snapshot with ``mol`` (clump ids), positions and radii in m.
     """
-    from scipy.spatial import cKDTree
+    from .contacts import find_contacts
 
-    from .errors import InputError
-
-    if particles.mol is None:
-        raise InputError("pile_levers: the dump has no `mol` column; dump `id mol x y z radius`")
+    c = find_contacts(particles, plate_z_m, "pile_levers")
     pos, rad, mol = particles.positions_m, particles.radii_m, particles.mol
-    ids, inverse = np.unique(mol, return_inverse=True)
+    _, inverse = np.unique(mol, return_inverse=True)
     centres = np.stack([np.bincount(inverse, weights=pos[:, k]) for k in range(3)], axis=1) / \
         np.bincount(inverse)[:, None]
     com = centres[inverse]
-    pairs = cKDTree(pos).query_pairs(2.0 * float(rad.max()), output_type="ndarray")
-    i, j = (pairs[:, 0], pairs[:, 1]) if len(pairs) else (np.array([], int), np.array([], int))
-    d = pos[j] - pos[i]
-    dist = np.linalg.norm(d, axis=1)
-    overlap = rad[i] + rad[j] - dist
-    keep = (mol[i] != mol[j]) & (overlap > 0)
-    i, j, d, dist, overlap = i[keep], j[keep], d[keep], dist[keep], overlap[keep]
-    point = pos[i] + d / dist[:, None] * (rad[i] - overlap / 2)[:, None]
-    lever = 0.5 * (np.linalg.norm(point - com[i], axis=1) + np.linalg.norm(point - com[j], axis=1))
-    r_eff = rad[i] * rad[j] / (rad[i] + rad[j])
-    force = np.sqrt(r_eff) * overlap ** 1.5
-    w = pos[:, 2] - plate_z_m < rad
-    p_point = np.column_stack([pos[w, 0], pos[w, 1], np.full(int(w.sum()), plate_z_m)])
-    p_lever = np.linalg.norm(p_point - com[w], axis=1)
-    p_force = np.sqrt(rad[w]) * (rad[w] - (pos[w, 2] - plate_z_m)) ** 1.5
+    lever = 0.5 * (np.linalg.norm(c.point_m - com[c.i], axis=1) + np.linalg.norm(c.point_m - com[c.j], axis=1))
+    r_eff = rad[c.i] * rad[c.j] / (rad[c.i] + rad[c.j])
+    force = np.sqrt(r_eff) * c.overlap_m ** 1.5
+    p_lever = np.linalg.norm(c.plate_point_m - com[c.plate], axis=1)
+    p_rad = rad[c.plate]
+    p_force = np.sqrt(p_rad) * c.plate_overlap_m ** 1.5
 
     def ratio(num, den, weights):
         return float(np.sum(weights * num) / np.sum(weights * den)) if len(num) else math.nan
 
-    return PileLevers(len(i), int(w.sum()), ratio(lever, r_eff, np.ones_like(lever)), ratio(lever, r_eff, force),
-                      ratio(p_lever, rad[w], np.ones_like(p_lever)), ratio(p_lever, rad[w], p_force))
+    return PileLevers(len(c.i), len(c.plate), ratio(lever, r_eff, np.ones_like(lever)), ratio(lever, r_eff, force),
+                      ratio(p_lever, p_rad, np.ones_like(p_lever)), ratio(p_lever, p_rad, p_force))

@@ -31,9 +31,9 @@ from typing import Sequence
 
 import numpy as np
 import pandas as pd
-from scipy.spatial import cKDTree
 
 from .errors import InputError
+from .contacts import find_contacts
 from .factors import STEEL_POISSON, STEEL_SHEAR_MODULUS_PA, Factors, youngs_modulus
 from .grain import Clump
 from .particles import Particles
@@ -191,36 +191,19 @@ def cluster_stability(particles: Particles, core: Sequence[int], clump: Clump, f
         No ``mol`` column, a core clump not in the snapshot or not whole, or a clump with a
         different number of spheres than ``clump`` (mixtures are not supported).
     """
-    if particles.mol is None:
-        raise InputError("stability: the dump has no `mol` column; dump `id mol x y z radius`")
+    c = find_contacts(particles, plate_z_m, "stability")
     mol = particles.mol
     counts = pd.Series(mol).value_counts()
     for m in core:
         if counts.get(m, 0) != clump.n_spheres:
             raise InputError(f"stability: clump {m} has {counts.get(m, 0)} spheres in the dump, the template "
                              f"{clump.n_spheres}; choose clumps that lie whole in the dumped region")
-    pos, rad = particles.positions_m, particles.radii_m
-    tree = cKDTree(pos)
-    reach = 2.0 * float(rad.max())
-
-    def contacts_of(m: int) -> list[tuple[str, int, int, float]]:
-        found = []
-        for i in np.flatnonzero(mol == m):
-            for j in tree.query_ball_point(pos[i], reach):
-                if mol[j] != m:
-                    overlap = rad[i] + rad[j] - float(np.linalg.norm(pos[j] - pos[i]))
-                    if overlap > 0:
-                        found.append(("pair", int(i), int(j), overlap))
-            if pos[i, 2] - plate_z_m < rad[i]:
-                found.append(("plate", int(i), -1, rad[i] - (pos[i, 2] - plate_z_m)))
-        return found
-
     bodies = [int(m) for m in core]
     if free_neighbours:
-        for m in list(bodies):
-            for kind, _, j, _ in contacts_of(m):
-                if kind == "pair" and int(mol[j]) not in bodies and counts[mol[j]] == clump.n_spheres:
-                    bodies.append(int(mol[j]))
+        mi, mj = mol[c.i], mol[c.j]
+        partners = np.concatenate([mj[np.isin(mi, bodies)], mi[np.isin(mj, bodies)]])
+        bodies += [int(m) for m in dict.fromkeys(partners.tolist())
+                   if int(m) not in bodies and counts[m] == clump.n_spheres]
     index = {m: k for k, m in enumerate(bodies)}
     frames = _frames(particles, clump, bodies)
     m_kg = clump.mass_kg(factors.density_kg_m3)
@@ -232,37 +215,31 @@ def cluster_stability(particles: Particles, core: Sequence[int], clump: Clump, f
         mass[6 * k:6 * k + 3, 6 * k:6 * k + 3] = m_kg * np.eye(3)
         mass[6 * k + 3:6 * k + 6, 6 * k + 3:6 * k + 6] = rot @ inertia @ rot.T
     materials = ContactMaterials.from_factors(factors)
-    rows, seen = [], set()
-    for m in bodies:
-        for kind, i, j, overlap in contacts_of(m):
-            key = (kind, min(i, j), max(i, j))
-            if key in seen:
-                continue
-            seen.add(key)
-            wall = kind == "plate"
-            if wall:
-                normal, point = np.array([0.0, 0.0, 1.0]), np.array([*pos[i, :2], plate_z_m])
-                r_eff, m_eff = rad[i], m_kg
-            else:
-                normal = (pos[i] - pos[j]) / np.linalg.norm(pos[i] - pos[j])
-                point = pos[i] - normal * (rad[i] - overlap / 2)
-                r_eff, m_eff = rad[i] * rad[j] / (rad[i] + rad[j]), m_kg / 2
-            y_eff, g_eff, beta = materials.effective(wall)
-            root = math.sqrt(r_eff * overlap)
-            sn, st = 2 * y_eff * root, 8 * g_eff * root
-            gn, gt = 2 * SQRT_5_6 * beta * math.sqrt(sn * m_eff), 2 * SQRT_5_6 * beta * math.sqrt(st * m_eff)
-            nn = np.outer(normal, normal)
-            tt = (np.eye(3) - nn) if tangential else np.zeros((3, 3))
-            jac = np.zeros((3, n))
-            for body, sign in ((int(mol[i]), 1.0), (None if wall else int(mol[j]), -1.0)):
-                if body in index:
-                    k = index[body]
-                    jac[:, 6 * k:6 * k + 3] += sign * np.eye(3)
-                    jac[:, 6 * k + 3:6 * k + 6] -= sign * _skew(point - frames[body][0])
-            stiff += jac.T @ (sn * nn + st * tt) @ jac
-            damp += jac.T @ (gn * nn + gt * tt) @ jac
-            rows.append({"kind": kind, "mol_a": int(mol[i]), "mol_b": -1 if wall else int(mol[j]),
-                         "overlap_um": overlap * 1e6, "sn_n_m": sn, "st_n_m": st, "gn_n_s_m": gn})
+    rad = particles.radii_m
+    pair = [(int(mol[a]), int(mol[b]), d, nrm, pt, rad[a] * rad[b] / (rad[a] + rad[b]), m_kg / 2)
+            for a, b, d, nrm, pt in zip(c.i, c.j, c.overlap_m, c.normal, c.point_m)
+            if mol[a] in index or mol[b] in index]
+    plate = [(int(mol[a]), None, d, np.array([0.0, 0.0, 1.0]), pt, rad[a], m_kg)
+             for a, d, pt in zip(c.plate, c.plate_overlap_m, c.plate_point_m) if mol[a] in index]
+    rows = []
+    for body_a, body_b, overlap, normal, point, r_eff, m_eff in pair + plate:
+        wall = body_b is None
+        y_eff, g_eff, beta = materials.effective(wall)
+        root = math.sqrt(r_eff * overlap)
+        sn, st = 2 * y_eff * root, 8 * g_eff * root
+        gn, gt = 2 * SQRT_5_6 * beta * math.sqrt(sn * m_eff), 2 * SQRT_5_6 * beta * math.sqrt(st * m_eff)
+        nn = np.outer(normal, normal)
+        tt = (np.eye(3) - nn) if tangential else np.zeros((3, 3))
+        jac = np.zeros((3, n))
+        for body, sign in ((body_a, 1.0), (body_b, -1.0)):
+            if body in index:
+                k = index[body]
+                jac[:, 6 * k:6 * k + 3] += sign * np.eye(3)
+                jac[:, 6 * k + 3:6 * k + 6] -= sign * _skew(point - frames[body][0])
+        stiff += jac.T @ (sn * nn + st * tt) @ jac
+        damp += jac.T @ (gn * nn + gt * tt) @ jac
+        rows.append({"kind": "plate" if wall else "pair", "mol_a": body_a, "mol_b": -1 if wall else body_b,
+                     "overlap_um": overlap * 1e6, "sn_n_m": sn, "st_n_m": st, "gn_n_s_m": gn})
     return ClusterStability(particles.timestep, tuple(bodies), pd.DataFrame(rows), mass, stiff, damp,
                             float(rayleigh_time_s))
 

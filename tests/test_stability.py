@@ -138,3 +138,18 @@ def test_needs_mol_column():
     p = Particles(np.zeros((1, 3)), np.ones(1))
     with pytest.raises(InputError, match="no `mol` column"):
         cluster_stability(p, [1], Clump((0.0,), (1.0,)), Factors(), 1.0)
+
+
+def test_find_contacts_literal():
+    from ricecal.contacts import find_contacts
+
+    mm = 1e-3
+    p = Particles(np.array([[0.0, 0.0, 0.9], [1.9, 0.0, 0.9], [0.0, 5.0, 3.0], [0.5, 5.0, 3.0]]) * mm,
+                  np.array([1.0, 1.0, 1.0, 1.0]) * mm, mol=np.array([1, 2, 3, 3]))
+    c = find_contacts(p)
+    assert len(c.i) == 1 and {int(c.i[0]), int(c.j[0])} == {0, 1}             # 2-3 are one clump: not a contact
+    assert c.overlap_m[0] == pytest.approx(0.1 * mm)
+    assert c.point_m[0] == pytest.approx(np.array([0.95, 0.0, 0.9]) * mm)
+    assert c.normal[0] @ (p.positions_m[c.i[0]] - p.positions_m[c.j[0]]) > 0   # from j to i
+    assert list(c.plate) == [0, 1] and c.plate_overlap_m == pytest.approx([0.1 * mm] * 2)
+    assert c.plate_point_m[1] == pytest.approx(np.array([1.9, 0.0, 0.0]) * mm)
