@@ -84,8 +84,9 @@ def markdown_table(df: pd.DataFrame, columns: Sequence[tuple[str, str, str]] = M
 def trend_summary_markdown(trend: pd.DataFrame) -> str:
     """The trend statements as one table: runs, Spearman ρ, slope with its 95 % interval, sign agreement."""
     lines = ["| variety | variant | AOR measure | steps | runs | Spearman ρ | slope (95 % interval) | "
-             "agreement would give | slope corrected for that | step changes with the paper's sign |",
-             "|---|---|---|---:|---:|---:|---|---:|---|---:|"]
+             "agreement would give (paper sd; ricecal sd) | corrected, paper sd | corrected, ricecal sd "
+             "| step changes with the paper's sign |",
+             "|---|---|---|---:|---:|---:|---|---:|---|---|---:|"]
 
     def interval(r: pd.Series, c: str, lo: str, hi: str) -> str:
         if not np.isfinite(r.get(c, math.nan)):
@@ -96,8 +97,9 @@ def trend_summary_markdown(trend: pd.DataFrame) -> str:
         rho = "–" if not np.isfinite(r["spearman_rho"]) else f"{r['spearman_rho']:+.2f}"
         lines.append(f"| {r['variety']} | {r['variant']} | {r['measure']} | {int(r['n_steps'])} | {int(r['n_runs'])} "
                      f"| {rho} | {interval(r, 'slope', 'slope_ci_lo', 'slope_ci_hi')} "
-                     f"| {_cell(r.get('reliability'), '{:.2f}')} "
+                     f"| {_cell(r.get('reliability'), '{:.2f}')}; {_cell(r.get('reliability_ricecal_sd'), '{:.2f}')} "
                      f"| {interval(r, 'slope_corrected', 'corrected_ci_lo', 'corrected_ci_hi')} "
+                     f"| {interval(r, 'slope_corrected_ricecal_sd', 'corrected_ricecal_sd_ci_lo', 'corrected_ricecal_sd_ci_hi')} "
                      f"| {int(r['n_sign_agree'])} of {int(r['n_pairs'])} |")
     return "\n".join(lines) + "\n"
 

@@ -110,17 +110,20 @@ def trend_check(table: pd.DataFrame, measure: str = "front", variant: str = PAPE
     rho > 0; *not reproduced* if rho <= 0 or fewer than half agree; else *partly reproduced*.
 
     The paper's AOR are single EDEM runs with their own scatter, which dilutes the slope
-    (:func:`reliability`). ``paper_sd`` gives that scatter per variety, deg; by default it is
-    ricecal's own front-AOR seed sd pooled over the table's rows of the variety
-    (:func:`ricecal.paper_compare.pooled_seed_sd`), i.e. EDEM is assumed to scatter like
-    LIGGGHTS. The slope divided by λ (and its interval) is the dilution-corrected slope.
+    (:func:`reliability`); the slope divided by λ (and its interval) is the dilution-corrected
+    slope. It is given for two values of that scatter, per variety, deg: ``paper_sd`` (default:
+    the sd of the paper's three verification replicates, EDEM's own run-to-run scatter at one
+    setting) and, as the pessimistic case, ricecal's front-AOR seed sd pooled over the table's
+    rows of the variety (:func:`ricecal.paper_compare.pooled_seed_sd`: EDEM as noisy as LIGGGHTS).
 
     Returns
     -------
     DataFrame
         ``variety, variant, measure, n_steps, spearman_rho, spearman_p, slope, slope_se, slope_ci_lo,
         slope_ci_hi, n_runs, n_pairs, n_sign_agree, n_resolved, paper_sd_deg, reliability,
-        slope_corrected, corrected_ci_lo, corrected_ci_hi, statement`` (the verdict in words).
+        slope_corrected, corrected_ci_lo, corrected_ci_hi``, the same four with the pooled sd
+        (``ricecal_sd_deg, reliability_ricecal_sd, slope_corrected_ricecal_sd, corrected_ricecal_sd_ci_lo,
+        corrected_ricecal_sd_ci_hi``), and ``statement`` (the verdict in words).
 
     Raises
     ------
@@ -132,9 +135,13 @@ def trend_check(table: pd.DataFrame, measure: str = "front", variant: str = PAPE
     if measure not in TREND_MEASURES:
         raise InputError(f"trend measure {measure!r}: use one of {', '.join(TREND_MEASURES)}")
     col, sd_col, words = TREND_MEASURES[measure]
+    from .paper_compare import paper_settings, pooled_seed_sd
+
     if paper_sd is None:
-        from .paper_compare import pooled_seed_sd
-        paper_sd = {v: sd for v, (sd, _) in pooled_seed_sd(table).items()}
+        ver = paper_settings()
+        ver = ver[ver["setting"] == "verification"]
+        paper_sd = dict(zip(ver["variety"], ver["paper_sd_deg"].astype(float)))
+    ricecal_sd = {v: sd for v, (sd, _) in pooled_seed_sd(table).items()}
     out = []
     for v in VARIETIES:
         t = table[(table["variety"] == v) & (table["variant"] == variant) & table["step"].notna()]
@@ -163,16 +170,22 @@ def trend_check(table: pd.DataFrame, measure: str = "front", variant: str = PAPE
             if np.sign(dp) != np.sign(dr):
                 against.append(f"step {k}->{k + 1} (paper {dp:+.2f}, ricecal {dr:+.2f} deg)")
         label = v + ("" if variant == PAPER_VARIANT else f", {variant}") + ("" if measure == "front" else f" ({words})")
-        sd_paper = float(paper_sd.get(v, math.nan))
-        lam = reliability(have["paper_aor_deg"], have["n_ok"], sd_paper)
-        corr = (slope / lam, lo / lam, hi / lam) if math.isfinite(lam) else (math.nan,) * 3
+        corrections = []
+        for sd in (float(paper_sd.get(v, math.nan)), float(ricecal_sd.get(v, math.nan))):
+            lam = reliability(have["paper_aor_deg"], have["n_ok"], sd)
+            corrections.append((sd, lam, *((slope / lam, lo / lam, hi / lam) if math.isfinite(lam)
+                                           else (math.nan,) * 3)))
+        (sd_paper, lam, *corr), pooled = corrections
         out.append({"variety": v, "variant": variant, "measure": measure, "n_steps": len(have),
                     "spearman_rho": rho, "spearman_p": p, "slope": slope, "slope_se": slope_se, "slope_ci_lo": lo,
                     "slope_ci_hi": hi, "n_runs": n_runs, "n_pairs": pairs, "n_sign_agree": agree,
                     "n_resolved": resolved, "paper_sd_deg": sd_paper, "reliability": lam,
                     "slope_corrected": corr[0], "corrected_ci_lo": corr[1], "corrected_ci_hi": corr[2],
+                    "ricecal_sd_deg": pooled[0], "reliability_ricecal_sd": pooled[1],
+                    "slope_corrected_ricecal_sd": pooled[2], "corrected_ricecal_sd_ci_lo": pooled[3],
+                    "corrected_ricecal_sd_ci_hi": pooled[4],
                     "statement": _statement(label, len(have), rho, (slope, lo, hi, n_runs), pairs, agree, resolved,
-                                            against, (sd_paper, lam, *corr))})
+                                            against, corrections)})
     return pd.DataFrame(out)
 
 
@@ -203,7 +216,7 @@ def _sensitivity(lo: float, hi: float) -> str:
 
 def _statement(v: str, n: int, rho: float, fit: tuple[float, float, float, int], pairs: int, agree: int,
                resolved: int, against: list[str],
-               dilution: tuple[float, float, float, float, float] = (math.nan,) * 5) -> str:
+               dilution: Sequence[tuple[float, float, float, float, float]] = ()) -> str:
     if n < 3 or pairs == 0:
         return (f"{v}: ricecal has a mean AOR at {n} of the 6 Table 6 steps; too few (3 or more, with at least "
                 "two consecutive steps, are needed) to judge the trend.")
@@ -221,9 +234,11 @@ def _statement(v: str, n: int, rho: float, fit: tuple[float, float, float, int],
             f"ricecal's AOR; the step-to-step changes agree in sign in {agree} of {pairs}, and {resolved} of "
             f"ricecal's {pairs} changes exceed twice their seed standard error; ricecal's AOR changes by "
             f"{slope:.2f} deg per degree of the paper's (least-squares slope{ci}).")
-    sd_paper, lam, c, c_lo, c_hi = dilution
-    if math.isfinite(lam) and math.isfinite(c_lo):
-        text += (f" If the paper's single EDEM runs scatter like ricecal's front AOR (sd {sd_paper:.2f} deg), "
-                 f"agreement would show as a slope of {lam:.2f}, not 1; corrected for that, {c:.2f} "
-                 f"({c_lo:.2f} to {c_hi:.2f}): {_sensitivity(c_lo, c_hi)}.")
+    words = ("the paper's single EDEM runs scatter like its three verification replicates",
+             "they scattered like ricecal's front AOR")
+    parts = [f"if {w} (sd {sd:.2f} deg), agreement would show as a slope of {lam:.2f}; corrected for that, "
+             f"{c:.2f} ({c_lo:.2f} to {c_hi:.2f}): {_sensitivity(c_lo, c_hi)}"
+             for w, (sd, lam, c, c_lo, c_hi) in zip(words, dilution) if math.isfinite(lam) and math.isfinite(c_lo)]
+    if parts:
+        text += " " + "; ".join(parts)[0].upper() + "; ".join(parts)[1:] + "."
     return text + (" Against the paper: " + "; ".join(against) + "." if against else "")

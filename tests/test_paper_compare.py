@@ -330,10 +330,16 @@ def test_trend_corrected_for_the_papers_single_runs():
     assert t.loc["HWR", "reliability"] == pytest.approx(lam) and t.loc["HWR", "paper_sd_deg"] == 2.0
     assert t.loc["HWR", "slope_corrected"] == pytest.approx(t.loc["HWR", "slope"] / lam)
     assert t.loc["HWR", "corrected_ci_hi"] == pytest.approx(t.loc["HWR", "slope_ci_hi"] / lam)
-    assert f"slope of {lam:.2f}, not 1; corrected for that" in t.loc["HWR", "statement"]
-    assert math.isnan(t.loc["DWR", "slope_corrected"]) and "corrected" not in t.loc["DWR", "statement"]
-    default = trend_check(table).set_index("variety")                 # default: the pooled seed sd, here 0.5
-    assert default.loc["HWR", "paper_sd_deg"] == pytest.approx(0.5)
+    assert f"(sd 2.00 deg), agreement would show as a slope of {lam:.2f}; corrected for that" in t.loc["HWR", "statement"]
+    # the pessimistic case: EDEM as noisy as ricecal's pooled seed sd (0.5 here)
+    lam_r = reliability([30.0, 32.0, 34.0, 36.0, 38.0, 40.0], [3] * 6, 0.5)
+    assert t.loc["HWR", "ricecal_sd_deg"] == pytest.approx(0.5) and t.loc["HWR", "reliability_ricecal_sd"] == \
+        pytest.approx(lam_r)
+    assert math.isnan(t.loc["DWR", "slope_corrected"]) and "verification replicates" not in t.loc["DWR", "statement"]
+    assert "scattered like ricecal's front AOR (sd 0.50 deg)" in t.loc["DWR", "statement"]
+    default = trend_check(table).set_index("variety")                 # default: the paper's replicate sd
+    assert default.loc["HWR", "paper_sd_deg"] == pytest.approx(0.6909, abs=1e-4)   # 32.64, 34.02, 33.27
+    assert default.loc["DWR", "paper_sd_deg"] == pytest.approx(0.3630, abs=1e-3)   # 33.29, 32.70, 33.36
 
 
 def test_trend_reproduced_and_not():
@@ -401,12 +407,15 @@ def test_summary_tables_literal():
                           {"variety": "DWR", "variant": "EDEM rolling lever", "measure": "azimuthal", "n_steps": 2,
                            "n_runs": 2, "spearman_rho": math.nan, "slope": math.nan, "slope_ci_lo": math.nan,
                            "slope_ci_hi": math.nan, "n_pairs": 1, "n_sign_agree": 0}])
-    trend["reliability"] = [0.67, math.nan]
-    trend["slope_corrected"], trend["corrected_ci_lo"], trend["corrected_ci_hi"] = [0.62, math.nan], [0.09, math.nan], \
-        [1.14, math.nan]
+    trend["reliability"], trend["reliability_ricecal_sd"] = [0.99, math.nan], [0.67, math.nan]
+    trend["slope_corrected"], trend["corrected_ci_lo"], trend["corrected_ci_hi"] = [0.42, math.nan], [0.06, math.nan], \
+        [0.78, math.nan]
+    trend["slope_corrected_ricecal_sd"], trend["corrected_ricecal_sd_ci_lo"], trend["corrected_ricecal_sd_ci_hi"] = \
+        [0.62, math.nan], [0.09, math.nan], [1.14, math.nan]
     assert trend_summary_markdown(trend).splitlines()[2:] == [
-        "| HWR | paper settings | front | 6 | 17 | +0.60 | 0.41 (0.06 to 0.77) | 0.67 | 0.62 (0.09 to 1.14) | 3 of 5 |",
-        "| DWR | EDEM rolling lever | azimuthal | 2 | 2 | – | – | – | – | 0 of 1 |"]
+        "| HWR | paper settings | front | 6 | 17 | +0.60 | 0.41 (0.06 to 0.77) | 0.99; 0.67 | 0.42 (0.06 to 0.78) "
+        "| 0.62 (0.09 to 1.14) | 3 of 5 |",
+        "| DWR | EDEM rolling lever | azimuthal | 2 | 2 | – | – | –; – | – | – | 0 of 1 |"]
 
 
 def test_write_outputs(tmp_path):
