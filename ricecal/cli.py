@@ -129,14 +129,25 @@ def _cmd_paper_compare(args: argparse.Namespace) -> int:
 
 def _cmd_stability(args: argparse.Namespace) -> int:
     from .dumpio import read_dump
-    from .stability import cluster_stability, load_run
+    from .stability import cluster_stability, least_stable, load_run
 
     clump, factors, t_r = load_run(args.run_dir)
-    try:
-        core = [int(m) for m in args.mol.split(",")]
-    except ValueError:
-        raise InputError(f"stability: --mol {args.mol!r} is not a comma-separated list of clump ids (mol)") from None
-    cs = cluster_stability(read_dump(args.dump), core, clump, factors, t_r, tangential=not args.sliding)
+    particles = read_dump(args.dump)
+    if args.mol is None:  # every whole clump: the least stable first, then that one in detail
+        table = least_stable(particles, clump, factors, t_r, tangential=not args.sliding, progress=args.progress)
+        if table.empty:
+            raise InputError(f"stability: {args.dump} holds no whole clump of {clump.n_spheres} spheres")
+        print(f"{len(table)} whole clumps; the least stable (critical dt_fraction, clumps moving, contacts):")
+        for r in table.head(5).itertuples():
+            print(f"  clump {r.mol}: {r.critical_dt_fraction:.3f} ({r.n_bodies}, {r.n_contacts})")
+        core = [int(table["mol"].iloc[0])]
+    else:
+        try:
+            core = [int(m) for m in args.mol.split(",")]
+        except ValueError:
+            raise InputError(f"stability: --mol {args.mol!r} is not a comma-separated list of clump ids (mol)") \
+                from None
+    cs = cluster_stability(particles, core, clump, factors, t_r, tangential=not args.sliding)
     plate = int((cs.contacts["kind"] == "plate").sum()) if len(cs.contacts) else 0
     print(f"step {cs.step}: clumps {', '.join(map(str, cs.bodies))} move ({len(cs.contacts)} contacts, {plate} with the "
           f"plate); Rayleigh time {t_r:.4g} s")
@@ -221,7 +232,9 @@ def build_parser() -> argparse.ArgumentParser:
                        "of a dump (why a run blew up; ricecal.stability)")
     t.add_argument("run_dir", metavar="RUN_DIR", help="the run's directory (statepoint.json, clump.txt, result.json)")
     t.add_argument("dump", metavar="DUMP", help="a dump custom snapshot with id mol x y z radius")
-    t.add_argument("--mol", required=True, help="comma-separated clump ids (mol) to analyse")
+    t.add_argument("--mol", help="comma-separated clump ids (mol) to analyse (default: every whole clump, "
+                   "the least stable reported)")
+    t.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     t.add_argument("--dt-fraction", type=float, nargs="+", default=[0.25, 0.35, 0.5],
                    help="time steps to test, in Rayleigh times (default: 0.25 0.35 0.5)")
     t.add_argument("--sliding", action="store_true", help="every tangential contact sliding (no tangential spring)")

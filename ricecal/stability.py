@@ -274,3 +274,31 @@ def load_run(run_dir) -> tuple[Clump, Factors, float]:
                          f"unreadable ({exc})") from None
     spheres = read_multisphere(files["clump.txt"])
     return Clump(tuple(spheres[:, 0] * 1e3), tuple(spheres[:, 3] * 1e3)), factors, t_r
+
+
+def least_stable(particles: Particles, clump: Clump, factors: Factors, rayleigh_time_s: float, *,
+                 tangential: bool = True, progress: bool = False) -> pd.DataFrame:
+    """:func:`cluster_stability` around every whole clump of a snapshot, least stable first.
+
+    Each clump is analysed with the whole clumps touching it (about 0.1 s a clump), so that a
+    dump of the region around a blow-up, or a whole pile, says which cluster is closest to its
+    time-step limit.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``mol, critical_dt_fraction, n_bodies, n_contacts``, sorted by ``critical_dt_fraction``.
+    """
+    from tqdm import tqdm
+
+    if particles.mol is None:
+        raise InputError("stability: the dump has no `mol` column; dump `id mol x y z radius`")
+    counts = pd.Series(particles.mol).value_counts()
+    whole = sorted(int(m) for m, k in counts.items() if k == clump.n_spheres)
+    rows = []
+    for m in tqdm(whole, disable=not progress, unit="clump", desc="ricecal stability"):
+        cs = cluster_stability(particles, [m], clump, factors, rayleigh_time_s, tangential=tangential)
+        rows.append({"mol": m, "critical_dt_fraction": cs.critical_dt_fraction(tol=1e-3),
+                     "n_bodies": len(cs.bodies), "n_contacts": len(cs.contacts)})
+    return pd.DataFrame(rows, columns=["mol", "critical_dt_fraction", "n_bodies", "n_contacts"]) \
+        .sort_values("critical_dt_fraction", kind="stable").reset_index(drop=True)

@@ -30,7 +30,7 @@ from ricecal.errors import InputError
 from ricecal.factors import Factors
 from ricecal.grain import Clump
 from ricecal.particles import Particles
-from ricecal.stability import ContactMaterials, cluster_stability, leapfrog_growth, load_run
+from ricecal.stability import ContactMaterials, cluster_stability, leapfrog_growth, least_stable, load_run
 from ricecal.statepoint import statepoints
 
 ROOT = Path(__file__).resolve().parent
@@ -116,6 +116,13 @@ def test_the_hwr_blowup_is_predicted_at_its_step():
     assert runs[1].mode_shares(0.5)["eigenvalue_real"].iloc[0] < -1
 
 
+def test_least_stable_finds_the_clump_that_blew_up():
+    sp, d = _dwr_step6()
+    table = least_stable(read_dump(BLOWUP / "dwr.18896.txt"), d.clump, sp.factors, d.rayleigh_time_s)
+    assert len(table) == 20 and table["critical_dt_fraction"].is_monotonic_increasing
+    assert table["mol"].iloc[0] == 114 and table["critical_dt_fraction"].iloc[0] == pytest.approx(0.427, abs=0.002)
+
+
 def test_cli_on_a_run_directory(tmp_path, capsys):
     sp, d = _dwr_step6()
     (tmp_path / "statepoint.json").write_text(json.dumps({"statepoint": sp.to_dict()}))
@@ -127,6 +134,9 @@ def test_cli_on_a_run_directory(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "dt_fraction 0.5: growth per step 1.5" in out and "(unstable)" in out
     assert "critical dt_fraction 0.42" in out and "clump 114" in out
+    assert main(["stability", str(tmp_path), str(BLOWUP / "dwr.18896.txt"), "--no-progress"]) == 0  # every clump
+    out = capsys.readouterr().out
+    assert "20 whole clumps; the least stable" in out and "  clump 114: 0.427" in out and "step 18896: clumps 114" in out
     assert main(["stability", str(tmp_path), str(BLOWUP / "dwr.18896.txt"), "--mol", "9999"]) == 2
     assert "clump 9999 has 0 spheres" in capsys.readouterr().err
     (tmp_path / "clump.txt").unlink()
