@@ -7,6 +7,10 @@ discharge record to the last digit and blew up at the same step: the largest sph
 from 0.12 N (step 18896) to 170 N (18916), and 1727 of 13769 spheres were left in the box at 18958.
 Clump 114 falls onto clump 553, which lies on the plate.
 
+dwr11.23050.txt: the same for runs/paper/38c274d945e6e4da (the 11-sphere DWR clump, Table 6 step 4,
+seed 1, dt 0.5 t_R), cut to the whole clumps within 7 mm of clump 323; force 0.06 N at step 23040,
+1.0 N at 23058, 31 N at 23061.
+
 hwr.38660.txt and hwr.38680.txt: the same for runs/paper/1697fdbf7dd96362 (HWR, Table 6 step 3,
 seed 2, dt 0.5 t_R), cut to the whole clumps with a sphere within 7 mm of clump 106 (the cut
 gives the same result as the whole dump). There the largest sphere force grew from 0.14 N (step
@@ -15,6 +19,7 @@ gives the same result as the whole dump). There the largest sphere force grew fr
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -114,6 +119,32 @@ def test_the_hwr_blowup_is_predicted_at_its_step():
     assert runs[0].growth(0.5) < 1 and runs[1].growth(0.5) == pytest.approx(1.65, abs=0.02)
     assert all(cs.growth(0.25) < 1 for cs in runs)
     assert runs[1].mode_shares(0.5)["eigenvalue_real"].iloc[0] < -1
+
+
+def _case(campaign: str, seed: int, friction_rr: float):
+    sp = next(s for s in statepoints(load_design(ROOT.parent / "campaigns" / "paper" / f"{campaign}.yaml"))
+              if s.seed == seed and s.factors.friction_rr == friction_rr)
+    return sp, derive(sp)
+
+
+#: The three probed blow-ups: (campaign file with the run's clump and factors, seed, friction_rr, dump, clumps).
+#: The 11-sphere run was at dt 0.5 (runs/paper/38c274d945e6e4da); clump-dwr.yaml now runs it at 0.25,
+#: which changes neither the clump, the factors nor the Rayleigh time.
+BLOWUPS = (("table6-dwr", 1, 0.7, "dwr.18896.txt", [553, 114]), ("table6-hwr", 2, 0.55, "hwr.38680.txt", [106]),
+           ("clump-dwr", 1, 0.6, "dwr11.23050.txt", [323]))
+
+
+def test_the_critical_step_follows_the_restitution():
+    """The documented table: on all three snapshots the limit is set by the damping, i.e. by e."""
+    for campaign, seed, fr, dump, core in BLOWUPS:
+        sp, d = _case(campaign, seed, fr)
+        p = read_dump(BLOWUP / dump)
+        crit = {e: cluster_stability(p, core, d.clump, dataclasses.replace(sp.factors, restitution_rr=e,
+                                                                            restitution_rs=e),
+                                     d.rayleigh_time_s).critical_dt_fraction() for e in (0.25, 0.6)}
+        assert 0.30 < crit[0.25] < 0.33 and 0.57 < crit[0.6] < 0.60, (dump, crit)
+        as_run = cluster_stability(p, core, d.clump, sp.factors, d.rayleigh_time_s).critical_dt_fraction()
+        assert 0.40 < as_run < 0.43 and cluster_stability(p, core, d.clump, sp.factors, d.rayleigh_time_s).growth(0.5) > 1.4
 
 
 def test_least_stable_finds_the_clump_that_blew_up():
