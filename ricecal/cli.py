@@ -31,6 +31,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.timeout is not None and not (math.isfinite(args.timeout) and args.timeout > 0):
         raise InputError(f"--timeout must be a positive number of seconds per run, got {args.timeout}")
     design = load_design(args.design)
+    from .stability import time_step_warning
+
+    if (warning := time_step_warning(design)) is not None:
+        log.warning("%s", warning)
     site = load_site()
     workers = args.workers or site.workers
     engine = Liggghts(site)

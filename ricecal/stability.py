@@ -302,3 +302,41 @@ def least_stable(particles: Particles, clump: Clump, factors: Factors, rayleigh_
                      "n_bodies": len(cs.bodies), "n_contacts": len(cs.contacts)})
     return pd.DataFrame(rows, columns=["mol", "critical_dt_fraction", "n_bodies", "n_contacts"]) \
         .sort_values("critical_dt_fraction", kind="stable").reset_index(drop=True)
+
+
+#: Largest stable dt_fraction against the restitution coefficient (both pairs), measured on the
+#: three probed blow-ups of the paper's rig (docs/paper-comparison.md; the smallest of the three
+#: at each e): clumps squeezed at the first plate impact, G 2.4 MPa.
+MEASURED_CRITICAL_DT = ((0.2, 0.28), (0.25, 0.31), (0.3, 0.34), (0.4, 0.41), (0.5, 0.49), (0.6, 0.58), (0.8, 0.78))
+
+
+def lowest_restitution(design) -> float:
+    """The lowest restitution coefficient (rice–rice or rice–steel) that a design's runs use,
+    including the low levels its campaign screens or searches."""
+    from .campaign_spec import parse_campaign
+    from .statepoint import statepoints
+
+    keys = ("restitution_rr", "restitution_rs")
+    values = [getattr(sp.factors, k) for sp in statepoints(design) for k in keys]
+    if design.extra.get("campaign") is not None:
+        spec = parse_campaign(design.extra["campaign"], design.source, len(design.seeds))
+        searched = list(spec.screen) + (list(spec.adaptive.factors) if spec.adaptive is not None else [])
+        values += [f.low for f in searched if f.key in keys]
+    return float(min(values))
+
+
+def time_step_warning(design) -> str | None:
+    """A warning if a clump design's ``simulation.dt_fraction`` is above :data:`MEASURED_CRITICAL_DT`
+    at its lowest restitution; None for spheres or a step below it."""
+    if design.sample.spheres_per_grain == 1:
+        return None
+    e = lowest_restitution(design)
+    es, crit = zip(*MEASURED_CRITICAL_DT)
+    limit = float(np.interp(e, es, crit))
+    dt = design.simulation.dt_fraction
+    if dt <= limit:
+        return None
+    return (f"simulation.dt_fraction {dt:g} is above {limit:.2f}, the largest step at which squeezed clumps stayed "
+            f"stable at restitution {e:.2f} in the probed blow-ups of the paper's rig (docs/paper-comparison.md): "
+            f"expect some runs to blow up at the plate impact; to avoid it, lower simulation.dt_fraction to "
+            f"{math.floor(0.8 * limit * 100) / 100:g} or less")

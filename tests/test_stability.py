@@ -35,7 +35,8 @@ from ricecal.errors import InputError
 from ricecal.factors import Factors
 from ricecal.grain import Clump
 from ricecal.particles import Particles
-from ricecal.stability import ContactMaterials, cluster_stability, leapfrog_growth, least_stable, load_run
+from ricecal.stability import (MEASURED_CRITICAL_DT, ContactMaterials, cluster_stability, leapfrog_growth,
+                               least_stable, load_run, lowest_restitution, time_step_warning)
 from ricecal.statepoint import statepoints
 
 ROOT = Path(__file__).resolve().parent
@@ -194,3 +195,25 @@ def test_find_contacts_literal():
     assert c.normal[0] @ (p.positions_m[c.i[0]] - p.positions_m[c.j[0]]) > 0   # from j to i
     assert list(c.plate) == [0, 1] and c.plate_overlap_m == pytest.approx([0.1 * mm] * 2)
     assert c.plate_point_m[1] == pytest.approx(np.array([1.9, 0.0, 0.0]) * mm)
+
+
+def test_time_step_warning_from_the_measured_limit(tmp_path):
+    paper = load_design(ROOT.parent / "campaigns" / "paper" / "table6-dwr.yaml")   # dt 0.5, e 0.40 / 0.45
+    assert lowest_restitution(paper) == 0.4
+    w = time_step_warning(paper)
+    assert w and w.startswith("simulation.dt_fraction 0.5 is above 0.41") and "to 0.32 or less" in w
+    assert time_step_warning(load_design(ROOT.parent / "campaigns" / "ci.yaml")) is None          # dt 0.25
+    chain = load_design(ROOT.parent / "campaigns" / "hwr.yaml")          # the PB screens e_rr from 0.25
+    assert lowest_restitution(chain) == 0.25 and time_step_warning(chain) is None                # 0.25 < 0.31
+    spheres = dataclasses.replace(paper, sample=dataclasses.replace(paper.sample, spheres_per_grain=1))
+    assert time_step_warning(spheres) is None                             # measured on clumps only
+    assert dict(MEASURED_CRITICAL_DT)[0.25] == 0.31                       # the documented table's minimum
+
+
+def test_cli_run_warns_of_the_time_step(tmp_path, caplog):
+    from conftest import write_design
+
+    design = write_design(tmp_path, "paper/verification-dwr.yaml")
+    with caplog.at_level("WARNING", logger="ricecal"):
+        assert main(["run", str(design), "--dry-run", "--no-progress"]) == 0
+    assert any("simulation.dt_fraction 0.5 is above 0.41" in r.getMessage() for r in caplog.records)
