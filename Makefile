@@ -67,7 +67,8 @@ bench:
 # `ricecal paper-compare campaigns/paper/*.yaml` alone tabulates whatever is done ("not run" rows).
 PAPER_CAMPAIGNS := $(addprefix campaigns/paper/,table6-hwr.yaml table6-dwr.yaml verification-hwr.yaml \
                    verification-dwr.yaml modelling-hwr.yaml modelling-dwr.yaml clump-hwr.yaml clump-dwr.yaml \
-                   timestep-dwr.yaml lever-dwr.yaml lever-hwr.yaml table6-hwr-seed4.yaml table6-dwr-seed4.yaml)
+                   timestep-dwr.yaml lever-dwr.yaml lever-hwr.yaml table6-hwr-seed4.yaml table6-dwr-seed4.yaml \
+                   lever-dwr-seed3.yaml)
 PAPER_OUT ?= docs/paper-comparison
 
 # every file is run even if one has a failed run (exit 3); the exit code is the last non-zero one

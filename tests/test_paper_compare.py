@@ -31,8 +31,8 @@ VARIANTS = ["modelling-hwr", "modelling-dwr", "clump-hwr", "clump-dwr", "timeste
 #: The variants' seeds (the paper settings and verification points have three).
 SEEDS = {"modelling-hwr": (1,), "modelling-dwr": (1,), "clump-hwr": (1,), "clump-dwr": (1,), "timestep-dwr": (1,),
          "lever-dwr": (1, 2), "lever-hwr": (1,)}
-#: A spare seed (4) for each Table 6 setting that lost a seed to a blow-up.
-SPARE = ["table6-hwr-seed4", "table6-dwr-seed4"]
+#: A spare seed (the next unused one) for each setting that lost a seed to a blow-up.
+SPARE = ["table6-hwr-seed4", "table6-dwr-seed4", "lever-dwr-seed3"]
 #: The campaign files at half the reference time step (the DWR runs that blew up at 0.5).
 HALF_STEP = {"clump-dwr", "timestep-dwr"}
 
@@ -110,8 +110,9 @@ def test_table6_files_follow_the_table():
 
 @pytest.mark.parametrize("name", SPARE)
 def test_spare_seed_files_differ_from_table6_only_in_the_seed(name):
-    spare, base = _design(name), _design(name.removesuffix("-seed4"))
-    assert spare.seeds == (4,) and spare.output_dir == base.output_dir and variant_of(spare) == variant_of(base)
+    spare, base = _design(name), _design(name.rsplit("-seed", 1)[0])
+    assert spare.seeds == (int(name.rsplit("-seed", 1)[1]),) and max(base.seeds) < spare.seeds[0]
+    assert spare.output_dir == base.output_dir and variant_of(spare) == variant_of(base)
     seed1 = {(sp.factors.friction_rr, sp.factors.rolling_rr): sp for sp in statepoints(base) if sp.seed == 1}
     spares = list(statepoints(spare))
     assert len(spares) == 1
@@ -119,14 +120,14 @@ def test_spare_seed_files_differ_from_table6_only_in_the_seed(name):
         assert dataclasses.replace(sp, seed=1) == seed1[(sp.factors.friction_rr, sp.factors.rolling_rr)]
 
 
-def test_state_points_42_main_76_in_all(tmp_path):
+def test_state_points_42_main_77_in_all(tmp_path):
     main_hashes = [h for n in MAIN for h in _hashes(_design(n), tmp_path)]
     assert len(main_hashes) == 42 and len(set(main_hashes)) == 42  # 36 Table 6 + 6 verification
     variant_hashes = [h for n in VARIANTS for h in _hashes(_design(n), tmp_path)]
     # + modelling/clump 4 files x 2, timestep-dwr 3, lever-dwr 7 x 2, lever-hwr 7
     assert len(set(main_hashes) | set(variant_hashes)) == 42 + 8 + 3 + 14 + 7
     spare_hashes = [h for n in SPARE for h in _hashes(_design(n), tmp_path)]
-    assert len(set(main_hashes) | set(variant_hashes) | set(spare_hashes)) == 42 + 32 + 2
+    assert len(set(main_hashes) | set(variant_hashes) | set(spare_hashes)) == 42 + 32 + 3
 
 
 def test_collect_runs_of_an_empty_store_is_all_not_run(tmp_path):
