@@ -160,7 +160,7 @@ class SimSpec:
     ----------
     dt_fraction : float
         Time step as a fraction of the Rayleigh time of the smallest sphere. Default 0.25
-        (0.5 until 2026-12-13): at 0.5, 3 of 57 full-scale runs with the paper's clumps blew
+        (0.5 until 2026-12-13): at 0.5, 3 of 63 full-scale runs with the paper's clumps blew
         up, and the linearised step of the probed blown-up clusters was stable only below 0.41-0.43
         (``ricecal stability``; docs/paper-comparison.md). 0.7 blew up on a mid-size pile.
     settle_velocity_mm_s : float
