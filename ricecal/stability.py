@@ -33,7 +33,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import InputError
-from .contacts import find_contacts
+from .contacts import Contacts, find_contacts
 from .factors import STEEL_POISSON, STEEL_SHEAR_MODULUS_PA, Factors, youngs_modulus
 from .grain import Clump
 from .particles import Particles
@@ -169,7 +169,7 @@ def _frames(p: Particles, clump: Clump, mols: Sequence[int]) -> dict[int, tuple[
 
 def cluster_stability(particles: Particles, core: Sequence[int], clump: Clump, factors: Factors,
                       rayleigh_time_s: float, *, tangential: bool = True, free_neighbours: bool = True,
-                      plate_z_m: float = 0.0) -> ClusterStability:
+                      plate_z_m: float = 0.0, contacts: Contacts | None = None) -> ClusterStability:
     """Linearise the contacts around the clumps ``core`` of one snapshot.
 
     Parameters
@@ -184,6 +184,8 @@ def cluster_stability(particles: Particles, core: Sequence[int], clump: Clump, f
         The run's nine factors (elastic constants, density, restitution).
     rayleigh_time_s : float
         The run's Rayleigh time, s.
+    contacts : Contacts, optional
+        :func:`ricecal.contacts.find_contacts` of ``particles`` (at ``plate_z_m``), if already found.
 
     Raises
     ------
@@ -191,7 +193,7 @@ def cluster_stability(particles: Particles, core: Sequence[int], clump: Clump, f
         No ``mol`` column, a core clump not in the snapshot or not whole, or a clump with a
         different number of spheres than ``clump`` (mixtures are not supported).
     """
-    c = find_contacts(particles, plate_z_m, "stability")
+    c = find_contacts(particles, plate_z_m, "stability") if contacts is None else contacts
     mol = particles.mol
     counts = pd.Series(mol).value_counts()
     for m in core:
@@ -216,11 +218,12 @@ def cluster_stability(particles: Particles, core: Sequence[int], clump: Clump, f
         mass[6 * k + 3:6 * k + 6, 6 * k + 3:6 * k + 6] = rot @ inertia @ rot.T
     materials = ContactMaterials.from_factors(factors)
     rad = particles.radii_m
-    pair = [(int(mol[a]), int(mol[b]), d, nrm, pt, rad[a] * rad[b] / (rad[a] + rad[b]), m_kg / 2)
-            for a, b, d, nrm, pt in zip(c.i, c.j, c.overlap_m, c.normal, c.point_m)
-            if mol[a] in index or mol[b] in index]
-    plate = [(int(mol[a]), None, d, np.array([0.0, 0.0, 1.0]), pt, rad[a], m_kg)
-             for a, d, pt in zip(c.plate, c.plate_overlap_m, c.plate_point_m) if mol[a] in index]
+    moving = list(index)
+    near = np.flatnonzero(np.isin(mol[c.i], moving) | np.isin(mol[c.j], moving))
+    pair = [(int(mol[c.i[k]]), int(mol[c.j[k]]), c.overlap_m[k], c.normal[k], c.point_m[k],
+             rad[c.i[k]] * rad[c.j[k]] / (rad[c.i[k]] + rad[c.j[k]]), m_kg / 2) for k in near]
+    plate = [(int(mol[c.plate[k]]), None, c.plate_overlap_m[k], np.array([0.0, 0.0, 1.0]), c.plate_point_m[k],
+              rad[c.plate[k]], m_kg) for k in np.flatnonzero(np.isin(mol[c.plate], moving))]
     rows = []
     for body_a, body_b, overlap, normal, point, r_eff, m_eff in pair + plate:
         wall = body_b is None
@@ -295,9 +298,11 @@ def least_stable(particles: Particles, clump: Clump, factors: Factors, rayleigh_
         raise InputError("stability: the dump has no `mol` column; dump `id mol x y z radius`")
     counts = pd.Series(particles.mol).value_counts()
     whole = sorted(int(m) for m, k in counts.items() if k == clump.n_spheres)
+    contacts = find_contacts(particles, 0.0, "stability")  # once for every clump
     rows = []
     for m in tqdm(whole, disable=not progress, unit="clump", desc="ricecal stability"):
-        cs = cluster_stability(particles, [m], clump, factors, rayleigh_time_s, tangential=tangential)
+        cs = cluster_stability(particles, [m], clump, factors, rayleigh_time_s, tangential=tangential,
+                               contacts=contacts)
         rows.append({"mol": m, "critical_dt_fraction": cs.critical_dt_fraction(tol=1e-3),
                      "n_bodies": len(cs.bodies), "n_contacts": len(cs.contacts)})
     return pd.DataFrame(rows, columns=["mol", "critical_dt_fraction", "n_bodies", "n_contacts"]) \
