@@ -133,7 +133,7 @@ def _cmd_paper_compare(args: argparse.Namespace) -> int:
 
 def _cmd_stability(args: argparse.Namespace) -> int:
     from .dumpio import read_dump
-    from .stability import cluster_stability, least_stable, load_run
+    from .stability import GROWTH_TOL, cluster_stability, least_stable, load_run
 
     clump, factors, t_r = load_run(args.run_dir)
     particles = read_dump(args.dump)
@@ -157,7 +157,7 @@ def _cmd_stability(args: argparse.Namespace) -> int:
           f"plate); Rayleigh time {t_r:.4g} s")
     for frac in args.dt_fraction:
         g = cs.growth(frac)
-        print(f"dt_fraction {frac:g}: growth per step {g:.3f} ({'unstable' if g > 1 + 1e-6 else 'stable'})")
+        print(f"dt_fraction {frac:g}: growth per step {g:.3f} ({'unstable' if g > 1 + GROWTH_TOL else 'stable'})")
     crit = cs.critical_dt_fraction()
     print(f"critical dt_fraction {crit:.3f}")
     modes = cs.mode_shares(max(args.dt_fraction))

@@ -76,17 +76,21 @@ class ContactMaterials:
         return y_eff, g_eff, _beta(self.restitution_rs if wall else self.restitution_rr)
 
 
+def leapfrog_step(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray, dt_s: float) -> np.ndarray:
+    """The map of (x, half-step v) over one velocity-Verlet step of M a = -K x - C v (module docstring)."""
+    n = len(mass)
+    a_k = dt_s * np.linalg.solve(mass, stiffness)
+    a_c = np.eye(n) - dt_s * np.linalg.solve(mass, damping)
+    return np.block([[np.eye(n) - dt_s * a_k, dt_s * a_c], [-a_k, a_c]])
+
+
 def leapfrog_growth(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray, dt_s: float) -> float:
-    """Spectral radius of one velocity-Verlet step of M a = -K x - C v (damping on half-step velocities).
+    """Spectral radius of :func:`leapfrog_step`.
 
     Above 1 a perturbation grows by that factor per step; for one undamped oscillator the
     boundary is ω dt = 2.
     """
-    n = len(mass)
-    a_k = dt_s * np.linalg.solve(mass, stiffness)
-    a_c = np.eye(n) - dt_s * np.linalg.solve(mass, damping)
-    step = np.block([[np.eye(n) - dt_s * a_k, dt_s * a_c], [-a_k, a_c]])
-    return float(np.abs(np.linalg.eigvals(step)).max())
+    return float(np.abs(np.linalg.eigvals(leapfrog_step(mass, stiffness, damping, dt_s))).max())
 
 
 def _skew(r: np.ndarray) -> np.ndarray:
@@ -135,11 +139,9 @@ class ClusterStability:
 
     def mode_shares(self, dt_fraction: float) -> pd.DataFrame:
         """Where the fastest-growing mode lives: its share of each body's translation and rotation."""
-        dt = dt_fraction * self.rayleigh_time_s
         n = len(self.mass)
-        a_k = dt * np.linalg.solve(self.mass, self.stiffness)
-        a_c = np.eye(n) - dt * np.linalg.solve(self.mass, self.damping)
-        vals, vecs = np.linalg.eig(np.block([[np.eye(n) - dt * a_k, dt * a_c], [-a_k, a_c]]))
+        vals, vecs = np.linalg.eig(leapfrog_step(self.mass, self.stiffness, self.damping,
+                                                 dt_fraction * self.rayleigh_time_s))
         k = int(np.argmax(np.abs(vals)))
         x = np.abs(vecs[:n, k]) ** 2
         x /= x.sum()
