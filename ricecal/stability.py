@@ -296,11 +296,9 @@ def least_stable(particles: Particles, clump: Clump, factors: Factors, rayleigh_
     """
     from tqdm import tqdm
 
-    if particles.mol is None:
-        raise InputError("stability: the dump has no `mol` column; dump `id mol x y z radius`")
+    contacts = find_contacts(particles, 0.0, "stability")  # once for every clump; checks the `mol` column
     counts = pd.Series(particles.mol).value_counts()
     whole = sorted(int(m) for m, k in counts.items() if k == clump.n_spheres)
-    contacts = find_contacts(particles, 0.0, "stability")  # once for every clump
     rows = []
     for m in tqdm(whole, disable=not progress, unit="clump", desc="ricecal stability"):
         cs = cluster_stability(particles, [m], clump, factors, rayleigh_time_s, tangential=tangential,
