@@ -65,10 +65,8 @@ bench:
 # Issue #8: LIGGGHTS at the paper's settings against the paper's EDEM AORs. All the files share one
 # run store (runs/paper), so a rerun runs only what is missing. paper-compare runs nothing itself:
 # `ricecal paper-compare campaigns/paper/*.yaml` alone tabulates whatever is done ("not run" rows).
-PAPER_CAMPAIGNS := $(addprefix campaigns/paper/,table6-hwr.yaml table6-dwr.yaml verification-hwr.yaml \
-                   verification-dwr.yaml modelling-hwr.yaml modelling-dwr.yaml clump-hwr.yaml clump-dwr.yaml \
-                   timestep-dwr.yaml lever-dwr.yaml lever-hwr.yaml table6-hwr-seed4.yaml table6-dwr-seed4.yaml \
-                   lever-dwr-seed3.yaml)
+# Every file in campaigns/paper/ belongs to the comparison (tests/test_paper_compare.py checks each).
+PAPER_CAMPAIGNS := $(sort $(wildcard campaigns/paper/*.yaml))
 PAPER_OUT ?= docs/paper-comparison
 
 # every file is run even if one has a failed run (exit 3); the exit code is the last non-zero one

@@ -65,6 +65,12 @@ def test_paper_settings():
 
 # ---- the campaign files ---------------------------------------------------------------------------
 
+def test_every_paper_campaign_file_is_specified_here():
+    """`make paper-compare` takes every file in campaigns/paper/; each must be one this module checks."""
+    on_disk = sorted(p.stem for p in PAPER.glob("*.yaml"))
+    assert on_disk == sorted(MAIN + VARIANTS + SPARE)
+
+
 @pytest.mark.parametrize("name", MAIN + VARIANTS)
 def test_campaign_files_are_the_paper_settings(name):
     d = _design(name)
