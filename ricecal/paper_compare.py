@@ -322,6 +322,42 @@ def pooled_seed_sd(table: pd.DataFrame) -> dict[str, tuple[float, int]]:
     return out
 
 
+def scatter_comparison(table: pd.DataFrame, settings: pd.DataFrame | None = None) -> pd.DataFrame:
+    """The paper's replicate scatter against ricecal's seed scatter: could they be the same?
+
+    The paper repeats only its verification point (three EDEM runs a variety). If EDEM
+    scattered like ricecal's seeds (:func:`pooled_seed_sd`, front AOR), the ratio of the two
+    variances would follow an F distribution with (n_paper - 1, df) degrees of freedom.
+
+    Returns
+    -------
+    DataFrame
+        ``variety, paper_sd_deg, paper_df, ricecal_sd_deg, ricecal_df, sd_ratio, ratio_ci_lo,
+        ratio_ci_hi, p_this_small``: sd ratio paper / ricecal with its 95 % interval, and the
+        probability of a paper sd this small or smaller if both codes scattered alike
+        (one-sided F test). NaN where a variety lacks the seeds.
+    """
+    from scipy import stats
+
+    st = paper_settings() if settings is None else settings
+    pooled = pooled_seed_sd(table)
+    rows = []
+    for v in VARIETIES:
+        ver = st[(st["variety"] == v) & (st["setting"] == "verification")].iloc[0]
+        s_paper, df_paper = float(ver["paper_sd_deg"]), int(ver["paper_n"]) - 1
+        s_r, df_r = pooled.get(v, (math.nan, 0))
+        row = {"variety": v, "paper_sd_deg": s_paper, "paper_df": df_paper, "ricecal_sd_deg": s_r,
+               "ricecal_df": df_r, "sd_ratio": math.nan, "ratio_ci_lo": math.nan, "ratio_ci_hi": math.nan,
+               "p_this_small": math.nan}
+        if df_r > 0 and df_paper > 0 and s_r > 0:
+            f = (s_paper / s_r) ** 2
+            row.update(sd_ratio=math.sqrt(f), p_this_small=float(stats.f.cdf(f, df_paper, df_r)),
+                       ratio_ci_lo=math.sqrt(f / stats.f.ppf(0.975, df_paper, df_r)),
+                       ratio_ci_hi=math.sqrt(f / stats.f.ppf(0.025, df_paper, df_r)))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def variant_effects(table: pd.DataFrame) -> pd.DataFrame:
     """Each modelling variant against its reference variant (:func:`reference_variant`), same setting.
 

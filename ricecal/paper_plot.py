@@ -18,7 +18,7 @@ import pandas as pd
 
 from .figures import plt, save_png
 from .paper_compare import (NOT_RUN, PAPER_VARIANT, PHYSICAL_AOR_DEG, VARIETIES, measurement_effects, paper_table6,
-                            variant_effects)
+                            scatter_comparison, variant_effects)
 from .paper_trend import MIN_TREND_STEPS
 from .store import atomic_write
 
@@ -50,6 +50,12 @@ MEASUREMENT_COLUMNS = (
     ("variety", "variety", "{}"), ("description", "measurement", "{}"), ("n_runs", "runs", "{:d}"),
     ("mean_diff_deg", "mean difference / °", "{:+.2f}"), ("sd_diff_deg", "sd / °", "{:.2f}"),
     ("max_abs_diff_deg", "max |diff| / °", "{:.2f}"),
+)
+SCATTER_COLUMNS = (
+    ("variety", "variety", "{}"), ("paper_sd_deg", "paper sd / °", "{:.2f}"), ("paper_df", "paper df", "{:d}"),
+    ("ricecal_sd_deg", "ricecal sd / °", "{:.2f}"), ("ricecal_df", "ricecal df", "{:d}"),
+    ("sd_ratio", "ratio", "{:.2f}"), ("ratio_ci_lo", "95 % low", "{:.2f}"), ("ratio_ci_hi", "95 % high", "{:.2f}"),
+    ("p_this_small", "p", "{:.3f}"),
 )
 
 
@@ -151,6 +157,13 @@ def markdown_report(table: pd.DataFrame, trend: pd.DataFrame, runs: pd.DataFrame
         "## AOR measurement (two ways of measuring the same pile, paired per run)",
         "",
         markdown_table(measurement_effects(runs), MEASUREMENT_COLUMNS),
+        "## Seed scatter: the paper's verification replicates against ricecal's seeds",
+        "",
+        "Front AOR sd. The paper's: its three verification replicates; ricecal's: pooled over every "
+        "row with two `ok` seeds or more. p: the chance of a paper sd this small if EDEM scattered "
+        "like ricecal (one-sided F test).",
+        "",
+        markdown_table(scatter_comparison(table), SCATTER_COLUMNS),
     ]
     return "\n".join(parts)
 

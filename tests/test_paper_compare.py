@@ -19,7 +19,7 @@ from ricecal.errors import InputError
 from ricecal.factors import Factors
 from ricecal.paper_compare import (NO_CAMPAIGN, NOT_RUN, PAPER_VARIANT, collect_runs, compare_table,
                                    measurement_effects, paper_settings, paper_table6, pooled_seed_sd,
-                                   reference_variant,
+                                   reference_variant, scatter_comparison,
                                    variant_effects, variant_of)
 from ricecal.paper_plot import markdown_table, paper_rows_markdown, trend_summary_markdown, write_outputs
 from ricecal.paper_trend import reliability, run_level_slope, trend_check, trend_table, trend_variants
@@ -236,6 +236,33 @@ def test_pooled_seed_sd_gives_one_seed_effects_an_error():
     assert e["effect_se_pooled_deg"] == pytest.approx(sp * math.sqrt(1 / 3 + 1 / 1))
     assert e["effect_deg"] == pytest.approx(31.0 - 35.5)
 
+
+
+def test_scatter_comparison_f_test_closed_forms():
+    """F(2, d2) has cdf 1 - (d2 / (d2 + 2x))^(d2/2): checked without scipy."""
+    runs = pd.DataFrame([
+        _run("a", "HWR", 0.55, 0.03, "ok", 34.0, seed=1), _run("b", "HWR", 0.55, 0.03, "ok", 38.0, seed=2),
+        _run("c", "HWR", 0.55, 0.03, "ok", 36.0, seed=3),                                   # sd 2, 2 df
+        *[_run(f"d{i}", "DWR", 0.55, 0.03, "ok", 30.0 + x, seed=i + 1)
+          for i, x in enumerate((-1.5, -0.5, 0.5, 1.5, 0.0))],                                # sd^2 1.25, 4 df
+    ])
+    sc = scatter_comparison(compare_table(runs)).set_index("variety")
+    f_hwr = (0.6909 / 2.0) ** 2                           # the paper's HWR replicates, sd 0.6909
+    h = sc.loc["HWR"]
+    assert (h["paper_df"], h["ricecal_df"]) == (2, 2)
+    assert h["p_this_small"] == pytest.approx(f_hwr / (1 + f_hwr), rel=1e-6)        # F(2, 2): x / (1 + x)
+    assert h["ratio_ci_lo"] == pytest.approx(math.sqrt(f_hwr / 39.0), rel=1e-6)     # F(2, 2) 97.5 %: 39
+    assert h["ratio_ci_hi"] == pytest.approx(math.sqrt(f_hwr * 39.0), rel=1e-6)     # 2.5 %: 1/39
+    f_dwr = 0.3625 ** 2 / 1.25
+    d = sc.loc["DWR"]
+    assert d["ricecal_df"] == 4 and d["sd_ratio"] == pytest.approx(math.sqrt(f_dwr))
+    assert d["p_this_small"] == pytest.approx(1 - (4 / (4 + 2 * f_dwr)) ** 2, rel=1e-6)
+
+
+def test_scatter_comparison_without_seeds_is_nan():
+    runs = pd.DataFrame([_run("a", "HWR", 0.55, 0.03, "ok", 34.0, seed=1)])
+    sc = scatter_comparison(compare_table(runs)).set_index("variety")
+    assert sc["p_this_small"].isna().all() and sc.loc["HWR", "paper_sd_deg"] == pytest.approx(0.6909)
 
 
 def test_variant_effects_against_reference_variant():
