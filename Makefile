@@ -5,7 +5,7 @@ WORKERS ?=
 RUN    := ricecal run $(if $(WORKERS),--workers $(WORKERS))
 
 .PHONY: setup setup-liggghts setup-python test test-fast campaign-single-hwr campaign-single-dwr \
-        campaign-ci campaign-quick campaign-hwr campaign-dwr paper-campaign paper-compare diagnose-proof bench clean help
+        campaign-ci campaign-quick campaign-hwr campaign-dwr paper-campaign paper-compare paper-table diagnose-proof bench clean help
 
 help:
 	@echo "make setup      install LIGGGHTS (Debian package 'liggghts') and ricecal"
@@ -16,6 +16,8 @@ help:
 	@echo "make paper-campaign   the paper's Table 6 and verification settings and the modelling variants at 40 g"
 	@echo "                      (campaigns/paper/*.yaml: 117 runs of 8-45 min each on one core, ~31 core-hours)"
 	@echo "make paper-compare    paper-campaign, then the table and plot against the paper (docs/paper-comparison/)"
+	@echo "make paper-table      the table and plot from the run store plus the committed records"
+	@echo "                      (docs/paper-comparison/runs.csv) for what the store lacks; runs nothing (~1 min)"
 	@echo "make diagnose-proof   the #5 proof cases: synthetic recordings with concealed effects, diagnosed"
 	@echo "                      (campaigns/diagnose/: reports in docs/diagnose/<case>/)"
 
@@ -78,6 +80,11 @@ paper-campaign:
 paper-compare:
 	@rc=0; $(MAKE) --no-print-directory paper-campaign || rc=$$?; [ $$rc -ge 128 ] && exit $$rc; \
 	  ricecal paper-compare --out $(PAPER_OUT) $(PAPER_CAMPAIGNS) && exit $$rc
+
+# The committed records (runs.csv) stand in for the runs this machine's store lacks (ricecal.paper_archive):
+# the document regenerates without the ~30 core-hours; the store's own results always win.
+paper-table:
+	ricecal paper-compare --archive $(PAPER_OUT)/runs.csv --out $(PAPER_OUT) $(PAPER_CAMPAIGNS)
 
 # Issue #5: each truth becomes a recording (ricecal synth, its physics stated nowhere), then
 # `ricecal diagnose` calibrates the base model to it and names (or not) the missing physics.

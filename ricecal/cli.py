@@ -120,10 +120,12 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
 def _cmd_paper_compare(args: argparse.Namespace) -> int:
     from .paper_compare import NOT_RUN, paper_compare
 
-    out = paper_compare(args.designs, args.out)
+    out = paper_compare(args.designs, args.out, archive=args.archive)
     runs = out["runs"].drop_duplicates("statepoint_hash")
     n_not = int((runs["status"] == NOT_RUN).sum())
-    print(f"{len(runs) - n_not} of {len(runs)} runs have a result" + (f"; {n_not} not run (shown as such)" if n_not else ""))
+    n_arch = int(runs["result_source"].astype(str).str.startswith("archive").sum())
+    print(f"{len(runs) - n_not} of {len(runs)} runs have a result" + (f" ({n_arch} from the archive)" if n_arch else "")
+          + (f"; {n_not} not run (shown as such)" if n_not else ""))
     for statement in out["trend"]["statement"]:
         print(statement)
     for what, path in out["files"].items():
@@ -230,6 +232,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("designs", nargs="+", metavar="CAMPAIGN.yaml", help="design files, e.g. campaigns/paper/*.yaml")
     c.add_argument("--out", default="docs/paper-comparison",
                    help="folder for table.csv, runs.csv, table.md and aor-table6.png (default: docs/paper-comparison)")
+    c.add_argument("--archive", metavar="RUNS.csv", default=None,
+                   help="runs.csv of earlier runs (e.g. docs/paper-comparison/runs.csv): its records stand in for the "
+                        "state points the run store has no result for, matched by campaign name, variant, seed "
+                        "and factors; the store's own results always win")
     c.set_defaults(func=_cmd_paper_compare)
 
     t = sub.add_parser("stability", help="growth per time step of the linearised contacts around chosen clumps "

@@ -26,6 +26,7 @@ import pandas as pd
 
 from .config import Design
 from .errors import InputError, RicecalError
+from .paper_archive import FROM_STORE
 
 log = logging.getLogger(__name__)
 
@@ -181,6 +182,7 @@ def collect_runs(design: Design) -> pd.DataFrame:
     df["aor_photo_deg"] = [photo_aor(r.run_dir, design.post.window) if (r.result or {}).get("status") == "ok"
                            else math.nan for r in records]
     df["status"] = df["status"].replace({"missing": NOT_RUN})
+    df["result_source"] = np.where(df["status"] != NOT_RUN, FROM_STORE, "")
     for col in _RESULT_COLS:
         if col not in df:
             df[col] = math.nan
@@ -434,8 +436,19 @@ def collect(design_paths: Sequence[str | Path]) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True, sort=False)
 
 
-def paper_compare(design_paths: Sequence[str | Path], out_dir: str | Path) -> dict[str, Any]:
+def paper_compare(design_paths: Sequence[str | Path], out_dir: str | Path,
+                  archive: str | Path | None = None) -> dict[str, Any]:
     """Collect, compare, check the trend and write the outputs; what the CLI runs.
+
+    Parameters
+    ----------
+    design_paths : sequence of str or Path
+        Campaign files (``campaigns/paper/*.yaml``).
+    out_dir : str or Path
+        Folder for the outputs (:func:`ricecal.paper_plot.write_outputs`).
+    archive : str or Path, optional
+        A ``runs.csv`` of earlier runs: its records fill the state points the run store has no
+        result for (:mod:`ricecal.paper_archive`; read before ``out_dir``'s is rewritten).
 
     Returns
     -------
@@ -445,7 +458,11 @@ def paper_compare(design_paths: Sequence[str | Path], out_dir: str | Path) -> di
     from .paper_plot import write_outputs
     from .paper_trend import trend_table
 
+    from .paper_archive import fill_from_archive, load_archive
+
     runs = collect(design_paths)
+    if archive is not None:
+        runs = fill_from_archive(runs, load_archive(archive))
     table = compare_table(runs)
     trend = trend_table(table)
     files = write_outputs(table, trend, runs, Path(out_dir))

@@ -130,12 +130,18 @@ def markdown_report(table: pd.DataFrame, trend: pd.DataFrame, runs: pd.DataFrame
     effects = variant_effects(table)
     n_not = int((runs["status"] == NOT_RUN).sum()) if "status" in runs else 0
     n_all = int(runs["statepoint_hash"].nunique()) if "statepoint_hash" in runs else len(runs)
+    uniq = runs.drop_duplicates("statepoint_hash") if "statepoint_hash" in runs else runs
+    src = uniq["result_source"].astype(str) if "result_source" in uniq else pd.Series([], dtype=str)
+    archived = src[src.str.startswith("archive")]
+    from_archive = (f" ({len(archived)} of them from archived records, `{archived.iloc[0].split(' ', 1)[1]}`: "
+                    "run earlier under the hash in `archived_hash`, matched by campaign, variant, seed and factors)"
+                    if len(archived) else "")
     parts = [
         "# ricecal (LIGGGHTS) against the paper's EDEM angles of repose",
         "",
         f"Written by `ricecal paper-compare` on {_dt.date.today().isoformat()} from "
         f"{', '.join(sorted(runs['design'].unique())) if 'design' in runs else 'no design'}. "
-        f"{n_all - n_not} of {n_all} runs have a result; rows marked *not run* have no ricecal value "
+        f"{n_all - n_not} of {n_all} runs have a result{from_archive}; rows marked *not run* have no ricecal value "
         "(nothing is filled in). Paper AOR: Table 6 (one EDEM run per step) or the mean of the three "
         "verification replicates. ricecal AOR: mean over the `ok` seeds of the front-silhouette fit "
         "(20–80 % of the pile height); left/right/azimuthal: means of those fits. Physical AOR: "

@@ -1,0 +1,139 @@
+"""Archived run records for ``ricecal paper-compare``: results kept in a ``runs.csv``.
+
+The paper comparison is about 30 core-hours of full-scale runs. Their run directories
+(dumps of 20 000 spheres each) are not committed; the per-run records that
+``paper-compare`` writes (``docs/paper-comparison/runs.csv``) are. This module lets a later
+``paper-compare`` use those records for the state points its run store has no result for,
+so that the document can be regenerated, and a campaign extended, without rerunning what
+was already run.
+
+A record is matched to a state point by what the campaign file states, not by the state-point
+hash: ``design`` (the campaign's ``name``), ``variant`` (rolling model, lever, clump, time
+step, fill mass and rig, :func:`ricecal.paper_compare.variant_of`), ``seed`` and the nine
+factors. The hash also fingerprints the rendered input files, and those change in their last
+digits with the numerical libraries (a fresh machine image gave every paper run a new hash
+with the same campaign files and code), so the hash cannot find an older record. The hash
+the record ran under is kept as ``archived_hash``; ``result_source`` says where each row's
+result came from. The run store always wins: an archived record only fills a ``not run`` row.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .errors import InputError
+from .factors import Factors
+
+log = logging.getLogger(__name__)
+
+#: Columns that identify a state point in an archive (besides the nine factors).
+KEY_COLUMNS = ("design", "variant", "seed")
+#: ``result_source`` of a row whose result is in the run store.
+FROM_STORE = "store"
+#: Columns an archive row brings that describe its origin, not its result.
+ORIGIN_COLUMNS = ("statepoint_hash", "archived_hash", "result_source")
+_TOL = 1e-9
+
+
+def factor_columns() -> tuple[str, ...]:
+    """The nine factor columns of a runs table (Table 3 order)."""
+    return tuple(Factors().to_dict())
+
+
+def load_archive(path: str | Path) -> pd.DataFrame:
+    """Read an archived ``runs.csv`` and keep its rows that have a result.
+
+    Parameters
+    ----------
+    path : str or Path
+        A ``runs.csv`` written by ``ricecal paper-compare``.
+
+    Returns
+    -------
+    DataFrame
+        The rows whose ``status`` is not ``not run``, with ``archived_hash`` set to the hash
+        each ran under (its own ``archived_hash`` if it was itself filled from an archive).
+
+    Raises
+    ------
+    InputError
+        If the file is missing, unreadable, lacks a key, factor or ``status`` column, or holds
+        two results for one state point.
+    """
+    from .paper_compare import NOT_RUN
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"--archive {path}: no such file; give a runs.csv written by ricecal paper-compare "
+                         f"(e.g. docs/paper-comparison/runs.csv)")
+    try:
+        df = pd.read_csv(path)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as err:
+        raise InputError(f"--archive {path}: not a readable CSV ({err}); give a runs.csv written by "
+                         f"ricecal paper-compare") from err
+    need = [*KEY_COLUMNS, *factor_columns(), "status", "statepoint_hash"]
+    missing = [c for c in need if c not in df.columns]
+    if missing:
+        raise InputError(f"--archive {path}: column(s) {', '.join(missing)} missing; a runs.csv written by "
+                         f"ricecal paper-compare has them")
+    df = df[df["status"].astype(str) != NOT_RUN].copy()
+    own = df["archived_hash"] if "archived_hash" in df else pd.Series(np.nan, index=df.index)
+    df["archived_hash"] = own.where(own.notna() & (own.astype(str) != ""), df["statepoint_hash"])
+    dup = df.duplicated([*KEY_COLUMNS, *factor_columns()], keep=False)
+    if dup.any():
+        first = df[dup].iloc[0]
+        raise InputError(f"--archive {path}: {int(dup.sum())} rows give results for the same state point "
+                         f"(e.g. design {first['design']}, seed {first['seed']}, hashes "
+                         f"{', '.join(df.loc[dup, 'archived_hash'].astype(str).head(2))}); keep one row each")
+    df["result_source"] = f"archive {path.name}"
+    return df.reset_index(drop=True)
+
+
+def _matches(archive: pd.DataFrame, row: dict) -> pd.DataFrame:
+    sel = np.ones(len(archive), dtype=bool)
+    for k in KEY_COLUMNS:
+        sel &= (archive[k].astype(str) == str(row[k])).to_numpy()
+    for k in factor_columns():
+        sel &= np.isclose(pd.to_numeric(archive[k], errors="coerce").to_numpy(dtype=float), float(row[k]),
+                          rtol=0.0, atol=_TOL)
+    return archive[sel]
+
+
+def fill_from_archive(runs: pd.DataFrame, archive: pd.DataFrame) -> pd.DataFrame:
+    """Fill the ``not run`` rows of a runs table from archived records of the same state points.
+
+    Parameters
+    ----------
+    runs : DataFrame
+        Rows of :func:`ricecal.paper_compare.collect` (its ``statepoint_hash`` is the hash a
+        run would have here).
+    archive : DataFrame
+        :func:`load_archive` output.
+
+    Returns
+    -------
+    DataFrame
+        ``runs`` with each matched ``not run`` row replaced by the archived result (every
+        column but ``statepoint_hash`` and the key and factor columns), with its
+        ``archived_hash`` and ``result_source``; the other rows as they were.
+    """
+    from .paper_compare import NOT_RUN
+
+    keep = {*KEY_COLUMNS, *factor_columns(), "statepoint_hash"}
+    rows = runs.to_dict("records")
+    n_not, n = sum(r["status"] == NOT_RUN for r in rows), 0
+    for r in rows:
+        if r["status"] != NOT_RUN:
+            continue
+        hit = _matches(archive, r)
+        if hit.empty:
+            continue
+        r.update({k: v for k, v in hit.iloc[0].to_dict().items() if k not in keep})
+        n += 1
+    log.info("archive: %d of %d not-run rows filled from archived records", n, n_not)
+    cols = list(dict.fromkeys([*runs.columns, *archive.columns, *ORIGIN_COLUMNS]))
+    return pd.DataFrame(rows, columns=cols)
