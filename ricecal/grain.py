@@ -311,6 +311,18 @@ def _envelope(centres: np.ndarray, radii: np.ndarray) -> list[tuple[float, float
     return pieces
 
 
+def _dot3(a: np.ndarray, b: np.ndarray) -> float:
+    """Three-point dot product summed left to right, the same bits on every CPU.
+
+    ``np.dot`` hands this to BLAS, whose kernel depends on the CPU: OpenBLAS's AVX-512 kernel
+    uses fused multiply-adds, its AVX2 kernel does not, and the last bit of a clump's volume
+    differed between them. The clump's optimised radii, hence ``clump.txt``, the deck and every
+    state-point hash, then differed between an Intel AVX-512 and an AMD machine.
+    """
+    p = a * b  # elementwise products: correctly rounded, no FMA
+    return float(p[0]) + float(p[1]) + float(p[2])
+
+
 @dataclass(frozen=True)
 class Clump:
     """Multi-sphere grain: spheres centred on the x axis of the grain frame.
@@ -358,7 +370,7 @@ class Clump:
             x = 0.5 * (x1 - x0) * _GL_X + 0.5 * (x0 + x1)
             w = 0.5 * (x1 - x0) * _GL_W
             rho2 = r * r - (x - c) ** 2
-            m += [np.dot(w, rho2), np.dot(w, rho2 * x), np.dot(w, rho2 * x * x), np.dot(w, rho2 * rho2)]
+            m += [_dot3(w, rho2), _dot3(w, rho2 * x), _dot3(w, rho2 * x * x), _dot3(w, rho2 * rho2)]
         return tuple(float(v) for v in m)
 
     @property
