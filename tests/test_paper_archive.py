@@ -114,3 +114,45 @@ def test_the_committed_records_give_the_committed_table(tmp_path):
             np.testing.assert_allclose(a.astype(float), b.astype(float), rtol=0, atol=1e-9, err_msg=col)
         else:
             assert a.astype(str).tolist() == b.astype(str).tolist(), col
+
+
+def _fma_dot3(a, b) -> float:
+    """The three-point dot product as OpenBLAS's AVX-512 kernel sums it: fma(a2, b2, fma(a1, b1, a0 b0)),
+    each fused multiply-add rounded once (exact in fractions)."""
+    from fractions import Fraction
+
+    acc = float(a[0]) * float(b[0])
+    for x, y in zip(a[1:], b[1:]):
+        acc = float(Fraction(float(x)) * Fraction(float(y)) + Fraction(acc))
+    return acc
+
+
+def test_every_archived_record_is_its_campaign_state_point_in_the_first_machines_rendering(tmp_path, monkeypatch):
+    """The committed records ran on an AVX-512 machine, whose BLAS summed the clump volume with fused
+    multiply-adds. Rendered in that order, the campaign files give exactly the hashes the records ran under,
+    and the record matched to each state point (campaign, variant, seed, factors) is the one run from it."""
+    import ricecal.grain
+    from ricecal.deck import prepare
+    from ricecal.paper_compare import variant_of
+    from ricecal.statepoint import statepoints
+
+    monkeypatch.setattr(ricecal.grain, "_dot3", _fma_dot3)
+    raw = pd.read_csv(ROOT / "docs" / "paper-comparison" / "runs.csv")
+    archive = load_archive(ROOT / "docs" / "paper-comparison" / "runs.csv")
+    done = raw[raw["status"] != NOT_RUN]
+    first = (done["result_source"] != "store") if "result_source" in done else pd.Series(True, index=done.index)
+    old = archive[first.to_numpy()]  # the first machine's runs (the rest ran here, under today's hashes)
+    assert len(old) == 64
+    seen = set()
+    for path in sorted(PAPER.glob("*.yaml")):
+        design = load_design(path)
+        for sp in statepoints(design):
+            row = {"design": design.name, "variant": variant_of(design), "seed": sp.seed, **sp.factors.to_dict()}
+            hit = old[(old["design"] == row["design"]) & (old["variant"] == row["variant"])
+                      & (old["seed"] == row["seed"])
+                      & np.isclose(old["friction_rr"], row["friction_rr"], rtol=0, atol=1e-9)
+                      & np.isclose(old["rolling_rr"], row["rolling_rr"], rtol=0, atol=1e-9)]
+            if len(hit):
+                assert prepare(sp, tmp_path).hash == hit["archived_hash"].iloc[0], (path.name, sp.seed)
+                seen.add(hit["archived_hash"].iloc[0])
+    assert seen == set(old["archived_hash"])
