@@ -309,18 +309,22 @@ def reference_variant(variant: str) -> str:
     return ", ".join(parts[1:]) or PAPER_VARIANT
 
 
-def pooled_seed_sd(table: pd.DataFrame) -> dict[str, tuple[float, int]]:
-    """Seed sd of the front AOR pooled over every row of a variety with two ``ok`` seeds or more.
+def pooled_seed_sd(table: pd.DataFrame, sd_col: str = "seed_sd_deg") -> dict[str, tuple[float, int]]:
+    """Seed sd pooled over every row of a variety with two ``ok`` seeds or more.
 
-    s_p^2 = sum (n_i - 1) s_i^2 / sum (n_i - 1) over the rows (settings and variants), deg;
+    s_p^2 = sum (n_i - 1) s_i^2 / sum (n_i - 1) over the rows (settings and variants);
     returns ``{variety: (s_p, degrees of freedom)}`` (NaN, 0 if no row has two seeds). It
     assumes one seed scatter for every setting of a variety, the usual ANOVA residual.
+    ``sd_col`` names the row sd: ``seed_sd_deg`` (front AOR, deg, the default),
+    ``azimuthal_sd_deg`` (deg) or ``height_sd_mm`` (pile height, mm).
     """
+    if sd_col not in table:
+        return {v: (math.nan, 0) for v in table["variety"].unique()}
     out = {}
     for v, g in table.groupby("variety"):
-        g = g[(g["n_ok"] >= 2) & g["seed_sd_deg"].notna()]
+        g = g[(g["n_ok"] >= 2) & g[sd_col].notna()]
         df = int((g["n_ok"] - 1).sum())
-        out[v] = (math.sqrt(float(((g["n_ok"] - 1) * g["seed_sd_deg"] ** 2).sum()) / df) if df else math.nan, df)
+        out[v] = (math.sqrt(float(((g["n_ok"] - 1) * g[sd_col] ** 2).sum()) / df) if df else math.nan, df)
     return out
 
 
@@ -367,13 +371,18 @@ def variant_effects(table: pd.DataFrame) -> pd.DataFrame:
     -------
     DataFrame
         ``variety, variant, reference, setting, reference_aor_deg, variant_aor_deg, effect_deg,
-        effect_se_deg, effect_se_pooled_deg, pooled_df`` (variant minus reference, deg). The
-        first standard error is from the two rows' own seed sds, NaN unless both sides have
-        at least two ``ok`` seeds; the pooled one is :func:`pooled_seed_sd` x sqrt(1/n_a + 1/n_b),
-        so it exists for one seed a side too. Only settings where both have a mean.
+        effect_se_deg, effect_se_pooled_deg, pooled_df`` (variant minus reference, deg), then
+        the same effect on the azimuthal-mean AOR and on the pile height with their pooled
+        standard errors: ``azimuthal_effect_deg, azimuthal_se_pooled_deg, height_effect_mm,
+        height_se_pooled_mm``. The first standard error is from the two rows' own seed sds,
+        NaN unless both sides have at least two ``ok`` seeds; the pooled ones are
+        :func:`pooled_seed_sd` x sqrt(1/n_a + 1/n_b), so they exist for one seed a side too.
+        Only settings where both have a front-AOR mean.
     """
     ref = table.set_index(["variety", "variant", "setting"])
     pooled = pooled_seed_sd(table)
+    pooled_az = pooled_seed_sd(table, "azimuthal_sd_deg")
+    pooled_h = pooled_seed_sd(table, "height_sd_mm")
     rows = []
     for _, r in table[(table["variant"] != PAPER_VARIANT) & (table["setting"] != "other")].iterrows():
         base = reference_variant(r["variant"])
@@ -384,14 +393,20 @@ def variant_effects(table: pd.DataFrame) -> pd.DataFrame:
         a, b = ref.loc[key], r
         se = math.sqrt(a["seed_sd_deg"] ** 2 / a["n_ok"] + b["seed_sd_deg"] ** 2 / b["n_ok"]) \
             if min(a["n_ok"], b["n_ok"]) >= 2 else math.nan
+        k = math.sqrt(1 / a["n_ok"] + 1 / b["n_ok"])
         rows.append({"variety": key[0], "variant": r["variant"], "reference": base, "setting": key[2],
                      "reference_aor_deg": a["ricecal_aor_deg"], "variant_aor_deg": b["ricecal_aor_deg"],
                      "effect_deg": b["ricecal_aor_deg"] - a["ricecal_aor_deg"], "effect_se_deg": se,
-                     "effect_se_pooled_deg": pooled[key[0]][0] * math.sqrt(1 / a["n_ok"] + 1 / b["n_ok"]),
-                     "pooled_df": pooled[key[0]][1]})
+                     "effect_se_pooled_deg": pooled[key[0]][0] * k, "pooled_df": pooled[key[0]][1],
+                     "azimuthal_effect_deg": (b.get("aor_azimuthal_deg", math.nan)
+                                              - a.get("aor_azimuthal_deg", math.nan)),
+                     "azimuthal_se_pooled_deg": pooled_az[key[0]][0] * k,
+                     "height_effect_mm": b.get("pile_height_mm", math.nan) - a.get("pile_height_mm", math.nan),
+                     "height_se_pooled_mm": pooled_h[key[0]][0] * k})
     return pd.DataFrame(rows, columns=["variety", "variant", "reference", "setting", "reference_aor_deg",
                                        "variant_aor_deg", "effect_deg", "effect_se_deg", "effect_se_pooled_deg",
-                                       "pooled_df"])
+                                       "pooled_df", "azimuthal_effect_deg", "azimuthal_se_pooled_deg",
+                                       "height_effect_mm", "height_se_pooled_mm"])
 
 
 #: The AOR measurement choices: (name, words, minuend, subtrahend), per run, deg.

@@ -44,6 +44,8 @@ EFFECT_COLUMNS = (
     ("setting", "setting", "{}"), ("reference_aor_deg", "reference / °", "{:.2f}"), ("variant_aor_deg", "variant / °", "{:.2f}"),
     ("effect_deg", "effect / °", "{:+.2f}"), ("effect_se_deg", "± se / °", "{:.2f}"),
     ("effect_se_pooled_deg", "± se, pooled seed sd / °", "{:.2f}"),
+    ("azimuthal_effect_deg", "azimuthal effect / °", "{:+.2f}"), ("azimuthal_se_pooled_deg", "± se / °", "{:.2f}"),
+    ("height_effect_mm", "height effect / mm", "{:+.2f}"), ("height_se_pooled_mm", "± se / mm", "{:.2f}"),
 )
 
 MEASUREMENT_COLUMNS = (

@@ -103,15 +103,14 @@ def test_table6_files_follow_the_table():
         assert runs == list(zip(t6["friction_rr"], t6["rolling_rr"]))
         assert [(f.friction_rr, f.rolling_rr) for f in _design(f"verification-{variety}").runs] == \
             [{"hwr": (0.5, 0.0146), "dwr": (0.55, 0.0258)}[variety]]
-        for kind in ("modelling", "clump"):  # the Table 6 middle settings, steps 3 and 4
+        for kind in ("modelling", "clump"):  # the Table 6 middle settings, steps 3 and 4 (DWR clump: step 3)
             runs = [(f.friction_rr, f.rolling_rr) for f in _design(f"{kind}-{variety}").runs]
-            assert runs == [(0.55, 0.03), (0.6, 0.045)]
-    assert [(f.friction_rr, f.rolling_rr) for f in _design("timestep-dwr").runs] == [(0.55, 0.03), (0.6, 0.045),
-                                                                                    (0.7, 0.075)]
-    for variety in ("hwr", "dwr"):  # the Table 6 steps, then the verification point
+            assert runs == [(0.55, 0.03), (0.6, 0.045)][:1 if (kind, variety) == ("clump", "dwr") else None]
+    assert [(f.friction_rr, f.rolling_rr) for f in _design("timestep-dwr").runs] == [(0.55, 0.03), (0.7, 0.075)]
+    for variety in ("hwr", "dwr"):  # the Table 6 steps, then the verification point (HWR: steps 1 and 2)
         paper = _design(f"table6-{variety}").runs + _design(f"verification-{variety}").runs
         assert [(f.friction_rr, f.rolling_rr) for f in _design(f"lever-{variety}").runs] == \
-            [(f.friction_rr, f.rolling_rr) for f in paper]
+            [(f.friction_rr, f.rolling_rr) for f in paper][:2 if variety == "hwr" else None]
 
 
 @pytest.mark.parametrize("name", SPARE)
@@ -126,14 +125,14 @@ def test_spare_seed_files_differ_from_table6_only_in_the_seed(name):
         assert dataclasses.replace(sp, seed=1) == seed1[(sp.factors.friction_rr, sp.factors.rolling_rr)]
 
 
-def test_state_points_42_main_77_in_all(tmp_path):
+def test_state_points_42_main_70_in_all(tmp_path):
     main_hashes = [h for n in MAIN for h in _hashes(_design(n), tmp_path)]
     assert len(main_hashes) == 42 and len(set(main_hashes)) == 42  # 36 Table 6 + 6 verification
     variant_hashes = [h for n in VARIANTS for h in _hashes(_design(n), tmp_path)]
-    # + modelling/clump 4 files x 2, timestep-dwr 3, lever-dwr 7 x 2, lever-hwr 7
-    assert len(set(main_hashes) | set(variant_hashes)) == 42 + 8 + 3 + 14 + 7
+    # + modelling 2 x 2, clump-hwr 2, clump-dwr 1, timestep-dwr 2, lever-dwr 7 x 2, lever-hwr 2 (steps 1 and 2)
+    assert len(set(main_hashes) | set(variant_hashes)) == 42 + 4 + 3 + 2 + 14 + 2
     spare_hashes = [h for n in SPARE for h in _hashes(_design(n), tmp_path)]
-    assert len(set(main_hashes) | set(variant_hashes) | set(spare_hashes)) == 42 + 32 + 3
+    assert len(set(main_hashes) | set(variant_hashes) | set(spare_hashes)) == 42 + 25 + 3
 
 
 def test_collect_runs_of_an_empty_store_is_all_not_run(tmp_path):
@@ -219,6 +218,11 @@ def test_variant_effects_literal():
     assert e["effect_se_deg"] == pytest.approx(math.sqrt(2.0 / 2 + 0.5 / 2))  # sd^2: 2 and 0.5, two seeds each
     # pooled over the two rows with two seeds: (1 * 2 + 1 * 0.5) / 2 = 1.25, so se = sqrt(1.25 (1/2 + 1/2))
     assert (e["effect_se_pooled_deg"], e["pooled_df"]) == (pytest.approx(math.sqrt(1.25)), 2)
+    # _run: azimuthal = aor - 0.5 and height = aor / 1.5, so their effects and sds follow the front AOR's
+    assert e["azimuthal_effect_deg"] == pytest.approx(-4.5) and e["azimuthal_se_pooled_deg"] == pytest.approx(
+        math.sqrt(1.25))
+    assert e["height_effect_mm"] == pytest.approx(-3.0) and e["height_se_pooled_mm"] == pytest.approx(
+        math.sqrt(1.25) / 1.5)
 
 
 def test_pooled_seed_sd_gives_one_seed_effects_an_error():

@@ -1,11 +1,13 @@
-# Modelling choice of issue #8: clump construction. The Table 6 middle settings (steps 3 and 4;
-# the paper's EDEM gives 34.01 and 35.18 deg) for DWR as in table6-dwr.yaml, but with a finer clump:
+# Modelling choice of issue #8: clump construction. Table 6 step 3, a middle setting (the paper's
+# EDEM gives 34.01 deg), for DWR as in table6-dwr.yaml, but with a finer clump:
 # 11 spheres per grain on the long axis instead of the paper's 7 (clump volume -2.1 % of the
 # ellipsoid's against -4.9 %). Its end spheres are smaller, so the time step is too.
 # Time step: dt_fraction 0.25. At 0.5, both settings blew up (seed 1, 2026-12-12; runs/paper/
 # ee5286ad8ad04c1e and 38c274d945e6e4da lost nearly every sphere 0.10-0.16 s after the gate
-# opened, when the first grains hit the plate). Compare with steps 3 and 4 of timestep-dwr.yaml
-# (7 spheres at the same dt_fraction), not with table6-dwr.yaml. 2 settings x 1 seed = 2 runs.
+# opened, when the first grains hit the plate). Compare with step 3 of timestep-dwr.yaml
+# (7 spheres at the same dt_fraction), not with table6-dwr.yaml. 1 setting x 1 seed = 1 run.
+# Step 4 was planned too (with its dt-0.25 reference in timestep-dwr.yaml) but not run: on the
+# second machine (2026-12-17) a run took about twice as long (HWR step 4 at 13 spheres has it).
 # Full scale: 40 g through the paper's funnel (50 mm tube, 15 mm outlet 50 mm above a
 # stainless-steel plate); grain: Table 1 means; cdt rolling friction; other factors at Table 3 means.
 # Wall time: to be measured; expected ~3.6x a 7-sphere run at dt 0.5 (11/7 the spheres, a 13 %
@@ -30,4 +32,3 @@ simulation: {dt_fraction: 0.25}
 seeds: [1]
 runs:
   - {friction_rr: 0.55, rolling_rr: 0.03}     # step 3: paper 34.01 deg
-  - {friction_rr: 0.60, rolling_rr: 0.045}    # step 4: paper 35.18 deg

@@ -6,11 +6,14 @@
 # the clump's exposed surface: for this 9-sphere clump EDEM's torque is 4.38x LIGGGHTS' between
 # grains and 2.16x against steel, so the deck multiplies rolling_rr and rolling_rs by those.
 # Compare with table6-hwr.yaml (same settings, LIGGGHTS' own lever): does the EDEM lever bring
-# back the paper's rise along Table 6, and the paper's AOR at its calibrated point (the
-# verification setting, last run)? 7 settings x 1 seed = 7 runs.
+# back the paper's rise along Table 6? Steps 1 and 2 only, 1 seed each = 2 runs. Steps 3-6 and the
+# verification point were planned too (as lever-dwr.yaml has them) but not run: on the second
+# machine (2026-12-17) an HWR run took about twice as long, and the clump construction came first.
+# Add them back here to run them (they keep these two runs' identities).
 # Full scale: 40 g through the paper's funnel (50 mm tube, 15 mm outlet 50 mm above a
 # stainless-steel plate); grain: Table 1 means; cdt; the other seven factors at Table 3 means.
-# Wall time: ~20-25 min per run on one core at dt_fraction 0.5 (the table6-hwr runs took 19-35).
+# Wall time: measured 20 and 27 min per run on one core of the first machine (Intel Xeon) at
+# dt_fraction 0.5.
 # Seeds: one (2026-12-13). A variant's effect is measured against the seed sd pooled over the
 # variety's settings (paper_compare.pooled_seed_sd; the paper settings have three seeds each), so
 # that the comparison fits the machine: seeds 2 and 3 of every variant were ~13 core-hours more.
@@ -30,8 +33,3 @@ seeds: [1]
 runs:
   - {friction_rr: 0.45, rolling_rr: 0.0}      # step 1: paper 30.15 deg
   - {friction_rr: 0.50, rolling_rr: 0.015}    # step 2: paper 32.94 deg
-  - {friction_rr: 0.55, rolling_rr: 0.03}     # step 3: paper 36.22 deg
-  - {friction_rr: 0.60, rolling_rr: 0.045}    # step 4: paper 38.72 deg
-  - {friction_rr: 0.65, rolling_rr: 0.06}     # step 5: paper 42.06 deg
-  - {friction_rr: 0.70, rolling_rr: 0.075}    # step 6: paper 42.65 deg
-  - {friction_rr: 0.50, rolling_rr: 0.0146}   # verification: paper 33.31 deg (EDEM, mean of 3)
