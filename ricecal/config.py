@@ -153,6 +153,44 @@ class ContactSpec:
 
 
 @dataclass(frozen=True)
+class ProbeSpec:
+    """A diagnostic dump of every sphere near a site, step by step (YAML ``simulation.probe:``).
+
+    For finding out why a run blew up: rerun it with a probe (the dump changes nothing in the
+    dynamics, but the run is a state point of its own, so the original stays), then give a
+    dumped step to ``ricecal stability``. Files ``probe.<step>.txt`` in the run directory, with
+    the columns ``ricecal stability`` reads (id mol type x y z v omega f torque radius mass).
+
+    Parameters
+    ----------
+    from_step, to_step : int
+        First and last time step dumped.
+    every : int
+        Steps between dumps.
+    centre_mm : tuple of float, optional
+        Centre (x, y, z) of the sphere of space dumped, mm; with ``radius_mm``. Default: the
+        whole box.
+    radius_mm : float, optional
+        Its radius, mm.
+    """
+
+    from_step: int
+    to_step: int
+    every: int = 1
+    centre_mm: tuple[float, float, float] | None = None
+    radius_mm: float | None = None
+
+    @property
+    def n_dumps(self) -> int:
+        """Number of files the probe writes (if the run lasts to ``to_step``)."""
+        return (self.to_step - self.from_step) // self.every + 1
+
+
+#: Most files a probe may write (YAML ``simulation.probe``); a narrower step range finds the same onset.
+MAX_PROBE_DUMPS = 2000
+
+
+@dataclass(frozen=True)
 class SimSpec:
     """Numerical settings (YAML ``simulation:``).
 
@@ -174,6 +212,8 @@ class SimSpec:
         Downward speed given to the grains when inserted above the funnel, m/s.
     write_vtk : bool
         Also write ``final.vtu`` for ParaView.
+    probe : ProbeSpec, optional
+        Dump the spheres near a site at chosen steps (diagnosing a blow-up). Default: none.
     """
 
     dt_fraction: float = 0.25
@@ -184,6 +224,7 @@ class SimSpec:
     max_settle_time_s: float = 3.0
     insertion_speed_m_s: float = 0.5
     write_vtk: bool = False
+    probe: ProbeSpec | None = None
 
 
 @dataclass(frozen=True)
@@ -401,7 +442,37 @@ def _simulation(data: Mapping[str, Any], source: str | None) -> SimSpec:
     vtk = data.get("write_vtk", d.write_vtk)
     if not isinstance(vtk, bool):
         raise ConfigError("simulation.write_vtk", f"must be true or false, got {vtk!r}", source)
-    return SimSpec(write_vtk=vtk, **kw)
+    probe = None if data.get("probe") is None else _probe(_mapping(data["probe"], "simulation.probe", source),
+                                                           source)
+    return SimSpec(write_vtk=vtk, probe=probe, **kw)
+
+
+def _probe(data: Mapping[str, Any], source: str | None) -> ProbeSpec:
+    key = "simulation.probe"
+    _check_keys(data, set(ProbeSpec.__dataclass_fields__), f"{key}.", source)
+    for k in ("from_step", "to_step"):
+        if k not in data:
+            raise ConfigError(f"{key}.{k}", "missing; a probe needs from_step and to_step (time steps)", source)
+    first = int(_number(data, "from_step", 0, f"{key}.from_step", source, hi=1e12, open_lo=False, integer=True))
+    last = int(_number(data, "to_step", 0, f"{key}.to_step", source, hi=1e12, open_lo=False, integer=True))
+    every = int(_number(data, "every", 1, f"{key}.every", source, lo=1, hi=1e9, open_lo=False, integer=True))
+    if last < first:
+        raise ConfigError(f"{key}.to_step", f"{last} is before from_step {first}", source)
+    centre, radius = data.get("centre_mm"), data.get("radius_mm")
+    if (centre is None) != (radius is None):
+        raise ConfigError(f"{key}.centre_mm", "give centre_mm and radius_mm together, or neither (the whole box)",
+                          source)
+    if centre is not None:
+        if not (isinstance(centre, (list, tuple)) and len(centre) == 3
+                and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in centre)):
+            raise ConfigError(f"{key}.centre_mm", f"must be three numbers [x, y, z] in mm, got {centre!r}", source)
+        centre = tuple(float(c) for c in centre)
+        radius = _number(data, "radius_mm", 0.0, f"{key}.radius_mm", source, hi=1e4)
+    spec = ProbeSpec(first, last, every, centre, radius)
+    if spec.n_dumps > MAX_PROBE_DUMPS:
+        raise ConfigError(f"{key}.to_step", f"the probe would write {spec.n_dumps} files (at most "
+                          f"{MAX_PROBE_DUMPS}); narrow from_step..to_step or raise every", source)
+    return spec
 
 
 def _jam(data: Mapping[str, Any], source: str | None) -> JamSpec:

@@ -346,6 +346,10 @@ def _context(sp: StatePoint, d: DerivedRun, sp_hash: str) -> dict[str, Any]:
         "tap": {"amplitude_x_m": jam.tap_amplitude_mm * 1e-3, "amplitude_z_m": jam.tap_amplitude_mm * 1e-3,
                 "period_s": jam.tap_period_s, "steps": tap_steps},
         "write_vtk": sim.write_vtk,
+        "probe": None if sim.probe is None else {
+            "from_step": sim.probe.from_step, "to_step": sim.probe.to_step, "every": sim.probe.every,
+            "region": None if sim.probe.centre_mm is None else  # x y z r, m
+            [c * 1e-3 for c in (*sim.probe.centre_mm, sim.probe.radius_mm)]},
     }
 
 

@@ -94,10 +94,19 @@ class StatePoint:
             "factors": self.factors.to_dict(),
             "contact": {k: v for k, v in asdict(self.contact).items()
                         if not (k in CONTACT_OMITTED_AT_DEFAULT and v == _CONTACT_DEFAULTS[k])},
-            "simulation": asdict(self.simulation),
+            "simulation": _simulation_dict(self.simulation),
             "jam": asdict(self.jam),
             "seed": self.seed,
         }
+
+
+def _simulation_dict(sim: SimSpec) -> dict[str, Any]:
+    """``simulation`` of the identity; a probe is left out when there is none, so adding the key kept
+    every earlier run's identity."""
+    d = asdict(sim)
+    if sim.probe is None:
+        d.pop("probe")
+    return d
 
 
 def statepoints(design: Design) -> list[StatePoint]:

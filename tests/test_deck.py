@@ -275,3 +275,39 @@ def test_grains_csv_spread_makes_size_classes_only_when_asked(tmp_path):
     with pytest.raises(ConfigError) as err:
         load_design(write_design(tmp_path, sample={**sample, "size_classes_from_csv": "yes"}))
     assert err.value.key == "sample.size_classes_from_csv"
+
+
+# ---------------------------------------------------------------- simulation.probe (diagnosing a blow-up)
+
+def test_probe_dump_is_rendered_and_is_a_state_point_of_its_own(tmp_path):
+    sim = {"dt_fraction": 0.25, "settle_velocity_mm_s": 2.0, "max_settle_time_s": 1.5}
+    plain, p0 = _deck(tmp_path)
+    deck, p1 = _deck(tmp_path, simulation={**sim, "probe": {"from_step": 18870, "to_step": 18900, "every": 2,
+                                                           "centre_mm": [5, 4, 2], "radius_mm": 8}})
+    assert "probe" not in plain and p1.hash != p0.hash
+    assert p1.identity["statepoint"]["simulation"]["probe"] == {"from_step": 18870, "to_step": 18900, "every": 2,
+                                                                 "centre_mm": (5.0, 4.0, 2.0), "radius_mm": 8.0}
+    assert "region probe_site sphere 0.005 0.004 0.002 0.008 units box" in deck
+    assert ('variable probe_next equal "(step < 18870) * 18870 + (step >= 18870) * (step < 18900) * (step + 2) '
+            '+ (step >= 18900) * 2000000000"') in deck
+    assert "dump_modify probe every v_probe_next region probe_site" in deck
+    assert ("dump probe all custom 1 probe.*.txt id mol type x y z vx vy vz omegax omegay omegaz fx fy fz "
+            "tqx tqy tqz radius mass") in deck
+    whole, _ = _deck(tmp_path, simulation={**sim, "probe": {"from_step": 10, "to_step": 10}})
+    assert "region probe_site" not in whole and "dump_modify probe every v_probe_next\n" in whole
+
+
+@pytest.mark.parametrize("probe, key, words", [
+    ({"to_step": 5}, "simulation.probe.from_step", "missing"),
+    ({"from_step": 9, "to_step": 5}, "simulation.probe.to_step", "before from_step 9"),
+    ({"from_step": 0, "to_step": 10 ** 6}, "simulation.probe.to_step", "would write 1000001 files"),
+    ({"from_step": 0, "to_step": 5, "centre_mm": [1, 2, 3]}, "simulation.probe.centre_mm", "together"),
+    ({"from_step": 0, "to_step": 5, "centre_mm": [1, 2], "radius_mm": 3}, "simulation.probe.centre_mm", "three"),
+    ({"from_step": 0, "to_step": 5, "every": 0}, "simulation.probe.every", "must lie in"),
+    ({"from_step": 0.5, "to_step": 5}, "simulation.probe.from_step", "whole number"),
+    ({"from_step": 0, "to_step": 5, "at": 3}, "simulation.probe.at", "unknown key"),
+])
+def test_probe_is_checked_at_load(tmp_path, probe, key, words):
+    with pytest.raises(ConfigError, match=words) as err:
+        load_design(write_design(tmp_path, simulation={"dt_fraction": 0.25, "probe": probe}))
+    assert key in str(err.value)

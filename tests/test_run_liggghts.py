@@ -168,3 +168,29 @@ def test_polydisperse_and_broken_mixture_settles_in_liggghts(tmp_path):
     kinds = [int(np.argmin(abs(ends - dump.radii_m[dump.mol == m].min()))) for m in np.unique(dump.mol)]
     counts = np.bincount(kinds, minlength=4)
     assert counts.sum() == 129 and counts.min() > 0, counts
+
+
+def test_probe_dumps_the_chosen_steps_and_ricecal_stability_reads_them(tmp_path):
+    """simulation.probe: LIGGGHTS writes the dumps at exactly the steps asked, in the columns that
+    `ricecal stability` reads, without changing the run (same result as without the probe)."""
+    sim = {"dt_fraction": 0.25, "settle_velocity_mm_s": 2.0, "max_settle_time_s": 1.5}
+    for d in ("plain", "probed"):
+        (tmp_path / d).mkdir()
+    plain = write_design(tmp_path / "plain", simulation=sim, seeds=[1])
+    probed = write_design(tmp_path / "probed", simulation={**sim, "probe": {"from_step": 3000, "to_step": 3010,
+                                                                            "every": 5}}, seeds=[1])
+    for design in (plain, probed):
+        proc = _ricecal("run", str(design), "--workers", "2", "--no-progress")
+        assert proc.returncode == 0, proc.stderr[-2000:]
+    run_dir = next((tmp_path / "probed" / "out").glob("*/result.json")).parent
+    assert sorted(p.name for p in run_dir.glob("probe.*.txt")) == ["probe.3000.txt", "probe.3005.txt",
+                                                                  "probe.3010.txt"]
+    dump = (run_dir / "probe.3005.txt").read_text().splitlines()
+    assert dump[1] == "3005" and dump[8].split()[2:5] == ["id", "mol", "type"]
+    a, b = (pd.read_csv(tmp_path / d / "out" / "results.csv").iloc[0] for d in ("plain", "probed"))
+    assert a["statepoint_hash"] != b["statepoint_hash"] and a["status"] == b["status"] == "ok"
+    assert (a["aor_deg"], a["n_grains"], a["sim_time_s"]) == (b["aor_deg"], b["n_grains"], b["sim_time_s"])
+    mol = dump[9].split()[1]
+    proc = _ricecal("stability", str(run_dir), str(run_dir / "probe.3005.txt"), "--mol", mol)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert f"clump {mol}" in proc.stdout and "critical dt_fraction" in proc.stdout
