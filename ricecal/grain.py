@@ -311,16 +311,33 @@ def _envelope(centres: np.ndarray, radii: np.ndarray) -> list[tuple[float, float
     return pieces
 
 
-def _dot3(a: np.ndarray, b: np.ndarray) -> float:
-    """Three-point dot product summed left to right, the same bits on every CPU.
+def _two_product(a: float, b: float) -> tuple[float, float]:
+    """a b = p + e exactly (Dekker's product with Veltkamp's split; no overflow at these magnitudes)."""
+    p = a * b
+    c = 134217729.0 * a  # 2^27 + 1
+    ah = c - (c - a)
+    c = 134217729.0 * b
+    bh = c - (c - b)
+    al, bl = a - ah, b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
 
-    ``np.dot`` hands this to BLAS, whose kernel depends on the CPU: OpenBLAS's AVX-512 kernel
-    uses fused multiply-adds, its AVX2 kernel does not, and the last bit of a clump's volume
-    differed between them. The clump's optimised radii, hence ``clump.txt``, the deck and every
-    state-point hash, then differed between an Intel AVX-512 and an AMD machine.
+
+def _dot3(a: np.ndarray, b: np.ndarray) -> float:
+    """Three-point dot product in one fixed order, the same bits on every CPU: fma(a2, b2, fma(a1, b1, a0 b0)).
+
+    ``np.dot`` hands this to BLAS, whose kernel depends on the CPU: OpenBLAS's AVX-512 kernel sums
+    with fused multiply-adds in this order, its AVX2 kernel adds the rounded products. The last bit
+    of a clump's volume moved its optimised radii, hence ``clump.txt``, the deck and every
+    state-point hash, between an Intel AVX-512 machine and an AMD one. This is the AVX-512 order,
+    which the runs before 2026-12-17 were made with, done exactly: each multiply-add is rounded once
+    (the exact product as two floats, then ``math.fsum``, which rounds the exact sum; Python 3.11
+    has no ``math.fma``).
     """
-    p = a * b  # elementwise products: correctly rounded, no FMA
-    return float(p[0]) + float(p[1]) + float(p[2])
+    acc = float(a[0]) * float(b[0])
+    for x, y in ((a[1], b[1]), (a[2], b[2])):
+        p, e = _two_product(float(x), float(y))
+        acc = math.fsum((p, e, acc))
+    return acc
 
 
 @dataclass(frozen=True)

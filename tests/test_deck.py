@@ -162,12 +162,11 @@ def test_bad_plate_friction_names_the_key(tmp_path, value):
 
 HWR_GRAIN = {"length_mm": 6.83, "width_mm": 1.98, "thickness_mm": 1.70}
 HWR_SD = {"length_sd_mm": 0.26, "width_sd_mm": 0.10, "thickness_sd_mm": 0.07}   # Table 1
-#: sha256 of campaigns/test-small.yaml's decks and their state-point hashes: a design without sds and broken
-#: grains must keep its runs' identities. Renewed 2026-12-17, when the clump volume stopped going through BLAS
-#: (grain._dot3): the 2026-12-12 values (972c3d6a7ce80797, 830f90a806de5053) were those of OpenBLAS's AVX-512
-#: kernel, and an AMD machine gave others. These are the same on every CPU.
-TEST_SMALL_DECKS = {1: ("d08c882878791393", "a2619c799029bce9bf288653a9881af6afa61e64bb6106e37bb248f3b10221fe"),
-                    2: ("a6bf46d57630994e", "67d608d528d9095187a9d5befce53de395036dec048646cc1ae075bf28e45841")}
+#: sha256 of campaigns/test-small.yaml's decks and their state-point hashes, as rendered before grain mixtures
+#: existed (2026-12-12): a design without sds and broken grains must keep its runs' identities. They are the same
+#: on every CPU since grain._dot3 (np.dot's sum had given others on an AMD machine).
+TEST_SMALL_DECKS = {1: ("972c3d6a7ce80797", "4054860a2114e7667e3f3925f7d5ad71cc217c347ef3de95c42c783c58d47bfe"),
+                    2: ("830f90a806de5053", "2fe7a5fd946ed48e2c9a69c25e949057edee0f21d9b432371365dd438aa76879")}
 
 
 def _sample(**extra) -> dict:

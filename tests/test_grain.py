@@ -361,3 +361,19 @@ def test_broken_piece_shorter_than_wide_and_out_of_range_values_are_refused():
         with pytest.raises(ConfigError) as err:
             grain_mixture(HWR, 9, **kwargs)
         assert err.value.key == key
+
+
+def test_dot3_is_the_avx512_fma_order_exactly():
+    """grain._dot3 (the clump volume's three-point sums) is fma(a2, b2, fma(a1, b1, a0 b0)), each step rounded
+    once, whatever the CPU: checked against exact rationals on vectors over six decades."""
+    from fractions import Fraction
+
+    from ricecal.grain import _dot3
+
+    rng = np.random.default_rng(7)
+    for _ in range(2000):
+        a, b = (rng.normal(size=3) * 10.0 ** rng.uniform(-3, 3, 3) for _ in range(2))
+        acc = float(a[0]) * float(b[0])
+        for x, y in zip(a[1:], b[1:]):
+            acc = float(Fraction(float(x)) * Fraction(float(y)) + Fraction(acc))
+        assert _dot3(a, b) == acc

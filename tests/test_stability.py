@@ -122,23 +122,27 @@ def test_the_hwr_blowup_is_predicted_at_its_step():
     assert runs[1].mode_shares(0.5)["eigenvalue_real"].iloc[0] < -1
 
 
-def _case(campaign: str, seed: int, friction_rr: float):
+def _case(campaign: str, seed: int, friction_rr: float, rolling_rr: float):
+    """The run's state point: the campaign's clump and other factors with the run's two frictions."""
     sp = next(s for s in statepoints(load_design(ROOT.parent / "campaigns" / "paper" / f"{campaign}.yaml"))
-              if s.seed == seed and s.factors.friction_rr == friction_rr)
+              if s.seed == seed)
+    sp = dataclasses.replace(sp, factors=dataclasses.replace(sp.factors, friction_rr=friction_rr,
+                                                             rolling_rr=rolling_rr))
     return sp, derive(sp)
 
 
-#: The three probed blow-ups: (campaign file with the run's clump and factors, seed, friction_rr, dump, clumps).
-#: The 11-sphere run was at dt 0.5 (runs/paper/38c274d945e6e4da); clump-dwr.yaml now runs it at 0.25,
-#: which changes neither the clump, the factors nor the Rayleigh time.
-BLOWUPS = (("table6-dwr", 1, 0.7, "dwr.18896.txt", [553, 114]), ("table6-hwr", 2, 0.55, "hwr.38680.txt", [106]),
-           ("clump-dwr", 1, 0.6, "dwr11.23050.txt", [323]))
+#: The three probed blow-ups: (campaign file with the run's clump and factors, seed, friction_rr, rolling_rr,
+#: dump, clumps). The 11-sphere run was step 4 at dt 0.5 (runs/paper/38c274d945e6e4da, first machine);
+#: clump-dwr.yaml now runs step 3 at 0.25; the time step changes neither the clump nor the Rayleigh time.
+BLOWUPS = (("table6-dwr", 1, 0.7, 0.075, "dwr.18896.txt", [553, 114]),
+           ("table6-hwr", 2, 0.55, 0.03, "hwr.38680.txt", [106]),
+           ("clump-dwr", 1, 0.6, 0.045, "dwr11.23050.txt", [323]))
 
 
 def test_the_critical_step_follows_the_restitution():
     """The documented table: on all three snapshots the limit is set by the damping, i.e. by e."""
-    for campaign, seed, fr, dump, core in BLOWUPS:
-        sp, d = _case(campaign, seed, fr)
+    for campaign, seed, fr, rr, dump, core in BLOWUPS:
+        sp, d = _case(campaign, seed, fr, rr)
         p = read_dump(BLOWUP / dump)
         crit = {e: cluster_stability(p, core, d.clump, dataclasses.replace(sp.factors, restitution_rr=e,
                                                                             restitution_rs=e),
