@@ -14,7 +14,7 @@ help:
 	@echo "make campaign-ci / campaign-quick   the calibration chain, small rig (<= 10 min) / mid-size (<= 30 min)"
 	@echo "make campaign-hwr / campaign-dwr    the paper's calibration chain at 40 g (~10-16 h on 2 cores)"
 	@echo "make paper-campaign   the paper's Table 6 and verification settings and the modelling variants at 40 g"
-	@echo "                      (campaigns/paper/*.yaml: 117 runs of 8-45 min each on one core, ~31 core-hours)"
+	@echo "                      (campaigns/paper/*.yaml: 70 runs of 7-67 min each on one core; 20.6 core-hours measured)"
 	@echo "make paper-compare    paper-campaign, then the table and plot against the paper (docs/paper-comparison/)"
 	@echo "make paper-table      the table and plot from the run store plus the committed records"
 	@echo "                      (docs/paper-comparison/runs.csv) for what the store lacks; runs nothing (~1 min)"

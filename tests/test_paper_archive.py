@@ -116,43 +116,55 @@ def test_the_committed_records_give_the_committed_table(tmp_path):
             assert a.astype(str).tolist() == b.astype(str).tolist(), col
 
 
-def _fma_dot3(a, b) -> float:
-    """The three-point dot product as OpenBLAS's AVX-512 kernel sums it: fma(a2, b2, fma(a1, b1, a0 b0)),
-    each fused multiply-add rounded once (exact in fractions)."""
-    from fractions import Fraction
-
-    acc = float(a[0]) * float(b[0])
-    for x, y in zip(a[1:], b[1:]):
-        acc = float(Fraction(float(x)) * Fraction(float(y)) + Fraction(acc))
-    return acc
+def _plain_dot3(a, b) -> float:
+    """The three-point dot product as OpenBLAS's AVX2 kernel sums it: (a0 b0 + a1 b1) + a2 b2, each
+    product rounded (what the AMD machine's np.dot gave)."""
+    return float(a[0]) * float(b[0]) + float(a[1]) * float(b[1]) + float(a[2]) * float(b[2])
 
 
-def test_every_archived_record_is_its_campaign_state_point_in_the_first_machines_rendering(tmp_path, monkeypatch):
-    """The committed records ran on an AVX-512 machine, whose BLAS summed the clump volume with fused
-    multiply-adds. Rendered in that order, the campaign files give exactly the hashes the records ran under,
-    and the record matched to each state point (campaign, variant, seed, factors) is the one run from it."""
+def test_every_archived_record_is_its_campaign_state_point_in_the_rendering_it_ran_with(tmp_path, monkeypatch):
+    """The first machine (AVX-512: the clump volume summed with fused multiply-adds, ricecal's order
+    since) ran 64 of the records: the campaign files give exactly their hashes. The second machine's
+    (AVX2, 2026-12-17) ran under np.dot's plain sums: rendered so, they give those runs' hashes. Each
+    hash is that of the record matched to the state point (campaign, variant, seed, factors)."""
+    import ricecal.deck
     import ricecal.grain
     from ricecal.deck import prepare
     from ricecal.paper_compare import variant_of
     from ricecal.statepoint import statepoints
 
-    monkeypatch.setattr(ricecal.grain, "_dot3", _fma_dot3)
     raw = pd.read_csv(ROOT / "docs" / "paper-comparison" / "runs.csv")
     archive = load_archive(ROOT / "docs" / "paper-comparison" / "runs.csv")
     done = raw[raw["status"] != NOT_RUN]
-    first = (done["result_source"] != "store") if "result_source" in done else pd.Series(True, index=done.index)
-    old = archive[first.to_numpy()]  # the first machine's runs (the rest ran here, under today's hashes)
-    assert len(old) == 64
-    seen = set()
-    for path in sorted(PAPER.glob("*.yaml")):
-        design = load_design(path)
-        for sp in statepoints(design):
-            row = {"design": design.name, "variant": variant_of(design), "seed": sp.seed, **sp.factors.to_dict()}
-            hit = old[(old["design"] == row["design"]) & (old["variant"] == row["variant"])
-                      & (old["seed"] == row["seed"])
-                      & np.isclose(old["friction_rr"], row["friction_rr"], rtol=0, atol=1e-9)
-                      & np.isclose(old["rolling_rr"], row["rolling_rr"], rtol=0, atol=1e-9)]
-            if len(hit):
-                assert prepare(sp, tmp_path).hash == hit["archived_hash"].iloc[0], (path.name, sp.seed)
-                seen.add(hit["archived_hash"].iloc[0])
-    assert seen == set(old["archived_hash"])
+    second = ((done["result_source"] == "store") if "result_source" in done
+              else pd.Series(False, index=done.index)).to_numpy(copy=True)
+    if "archived_hash" in done:  # rows carried over from an archive keep the machine they ran on
+        second = second | (done["archived_hash"].notna()
+                           & (done["archived_hash"] != done["statepoint_hash"])).to_numpy()
+    assert int((~second).sum()) == 64
+
+    def hashes_of(records: pd.DataFrame) -> set[str]:
+        ricecal.deck.mixture_for.cache_clear()  # clumps cached by other tests were built in another order
+        ricecal.deck._clump_files.cache_clear()
+        seen = set()
+        for path in sorted(PAPER.glob("*.yaml")):
+            design = load_design(path)
+            for sp in statepoints(design):
+                hit = records[(records["design"] == design.name) & (records["variant"] == variant_of(design))
+                              & (records["seed"] == sp.seed)
+                              & np.isclose(records["friction_rr"], sp.factors.friction_rr, rtol=0, atol=1e-9)
+                              & np.isclose(records["rolling_rr"], sp.factors.rolling_rr, rtol=0, atol=1e-9)]
+                if len(hit):
+                    assert prepare(sp, tmp_path).hash == hit["archived_hash"].iloc[0], (path.name, sp.seed)
+                    seen.add(hit["archived_hash"].iloc[0])
+        ricecal.deck.mixture_for.cache_clear()
+        ricecal.deck._clump_files.cache_clear()
+        return seen
+
+    first_machine = archive[~second]
+    assert hashes_of(first_machine) == set(first_machine["archived_hash"])
+    assert (first_machine["archived_hash"] == first_machine["statepoint_hash"]).all()  # today's hashes too
+    with monkeypatch.context() as m:
+        m.setattr(ricecal.grain, "_dot3", _plain_dot3)
+        second_machine = archive[second]
+        assert hashes_of(second_machine) == set(second_machine["archived_hash"])
