@@ -118,12 +118,13 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
 
 
 def _cmd_paper_compare(args: argparse.Namespace) -> int:
+    from .paper_archive import archived
     from .paper_compare import NOT_RUN, paper_compare
 
     out = paper_compare(args.designs, args.out, archive=args.archive)
     runs = out["runs"].drop_duplicates("statepoint_hash")
     n_not = int((runs["status"] == NOT_RUN).sum())
-    n_arch = int(runs["result_source"].astype(str).str.startswith("archive").sum())
+    n_arch = int(archived(runs["result_source"]).sum())
     print(f"{len(runs) - n_not} of {len(runs)} runs have a result" + (f" ({n_arch} from the archive)" if n_arch else "")
           + (f"; {n_not} not run (shown as such)" if n_not else ""))
     for statement in out["trend"]["statement"]:

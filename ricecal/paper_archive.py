@@ -10,11 +10,12 @@ was already run.
 A record is matched to a state point by what the campaign file states, not by the state-point
 hash: ``design`` (the campaign's ``name``), ``variant`` (rolling model, lever, clump, time
 step, fill mass and rig, :func:`ricecal.paper_compare.variant_of`), ``seed`` and the nine
-factors. The hash also fingerprints the rendered input files, and those change in their last
-digits with the numerical libraries (a fresh machine image gave every paper run a new hash
-with the same campaign files and code), so the hash cannot find an older record. The hash
-the record ran under is kept as ``archived_hash``; ``result_source`` says where each row's
-result came from. The run store always wins: an archived record only fills a ``not run`` row.
+factors. The hash also fingerprints the rendered input files, and those changed in their last
+digits with the CPU until 2026-12-17 (the clump volume went through BLAS, whose kernel the CPU
+picks; ``grain._dot3`` since), so the hash cannot find every older record. The hash the
+record ran under is kept as ``archived_hash``; ``result_source`` says where each row's result
+came from (:data:`FROM_STORE`, or :data:`ARCHIVE_PREFIX` and the file name). The run store
+always wins: an archived record only fills a ``not run`` row.
 """
 
 from __future__ import annotations
@@ -34,7 +35,9 @@ log = logging.getLogger(__name__)
 KEY_COLUMNS = ("design", "variant", "seed")
 #: ``result_source`` of a row whose result is in the run store.
 FROM_STORE = "store"
-#: Columns an archive row brings that describe its origin, not its result.
+#: ``result_source`` of a row filled from an archive: this, then the archive's file name.
+ARCHIVE_PREFIX = "archive "
+#: Columns that say where a row's result came from, not what it is.
 ORIGIN_COLUMNS = ("statepoint_hash", "archived_hash", "result_source")
 _TOL = 1e-9
 
@@ -89,8 +92,13 @@ def load_archive(path: str | Path) -> pd.DataFrame:
         raise InputError(f"--archive {path}: {int(dup.sum())} rows give results for the same state point "
                          f"(e.g. design {first['design']}, seed {first['seed']}, hashes "
                          f"{', '.join(df.loc[dup, 'archived_hash'].astype(str).head(2))}); keep one row each")
-    df["result_source"] = f"archive {path.name}"
+    df["result_source"] = ARCHIVE_PREFIX + path.name
     return df.reset_index(drop=True)
+
+
+def archived(result_source: pd.Series) -> pd.Series:
+    """Which rows' results came from an archive (by their ``result_source``)."""
+    return result_source.astype(str).str.startswith(ARCHIVE_PREFIX)
 
 
 def _matches(archive: pd.DataFrame, row: dict) -> pd.DataFrame:

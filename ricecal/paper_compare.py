@@ -26,7 +26,7 @@ import pandas as pd
 
 from .config import Design
 from .errors import InputError, RicecalError
-from .paper_archive import FROM_STORE
+from .paper_archive import FROM_STORE, fill_from_archive, load_archive
 
 log = logging.getLogger(__name__)
 
@@ -472,8 +472,6 @@ def paper_compare(design_paths: Sequence[str | Path], out_dir: str | Path,
     """
     from .paper_plot import write_outputs
     from .paper_trend import trend_table
-
-    from .paper_archive import fill_from_archive, load_archive
 
     runs = collect(design_paths)
     if archive is not None:

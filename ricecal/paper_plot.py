@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from .figures import plt, save_png
+from .paper_archive import ARCHIVE_PREFIX, archived
 from .paper_compare import (NOT_RUN, PAPER_VARIANT, PHYSICAL_AOR_DEG, VARIETIES, measurement_effects, paper_table6,
                             scatter_comparison, variant_effects)
 from .paper_trend import MIN_TREND_STEPS
@@ -134,10 +135,10 @@ def markdown_report(table: pd.DataFrame, trend: pd.DataFrame, runs: pd.DataFrame
     n_all = int(runs["statepoint_hash"].nunique()) if "statepoint_hash" in runs else len(runs)
     uniq = runs.drop_duplicates("statepoint_hash") if "statepoint_hash" in runs else runs
     src = uniq["result_source"].astype(str) if "result_source" in uniq else pd.Series([], dtype=str)
-    archived = src[src.str.startswith("archive")]
-    from_archive = (f" ({len(archived)} of them from archived records, `{archived.iloc[0].split(' ', 1)[1]}`: "
-                    "run earlier under the hash in `archived_hash`, matched by campaign, variant, seed and factors)"
-                    if len(archived) else "")
+    from_arch = src[archived(src)]
+    from_archive = (f" ({len(from_arch)} of them from archived records, "
+                    f"`{from_arch.iloc[0].removeprefix(ARCHIVE_PREFIX)}`: run earlier under the hash in "
+                    "`archived_hash`, matched by campaign, variant, seed and factors)" if len(from_arch) else "")
     parts = [
         "# ricecal (LIGGGHTS) against the paper's EDEM angles of repose",
         "",
