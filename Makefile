@@ -62,7 +62,7 @@ campaign-ci:
 	$(RUN) campaigns/ci.yaml
 
 bench:
-	$(PYTHON) -m ricecal.bench campaigns/bench.yaml
+	ricecal bench campaigns/bench.yaml
 
 # Issue #8: LIGGGHTS at the paper's settings against the paper's EDEM AORs. All the files share one
 # run store (runs/paper), so a rerun runs only what is missing. paper-compare runs nothing itself:
@@ -99,4 +99,4 @@ diagnose-proof:
 	  ricecal synth campaigns/diagnose/truth-$$c.yaml runs/diagnose/rec-$$c $(if $(WORKERS),-j $(WORKERS)) --no-progress && \
 	  ricecal diagnose runs/diagnose/rec-$$c --design campaigns/diagnose/design.yaml --out docs/diagnose/$$c $$chk \
 	    $(if $(WORKERS),-j $(WORKERS)) --no-progress || rc=$$?; [ $$rc -ge 128 ] && exit $$rc; done; \
-	  $(PYTHON) -m ricecal.report_diagnose docs/diagnose campaigns/diagnose $(DIAGNOSE_CASES); exit $$rc
+	  ricecal diagnose-index docs/diagnose campaigns/diagnose $(DIAGNOSE_CASES); exit $$rc

@@ -14,24 +14,24 @@ import math
 import sys
 from typing import Sequence
 
-from . import __version__
-from .errors import InputError, RicecalError
+from ricecal import __version__
+from ricecal.errors import InputError, RicecalError
 
 log = logging.getLogger("ricecal")
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .config import load_design
-    from .launcher import Liggghts
-    from .runner import run_design, summarise
-    from .site import load_site
+    from ricecal.model.design import load_design
+    from ricecal.sim.launcher import Liggghts
+    from ricecal.sim.runner import run_design, summarise
+    from ricecal.sim.site import load_site
 
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be a whole number >= 1, got {args.workers}")
     if args.timeout is not None and not (math.isfinite(args.timeout) and args.timeout > 0):
         raise InputError(f"--timeout must be a positive number of seconds per run, got {args.timeout}")
     design = load_design(args.design)
-    from .stability import time_step_warning
+    from ricecal.calibrate.timestep import time_step_warning
 
     if (warning := time_step_warning(design)) is not None:
         log.warning("%s", warning)
@@ -39,14 +39,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     workers = args.workers or site.workers
     engine = Liggghts(site)
     if design.extra.get("campaign") is not None and not args.dry_run:
-        from .campaign import run_campaign  # the calibration chain (stage by stage)
+        from ricecal.calibrate.chain import run_campaign  # the calibration chain (stage by stage)
 
         return run_campaign(design, engine, workers, timeout_s=args.timeout or site.timeout_s,
                             progress=not args.no_progress, say=print,
                             warn=lambda line: print(line, file=sys.stderr))
     executor = None
     if site.executor != "local" and not args.dry_run:
-        from .executors import make_executor
+        from ricecal.sim.executors import make_executor
 
         executor = make_executor(site, workers)
     try:
@@ -73,7 +73,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
-    from .analysis import analyze_file
+    from ricecal.calibrate.analysis import analyze_file
 
     result = analyze_file(args.table, design=args.design, response=args.response)
     if args.json:
@@ -84,13 +84,43 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 
 
 def _cmd_measure(args: argparse.Namespace) -> int:
-    from .measure import measure_command
+    from ricecal.measure.photos import measure_command
 
-    return measure_command(args.paths, mm_per_px=args.mm_per_px, as_json=args.json, out_dir=args.out)
+    print(measure_command(args.paths, mm_per_px=args.mm_per_px, as_json=args.json, out_dir=args.out))
+    return 0
+
+
+def _cmd_init(args: argparse.Namespace) -> int:
+    from ricecal.resources import init_examples
+
+    written = init_examples(args.dir, force=args.force)
+    print(f"{len(written)} example designs in {written[0].parent}; try: ricecal run {written[0]} --dry-run")
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    import tempfile
+    from pathlib import Path
+
+    from ricecal.sim.bench import bench
+
+    if args.out:
+        print(bench(Path(args.design), Path(args.out)))
+    else:
+        with tempfile.TemporaryDirectory(prefix="ricecal-bench-") as tmp:
+            print(bench(Path(args.design), Path(tmp)))
+    return 0
+
+
+def _cmd_diagnose_index(args: argparse.Namespace) -> int:
+    from ricecal.diagnose.report import write_index
+
+    print(write_index(args.docs_dir, args.truth_dir, args.cases))
+    return 0
 
 
 def _cmd_synth(args: argparse.Namespace) -> int:
-    from .synth import synth_command
+    from ricecal.diagnose.synth import synth_command
 
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be a whole number >= 1, got {args.workers}")
@@ -103,7 +133,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
 
 
 def _cmd_diagnose(args: argparse.Namespace) -> int:
-    from .report_diagnose import diagnose_command
+    from ricecal.diagnose.report import diagnose_command
 
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be a whole number >= 1, got {args.workers}")
@@ -118,8 +148,8 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
 
 
 def _cmd_paper_compare(args: argparse.Namespace) -> int:
-    from .paper_archive import archived
-    from .paper_compare import NOT_RUN, paper_compare
+    from ricecal.paper.archive import archived
+    from ricecal.paper.compare import NOT_RUN, paper_compare
 
     out = paper_compare(args.designs, args.out, archive=args.archive)
     runs = out["runs"].drop_duplicates("statepoint_hash")
@@ -135,8 +165,8 @@ def _cmd_paper_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_stability(args: argparse.Namespace) -> int:
-    from .dumpio import read_dump
-    from .stability import GROWTH_TOL, cluster_stability, least_stable, load_run
+    from ricecal.measure.dumpio import read_dump
+    from ricecal.sim.stability import GROWTH_TOL, cluster_stability, least_stable, load_run
 
     clump, factors, t_r = load_run(args.run_dir)
     particles = read_dump(args.dump)
@@ -239,8 +269,25 @@ def build_parser() -> argparse.ArgumentParser:
                         "and factors; the store's own results always win")
     c.set_defaults(func=_cmd_paper_compare)
 
+    i = sub.add_parser("init", help="copy the example designs into a folder of your own (DIR/campaigns/)")
+    i.add_argument("dir", metavar="DIR", help="a new or empty folder; the designs' runs go to DIR/runs/")
+    i.add_argument("--force", action="store_true", help="overwrite example files that exist already")
+    i.set_defaults(func=_cmd_init)
+
+    b = sub.add_parser("bench", help="ricecal's deck against a naive deck, then 1 against 2 workers, side by side "
+                       "(wall time, sphere-steps/s, pipeline overhead, AOR)")
+    b.add_argument("design", metavar="DESIGN.yaml", help="a one-run design, e.g. campaigns/bench.yaml")
+    b.add_argument("--out", default=None, help="folder for the bench runs (default: a temporary folder)")
+    b.set_defaults(func=_cmd_bench)
+
+    x = sub.add_parser("diagnose-index", help="the index of diagnosed proof cases (docs/diagnose/README.md)")
+    x.add_argument("docs_dir", metavar="DOCS_DIR", help="folder holding one report folder per case")
+    x.add_argument("truth_dir", metavar="TRUTH_DIR", help="folder of the cases' truth-<case>.yaml")
+    x.add_argument("cases", nargs="+", metavar="CASE")
+    x.set_defaults(func=_cmd_diagnose_index)
+
     t = sub.add_parser("stability", help="growth per time step of the linearised contacts around chosen clumps "
-                       "of a dump (why a run blew up; ricecal.stability)")
+                       "of a dump (why a run blew up; ricecal.sim.stability)")
     t.add_argument("run_dir", metavar="RUN_DIR", help="the run's directory (statepoint.json, clump.txt, result.json)")
     t.add_argument("dump", metavar="DUMP", help="a dump custom snapshot with id mol x y z radius")
     t.add_argument("--mol", help="comma-separated clump ids (mol) to analyse (default: every whole clump, "

@@ -1,5 +1,5 @@
-"""Adaptive calibration (ricecal.adaptive, ricecal.surrogate) and discharge observables
-(ricecal.discharge): schema, design, surrogate search and metrics on literal inputs.
+"""Adaptive calibration (ricecal.calibrate.adaptive, ricecal.calibrate.surrogate) and discharge observables
+(ricecal.measure.discharge): schema, design, surrogate search and metrics on literal inputs.
 
 The search is tested on analytic response functions with added noise (statistics, no
 simulation); the real campaign runs in tests/test_campaign.py::test_ci_campaign_through_the_cli.
@@ -11,10 +11,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ricecal.adaptive import MIN_DISTANCE, candidates, compare_strategies, propose
-from ricecal.campaign_spec import parse_campaign
-from ricecal.discharge import DischargeCurve, discharge_metrics, read_sim_discharge
-from ricecal.doe import latin_hypercube
+from ricecal.calibrate.adaptive import MIN_DISTANCE, candidates, compare_strategies, propose
+from ricecal.calibrate.spec import parse_campaign
+from ricecal.measure.discharge import DischargeCurve, discharge_metrics, read_sim_discharge
+from ricecal.calibrate.doe import latin_hypercube
 from ricecal.errors import ConfigError, InputError
 
 BOX = {"friction_rr": (0.45, 0.95), "rolling_rr": (0.001, 0.15)}
@@ -162,7 +162,7 @@ def test_bad_discharge_curves_are_input_errors(t, m):
 def test_known_noise_is_used_not_fitted():
     x = latin_hypercube(BOX, 8, 0)[["X5", "X6"]].to_numpy()
     y = _truth(x) + np.random.default_rng(0).normal(0, 1.0, (8, 2))
-    from ricecal.surrogate import fit_gp
+    from ricecal.calibrate.surrogate import fit_gp
     fitted = fit_gp(x, y[:, 0], "aor_deg")
     fixed = fit_gp(x, y[:, 0], "aor_deg", noise_sd=2.0)
     assert fixed.noise_sd == pytest.approx(2.0)

@@ -1,6 +1,6 @@
-"""ricecal.analysis against the paper: Table 4 -> 5, Table 6 (Eq. 6), Table 8 -> 9, Eq. 7/8.
+"""ricecal.calibrate.analysis against the paper: Table 4 -> 5, Table 6 (Eq. 6), Table 8 -> 9, Eq. 7/8.
 
-Findings pinned here (see also the ricecal.analysis module docstring):
+Findings pinned here (see also the ricecal.calibrate.analysis module docstring):
 
 * Table 5 HWR X2: printed p 0.3408 is a misprint of 0.3108 (its own effect and SS give
   t = -1.0675 on 10 df); 0.3408 is no other p in Table 5 and would need |t| = 1.000.
@@ -30,8 +30,8 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from ricecal import analysis as A
-from ricecal.doe import PAPER_CCD_LEVELS, PAPER_FACTORS, paper_ccd
+from ricecal.calibrate import analysis as A
+from ricecal.calibrate.doe import PAPER_CCD_LEVELS, PAPER_FACTORS, paper_ccd
 from ricecal.errors import InputError
 
 DATA = Path(__file__).parent / "data"

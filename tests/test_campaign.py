@@ -1,4 +1,4 @@
-"""The calibration chain (ricecal.campaign): schema, stage logic, resume, and one real run.
+"""The calibration chain (ricecal.calibrate.chain): schema, stage logic, resume, and one real run.
 
 Unit tests use the paper's tables and small synthetic tables. ``TestChainSynthetic`` drives
 the chain with a *synthetic response* written into the real run store instead of LIGGGHTS
@@ -23,16 +23,17 @@ import pandas as pd
 import pytest
 import yaml
 
-import ricecal.campaign as C
+import ricecal.calibrate.chain as C
 from conftest import CAMPAIGNS, DATA, needs_liggghts, write_design
-from ricecal.analysis import analyze_pb, fit_ccd, steepest_ascent_bracket
-from ricecal.campaign_spec import parse_campaign
-from ricecal.config import load_design
-from ricecal.doe import PAPER_FACTORS, central_composite, paper_ccd, steepest_path_from_effects
+from ricecal.calibrate.analysis import analyze_pb, fit_ccd, steepest_ascent_bracket
+from ricecal.calibrate.spec import parse_campaign
+from ricecal.model.design import load_design
+from ricecal.calibrate.doe import PAPER_FACTORS, central_composite, paper_ccd, steepest_path_from_effects
 from ricecal.errors import ConfigError
-from ricecal.results import RESULT_KEYS
-from ricecal.runner import RunRecord
-from ricecal.store import RESULT_NAME, STATEPOINT_NAME, write_json
+from ricecal.sim.results import RESULT_KEYS
+from ricecal.sim.runner import RunRecord
+from ricecal.fileio import write_json
+from ricecal.sim.store import RESULT_NAME, STATEPOINT_NAME
 
 STAGE_FILES = ["screening", "steepest_ascent", "ccd", "target", "verification"]
 

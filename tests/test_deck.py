@@ -8,13 +8,13 @@ import re
 
 import pytest
 
-from ricecal.config import load_design
-from ricecal.deck import deck_value, derive, liggghts_seeds, prepare, rayleigh_time, template_seeds
+from ricecal.model.design import load_design
+from ricecal.sim.deck import deck_value, derive, liggghts_seeds, prepare, rayleigh_time, template_seeds
 from ricecal.errors import ConfigError, DeckError
-from ricecal.launcher import LaunchResult
-from ricecal.results import build_result
-from ricecal.factors import FACTOR_TABLE, Factors
-from ricecal.statepoint import statepoints
+from ricecal.sim.launcher import LaunchResult
+from ricecal.sim.results import build_result
+from ricecal.model.factors import FACTOR_TABLE, Factors
+from ricecal.sim.statepoint import statepoints
 
 from conftest import CAMPAIGNS, DATA, write_design
 

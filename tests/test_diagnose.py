@@ -1,4 +1,4 @@
-"""The statistics of ``ricecal diagnose`` (ricecal.attribution) on hand-made tables, and its schema (issue #5).
+"""The statistics of ``ricecal diagnose`` (ricecal.diagnose.attribution) on hand-made tables, and its schema (issue #5).
 
 The engine-backed proof cases are in tests/test_diagnose_run.py; here the linear refit,
 the ranking and the verdict are checked on problems whose answer is known exactly.
@@ -13,14 +13,14 @@ import pandas as pd
 import pytest
 
 from conftest import DATA
-from ricecal.candidates import CATALOGUE
-from ricecal.config import load_design
-from ricecal.attribution import (LinearModel, base_is_clean, calibration_points, chi2, chi2_gap, confirm, fit_linear,
+from ricecal.diagnose.candidates import CATALOGUE
+from ricecal.model.design import load_design
+from ricecal.diagnose.attribution import (LinearModel, base_is_clean, calibration_points, chi2, chi2_gap, confirm, fit_linear,
                                  item_table, pooled_sd, rank, refit, residuals, screen, signature, solve_calibration, words)
-from ricecal.diagnose_spec import DiagnoseSpec, parse_diagnose
+from ricecal.diagnose.spec import DiagnoseSpec, parse_diagnose
 from ricecal.errors import ConfigError
-from ricecal.observables import build_observables
-from ricecal.post import profile_from_particles, read_dump
+from ricecal.diagnose.observables import build_observables
+from ricecal.measure.profile import profile_from_particles, read_dump
 
 ITEMS = ["aor_deg", "pile_height_mm", "base_radius_mm", "discharge_rate_g_s", "toe_share"]
 
@@ -212,10 +212,10 @@ def test_a_recording_made_elsewhere_sets_rig_fill_and_mean_grain(tmp_path):
     import yaml
 
     from conftest import CAMPAIGNS
-    from ricecal.diagnose import design_for_recording
-    from ricecal.observables import observables_from_recording
-    from ricecal.recording import load_recording
-    from ricecal.synthphoto import synth_pile_photo
+    from ricecal.diagnose.diagnosis import design_for_recording
+    from ricecal.diagnose.observables import observables_from_recording
+    from ricecal.measure.recording import load_recording
+    from ricecal.measure.synthphoto import synth_pile_photo
 
     (tmp_path / "photos").mkdir()
     for i, ang in enumerate((28.0, 31.0)):
@@ -238,7 +238,7 @@ def test_a_recording_made_elsewhere_sets_rig_fill_and_mean_grain(tmp_path):
 
 
 def test_grains_sliding_off_the_plate_are_told_from_a_blow_up(tmp_path):
-    from ricecal.results import SUDDEN_LOSS_SHARE, largest_loss_share
+    from ricecal.sim.results import SUDDEN_LOSS_SHARE, largest_loss_share
 
     head = "t_s n_funnel_spheres n_spheres ke_per_grain_J\n"
     # measured on the small rig with a 0.05 plate: 9-36 spheres of 1323 at a time
@@ -253,7 +253,7 @@ def test_grains_sliding_off_the_plate_are_told_from_a_blow_up(tmp_path):
 
 
 def test_contenders_are_the_candidates_within_strong_evidence_of_the_best():
-    from ricecal.attribution import contenders
+    from ricecal.diagnose.attribution import contenders
 
     rk = pd.DataFrame({"candidate": ["a", "b", "c", "d", "e"], "delta_bic": [-21.9, -20.2, -8.0, -17.0, -1.0],
                        "p_lr": [1e-6, 2e-6, 1e-3, 0.02, 0.1],

@@ -13,16 +13,16 @@ import pandas as pd
 import pytest
 import yaml
 
-from ricecal.attribution import Verdict, residuals
-from ricecal.diagnose_check import Check, judge, on_rig_of, same_rice
+from ricecal.diagnose.attribution import Verdict, residuals
+from ricecal.diagnose.checks import Check, judge, on_rig_of, same_rice
 from ricecal.errors import ConfigError
 
 
 def _recording(folder, fill_g=4.9, length_mm=6.83, outlet_height_mm=20):
     import cv2
 
-    from ricecal.recording import load_recording
-    from ricecal.synthphoto import synth_pile_photo
+    from ricecal.measure.recording import load_recording
+    from ricecal.measure.synthphoto import synth_pile_photo
 
     (folder / "photos").mkdir(parents=True)
     for i, ang in enumerate((20.0, 22.0)):
@@ -46,8 +46,8 @@ def test_a_check_recording_must_be_the_same_rice(tmp_path):
 
 def test_the_check_design_keeps_the_physics_and_takes_the_rig(tmp_path):
     from conftest import CAMPAIGNS
-    from ricecal.candidates import CATALOGUE
-    from ricecal.config import load_design
+    from ricecal.diagnose.candidates import CATALOGUE
+    from ricecal.model.design import load_design
 
     chk = _recording(tmp_path / "b", fill_g=7.5, outlet_height_mm=35)
     d = CATALOGUE["cohesion"].apply(load_design(CAMPAIGNS / "diagnose" / "design.yaml"), 9000.0)
@@ -98,8 +98,8 @@ class _Tables:
 
 def test_the_check_recording_breaks_a_tie_only_by_more_than_the_noise(tmp_path):
     from conftest import CAMPAIGNS
-    from ricecal.config import load_design
-    from ricecal.diagnose_check import break_tie, load_checks
+    from ricecal.model.design import load_design
+    from ricecal.diagnose.checks import break_tie, load_checks
 
     rec0 = _recording(tmp_path / "rec")
     (chk,) = load_checks(rec0, [_recording(tmp_path / "chk", fill_g=7.5)])

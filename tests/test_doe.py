@@ -1,4 +1,4 @@
-"""Designs of ricecal.doe against the paper's Tables 3, 4, 6, 7 and 8 and pyDOE3."""
+"""Designs of ricecal.calibrate.doe against the paper's Tables 3, 4, 6, 7 and 8 and pyDOE3."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pandas as pd
 import pyDOE3
 import pytest
 
-from ricecal import doe
+from ricecal.calibrate import doe
 from ricecal.errors import InputError
 
 DATA = Path(__file__).parent / "data"
@@ -200,7 +200,7 @@ def test_factor_spec_errors():
 
 
 def test_paper_factors_agree_with_ricecal_factors():
-    from ricecal.factors import FACTOR_TABLE
+    from ricecal.model.factors import FACTOR_TABLE
 
     assert [(f.symbol, f.key, f.unit, f.low, f.high) for f in doe.PAPER_FACTORS] == \
         [(f.symbol, f.key, f.unit, f.low, f.high) for f in FACTOR_TABLE]

@@ -1,4 +1,4 @@
-"""Tests of ricecal.geometry: rig parameters, funnel/gate STL meshes, measure-back."""
+"""Tests of ricecal.model.rig: rig parameters, funnel/gate STL meshes, measure-back."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from ricecal.errors import ConfigError, InputError
-from ricecal.geometry import (
+from ricecal.model.rig import (
     GATE_GAP_MM,
     RigMeshes,
     RigSpec,
@@ -231,7 +231,7 @@ def test_deterministic_bytes(default_files, tmp_path):
 
 def test_deterministic_across_processes(default_files, tmp_path):
     code = (
-        "import sys; from ricecal.geometry import RigSpec, write_rig_meshes;"
+        "import sys; from ricecal.model.rig import RigSpec, write_rig_meshes;"
         "m = write_rig_meshes(RigSpec(), sys.argv[1]); print(m.funnel_sha256, m.gate_sha256)"
     )
     out = subprocess.run(

@@ -1,4 +1,4 @@
-"""Tests of ricecal.grain: Table 1 quantities, ellipsoid, clump filling, multisphere file, grain CSV.
+"""Tests of ricecal.model.grain: Table 1 quantities, ellipsoid, clump filling, multisphere file, grain CSV.
 
 tests/data/grains_hwr.csv is SYNTHETIC: 20 grains drawn with a fixed seed from the paper's
 Table 1 HWR means and sds (see the comment lines at its top). It is not measured data.
@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 
 from ricecal.errors import ConfigError, InputError
-from ricecal.grain import (
+from ricecal.model.grain import (
     MAX_VOLUME_ERROR, PAPER_TABLE1, Clump, Ellipsoid, GrainDims, broken_ellipsoid, build_clump, grain_mixture,
     grains_table, mass_weights, number_fractions, read_multisphere, size_classes, sphericity, summary_table,
 )
@@ -368,7 +368,7 @@ def test_dot3_is_the_avx512_fma_order_exactly():
     once, whatever the CPU: checked against exact rationals on vectors over six decades."""
     from fractions import Fraction
 
-    from ricecal.grain import _dot3
+    from ricecal.model.grain import _dot3
 
     rng = np.random.default_rng(7)
     for _ in range(2000):

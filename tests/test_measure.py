@@ -13,10 +13,10 @@ import yaml
 
 from conftest import DATA
 from ricecal.errors import ConfigError, InputError
-from ricecal.measure import measure_particles_as_photo
-from ricecal.post import measure_aor, read_dump
-from ricecal.recording import load_recording
-from ricecal.synthphoto import synth_pile_photo
+from ricecal.measure.photos import measure_particles_as_photo
+from ricecal.measure.profile import measure_aor, read_dump
+from ricecal.measure.recording import load_recording
+from ricecal.measure.synthphoto import synth_pile_photo
 
 ANGLES = (33.0, 35.0, 37.0)
 

@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 
 from conftest import DATA
-from ricecal.discharge import DischargeCurve
+from ricecal.measure.discharge import DischargeCurve
 from ricecal.errors import InputError
-from ricecal.measure import measure_particles_as_photo
-from ricecal.observables import DISCHARGE_KEYS, PILE_KEYS, build_observables, compare
-from ricecal.pile import PileProfile
-from ricecal.post import profile_from_particles, read_dump
+from ricecal.measure.photos import measure_particles_as_photo
+from ricecal.diagnose.observables import DISCHARGE_KEYS, PILE_KEYS, build_observables, compare
+from ricecal.measure.pile import PileProfile
+from ricecal.measure.profile import profile_from_particles, read_dump
 
 VIEWS = (0.0, 60.0, 120.0)
 

@@ -1,4 +1,4 @@
-"""ricecal.paper_archive: archived run records standing in for runs the store lacks (no engine)."""
+"""ricecal.paper.archive: archived run records standing in for runs the store lacks (no engine)."""
 
 from __future__ import annotations
 
@@ -11,11 +11,11 @@ import pytest
 
 from conftest import CAMPAIGNS, ROOT, write_design
 from ricecal.cli import main
-from ricecal.config import load_design
+from ricecal.model.design import load_design
 from ricecal.errors import InputError
-from ricecal.factors import Factors
-from ricecal.paper_archive import factor_columns, fill_from_archive, load_archive
-from ricecal.paper_compare import NOT_RUN, PAPER_VARIANT, collect_runs, compare_table
+from ricecal.model.factors import Factors
+from ricecal.paper.archive import factor_columns, fill_from_archive, load_archive
+from ricecal.paper.compare import NOT_RUN, PAPER_VARIANT, collect_runs, compare_table
 
 PAPER = CAMPAIGNS / "paper"
 VERIFICATION_DWR = {**Factors().to_dict(), "friction_rr": 0.55, "rolling_rr": 0.0258}
@@ -127,11 +127,11 @@ def test_every_archived_record_is_its_campaign_state_point_in_the_rendering_it_r
     since) ran 64 of the records: the campaign files give exactly their hashes. The second machine's
     (AVX2, 2026-12-17) ran under np.dot's plain sums: rendered so, they give those runs' hashes. Each
     hash is that of the record matched to the state point (campaign, variant, seed, factors)."""
-    import ricecal.deck
-    import ricecal.grain
-    from ricecal.deck import prepare
-    from ricecal.paper_compare import variant_of
-    from ricecal.statepoint import statepoints
+    import ricecal.sim.deck
+    import ricecal.model.grain
+    from ricecal.sim.deck import prepare
+    from ricecal.paper.compare import variant_of
+    from ricecal.sim.statepoint import statepoints
 
     raw = pd.read_csv(ROOT / "docs" / "paper-comparison" / "runs.csv")
     archive = load_archive(ROOT / "docs" / "paper-comparison" / "runs.csv")
@@ -144,8 +144,8 @@ def test_every_archived_record_is_its_campaign_state_point_in_the_rendering_it_r
     assert int((~second).sum()) == 64
 
     def hashes_of(records: pd.DataFrame) -> set[str]:
-        ricecal.deck.mixture_for.cache_clear()  # clumps cached by other tests were built in another order
-        ricecal.deck._clump_files.cache_clear()
+        ricecal.sim.deck.mixture_for.cache_clear()  # clumps cached by other tests were built in another order
+        ricecal.sim.deck._clump_files.cache_clear()
         seen = set()
         for path in sorted(PAPER.glob("*.yaml")):
             design = load_design(path)
@@ -157,14 +157,14 @@ def test_every_archived_record_is_its_campaign_state_point_in_the_rendering_it_r
                 if len(hit):
                     assert prepare(sp, tmp_path).hash == hit["archived_hash"].iloc[0], (path.name, sp.seed)
                     seen.add(hit["archived_hash"].iloc[0])
-        ricecal.deck.mixture_for.cache_clear()
-        ricecal.deck._clump_files.cache_clear()
+        ricecal.sim.deck.mixture_for.cache_clear()
+        ricecal.sim.deck._clump_files.cache_clear()
         return seen
 
     first_machine = archive[~second]
     assert hashes_of(first_machine) == set(first_machine["archived_hash"])
     assert (first_machine["archived_hash"] == first_machine["statepoint_hash"]).all()  # today's hashes too
     with monkeypatch.context() as m:
-        m.setattr(ricecal.grain, "_dot3", _plain_dot3)
+        m.setattr(ricecal.model.grain, "_dot3", _plain_dot3)
         second_machine = archive[second]
         assert hashes_of(second_machine) == set(second_machine["archived_hash"])

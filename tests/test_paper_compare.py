@@ -1,4 +1,4 @@
-"""ricecal.paper_compare: the paper's values, the campaign files of issue #8, and the pure
+"""ricecal.paper.compare: the paper's values, the campaign files of issue #8, and the pure
 table and trend functions on small literal tables (no engine: nothing here starts LIGGGHTS)."""
 
 from __future__ import annotations
@@ -13,17 +13,17 @@ import pytest
 
 from conftest import CAMPAIGNS, DATA, write_design
 from ricecal.cli import main
-from ricecal.config import load_design
-from ricecal.deck import prepare
+from ricecal.model.design import load_design
+from ricecal.sim.deck import prepare
 from ricecal.errors import InputError
-from ricecal.factors import Factors
-from ricecal.paper_compare import (NO_CAMPAIGN, NOT_RUN, PAPER_VARIANT, collect_runs, compare_table,
+from ricecal.model.factors import Factors
+from ricecal.paper.compare import (NO_CAMPAIGN, NOT_RUN, PAPER_VARIANT, collect_runs, compare_table,
                                    measurement_effects, paper_settings, paper_table6, pooled_seed_sd,
                                    reference_variant, scatter_comparison,
                                    variant_effects, variant_of)
-from ricecal.paper_plot import markdown_table, paper_rows_markdown, trend_summary_markdown, write_outputs
-from ricecal.paper_trend import reliability, run_level_slope, trend_check, trend_table, trend_variants
-from ricecal.statepoint import statepoints
+from ricecal.paper.plot import markdown_table, paper_rows_markdown, trend_summary_markdown, write_outputs
+from ricecal.paper.trend import reliability, run_level_slope, trend_check, trend_table, trend_variants
+from ricecal.sim.statepoint import statepoints
 
 PAPER = CAMPAIGNS / "paper"
 MAIN = ["table6-hwr", "table6-dwr", "verification-hwr", "verification-dwr"]
@@ -485,11 +485,11 @@ def test_photo_like_aor_of_a_run_directory(tmp_path):
     import shutil as _sh
 
     from conftest import CAMPAIGNS as _C, DATA as _D
-    from ricecal.config import load_design as _load
-    from ricecal.paper_compare import photo_aor
-    from ricecal.post import fit_flanks, profile_from_particles, read_dump
-    from ricecal.results import pile_only
-    from ricecal.statepoint import statepoints as _sps
+    from ricecal.model.design import load_design as _load
+    from ricecal.paper.compare import photo_aor
+    from ricecal.measure.profile import fit_flanks, profile_from_particles, read_dump
+    from ricecal.sim.results import pile_only
+    from ricecal.sim.statepoint import statepoints as _sps
 
     sp = _sps(_load(_C / "test-small.yaml"))[0]
     run = tmp_path / "run"

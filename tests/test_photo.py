@@ -1,4 +1,4 @@
-"""Tests of ricecal.photo: AOR from synthetic photos of known angle, and rendered dumps."""
+"""Tests of ricecal.measure.photo: AOR from synthetic photos of known angle, and rendered dumps."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from ricecal.errors import InputError
-from ricecal.particles import Particles
-from ricecal.photo import PhotoMeasurement, annotate, measure_photo, render_silhouette
-from ricecal.synthphoto import LEVELS, synth_pile_photo
+from ricecal.model.particles import Particles
+from ricecal.measure.photo import PhotoMeasurement, annotate, measure_photo, render_silhouette
+from ricecal.measure.synthphoto import LEVELS, synth_pile_photo
 
 TOL_DEG = 0.5
 
@@ -224,7 +224,7 @@ def test_render_silhouette_measures_back(angle, view, polarity):
 
 def test_rendered_dump_agrees_with_dump_fit():
     """One slope fit for photos and dumps: the photo of a dump gives the dump's angle."""
-    from ricecal.post import measure_aor
+    from ricecal.measure.profile import measure_aor
 
     for angle in (31.0, 38.0):
         parts = _sphere_cone(angle, seed=int(angle) + 1)

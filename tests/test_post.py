@@ -1,4 +1,4 @@
-"""Tests of ricecal.post (profiles, flank fit) and ricecal.dumpio (readers)."""
+"""Tests of ricecal.measure.profile (profiles, flank fit) and ricecal.measure.dumpio (readers)."""
 
 from __future__ import annotations
 
@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 from ricecal.errors import InputError, ResultError
-from ricecal.particles import Particles
-from ricecal.pile import PileProfile
-from ricecal.post import (
+from ricecal.model.particles import Particles
+from ricecal.measure.pile import PileProfile
+from ricecal.measure.profile import (
     DEFAULT_WINDOW, AORResult, azimuthal_profile, default_bin_mm, fit_flanks, measure_aor,
     profile_from_particles, read_dump, read_particles, read_vtu,
 )
@@ -107,7 +107,7 @@ def test_truncated_last_snapshot_falls_back(tmp_path, caplog):
     # second snapshot missing its last two atom lines
     cut = tmp_path / "cut_lines.dump"
     cut.write_text("".join(lines[:-2]))
-    with caplog.at_level(logging.WARNING, logger="ricecal.dumpio"):
+    with caplog.at_level(logging.WARNING, logger="ricecal.measure.dumpio"):
         p = read_dump(cut)
     assert p.timestep == 0 and len(p) == 6
     assert p.meta["skipped_incomplete"] == 1
@@ -415,7 +415,7 @@ def test_stderr_matches_regression_formula():
 
 def test_flat_plateau_gives_zero_angle_with_warning(caplog):
     x = np.arange(-20, 20.01, 0.5)
-    with caplog.at_level(logging.WARNING, logger="ricecal.post"):
+    with caplog.at_level(logging.WARNING, logger="ricecal.measure.profile"):
         res = fit_flanks(PileProfile(x, np.full(x.size, 2.0), source="photo", resolution_mm=0.5))
     assert res.aor_deg == pytest.approx(0.0, abs=1e-9)
     assert res.warnings and "flat pile" in res.warnings[0]

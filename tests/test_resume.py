@@ -24,7 +24,7 @@ import pandas as pd
 import pytest
 
 from conftest import needs_liggghts, write_design
-from ricecal.results import validate_result
+from ricecal.sim.results import validate_result
 from smallrig import (TIMING_KEYS, launch_wrapper, launches, physics, processes_in, reference_campaign, ricecal,
                       start_ricecal, wait_no_processes_in)
 

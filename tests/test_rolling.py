@@ -1,4 +1,4 @@
-"""Rolling-friction lever arms (ricecal.rolling) and contact.rolling_lever in the deck."""
+"""Rolling-friction lever arms (ricecal.model.rolling) and contact.rolling_lever in the deck."""
 
 from __future__ import annotations
 
@@ -7,13 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from ricecal.config import load_design
-from ricecal.deck import prepare
+from ricecal.model.design import load_design
+from ricecal.sim.deck import prepare
 from ricecal.errors import ConfigError
-from ricecal.grain import Clump
-from ricecal.paper_compare import variant_of
-from ricecal.rolling import rolling_levers
-from ricecal.statepoint import statepoints
+from ricecal.model.grain import Clump
+from ricecal.paper.compare import variant_of
+from ricecal.model.rolling import rolling_levers
+from ricecal.sim.statepoint import statepoints
 
 from conftest import write_design
 
@@ -90,8 +90,8 @@ def test_bad_rolling_lever_names_the_key(tmp_path):
 def test_pile_levers_literal():
     """A 3-sphere rod lying on the plate and a sphere beside its middle, all 0.1 mm deep."""
     from ricecal.errors import InputError
-    from ricecal.particles import Particles
-    from ricecal.rolling import pile_levers
+    from ricecal.model.particles import Particles
+    from ricecal.model.rolling import pile_levers
 
     mm = 1e-3
     pos = np.array([[-2.0, 0, 0.9], [0.0, 0, 0.9], [2.0, 0, 0.9], [0.0, 1.9, 0.9]]) * mm

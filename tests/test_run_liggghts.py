@@ -136,8 +136,8 @@ def test_polydisperse_and_broken_mixture_settles_in_liggghts(tmp_path):
     """Size classes (Table 1 HWR spread) and 20 % broken grains: four clump templates in one pour."""
     import numpy as np
 
-    from ricecal.grain import GrainDims, grain_mixture, read_multisphere
-    from ricecal.post import read_dump
+    from ricecal.model.grain import GrainDims, grain_mixture, read_multisphere
+    from ricecal.measure.profile import read_dump
 
     grain = {"length_mm": 6.83, "width_mm": 1.98, "thickness_mm": 1.70,
              "length_sd_mm": 0.26, "width_sd_mm": 0.10, "thickness_sd_mm": 0.07}

@@ -1,4 +1,4 @@
-"""ricecal.stability: the linearised LIGGGHTS time step, on analytic cases and on the blow-up of a real run.
+"""ricecal.sim.stability: the linearised LIGGGHTS time step, on analytic cases and on the blow-up of a real run.
 
 tests/data/blowup/dwr.18890.txt and dwr.18896.txt are two steps of LIGGGHTS' own dump (`dump custom`,
 every atom within 8 mm of (5, 4, 2) mm) from rerunning runs/paper/c3f3e951b7140f42 (DWR, Table 6
@@ -28,16 +28,17 @@ import numpy as np
 import pytest
 
 from ricecal.cli import main
-from ricecal.config import load_design
-from ricecal.deck import derive
-from ricecal.dumpio import read_dump
+from ricecal.model.design import load_design
+from ricecal.sim.deck import derive
+from ricecal.measure.dumpio import read_dump
 from ricecal.errors import InputError
-from ricecal.factors import Factors
-from ricecal.grain import Clump
-from ricecal.particles import Particles
-from ricecal.stability import (MEASURED_CRITICAL_DT, ContactMaterials, cluster_stability, leapfrog_growth,
-                               least_stable, load_run, lowest_restitution, time_step_warning)
-from ricecal.statepoint import statepoints
+from ricecal.model.factors import Factors
+from ricecal.model.grain import Clump
+from ricecal.model.particles import Particles
+from ricecal.calibrate.timestep import lowest_restitution, time_step_warning
+from ricecal.sim.stability import (MEASURED_CRITICAL_DT, ContactMaterials, cluster_stability, leapfrog_growth,
+                               least_stable, load_run)
+from ricecal.sim.statepoint import statepoints
 
 ROOT = Path(__file__).resolve().parent
 BLOWUP = ROOT / "data" / "blowup"
@@ -187,7 +188,7 @@ def test_needs_mol_column():
 
 
 def test_find_contacts_literal():
-    from ricecal.contacts import find_contacts
+    from ricecal.model.contacts import find_contacts
 
     mm = 1e-3
     p = Particles(np.array([[0.0, 0.0, 0.9], [1.9, 0.0, 0.9], [0.0, 5.0, 3.0], [0.5, 5.0, 3.0]]) * mm,

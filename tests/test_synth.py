@@ -22,13 +22,13 @@ import pytest
 import yaml
 
 from conftest import CAMPAIGNS, DATA, needs_liggghts
-from ricecal.config import load_design
+from ricecal.model.design import load_design
 from ricecal.errors import ConfigError
-from ricecal.measure import measure_particles_as_photo
-from ricecal.observables import compare, observables_from_recording
-from ricecal.recording import load_recording
-from ricecal.simrun import load_finished_run, observables_from_runs
-from ricecal.synth import SynthSpec, parse_synth, write_recording
+from ricecal.measure.photos import measure_particles_as_photo
+from ricecal.diagnose.observables import compare, observables_from_recording
+from ricecal.measure.recording import load_recording
+from ricecal.diagnose.simrun import load_finished_run, observables_from_runs
+from ricecal.diagnose.synth import SynthSpec, parse_synth, write_recording
 
 #: A truth whose every physical setting is distinctive, so a leak would be seen.
 SECRET_FACTORS = {"friction_rr": 0.6180339, "rolling_rr": 0.2718281, "friction_rs": 0.4142135,

@@ -1,0 +1,336 @@
+"""Adaptive calibration (``campaign.strategy: adaptive`` or ``both``): a sequential design.
+
+The paper's chain spends ~40 simulations (PB, path, CCD, verification) and still leaves a
+*curve* of parameter sets that give the target AOR. The adaptive mode asks for a second
+measured response (e.g. the funnel's mean discharge rate from the balance) so that the
+two targets meet in one point, and spends simulations only where they help:
+
+1. a Latin hypercube of ``initial`` points in the searched box (:func:`ricecal.calibrate.doe.latin_hypercube`);
+2. a Gaussian-process surrogate per response (:mod:`ricecal.calibrate.surrogate`);
+3. the next point minimises the surrogate misfit
+   ``J = sum_i ((mu_i - target_i) / tol_i)^2`` (``tol_i`` = tolerance x target); if that
+   point was already simulated (closer than :data:`MIN_DISTANCE` coded units), the next
+   point is the unsimulated candidate whose optimistic misfit (each mean moved 2 latent sd
+   towards its target) is least, farthest from the simulated ones: exploration where the
+   level sets may still cross;
+4. it stops searching when the surrogate is confident (``J <= 1``, both latent sd under half
+   the tolerance at its best point, and the runs already made there within tolerance) or
+   when only the verification budget is left,
+   and verifies the surrogate's best point with the verification seeds;
+5. a failed verification adds its runs to the data and the search goes on while the budget
+   allows. Every simulation counts against ``budget``, verification and jam retries
+   included.
+
+Schema (inside ``campaign:``; ``target_aor_deg``, ``verification`` and ``jam_retry`` are
+shared with the chain):
+
+.. code-block:: yaml
+
+    strategy: both                 # chain (default) | adaptive | both (side by side)
+    adaptive:
+      factors: {friction_rr: [0.45, 0.95], rolling_rr: null}   # null: Table 3 range
+      second_response: {key: discharge_rate_g_s, target: 11.2, tolerance_pct: 5}
+      tolerance_pct: 3             # AOR, % of the target (the paper's criterion)
+      budget: 15                   # simulations, verification included
+      initial: 6                   # Latin-hypercube start (default 2k + 2)
+      seed: 0                      # start design and surrogate fits
+      noise_sd: {aor_deg: 2.1, discharge_rate_g_s: 1.6}   # optional: one run's seed scatter
+                                   # (from replicates); fixes the surrogates' noise term
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from ricecal.calibrate.spec import SECOND_RESPONSES, AdaptiveSpec
+from ricecal.calibrate.doe import _frame, latin_hypercube, verification_design
+from ricecal.errors import InputError
+from ricecal.calibrate.surrogate import fit_gp
+
+log = logging.getLogger(__name__)
+
+RESPONSE = "aor_deg"
+#: Coded distance under which a proposal counts as a point already simulated.
+MIN_DISTANCE = 0.1
+#: Candidates scanned for the next point (a scrambled Sobol set in the coded box).
+N_CANDIDATES = 4096
+#: The search is confident when the latent sd at its best point is below this share of each
+#: tolerance, the misfit J <= 1, and the runs already made there are within tolerance.
+CONFIDENT_SD = 0.5
+#: Latent sd a proposal's optimistic misfit allows towards each target.
+OPTIMISM_SD = 2.0
+
+
+@dataclass(frozen=True)
+class Proposal:
+    """What the surrogates say after one refit.
+
+    Attributes
+    ----------
+    best : numpy.ndarray
+        Coded point of least surrogate misfit (the current answer).
+    best_pred, best_sd : tuple of float
+        Surrogate means and latent sd of (AOR, second response) there.
+    best_misfit : float
+        ``J`` at ``best``.
+    next : numpy.ndarray
+        Coded point to simulate next.
+    kind : str
+        ``exploit`` (next = best) or ``explore``.
+    confident : bool
+        ``J <= 1``, both latent sd below :data:`CONFIDENT_SD` x tolerance at ``best``, and the
+        runs already simulated there (closer than :data:`MIN_DISTANCE`) within tolerance.
+    """
+
+    best: np.ndarray
+    best_pred: tuple[float, float]
+    best_sd: tuple[float, float]
+    best_misfit: float
+    next: np.ndarray
+    kind: str
+    confident: bool
+
+
+def candidates(k: int, seed: int = 0, n: int = N_CANDIDATES) -> np.ndarray:
+    """Scrambled Sobol points in the coded box ``[-1, 1]^k`` plus its corners and centre."""
+    from scipy.stats import qmc
+
+    pts = 2.0 * qmc.Sobol(d=k, scramble=True, seed=seed).random(n) - 1.0
+    corners = np.array(np.meshgrid(*[[-1.0, 1.0]] * k)).reshape(k, -1).T
+    return np.vstack([pts, corners, np.zeros((1, k))])
+
+
+def propose(x: np.ndarray, y: np.ndarray, targets: tuple[float, float], tols: tuple[float, float],
+            cands: np.ndarray, names: tuple[str, str] = (RESPONSE, "second"), seed: int = 0,
+            noise_sd: tuple[float | None, float | None] = (None, None)) -> tuple[Proposal, list]:
+    """Fit one surrogate per response and choose the next point (rules in the module docstring).
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Coded points simulated so far, (n, k); repeated points allowed.
+    y : numpy.ndarray
+        Their responses, (n, 2): AOR (deg) and the second response.
+    targets, tols : (float, float)
+        Targets and absolute tolerances of the two responses.
+    cands : numpy.ndarray
+        Candidate coded points (:func:`candidates`).
+    noise_sd : (float or None, float or None)
+        Known seed scatter of one run of each response (``campaign.adaptive.noise_sd``);
+        ``None``: fitted.
+
+    Returns
+    -------
+    (Proposal, list of GPFit)
+    """
+    x, y = np.atleast_2d(np.asarray(x, float)), np.asarray(y, float)
+    fits = [fit_gp(x, y[:, i], names[i], seed, noise_sd[i]) for i in range(2)]
+    preds = [f.predict(cands) for f in fits]
+    mu = np.stack([p[0] for p in preds], 1)
+    sd = np.stack([p[1] for p in preds], 1)
+    t, s = np.asarray(targets, float), np.asarray(tols, float)
+    j = (((mu - t) / s) ** 2).sum(1)
+    i = int(np.argmin(j))
+    dist = np.sqrt(((cands[:, None, :] - x[None, :, :]) ** 2).sum(-1)).min(1)
+    near = np.sqrt(((x - cands[i]) ** 2).sum(1)) < MIN_DISTANCE
+    seen_ok = bool(near.any() and np.all(np.abs(y[near].mean(0) - t) <= s))
+    confident = bool(j[i] <= 1.0 and np.all(sd[i] <= CONFIDENT_SD * s) and seen_ok)
+    if dist[i] >= MIN_DISTANCE:
+        nxt, kind = cands[i], "exploit"
+    else:
+        opt = ((np.clip(np.abs(mu - t) - OPTIMISM_SD * sd, 0.0, None) / s) ** 2).sum(1)
+        free = dist >= MIN_DISTANCE
+        if not free.any():
+            raise InputError("no unsimulated candidate left in the box; lower MIN_DISTANCE")
+        idx = np.flatnonzero(free)
+        jn = idx[np.lexsort((-dist[idx], np.round(opt[idx], 6)))[0]]
+        nxt, kind = cands[jn], "explore"
+    prop = Proposal(cands[i].copy(), tuple(map(float, mu[i])), tuple(map(float, sd[i])), float(j[i]),
+                    nxt.copy(), kind, confident)
+    return prop, fits
+
+
+def _coded_frame(coded: np.ndarray, factors, first_run: int, **front) -> pd.DataFrame:
+    df = _frame(np.atleast_2d(coded), factors, None)
+    df["run"] = np.arange(first_run, first_run + len(df))
+    for k, v in front.items():
+        df[k] = v
+    return df
+
+
+class AdaptiveSearch:
+    """Runs one adaptive calibration through a :class:`ricecal.calibrate.chain.Chain`'s batches.
+
+    The chain object is only the batch runner here (run store, jam retries, problem
+    list); the stages are ``adaptive`` (search) and ``adaptive_verification``.
+    """
+
+    STAGES = ("adaptive", "adaptive_verification")
+
+    def __init__(self, chain, spec: AdaptiveSpec, target: float):
+        self.chain, self.spec, self.target = chain, spec, target
+        self.factors = spec.factors
+        self.keys = [f.key for f in spec.factors]
+        self.syms = [f.symbol for f in spec.factors]
+        self.targets = (target, spec.second_target)
+        self.tols = (target * spec.tol_pct / 100.0, spec.second_target * spec.second_tol_pct / 100.0)
+        self.points: list[pd.DataFrame] = []
+        self.runs: list[pd.DataFrame] = []
+        self.history: list[dict] = []
+        self.notes: list[str] = []
+
+    @property
+    def sims(self) -> int:
+        """Simulations spent so far (the chain's count of these stages: jam retries included)."""
+        return sum(self.chain.sims.get(s, 0) for s in self.STAGES)
+
+    # ------------------------------------------------------------ bookkeeping
+    def _run(self, df: pd.DataFrame, stage: str, seeds) -> pd.DataFrame:
+        points, runs = self.chain.run_points(stage, df, self.keys, seeds)
+        runs = runs.assign(stage=stage)
+        self.points.append(points.assign(stage=stage))
+        self.runs.append(runs)
+        return points
+
+    def _data(self) -> tuple[np.ndarray, np.ndarray]:
+        runs = pd.concat(self.runs, ignore_index=True)
+        pts = pd.concat(self.points, ignore_index=True)
+        ok = runs[(runs["status"] == "ok") & runs[RESPONSE].notna() & runs[self.spec.second].notna()]
+        coded = pts.set_index("run")[self.syms]
+        x = coded.loc[ok["point"]].to_numpy(float)
+        return x, ok[[RESPONSE, self.spec.second]].to_numpy(float)
+
+    def _seeds(self, n: int) -> list[tuple[int, ...]]:
+        return [tuple(self.chain.design.seeds)] * n
+
+    # ------------------------------------------------------------ the search
+    def run(self) -> dict:
+        spec, design = self.spec, self.chain.design
+        n_seeds, n_ver = len(design.seeds), self.chain.spec.replicates
+        start = latin_hypercube(self.factors, spec.initial, spec.seed)
+        start["iteration"], start["kind"] = 0, "start"
+        self._run(start, "adaptive", self._seeds(len(start)))
+        cands = candidates(len(self.keys), spec.seed)
+        next_run, it, verified = len(start) + 1, 0, None
+        while True:
+            x, y = self._data()
+            if len(y) < 3:
+                raise InputError(f"adaptive: only {len(y)} of {spec.initial} start runs gave both responses; "
+                                 "the surrogates need >= 3 (see the problems table)")
+            prop, fits = propose(x, y, self.targets, self.tols, cands, (RESPONSE, spec.second), spec.seed,
+                                 (spec.noise_sd_aor, spec.noise_sd_second))
+            left = spec.budget - self.sims
+            rec = {"iteration": it + 1, "n_data": len(y), "sims_so_far": self.sims,
+                   "best_coded": prop.best.tolist(), "best_natural": self._natural(prop.best),
+                   "best_pred": prop.best_pred, "best_sd": prop.best_sd, "best_misfit": prop.best_misfit,
+                   "confident": prop.confident, "fits": [f.to_dict() for f in fits]}
+            if prop.confident or left < n_seeds + n_ver:
+                rec["decision"] = "verify: " + ("the surrogates are confident" if prop.confident else
+                                                f"{left} simulation(s) left, the verification needs {n_ver}")
+                self.history.append(rec)
+                if left < n_ver:
+                    self.notes.append(f"budget exhausted ({self.sims} of {spec.budget} used): no verification "
+                                      "of the last estimate")
+                    break
+                verified = self._verify(prop, next_run)
+                next_run += 1
+                if verified["success"] or spec.budget - self.sims < n_seeds + n_ver:
+                    break
+                self.notes.append(f"verification at iteration {it + 1} missed the tolerance; its runs join the "
+                                  "data and the search continues")
+                it += 1
+                continue
+            rec["decision"] = f"{prop.kind}: simulate {self._natural(prop.next)}"
+            rec["next_coded"] = prop.next.tolist()
+            self.history.append(rec)
+            it += 1
+            df = _coded_frame(prop.next, self.factors, next_run, iteration=it, kind=prop.kind,
+                              pred_aor_deg=float(prop.best_pred[0]) if prop.kind == "exploit" else np.nan)
+            next_run += 1
+            self._run(df, "adaptive", self._seeds(1))
+        return self._summary(verified, fits)
+
+    def _natural(self, coded) -> dict[str, float]:
+        return {f.key: float(f.to_natural(c)) for f, c in zip(self.factors, np.asarray(coded, float))}
+
+    def _verify(self, prop: Proposal, run_no: int) -> dict:
+        chain = self.chain
+        point = self._natural(prop.best)
+        seeds = verification_design(point, chain.spec.replicates, chain.spec.ver_seeds, factors=self.factors)["seed"]
+        df = _coded_frame(prop.best, self.factors, run_no, iteration=len(self.history), kind="verification")
+        pts = self._run(df, "adaptive_verification", [tuple(int(s) for s in seeds)])  # one point, several seeds
+        runs = self.runs[-1]
+        ok = runs[runs["status"] == "ok"]
+        aor, sec = ok[RESPONSE].astype(float), ok[self.spec.second].astype(float)
+        res = {"point": point, "coded": prop.best.tolist(), "predicted": prop.best_pred, "seeds": runs["seed"].tolist(),
+               "aor_deg": aor.tolist(), "second": sec.tolist(), "n_ok": int(len(ok))}
+        if len(ok):
+            res.update(mean_aor_deg=float(aor.mean()), mean_second=float(sec.mean()),
+                       rel_error_of_mean_pct=float(abs(aor.mean() - self.target) / self.target * 100),
+                       rel_error_pct=(abs(aor - self.target) / self.target * 100).tolist(),
+                       second_rel_error_pct=float(abs(sec.mean() - self.targets[1]) / self.targets[1] * 100))
+            res["max_rel_error_pct"] = float(max(res["rel_error_pct"]))
+            res["success"] = bool(res["rel_error_of_mean_pct"] < self.spec.tol_pct
+                                  and res["second_rel_error_pct"] < self.spec.second_tol_pct)
+        else:
+            res["success"] = False
+        res["table"] = pts
+        return res
+
+    def _summary(self, verified: dict | None, fits) -> dict:
+        return {"stage": "adaptive", "factors": self.keys,
+                "box": {f.key: [f.low, f.high] for f in self.factors},
+                "second_response": self.spec.second, "second_unit": SECOND_RESPONSES[self.spec.second],
+                "targets": list(self.targets), "tolerances": list(self.tols), "budget": self.spec.budget,
+                "simulations": self.sims, "history": self.history, "verification": verified,
+                "final_fits": [f.to_dict() for f in fits], "notes": self.notes,
+                "points": pd.concat(self.points, ignore_index=True),
+                "runs": pd.concat(self.runs, ignore_index=True), "models": fits}
+
+
+CHAIN_STAGES = ("screening", "steepest_ascent", "ccd", "verification")
+
+
+def compare_strategies(stages: dict, sims: dict[str, int], target: float, spec: AdaptiveSpec | None) -> pd.DataFrame:
+    """One row per strategy that ran: simulations, verified point, AOR and second-response errors.
+
+    Parameters
+    ----------
+    stages : dict
+        ``Chain.stages`` (the chain's ``verification`` and the ``adaptive`` stage).
+    sims : dict
+        Simulations per stage (``Chain.sims``).
+    target : float
+        Target AOR, deg.
+    spec : AdaptiveSpec or None
+        Gives the second response and its target (``None``: AOR columns only).
+    """
+    rows = []
+    sec = spec.second if spec else None
+    v = stages.get("verification")
+    if v and "mean_aor_deg" in v:
+        row = {"strategy": "chain (paper)", "simulations": sum(sims.get(s, 0) for s in CHAIN_STAGES),
+               "point": ", ".join(f"{k} {x:.4g}" for k, x in (stages.get("target") or {}).get("natural", {}).items()),
+               "mean_aor_deg": v["mean_aor_deg"], "aor_error_of_mean_pct": v["rel_error_of_mean_pct"],
+               "max_replicate_error_pct": v["max_rel_error_pct"]}
+        if sec is not None and v.get("runs") is not None and sec in v["runs"]:
+            r = v["runs"]
+            val = pd.to_numeric(r.loc[r["status"] == "ok", sec], errors="coerce").mean()
+            row.update(mean_second=val, second_error_pct=abs(val - spec.second_target) / spec.second_target * 100)
+        rows.append(row)
+    a = stages.get("adaptive")
+    if a and a.get("verification") and a["verification"].get("n_ok"):
+        av = a["verification"]
+        rows.append({"strategy": "adaptive", "simulations": a["simulations"],
+                     "point": ", ".join(f"{k} {x:.4g}" for k, x in av["point"].items()),
+                     "mean_aor_deg": av["mean_aor_deg"], "aor_error_of_mean_pct": av["rel_error_of_mean_pct"],
+                     "max_replicate_error_pct": av["max_rel_error_pct"], "mean_second": av["mean_second"],
+                     "second_error_pct": av["second_rel_error_pct"]})
+    out = pd.DataFrame(rows)
+    if len(out):
+        out.insert(4, "target_aor_deg", target)
+    return out

@@ -1,0 +1,565 @@
+"""The paper's calibration chain as one campaign, stage by stage (``ricecal run CAMPAIGN.yaml``).
+
+Plackett-Burman screening -> significant factors -> steepest ascent -> bracket -> central
+composite design on the bracket -> quadratic fit + ANOVA -> solve for the target AOR ->
+verification replicates with other seeds -> relative errors (Eq. 6). Each stage is one
+batch through :func:`ricecal.sim.runner.run_batch` and the run store, so a rerun skips every
+finished run and continues where it stopped (the analyses are deterministic, so the same
+results lead to the same next stage). Each stage writes ``<output>/campaign/<stage>.csv``
+(one row per design point: coded and natural columns, mean AOR over seeds, status counts),
+``<stage>_runs.csv`` (one row per run) and ``<stage>.json``; at the end ``report.html``
+(:mod:`ricecal.calibrate.report`) with PNG figures next to it.
+
+Schema: a normal design (``sample``, ``rig``, ``fill_mass_g``, ``factors``, ``contact``,
+``simulation``, ``jam``, ``seeds``, ``output``) plus ``campaign:``. The design's
+``factors:`` are the *base* values: every factor that a stage does not vary is held there
+(the Table 3 means unless the design overrides them). ``seeds`` are the seeds of every
+design point; the stage response is the mean AOR over them.
+
+.. code-block:: yaml
+
+    campaign:
+      target_aor_deg: 32.38            # required: the physical AOR, deg
+      response: aor_deg                # aor_deg (front silhouette, as one photo; default) or
+                                       #   aor_azimuthal_deg (azimuth-averaged: ~4x less seed scatter
+                                       #   on a 1000-grain pile, measured)
+      strategy: chain                  # chain | adaptive | both (ricecal.calibrate.adaptive; side by side)
+      screening:
+        runs: 20                       # PB run count, multiple of 4 > factors + 1 (default 20)
+        generator: cyclic              # cyclic (Plackett & Burman 1946, Minitab, Table 4) or pyDOE3
+        factors: [X5, X6, X8, X9]      # screened factors (default: all nine)
+        ranges: {X5: [0.45, 0.95]}     # natural -1/+1 levels (default Table 3)
+        alpha: 0.05                    # rule: factors with p < alpha ...
+        top_k: 2                       # ... or instead the k largest |effect|
+        min_factors: 2                 # the CCD needs >= 2: add the largest |effect| (stated)
+        max_factors: 3                 # keep at most the largest 3
+        significant: [X5, X6]          # or fix the factors (the PB is still run and reported)
+      steepest_ascent:
+        steps: 6                       # path points, >= 3 (default 6)
+        start: {friction_rr: 0.45, rolling_rr: 0.0}   # natural start (default: low end of the
+        step: {friction_rr: 0.05, rolling_rr: 0.015}  #   range, high end for a negative step)
+        base_factor: X6                # derived path (no step given): base factor (largest |effect|)
+        base_step: 0.015               #   and its step (default its range / (steps - 1))
+      ccd: {alpha: 0.5, center: 5, face: circumscribed}   # default: the paper's Table 8 layout
+      choose: {closest_to: {friction_rr: 0.5}, solve_for: X6}   # default: closest to the centre
+      verification: {replicates: 3, seeds: [10007, 10009, 10037]} # primes > 10000 (default these)
+      jam_retry: {max_taps: 10}        # rerun a jammed run with more taps (false: no retry)
+      retry_failed: false              # rerun runs recorded as failed/timeout
+
+Rules stated in the report: selected factors move along the path; a factor named in
+``step`` but not selected is held at its base value; a selected factor the path does not
+name gets the steepest-ascent step from its PB effect relative to the named base factor
+(step_i = step_b * (e_i / e_b) * (h_i / h_b), h = half range). The CCD -1/+1 levels are the
+path steps either side of the least relative error (:func:`ricecal.calibrate.analysis.steepest_ascent_bracket`).
+A jammed run is rerun with ``jam_retry.max_taps`` taps; a run that stays jammed, fails or
+times out is excluded from the analysis, listed in the report, and the effect of excluding
+it is stated (PB: refit on the remaining runs, loss of orthogonality, and the effects if the
+run had given the lowest/highest observed AOR). If the response surface does not reach the
+target inside the CCD box, the chain verifies at the point of closest approach and says so.
+A factor set that LIGGGHTS would refuse outright (Young's modulus below 5 MPa without
+``soft_particles yes`` in the deck: Table 3's shear modulus of 1 MPa) is a ConfigError before
+any run of the stage. Exit code 0: the chain finished; 3: it stopped (report written).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import replace
+from typing import Callable, Mapping
+
+import numpy as np
+import pandas as pd
+
+from ricecal.calibrate.analysis import analyze_pb, fit_ccd, relative_error, solve_target, steepest_ascent_bracket
+from ricecal.calibrate.spec import (SECOND_RESPONSES, TEMPLATE_DIR, TEMPLATE_NAME, CampaignSpec, check_engine_limits,
+                            parse_campaign)
+from ricecal.model.design import Design, with_runs
+from ricecal.calibrate.doe import PAPER_FACTORS, central_composite, plackett_burman, steepest_ascent, verification_design
+from ricecal.errors import ConfigError, InputError, RicecalError
+from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL, Factors
+from ricecal.sim.launcher import Liggghts
+from ricecal.sim.runner import prepare_all, run_batch
+from ricecal.sim.statepoint import statepoints
+from ricecal.fileio import atomic_write, jsonable, write_json
+from ricecal.sim.store import RunStore
+
+log = logging.getLogger(__name__)
+
+STAGES = ("screening", "steepest_ascent", "ccd", "target", "verification")
+RESPONSE = "aor_deg"
+#: Other observables carried from each run's result into the stage tables (mean per point).
+OBSERVABLES = ("aor_azimuthal_deg", "pile_height_mm", "base_radius_mm", "discharge_start_s", "discharge_rate_g_s",
+               "discharge_end_s", "discharge_intermittency")
+#: Seed offset of the j-th replicate of an identical design point (e.g. CCD centre points).
+REPLICATE_SEED_OFFSET = 1000
+
+
+class CampaignStop(RicecalError):
+    """The chain cannot go on (too few usable runs, busy runs); the report says why."""
+
+    exit_code = 3
+
+
+# ---------------------------------------------------------------- stage logic (pure)
+def row_seeds(df: pd.DataFrame, cols: list[str], seeds: tuple[int, ...]) -> list[tuple[int, ...]]:
+    """Seeds per design row; the j-th repeat of an identical point gets seeds + j * 1000."""
+    seen: dict[tuple, int] = {}
+    out = []
+    for key in map(tuple, np.round(df[cols].to_numpy(float), 9)):
+        j = seen.get(key, 0)
+        seen[key] = j + 1
+        out.append(tuple(int(s) + REPLICATE_SEED_OFFSET * j for s in seeds))
+    return out
+
+
+def select_factors(table: pd.DataFrame, spec: CampaignSpec) -> tuple[list[str], str, list[str]]:
+    """Factors (keys, Table 3 order) that go on to the steepest ascent, the rule, and notes."""
+    t = table.assign(abs_effect=table["effect"].abs()).sort_values("abs_effect", ascending=False)
+    key = {r.factor: FACTOR_BY_SYMBOL[r.factor].key for r in t.itertuples()}
+    by_effect = [key[s] for s in t["factor"]]
+    notes: list[str] = []
+    by_p = [key[s] for s in t.loc[t["p"] < spec.alpha, "factor"]]
+    if spec.significant:
+        chosen, rule = list(spec.significant), "fixed by campaign.screening.significant"
+        notes.append(f"the PB alone (p < {spec.alpha:g}) would select: {', '.join(by_p) or 'none'}")
+    elif spec.top_k:
+        chosen, rule = by_effect[:spec.top_k], f"the {spec.top_k} largest |effect|"
+    else:
+        rule = f"p < {spec.alpha:g}"
+        chosen = by_p
+        if len(chosen) < spec.min_factors:
+            add = [k for k in by_effect if k not in chosen][:spec.min_factors - len(chosen)]
+            notes.append(f"{len(chosen)} factor(s) significant at p < {spec.alpha:g}; the CCD needs "
+                         f"{spec.min_factors}: added {', '.join(add)} (largest |effect|, NOT significant)")
+            chosen += add
+        if len(chosen) > spec.max_factors:
+            notes.append(f"{len(chosen)} significant; kept the {spec.max_factors} largest |effect|, "
+                         f"held {', '.join(chosen[spec.max_factors:])}")
+            chosen = [k for k in by_effect if k in chosen][:spec.max_factors]
+    return [f.key for f in PAPER_FACTORS if f.key in chosen], rule, notes
+
+
+def ascent_plan(spec: CampaignSpec, selected: list[str], effects: Mapping[str, float],
+                levels: Mapping[str, tuple[float, float]]) -> tuple[dict, dict, list[str]]:
+    """Start and natural step of each selected factor, and notes (rules in the module docstring)."""
+    half = {k: (levels[k][1] - levels[k][0]) / 2 for k in selected}
+    notes = [f"{k} is named in the path but not selected: held at its base value"
+             for k in spec.step if k not in selected]
+    given = {k: v for k, v in spec.step.items() if k in selected}
+    if given:
+        base = max(given, key=lambda k: abs(effects[k]))
+        rule = "steps from campaign.steepest_ascent.step"
+    else:
+        base = spec.base_factor if spec.base_factor in selected else max(selected, key=lambda k: abs(effects[k]))
+        lo, hi = levels[base]
+        bstep = spec.base_step or (hi - lo) / (spec.steps - 1)
+        given = {base: math.copysign(abs(bstep), effects[base] or 1.0)}
+        rule = f"steepest ascent of the PB effects, base factor {base} step {given[base]:.4g}"
+    step = {}
+    for k in selected:
+        if k in given:
+            step[k] = given[k]
+        else:
+            step[k] = float(f"{given[base] * (effects[k] / effects[base]) * (half[k] / half[base]):.6g}")
+            notes.append(f"{k}: step {step[k]:.4g} derived from its effect relative to {base}")
+    start = {k: spec.start.get(k, levels[k][0] if step[k] >= 0 else levels[k][1]) for k in selected}
+    for k in selected:
+        end = start[k] + (spec.steps - 1) * step[k]
+        for v in (start[k], end):
+            try:
+                FACTOR_BY_KEY[k].check(round(v, 12), "campaign.steepest_ascent")
+            except ConfigError as err:
+                raise ConfigError("campaign.steepest_ascent", f"the path of {k} runs {start[k]:g} -> {end:g}: "
+                                  f"{err.problem}; give start/step or base_step", None) from None
+    return start, step, [rule] + notes
+
+
+def ccd_levels(bracket_levels: pd.DataFrame) -> dict[str, tuple[float, float]]:
+    """CCD -1/+1 natural levels from the bracket (sorted: -1 is the smaller value)."""
+    out = {}
+    for r in bracket_levels.itertuples():
+        lo, hi = sorted((float(r.low), float(r.high)))
+        if not hi > lo:
+            raise CampaignStop(f"bracket of {r.factor} is one value ({lo:g}); the CCD needs two levels")
+        out[r.factor] = (lo, hi)
+    return out
+
+
+def aggregate(points: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
+    """Add mean AOR over the ok runs of each design point, its sd and status counts."""
+    g = runs.groupby("point")
+    ok = runs[runs["status"] == "ok"].groupby("point")[RESPONSE]
+    out = points.copy()
+    idx = out["run"]
+    out[RESPONSE] = idx.map(ok.mean())
+    out["aor_sd"] = idx.map(ok.std(ddof=1))
+    okr = runs[runs["status"] == "ok"]
+    for col in OBSERVABLES:
+        if col in runs:
+            out[col] = idx.map(pd.to_numeric(okr[col], errors="coerce").groupby(okr["point"]).mean())
+    out["n_runs"] = idx.map(g.size()).fillna(0).astype(int)
+    out["n_ok"] = idx.map(ok.size()).fillna(0).astype(int)
+    worst = g["status"].agg(lambda s: next((x for x in ("failed", "timeout", "jammed") if x in set(s)), "ok"))
+    out["status"] = np.where(out["n_ok"] == out["n_runs"], "ok",
+                             np.where(out["n_ok"] > 0, "partial", idx.map(worst)))
+    return out
+
+
+def pb_exclusion_effects(df: pd.DataFrame, excluded: list[int], syms: list[str]) -> pd.DataFrame | None:
+    """Effects without the excluded rows and with them imputed at the lowest/highest observed AOR."""
+    if not excluded:
+        return None
+    ok = df[~df["run"].isin(excluded)]
+    cols = {"without": ok}
+    for name, v in (("if_lowest", ok[RESPONSE].min()), ("if_highest", ok[RESPONSE].max())):
+        cols[name] = pd.concat([ok, df[df["run"].isin(excluded)].assign(**{RESPONSE: v})])
+    rows = {s: {"factor": s, "key": FACTOR_BY_SYMBOL[s].key} for s in syms}
+    for name, d in cols.items():
+        y = d[RESPONSE].to_numpy(float)
+        for s in syms:
+            x = d[s].to_numpy(float)
+            rows[s][f"effect_{name}"] = y[x > 0].mean() - y[x < 0].mean()
+    return pd.DataFrame(list(rows.values()))
+
+
+def choose_point(fit, spec: CampaignSpec) -> dict:
+    """Solve the fit for the target (curve + chosen point) or, if unreachable, the closest approach."""
+    syms = list(fit.factors)
+    fl = fit.factor_levels()
+    keys = {f.key: s for s, f in fl.items()}
+    near = {k: v for k, v in spec.closest_to.items() if k in keys}
+    notes = [f"choose.closest_to {k} ignored: not a CCD factor" for k in spec.closest_to if k not in keys]
+    solve_for = spec.solve_for if spec.solve_for in syms else None
+    try:
+        sol = solve_target(fit, spec.target, closest_to=near or None, solve_for=solve_for)
+    except InputError as err:
+        if "no solution" not in str(err):
+            raise
+        g = np.array(np.meshgrid(*[np.linspace(-1, 1, 41 if len(syms) < 3 else 17)] * len(syms))).reshape(len(syms), -1).T
+        dev = np.abs(fit.predict(g) - spec.target)
+        ref = np.array([fl[s].to_coded(near[fl[s].key]) if fl[s].key in near else 0.0 for s in syms])
+        dist = ((g - ref) ** 2).sum(axis=1)
+        i = int(np.lexsort((dist, np.round(dev, 9)))[0])
+        x = g[i]
+        pred = float(fit.predict(x[None, :])[0])
+        lo, hi = float(fit.predict(g).min()), float(fit.predict(g).max())
+        notes.append(f"the fitted surface does not reach {spec.target:g} deg inside the CCD box (it spans "
+                     f"{lo:.2f} .. {hi:.2f} deg); verifying at the point of closest approach (model {pred:.2f} deg)")
+        return {"reached": False, "coded": dict(zip(syms, map(float, x))),
+                "natural": {fl[s].key: float(fl[s].to_natural(v)) for s, v in zip(syms, x)},
+                "predicted": pred, "rule": "closest approach of the model to the target (|model - target| least)",
+                "curve": None, "notes": notes, "model_range": [lo, hi]}
+    p = sol.point.iloc[0]
+    return {"reached": True, "coded": {s: float(p[s]) for s in syms},
+            "natural": {fl[s].key: float(p[fl[s].key]) for s in syms}, "predicted": float(p["predicted"]),
+            "rule": sol.rule, "curve": sol.curve, "notes": notes, "solved_for": sol.solved_for}
+
+
+# ---------------------------------------------------------------- the chain (engine)
+class Chain:
+    """Runs the stages of one campaign; ``self.stages`` collects what the report shows."""
+
+    def __init__(self, design: Design, spec: CampaignSpec, engine: Liggghts, workers: int,
+                 timeout_s: float | None, progress: bool):
+        self.design, self.spec, self.engine, self.workers = design, spec, engine, workers
+        self.timeout_s, self.progress = timeout_s, progress
+        self.store = RunStore(design.output_dir)
+        self.out = design.output_dir / "campaign"
+        self.base = design.factors
+        self.stages: dict[str, dict] = {}
+        self.problems: list[dict] = []
+        self.counts = {"run_now": 0, "reused": 0}
+        self.sims: dict[str, int] = {}  # simulations per stage, jam retries included
+
+    def _batch(self, sps) -> list:
+        preps = prepare_all(sps, self.design.output_dir)
+        uniq = list({p.hash: p for p in preps}.values())
+        recs = run_batch(uniq, self.store, self.engine, self.workers, self.timeout_s, self.design.post.window,
+                         self.spec.retry_failed, self.progress)
+        busy = [r for r in recs if r.busy]
+        if busy:
+            raise CampaignStop(f"{len(busy)} run(s) are being run by another process (e.g. {busy[0].run_dir}); "
+                               "rerun this campaign when they have finished")
+        for r in recs:
+            self.counts["reused" if r.skipped else "run_now"] += 1
+        by = {r.prepared.hash: r for r in recs}
+        return [by[p.hash] for p in preps]
+
+    def run_points(self, stage: str, df: pd.DataFrame, keys: list[str], seeds: list[tuple[int, ...]]):
+        """Run every design row x its seeds (one batch, then one batch of jam retries)."""
+        sps, owner = [], []
+        for i, row_seeds_ in enumerate(seeds):
+            f = Factors.from_mapping({k: float(f"{df[k].iloc[i]:.12g}") for k in keys}, f"campaign.{stage}", self.base)
+            check_engine_limits(f, stage, int(df["run"].iloc[i]), self.design.source)
+            for sp in statepoints(with_runs(self.design, [f], row_seeds_)):
+                sps.append(sp)
+                owner.append(int(df["run"].iloc[i]))
+        log.info("campaign stage %s: %d design points, %d runs", stage, len(df), len(sps))
+        recs = self._batch(sps)
+        jammed = [j for j, r in enumerate(recs) if (r.result or {}).get("status") == "jammed"]
+        retry = {}
+        if jammed and self.spec.jam_retry_taps and self.spec.jam_retry_taps > self.design.jam.max_taps:
+            rs = [replace(sps[j], jam=replace(sps[j].jam, max_taps=self.spec.jam_retry_taps)) for j in jammed]
+            retry = dict(zip(jammed, self._batch(rs)))
+        rows = []
+        for j, rec in enumerate(recs):
+            first = rec.result or {}
+            rec = retry.get(j, rec)
+            r = rec.result or {}
+            rows.append({"point": owner[j], "seed": sps[j].seed, "statepoint_hash": rec.prepared.hash,
+                         "status": r.get("status"), RESPONSE: r.get(self.spec.response),
+                         "aor_front_deg": r.get("aor_deg"), "aor_left_deg": r.get("aor_left_deg"),
+                         "aor_right_deg": r.get("aor_right_deg"), "taps": r.get("taps"),
+                         "discharged_fraction": r.get("discharged_fraction"), "wall_time_s": r.get("wall_time_s"),
+                         **{k: r.get(k) for k in OBSERVABLES},
+                         "reused": rec.skipped, "jam_retry": j in retry,
+                         "first_status": first.get("status") if j in retry else None,
+                         "first_hash": recs[j].prepared.hash if j in retry else None, "error": r.get("error")})
+            if r.get("status") != "ok" or j in retry:
+                self.problems.append({"stage": stage, "point": owner[j], "seed": sps[j].seed,
+                                      "status": r.get("status"), "taps": r.get("taps"), "run_dir": str(rec.run_dir),
+                                      "retried": j in retry, "first_status": first.get("status"),
+                                      "error": r.get("error") or ""})
+        runs = pd.DataFrame(rows)
+        self.sims[stage] = self.sims.get(stage, 0) + len(recs) + len(retry)
+        return aggregate(df, runs), runs
+
+    def _save(self, stage: str, table: pd.DataFrame, runs: pd.DataFrame | None, summary: dict) -> None:
+        atomic_write(self.out / f"{stage}.csv", table.to_csv(index=False))
+        if runs is not None:
+            atomic_write(self.out / f"{stage}_runs.csv", runs.to_csv(index=False))
+        write_json(self.out / f"{stage}.json", jsonable(summary))
+        self.stages[stage] = {**summary, "table": table, "runs": runs}
+
+    def _usable(self, stage: str, points: pd.DataFrame, need: int, what: str) -> tuple[pd.DataFrame, list[int]]:
+        ok = points[points["n_ok"] > 0]
+        excluded = points.loc[points["n_ok"] == 0, "run"].astype(int).tolist()
+        if len(ok) < need:
+            self._save(stage, points, None, {"stage": stage, "stopped": True})
+            raise CampaignStop(f"{stage}: only {len(ok)} of {len(points)} design points gave an AOR "
+                               f"(excluded: runs {excluded}); {what} needs {need}")
+        return ok, excluded
+
+    def screening(self) -> tuple[list[str], pd.DataFrame]:
+        spec = self.spec
+        syms, keys = [f.symbol for f in spec.screen], [f.key for f in spec.screen]
+        df = plackett_burman(spec.screen, spec.pb_runs, spec.pb_generator)
+        points, runs = self.run_points("screening", df, keys, row_seeds(df, syms, self.design.seeds))
+        ok, excluded = self._usable("screening", points, len(syms) + 2, "a main-effects model")
+        pb = analyze_pb(ok, RESPONSE, factors=syms)
+        selected, rule, notes = select_factors(pb.table, spec)
+        sens = pb_exclusion_effects(points, excluded, syms)
+        if excluded:
+            xc = np.corrcoef(ok[syms].to_numpy(float).T)
+            notes.append(f"PB runs {excluded} gave no AOR and are excluded: the effects are refitted on "
+                         f"{len(ok)} of {len(points)} runs (residual df {pb.df_resid}, was "
+                         f"{len(points) - len(syms) - 1}); the design is no longer orthogonal (largest |r| "
+                         f"between factor columns {np.abs(xc - np.eye(len(syms))).max():.2f}). The table "
+                         "'effects if the excluded runs had given the lowest/highest observed AOR' bounds their influence.")
+        summary = {"stage": "screening", "factors": [f.key for f in spec.screen],
+                   "levels": {f.key: [f.low, f.high] for f in spec.screen}, "generator": spec.pb_generator,
+                   "n_points": len(points), "excluded_runs": excluded, "pb": pb.to_dict(), "selected": selected,
+                   "rule": rule, "notes": notes, "held": {k: v for k, v in self.base.to_dict().items() if k not in keys},
+                   "exclusion_effects": sens}
+        self._save("screening", points, runs, summary)
+        self.stages["screening"].update(pb=pb, sensitivity=sens)
+        atomic_write(self.out / "screening_effects.csv", pb.table.to_csv(index=False))
+        return selected, pb.table
+
+    def ascent(self, selected: list[str], effects_table: pd.DataFrame):
+        spec = self.spec
+        effects = {FACTOR_BY_SYMBOL[r.factor].key: float(r.effect) for r in effects_table.itertuples()}
+        screen = {f.key: (f.low, f.high) for f in spec.screen}
+        start, step, notes = ascent_plan(spec, selected, effects, screen)
+        fs = tuple(f.with_levels(*screen[f.key]) if f.key in screen else f for f in PAPER_FACTORS)
+        held = {k: v for k, v in self.base.to_dict().items() if k not in selected}
+        df = steepest_ascent(start, step, spec.steps, fs, base=held)
+        syms = [FACTOR_BY_KEY[k].symbol for k in selected]
+        points, runs = self.run_points("steepest_ascent", df, selected, row_seeds(df, syms, self.design.seeds))
+        ok, excluded = self._usable("steepest_ascent", points, 2, "the bracket")
+        br = steepest_ascent_bracket(ok, spec.target, RESPONSE, factors=selected)
+        points = points.merge(br.table[["step", "rel_error_pct"]], on="step", how="left")
+        if excluded:
+            notes.append(f"path steps {excluded} gave no AOR and are left out of the bracket search")
+        if not br.bracketed:
+            notes.append(f"NOT bracketed: the least relative error is at the path end (step {br.best_step}); "
+                         "the target may lie beyond the path; the CCD uses the last two steps")
+        levels = ccd_levels(br.levels)
+        self._save("steepest_ascent", points, runs, {
+            "stage": "steepest_ascent", "moving": selected, "start": start, "step": step, "held": held,
+            "best_step": br.best_step, "low_step": br.low_step, "high_step": br.high_step,
+            "bracketed": br.bracketed, "ccd_levels": levels, "excluded_runs": excluded, "notes": notes})
+        return levels
+
+    def ccd(self, levels: dict):
+        spec = self.spec
+        df = central_composite(levels, spec.ccd_alpha, spec.ccd_face, spec.ccd_center)
+        keys = list(levels)
+        for k in keys:
+            for v in df[k]:
+                try:
+                    FACTOR_BY_KEY[k].check(float(v), "campaign.ccd.alpha")
+                except ConfigError as err:
+                    raise ConfigError("campaign.ccd.alpha", f"the CCD puts {k} at {v:g} (levels {levels[k]}): "
+                                      f"{err.problem}; lower alpha or use face: inscribed", self.design.source) from None
+        syms = [FACTOR_BY_KEY[k].symbol for k in keys]
+        points, runs = self.run_points("ccd", df, keys, row_seeds(df, syms, self.design.seeds))
+        ok, excluded = self._usable("ccd", points, 2 + 2 * len(keys) + len(keys) * (len(keys) - 1) // 2,
+                                    "a quadratic model")
+        notes = []
+        try:
+            fit = fit_ccd(ok, RESPONSE, factors=syms)
+        except InputError as err:
+            raise CampaignStop(f"ccd: cannot fit the quadratic model on the {len(ok)} usable points: {err}") from None
+        if excluded:
+            notes.append(f"CCD runs {excluded} gave no AOR: fitted on {len(ok)} of {len(points)} points")
+        an = fit.anova.set_index("source")
+        if an.at["Model", "p"] >= 0.05:
+            notes.append(f"the quadratic model is not significant (p = {an.at['Model', 'p']:.4f}): the surface is "
+                         "not resolved above the run-to-run noise, so the solution for the target is uncertain")
+        if "Lack of fit" in an.index and an.at["Lack of fit", "p"] < 0.05:
+            notes.append(f"lack of fit is significant (p = {an.at['Lack of fit', 'p']:.4f}): the quadratic "
+                         "model does not describe the surface within the noise")
+        elif "Lack of fit" not in an.index:
+            notes.append("no lack-of-fit test: the design has no replicated points (pure error); add centre points")
+        if not fit.r_squared_pred > 0.5:
+            notes.append(f"predicted R^2 (PRESS) is {fit.r_squared_pred:.2f}: the model predicts left-out points poorly")
+        self._save("ccd", points, runs, {"stage": "ccd", "levels": levels, "alpha": df.attrs.get("alpha"),
+                                         "fit": fit.to_dict(), "excluded_runs": excluded, "notes": notes})
+        atomic_write(self.out / "ccd_anova.csv", fit.anova.to_csv(index=False))
+        self.stages["ccd"]["fit"] = fit
+        return fit
+
+    def target(self, fit) -> dict:
+        ch = choose_point(fit, self.spec)
+        curve = ch.pop("curve")
+        table = curve if curve is not None else pd.DataFrame([{**ch["coded"], **ch["natural"],
+                                                               "predicted": ch["predicted"]}])
+        self._save("target", table, None, {"stage": "target", "target_aor_deg": self.spec.target, **ch})
+        return ch
+
+    def verification(self, chosen: dict) -> dict:
+        spec = self.spec
+        point = {**self.base.to_dict(), **chosen["natural"]}
+        df = verification_design(point, spec.replicates, spec.ver_seeds)
+        clash = set(df["seed"]) & {int(s) + REPLICATE_SEED_OFFSET * j for s in self.design.seeds for j in range(10)}
+        if clash:
+            raise ConfigError("campaign.verification.seeds", f"{sorted(clash)} are also stage seeds; "
+                              "verification needs other seeds", self.design.source)
+        points, runs = self.run_points("verification", df, [f.key for f in PAPER_FACTORS],
+                                       [(int(s),) for s in df["seed"]])
+        ok, excluded = self._usable("verification", points, 1, "a verification error")
+        points["rel_error_pct"] = relative_error(points[RESPONSE], spec.target) * 100
+        rel = ok[RESPONSE].map(lambda b: relative_error(b, spec.target) * 100)
+        summ = {"stage": "verification", "point": point, "seeds": df["seed"].tolist(),
+                "aor_deg": ok[RESPONSE].tolist(), "mean_aor_deg": float(ok[RESPONSE].mean()),
+                "rel_error_pct": rel.tolist(), "max_rel_error_pct": float(rel.max()),
+                "mean_rel_error_pct": float(rel.mean()),
+                "rel_error_of_mean_pct": float(relative_error(ok[RESPONSE].mean(), spec.target) * 100),
+                "predicted_aor_deg": chosen["predicted"], "target_reached": chosen["reached"],
+                "excluded_runs": excluded,
+                "notes": [f"replicates {excluded} gave no AOR"] if excluded else []}
+        self._save("verification", points, runs, summ)
+        return summ
+
+
+def _notes(notes) -> str:
+    return "".join(f"\n  note: {n}" for n in notes)
+
+
+def _run_chain(chain: Chain, spec: CampaignSpec, say: Callable[[str], None]) -> None:
+    """The paper's chain: screening, steepest ascent, CCD, target, verification; ``say`` tells each stage."""
+    selected, effects = chain.screening()
+    s = chain.stages["screening"]
+    say(f"screening: {s['n_points']} PB runs, selected {', '.join(selected)} (rule: {s['rule']})"
+          + _notes(s["notes"]))
+    levels = chain.ascent(selected, effects)
+    a = chain.stages["steepest_ascent"]
+    say(f"steepest ascent: least error at step {a['best_step']}; CCD levels "
+          + ", ".join(f"{k} {lo:g}..{hi:g}" for k, (lo, hi) in levels.items())
+          + ("" if a["bracketed"] else " (NOT bracketed)") + _notes(a["notes"][1:]))
+    fit = chain.ccd(levels)
+    say(f"ccd: R^2 {fit.r_squared:.4f}, adjusted {fit.r_squared_adj:.4f}; {fit.equation()}"
+          + _notes(chain.stages["ccd"]["notes"]))
+    chosen = chain.target(fit)
+    say(("target: " if chosen["reached"] else "target NOT reached; closest approach: ")
+          + ", ".join(f"{k} = {v:.4g}" for k, v in chosen["natural"].items())
+          + f" (model {chosen['predicted']:.2f} deg; {chosen['rule']})" + _notes(chosen["notes"]))
+    v = chain.verification(chosen)
+    say(f"verification: AOR {', '.join(f'{x:.2f}' for x in v['aor_deg'])} deg vs {spec.target:g} deg; "
+          f"relative error {', '.join(f'{x:.2f}' for x in v['rel_error_pct'])} % "
+          f"(mean {v['mean_rel_error_pct']:.2f} %, max {v['max_rel_error_pct']:.2f} %)")
+
+
+def _run_adaptive(chain: Chain, spec: CampaignSpec, say: Callable[[str], None]) -> None:
+    """The adaptive calibration (:mod:`ricecal.calibrate.adaptive`) through the chain's batches."""
+    from ricecal.calibrate.adaptive import AdaptiveSearch
+
+    search = AdaptiveSearch(chain, spec.adaptive, spec.target)
+    try:
+        res = search.run()
+    except InputError as err:
+        raise CampaignStop(str(err)) from None
+    pts, runs = res.pop("points"), res.pop("runs")
+    models = res.pop("models")
+    ver = res.get("verification") or {}
+    table = ver.pop("table", None) if ver else None
+    chain._save("adaptive", pts, runs, res)
+    chain.stages["adaptive"].update(models=models, verification_table=table)
+    u = SECOND_RESPONSES[spec.adaptive.second]
+    if ver.get("n_ok"):
+        say(f"adaptive: {res['simulations']} simulations; verified "
+              + ", ".join(f"{k} = {v:.4g}" for k, v in ver["point"].items())
+              + f": AOR {ver['mean_aor_deg']:.2f} deg (error of the mean {ver['rel_error_of_mean_pct']:.2f} %), "
+              f"{spec.adaptive.second} {ver['mean_second']:.3g} {u} (error {ver['second_rel_error_pct']:.2f} %)"
+              + _notes(res["notes"]))
+    else:
+        say(f"adaptive: {res['simulations']} simulations; no verified point" + _notes(res["notes"]))
+
+
+def run_campaign(design: Design, engine: Liggghts, workers: int, timeout_s: float | None = None,
+                 progress: bool = True, say: Callable[[str], None] = log.info,
+                 warn: Callable[[str], None] = log.warning) -> int:
+    """Run (or continue) the whole chain of ``design.extra['campaign']``; returns the exit code.
+
+    ``say`` receives a line per stage and the closing summary, ``warn`` a stop or the problem
+    count (the CLI prints them to stdout and stderr; by default they are logged).
+
+    0: the chain finished (also when the target was not reached: the report says so);
+    3: it stopped (too few usable runs, or runs busy in another process); the report
+    shows the stages done and why it stopped.
+    """
+    from ricecal.calibrate.report import write_report
+
+    spec = parse_campaign(design.extra.get("campaign"), design.source, len(design.seeds))
+    chain = Chain(design, spec, engine, workers, timeout_s, progress)
+    stopped, fatal = None, None
+    try:
+        if spec.strategy in ("chain", "both"):
+            _run_chain(chain, spec, say)
+        if spec.strategy in ("adaptive", "both"):
+            _run_adaptive(chain, spec, say)
+    except (CampaignStop, ConfigError) as err:  # a ConfigError found mid-chain: report, then re-raise
+        stopped = str(err)
+        fatal = err if isinstance(err, ConfigError) else None
+        if fatal is None:
+            warn(f"ricecal: campaign stopped: {stopped}")
+    summary = {"name": design.name, "target_aor_deg": spec.target, "stopped": stopped,
+               "stages_done": list(chain.stages), "runs": chain.counts, "problems": chain.problems,
+               "simulations": chain.sims}
+    from ricecal.calibrate.adaptive import compare_strategies
+
+    comparison = compare_strategies(chain.stages, chain.sims, spec.target, spec.adaptive)
+    summary["comparison"] = comparison
+    if len(comparison):
+        atomic_write(chain.out / "strategies.csv", comparison.to_csv(index=False))
+    write_json(chain.out / "campaign.json", jsonable(summary))
+    report = write_report(chain.out, design, spec, chain.stages, chain.problems, chain.counts, stopped, comparison)
+    if chain.problems:
+        warn(f"{len(chain.problems)} run(s) jammed, failed or retried: listed in the report")
+    say(f"runs: {chain.counts['run_now']} run now, {chain.counts['reused']} reused from the store")
+    say(f"report: {report}")
+    if fatal is not None:
+        raise fatal
+    return 3 if stopped else 0

@@ -1,0 +1,315 @@
+"""HTML report of a calibration campaign (:mod:`ricecal.calibrate.chain`): a jinja2 template and
+matplotlib figures saved as PNG next to ``report.html``.
+
+Tables follow the paper's layout (Table 3 levels, Table 4 PB design and results, Table 5
+effects, Table 6 steepest ascent, Table 7 CCD levels, Table 8 CCD design and results,
+Table 9 ANOVA); figures: PB Pareto chart of standardized effects, steepest-ascent curve,
+response-surface contours with the target iso-line and the chosen point, verification bars
+against the physical AOR (Fig. 7 style). Every run that jammed, failed, timed out or was
+retried is listed with what the analysis did about it.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import logging
+from pathlib import Path
+from typing import Any
+
+import jinja2
+import numpy as np
+import pandas as pd
+from markupsafe import Markup, escape
+from scipy import stats
+
+from ricecal.calibrate.analysis import format_p
+from ricecal.calibrate.spec import AOR_RESPONSES
+from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL
+from ricecal.figures import plt, save_png
+from ricecal.fileio import atomic_write
+
+log = logging.getLogger(__name__)
+
+TEMPLATE = """<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>ricecal campaign {{ name }}</title>
+<style>
+body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
+table{border-collapse:collapse;margin:.6em 0 1.2em;font-size:.9em}
+th,td{border-top:1px solid #999;border-bottom:1px solid #999;padding:.2em .6em;text-align:right}
+th{background:#eee} caption{font-weight:bold;text-align:left;padding:.3em 0}
+.note{background:#fff6d5;border-left:4px solid #e0b000;padding:.4em .8em;margin:.4em 0}
+.stop{background:#fde0e0;border-left:4px solid #c00;padding:.4em .8em}
+.ok{background:#e3f5e3;border-left:4px solid #393;padding:.4em .8em}
+img{max-width:100%;border:1px solid #ddd;margin:.5em 0} code{background:#f3f3f3;padding:0 .2em}
+</style></head><body>
+<h1>Calibration campaign <code>{{ name }}</code></h1>
+<p>Sample {{ sample }}, fill {{ fill_mass_g }} g, rig: {{ rig }}.<br>
+Target AOR <b>{{ target }}&deg;</b> (<code>campaign.target_aor_deg</code>, the measured AOR to match); simulated
+response: <code>{{ response }}</code>, {{ response_text }} (<code>campaign.response</code>). Seeds per design point: {{ seeds }} (response = mean AOR over
+them). Held factors (not varied by a stage): the design's <code>factors:</code>, Table 3 means unless overridden.<br>
+Runs: {{ counts.run_now }} run in this call, {{ counts.reused }} reused from the run store. Generated {{ now }}.</p>
+{% if stopped %}<p class="stop"><b>The campaign stopped:</b> {{ stopped }}</p>{% endif %}
+
+<h2>Jammed, failed and retried runs</h2>
+{% if problems is not none %}{{ problems }}{% else %}<p class="ok">Every run finished with an AOR; none was
+excluded or retried.</p>{% endif %}
+
+{% if s1 %}<h2>1. Plackett&ndash;Burman screening</h2>
+{{ s1.levels }}{{ s1.design }}{{ s1.effects }}
+<p>Selection rule: <b>{{ s1.rule }}</b>. Selected: <b>{{ s1.selected }}</b>.{% if s1.held %} Not screened, held at:
+{{ s1.held }}.{% endif %}</p>
+{% for n in s1.notes %}<p class="note">{{ n }}</p>{% endfor %}
+{% if s1.sensitivity %}{{ s1.sensitivity }}{% endif %}
+{% if s1.fig %}<img src="{{ s1.fig }}" alt="Pareto chart">{% endif %}{% endif %}
+
+{% if s2 %}<h2>2. Steepest ascent</h2>{{ s2.table }}
+<p>Least relative error (Eq. 6) at step {{ s2.best }}; CCD &minus;1 = step {{ s2.low }}, +1 = step {{ s2.high }}.
+Factors not selected are held (here and in the CCD and verification) at: {{ s2.held }}.</p>
+{% for n in s2.notes %}<p class="note">{{ n }}</p>{% endfor %}{{ s2.levels }}
+{% if s2.fig %}<img src="{{ s2.fig }}" alt="steepest ascent">{% endif %}{% endif %}
+
+{% if s3 %}<h2>3. Central composite design</h2>{{ s3.design }}{{ s3.anova }}
+<p>R&sup2; = {{ s3.r2 }}, adjusted R&sup2; = {{ s3.r2adj }}, predicted R&sup2; = {{ s3.r2pred }}.<br>
+Coded: <code>{{ s3.eq }}</code><br>Natural: <code>{{ s3.eq_nat }}</code></p>
+{% for n in s3.notes %}<p class="note">{{ n }}</p>{% endfor %}{% endif %}
+
+{% if s4 %}<h2>4. Solving for the target</h2>
+<p class="{{ 'ok' if s4.reached else 'note' }}">{% if s4.reached %}The model reaches {{ target }}&deg; along a
+curve of solutions ({{ s4.n_curve }} points{{ s4.extent }}): one AOR does not fix {{ s4.k }} factors. Chosen
+by the rule <b>{{ s4.rule }}</b>{% else %}<b>Target not reached</b> inside the CCD box: {{ s4.rule }}{% endif %}:
+{{ s4.point }} (model {{ s4.pred }}&deg;).</p>
+{% for n in s4.notes %}<p class="note">{{ n }}</p>{% endfor %}
+{% if s3 and s3.fig %}<img src="{{ s3.fig }}" alt="response surface">{% endif %}{% endif %}
+
+{% if s5 %}<h2>5. Verification</h2>{{ s5.table }}
+<p><b>Verification: simulated AOR {{ s5.aors }}&deg; against the target {{ target }}&deg;; relative error
+{{ s5.errs }} % (mean {{ s5.mean_err }} %, max {{ s5.max_err }} %; error of the mean AOR {{ s5.err_mean }} %).</b>
+The model predicted {{ s5.pred }}&deg; at this point.</p>
+{% for n in s5.notes %}<p class="note">{{ n }}</p>{% endfor %}
+{% if s5.fig %}<img src="{{ s5.fig }}" alt="verification">{% endif %}{% endif %}
+[[ADAPTIVE]]
+</body></html>
+"""
+
+
+def _html(df: pd.DataFrame, caption: str, digits: int = 4) -> Markup:
+    def fmt(v):
+        return f"{v:.{digits}g}" if abs(v) >= 1e-3 or v == 0 else f"{v:.3e}"
+    html = df.to_html(index=False, na_rep="\u2014", float_format=fmt, escape=True, border=0)
+    i = html.index(">") + 1
+    return Markup(html[:i] + f"<caption>{escape(caption)}</caption>" + html[i:])
+
+
+def _name(sym_or_key: str) -> str:
+    info = FACTOR_BY_SYMBOL.get(sym_or_key) or FACTOR_BY_KEY[sym_or_key]
+    return f"{info.symbol} {info.key}"
+
+
+def _aor_cols(t: pd.DataFrame) -> dict:
+    return {"AOR / deg": t["aor_deg"], "sd": t["aor_sd"], "runs ok": [f"{a}/{b}" for a, b in zip(t.n_ok, t.n_runs)],
+            "status": t["status"]}
+
+
+def pareto_png(pb, alpha: float, selected: list[str], path: Path) -> str:
+    t = pb.table.assign(std=pb.table["t"].abs()).sort_values("std")
+    fig, ax = plt.subplots(figsize=(7, 0.45 * len(t) + 1.5))
+    sel = {FACTOR_BY_KEY[k].symbol for k in selected}
+    ax.barh([_name(s) for s in t["factor"]], t["std"], color=["#c33" if s in sel else "#88a" for s in t["factor"]])
+    if pb.df_resid > 0:
+        tc = stats.t.ppf(1 - alpha / 2, pb.df_resid)
+        ax.axvline(tc, color="k", ls="--", lw=1)
+        ax.text(tc, -0.9, f" t = {tc:.2f} (p = {alpha:g}, {pb.df_resid} df)", va="center", fontsize=8)
+        ax.set_ylim(-1.3, len(t) - 0.4)
+    ax.set_xlabel("standardized effect |t|")
+    ax.set_title(f"Pareto chart of PB effects on the AOR ({pb.n_runs} runs; red: selected)")
+    return save_png(fig, path).name
+
+
+def ascent_png(points: pd.DataFrame, runs: pd.DataFrame, target: float, moving: list[str], s: dict,
+               path: Path) -> str:
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.axvspan(s["low_step"], s["high_step"], color="#fde9c8", label="bracket (CCD -1..+1)")
+    ax.errorbar(points["step"], points["aor_deg"], yerr=points["aor_sd"].fillna(0), fmt="o-", capsize=3,
+                label="mean AOR over seeds")
+    ok = runs[runs["status"] == "ok"]
+    step_of = dict(zip(points["run"], points["step"]))
+    ax.plot(ok["point"].map(step_of), ok["aor_deg"], "k.", alpha=0.4, label="single runs")
+    ax.axhline(target, color="r", ls="--", label=f"target {target:g} deg")
+    ax.set_xticks(points["step"])
+    ax.set_xticklabels([f"{int(r.step)}\n" + "\n".join(f"{r[k]:.4g}" for k in moving)
+                        for _, r in points.iterrows()], fontsize=8)
+    ax.set_xlabel("step (" + ", ".join(moving) + ")")
+    ax.set_ylabel("AOR / deg")
+    ax.set_title("Steepest ascent")
+    ax.legend(fontsize=8)
+    return save_png(fig, path).name
+
+
+def surface_png(fit, points: pd.DataFrame, chosen: dict, curve: pd.DataFrame | None, target: float,
+                path: Path) -> str:
+    fl = fit.factor_levels()
+    syms = list(fit.factors)
+    lin = fit.coefficients.set_index("term")["coef"]
+    a, b = sorted(sorted(syms, key=lambda s: -abs(lin[s]))[:2], key=syms.index)
+    ext = 1.06 * max(1.0, float(np.abs(points[[a, b]].to_numpy(float)).max()))
+    g = np.linspace(-ext, ext, 121)
+    A, B = np.meshgrid(g, g)
+    X = np.zeros((A.size, len(syms)))
+    for j, s in enumerate(syms):
+        X[:, j] = A.ravel() if s == a else B.ravel() if s == b else chosen["coded"][s]
+    Z = fit.predict(X).reshape(A.shape)
+    ua, ub = fl[a].to_natural(A), fl[b].to_natural(B)
+    fig, ax = plt.subplots(figsize=(7, 5.5))
+    cs = ax.contourf(ua, ub, Z, levels=14, cmap="viridis")
+    fig.colorbar(cs, ax=ax, label="model AOR / deg")
+    ax.contour(ua, ub, Z, levels=cs.levels, colors="w", linewidths=0.3)
+    if Z.min() < target < Z.max():
+        iso = ax.contour(ua, ub, Z, levels=[target], colors="r", linewidths=2.5)
+        ax.clabel(iso, fmt=f"target {target:g}", fontsize=8)
+    if curve is not None and len(syms) == 2:
+        ax.plot(curve[fl[a].key], curve[fl[b].key], "r.", ms=2, label="solutions (model = target)")
+    ax.plot(points[fl[a].key], points[fl[b].key], "ko", ms=4, label="CCD points")
+    ax.plot([chosen["natural"][fl[a].key]], [chosen["natural"][fl[b].key]], "*", color="orange", ms=16,
+            mec="k", label=f"chosen (model {chosen['predicted']:.2f} deg)")
+    ax.set_xlabel(fl[a].key)
+    ax.set_ylabel(fl[b].key)
+    other = [s for s in syms if s not in (a, b)]
+    ax.set_title("Response surface" + (f" (slice at {', '.join(fl[s].key for s in other)} of the chosen point)"
+                                       if other else "") + ("" if chosen["reached"] else ": target NOT reached"))
+    ax.legend(fontsize=8, loc="best")
+    return save_png(fig, path).name
+
+
+def verification_png(points: pd.DataFrame, target: float, label: str, path: Path) -> str:
+    ok = points[points["n_ok"] > 0]
+    names = ["target"] + [f"sim {int(r)}" for r in ok["replicate"]] + ["sim mean"]
+    vals = [target] + ok["aor_deg"].tolist() + [ok["aor_deg"].mean()]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    bars = ax.bar(names, vals, color=["#555"] + ["#4a8"] * len(ok) + ["#2a6"],
+                  yerr=[0] * (len(vals) - 1) + [ok["aor_deg"].std(ddof=1) if len(ok) > 1 else 0], capsize=4)
+    for bar, v in zip(bars[1:], vals[1:]):
+        ax.text(bar.get_x() + bar.get_width() / 2, v, f"{v:.2f}\n{100 * abs(v - target) / target:.2f} %",
+                ha="center", va="bottom", fontsize=8)
+    ax.text(bars[0].get_x() + bars[0].get_width() / 2, target, f"{target:.2f}", ha="center", va="bottom", fontsize=8)
+    ax.set_ylim(0, max(vals) * 1.25)
+    ax.set_ylabel("AOR / deg")
+    ax.set_title(f"Verification of {label}: simulated vs target AOR (relative error, Eq. 6)")
+    return save_png(fig, path).name
+
+
+def _problems(problems: list[dict]) -> Markup | None:
+    if not problems:
+        return None
+    rows = []
+    for p in problems:
+        if p["status"] == "ok":
+            action = f"jammed first; ok after the retry with {p['taps']} taps: used"
+        else:
+            action = ("jammed first, still " if p["retried"] else "") + f"{p['status']}: excluded from the " \
+                     f"{p['stage']} analysis (the point's mean uses its other seeds, if any)"
+        rows.append({"stage": p["stage"], "point": p["point"], "seed": p["seed"], "status": p["status"],
+                     "taps": p["taps"], "what the analysis did": action, "error": p["error"],
+                     "run directory": p["run_dir"]})
+    return _html(pd.DataFrame(rows), "Runs that jammed, failed, timed out or were retried")
+
+
+def write_report(out: Path, design, spec, stages: dict[str, dict], problems: list[dict], counts: dict,
+                 stopped: str | None, comparison: pd.DataFrame | None = None) -> Path:
+    """Write ``out/report.html`` and its PNG figures; returns the HTML path.
+
+    ``comparison`` (:func:`ricecal.calibrate.adaptive.compare_strategies`) adds the side-by-side table
+    of the chain and the adaptive mode.
+    """
+    from ricecal.calibrate.report_adaptive import SECTION, adaptive_context
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    ctx: dict[str, Any] = {
+        "name": design.name, "sample": f"{design.sample.label} ({design.sample.grain.length_mm:g} x "
+        f"{design.sample.grain.width_mm:g} x {design.sample.grain.thickness_mm:g} mm, "
+        f"{design.sample.spheres_per_grain} spheres)", "fill_mass_g": f"{design.fill_mass_g:g}",
+        "rig": ", ".join(f"{k} {v:g}" for k, v in design.rig.as_dict().items() if isinstance(v, (int, float))),
+        "target": f"{spec.target:g}", "seeds": list(design.seeds), "response": spec.response,
+        "response_text": AOR_RESPONSES[spec.response], "counts": counts, "stopped": stopped,
+        "now": _dt.datetime.now().isoformat(timespec="seconds"), "problems": _problems(problems)}
+    s = stages.get("screening")
+    if s and "pb" in s:
+        t, pb = s["table"], s["pb"]
+        syms = [FACTOR_BY_KEY[k].symbol for k in s["factors"]]
+        lv = pd.DataFrame([{"Symbol": FACTOR_BY_KEY[k].symbol, "Parameter": FACTOR_BY_KEY[k].description,
+                            "unit": FACTOR_BY_KEY[k].unit, "-1": lo, "+1": hi} for k, (lo, hi) in s["levels"].items()])
+        d = pd.DataFrame({"Number": t["run"], **{x: t[x].astype(int) for x in syms}, **_aor_cols(t)})
+        e = pd.DataFrame({"Parameter": [_name(x) for x in pb.table["factor"]], "Effect": pb.table["effect"].round(3),
+                          "Sum of squares": pb.table["ss"].round(2), "P value": [format_p(p) for p in pb.table["p"]]})
+        sens = s.get("sensitivity")
+        ctx["s1"] = {"levels": _html(lv, "Table 3 - screened factors and PB levels"),
+                     "design": _html(d, f"Table 4 - PB design ({s['generator']}) and results"),
+                     "effects": _html(e, f"Table 5 - significance analysis (R^2 {pb.r_squared:.4f}, residual df "
+                                         f"{pb.df_resid}); ** P<0.01, * P<0.05"),
+                     "rule": s["rule"], "selected": ", ".join(s["selected"]), "notes": s["notes"],
+                     "held": ", ".join(f"{k} {v:g}" for k, v in s["held"].items()),
+                     "sensitivity": None if sens is None else _html(sens, "Effects without the excluded runs, and "
+                                                                   "if they had given the lowest / highest observed AOR"),
+                     "fig": pareto_png(pb, spec.alpha, s["selected"], out / "pareto.png")}
+    s = stages.get("steepest_ascent")
+    if s and "best_step" in s:
+        t = s["table"]
+        d = pd.DataFrame({"Number": t["step"], **{k: t[k] for k in s["moving"]}, **_aor_cols(t),
+                          "Relative error / %": t["rel_error_pct"]})
+        lv = pd.DataFrame([{"Factor": _name(k), "-1": lo, "+1": hi} for k, (lo, hi) in s["ccd_levels"].items()])
+        ctx["s2"] = {"table": _html(d, "Table 6 - steepest ascent design and results"),
+                     "levels": _html(lv, "Table 7 - CCD factor levels"), "best": s["best_step"],
+                     "low": s["low_step"], "high": s["high_step"], "notes": s["notes"],
+                     "held": ", ".join(f"{k} {v:g}" for k, v in s["held"].items()),
+                     "fig": ascent_png(t, s["runs"], spec.target, s["moving"], s, out / "steepest_ascent.png")}
+    s = stages.get("ccd")
+    if s and "fit" in s:
+        t, fit = s["table"], s["fit"]
+        syms = list(fit.factors)
+        keys = [FACTOR_BY_SYMBOL[x].key for x in syms]
+        d = pd.DataFrame({"Number": t["run"], "type": t["point_type"], **{x: t[x] for x in syms},
+                          **{k: t[k] for k in keys}, **_aor_cols(t)})
+        an = fit.anova.assign(P=[format_p(p) for p in fit.anova["p"]])[["source", "df", "ss", "ms", "F", "P"]]
+        an.columns = ["Source", "Degree of freedom", "Sum of squares", "Mean square", "F", "P value"]
+        nat = fit.natural_coefficients()
+        eq_nat = "AOR = " + " ".join(f"{'+' if c >= 0 else '-'} {abs(c):.4g}{'' if n == 'Intercept' else ' ' + n}"
+                                     for n, c in zip(nat["term"], nat["coef"])).lstrip("+ ")
+        ctx["s3"] = {"design": _html(d, f"Table 8 - CCD design (alpha {s.get('alpha')}) and results"),
+                     "anova": _html(an, "Table 9 - ANOVA, Type III sums of squares"),
+                     "r2": f"{fit.r_squared:.4f}", "r2adj": f"{fit.r_squared_adj:.4f}",
+                     "r2pred": f"{fit.r_squared_pred:.4f}", "eq": fit.equation(), "eq_nat": eq_nat,
+                     "notes": s["notes"], "fig": None}
+        c = stages.get("target")
+        if c and "natural" in c:
+            curve = c["table"] if c["reached"] else None
+            ctx["s3"]["fig"] = surface_png(fit, t, c, curve, spec.target, out / "response_surface.png")
+    c = stages.get("target")
+    if c and "natural" in c:
+        ext = ""
+        if c["reached"]:
+            ext = "; " + ", ".join(f"{k} {c['table'][k].min():.4g}..{c['table'][k].max():.4g}" for k in c["natural"])
+        ctx["s4"] = {"reached": c["reached"], "rule": c["rule"], "notes": c["notes"], "k": len(c["natural"]),
+                     "n_curve": len(c["table"]), "extent": ext, "pred": f"{c['predicted']:.3f}",
+                     "point": ", ".join(f"{k} = {v:.4g}" for k, v in c["natural"].items())}
+    s = stages.get("verification")
+    if s and "mean_aor_deg" in s:
+        t = s["table"]
+        d = pd.DataFrame({"Replicate": t["replicate"], "seed": t["seed"], "AOR / deg": t["aor_deg"],
+                          "Relative error / %": t["rel_error_pct"], "status": t["status"]})
+        ctx["s5"] = {"table": _html(d, "Verification runs at the chosen point (other seeds)"),
+                     "aors": ", ".join(f"{x:.2f}" for x in s["aor_deg"]),
+                     "errs": ", ".join(f"{x:.2f}" for x in s["rel_error_pct"]),
+                     "mean_err": f"{s['mean_rel_error_pct']:.2f}", "max_err": f"{s['max_rel_error_pct']:.2f}",
+                     "err_mean": f"{s['rel_error_of_mean_pct']:.2f}", "pred": f"{s['predicted_aor_deg']:.2f}",
+                     "notes": s["notes"],
+                     "fig": verification_png(t, spec.target, design.sample.label, out / "verification.png")}
+    a = stages.get("adaptive")
+    if a and "history" in a:
+        ctx["ad"] = adaptive_context(a, spec, out, _html)
+    if comparison is not None and len(comparison):
+        ctx["cmp"] = _html(comparison, "Strategies side by side (verification at each strategy's answer)")
+    env = jinja2.Environment(autoescape=True, undefined=jinja2.ChainableUndefined)
+    html = env.from_string(TEMPLATE.replace("[[ADAPTIVE]]", SECTION)).render(**ctx)
+    path = out / "report.html"
+    atomic_write(path, html)
+    return path

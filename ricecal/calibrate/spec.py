@@ -1,0 +1,357 @@
+"""The ``campaign:`` mapping of a design YAML: validated into a frozen :class:`CampaignSpec`.
+
+The schema is documented in :mod:`ricecal.calibrate.chain` (module docstring) and in the comments of
+``campaigns/hwr.yaml``. Every error is a :class:`~ricecal.errors.ConfigError` naming
+``campaign.<key>``; whatever can be checked before any run (ranges, PB size, the explicit
+steepest-ascent path, CCD settings, verification seeds) is checked here.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+from ricecal.sim.deck import TEMPLATE_DIR, TEMPLATE_NAME
+from ricecal.calibrate.doe import PAPER_FACTORS, Factor, central_composite, plackett_burman, verification_design
+from ricecal.errors import ConfigError, InputError
+from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL, Factors
+
+#: Smallest Young's modulus LIGGGHTS 3.8 accepts in SI units without ``soft_particles yes``, Pa.
+MIN_YOUNGS_PA = 5e6
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    """The validated ``campaign:`` mapping (see the module docstring)."""
+
+    target: float
+    screen: tuple[Factor, ...]
+    pb_runs: int = 20
+    pb_generator: str = "cyclic"
+    alpha: float = 0.05
+    top_k: int | None = None
+    min_factors: int = 2
+    max_factors: int = 3
+    significant: tuple[str, ...] | None = None
+    steps: int = 6
+    start: dict = field(default_factory=dict)
+    step: dict = field(default_factory=dict)
+    base_factor: str | None = None
+    base_step: float | None = None
+    ccd_alpha: Any = 0.5
+    ccd_center: Any = 5
+    ccd_face: str = "circumscribed"
+    closest_to: dict = field(default_factory=dict)
+    solve_for: str | None = None
+    replicates: int = 3
+    ver_seeds: tuple[int, ...] | None = None
+    jam_retry_taps: int | None = 10
+    retry_failed: bool = False
+    strategy: str = "chain"
+    adaptive: "AdaptiveSpec | None" = None
+    response: str = "aor_deg"
+
+
+#: Result keys a campaign may calibrate against (``campaign.response``).
+AOR_RESPONSES = {"aor_deg": "front silhouette, mean of the left and right flanks (as one photograph)",
+                 "aor_azimuthal_deg": "azimuth-averaged profile (as photographs from every side)"}
+
+
+#: Result keys an adaptive campaign may use as its second response, with their units.
+SECOND_RESPONSES = {"discharge_rate_g_s": "g/s", "discharge_end_s": "s", "pile_height_mm": "mm",
+                    "base_radius_mm": "mm"}
+STRATEGIES = ("chain", "adaptive", "both")
+
+
+@dataclass(frozen=True)
+class AdaptiveSpec:
+    """The validated ``campaign.adaptive`` mapping (see :mod:`ricecal.calibrate.adaptive`).
+
+    Parameters
+    ----------
+    factors : tuple of Factor
+        Searched factors and their box (natural values at coded -1/+1).
+    second : str
+        Result key of the second response (one of :data:`SECOND_RESPONSES`).
+    second_target : float
+        Its measured value, in the units of :data:`SECOND_RESPONSES`.
+    second_tol_pct : float
+        Tolerance of the second response, % of its target.
+    tol_pct : float
+        AOR tolerance, % of the target AOR (the paper's 3 %).
+    budget : int
+        Simulations allowed, verification included.
+    initial : int
+        Points of the space-filling start.
+    seed : int
+        Seed of the start design and of the surrogate fits.
+    noise_sd_aor, noise_sd_second : float or None
+        Known seed scatter (sd of one run) of the AOR (deg) and of the second response;
+        ``None``: the surrogates fit it.
+    """
+
+    factors: tuple
+    second: str
+    second_target: float
+    second_tol_pct: float = 5.0
+    tol_pct: float = 3.0
+    budget: int = 15
+    initial: int = 6
+    seed: int = 0
+    noise_sd_aor: float | None = None
+    noise_sd_second: float | None = None
+
+
+def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> AdaptiveSpec:
+    """Validate ``campaign.adaptive``; errors name ``campaign.adaptive.<key>``."""
+    a = _map(raw, "campaign.adaptive", {"factors", "second_response", "tolerance_pct", "budget", "initial",
+                                        "seed", "noise_sd"}, source)
+    fs = factor_ranges(a.get("factors", {"friction_rr": None, "rolling_rr": None}), "campaign.adaptive.factors",
+                       source)
+    if not 1 <= len(fs) <= 4:
+        raise ConfigError("campaign.adaptive.factors", f"search 1 to 4 factors, got {len(fs)}", source)
+    order = {f.key: i for i, f in enumerate(PAPER_FACTORS)}
+    fs.sort(key=lambda f: order[f.key])
+    sr = _map(a.get("second_response"), "campaign.adaptive.second_response", {"key", "target", "tolerance_pct"},
+              source)
+    if "key" not in sr or "target" not in sr:
+        raise ConfigError("campaign.adaptive.second_response", "needs key and target: one AOR does not fix "
+                          f"{len(fs)} factors, so a second measured response makes the answer unique "
+                          f"(key: one of {', '.join(SECOND_RESPONSES)})", source)
+    if sr["key"] not in SECOND_RESPONSES:
+        raise ConfigError("campaign.adaptive.second_response.key", f"unknown response {sr['key']!r}; use one of "
+                          f"{', '.join(SECOND_RESPONSES)}", source)
+    kw = {"factors": tuple(fs), "second": sr["key"],
+          "second_target": _num(sr["target"], "campaign.adaptive.second_response.target", source, 1e-9),
+          "second_tol_pct": _num(sr.get("tolerance_pct", 5.0), "campaign.adaptive.second_response.tolerance_pct",
+                                 source, 0.1, 50.0),
+          "tol_pct": _num(a.get("tolerance_pct", 3.0), "campaign.adaptive.tolerance_pct", source, 0.1, 50.0),
+          "seed": _num(a.get("seed", 0), "campaign.adaptive.seed", source, 0, 2 ** 31, integer=True)}
+    ns = _map(a.get("noise_sd"), "campaign.adaptive.noise_sd", {"aor_deg", sr["key"]}, source)
+    kw["noise_sd_aor"] = (None if ns.get("aor_deg") is None
+                          else _num(ns["aor_deg"], "campaign.adaptive.noise_sd.aor_deg", source, 1e-9))
+    kw["noise_sd_second"] = (None if ns.get(sr["key"]) is None
+                             else _num(ns[sr["key"]], f"campaign.adaptive.noise_sd.{sr['key']}", source, 1e-9))
+    kw["initial"] = _num(a.get("initial", 2 * len(fs) + 2), "campaign.adaptive.initial", source, 3, 100, True)
+    kw["budget"] = _num(a.get("budget", 15), "campaign.adaptive.budget", source, 3, 1000, True)
+    need = kw["initial"] * n_seeds + n_replicates
+    if kw["budget"] < need:
+        raise ConfigError("campaign.adaptive.budget", f"{kw['budget']} simulations cannot hold the start "
+                          f"({kw['initial']} points x {n_seeds} seed(s)) and the {n_replicates} verification "
+                          f"runs; raise it to >= {need} or lower campaign.adaptive.initial", source)
+    return AdaptiveSpec(**kw)
+
+
+# ---------------------------------------------------------------- schema
+def factor_ranges(raw: Any, where: str, source) -> list[Factor]:
+    """Factors with their searched ranges: ``{key: [low, high] or null}`` or a list of keys.
+
+    ``null`` (or a listed key) keeps the Table 3 range; a range must lie inside the factor's
+    physical limits with low < high. Errors name ``<where>.<key>``. Order as given.
+    """
+    if isinstance(raw, list):
+        raw = {k: None for k in raw}
+    fs = []
+    for k, v in _map(raw, where, None, source).items():
+        w = f"{where}.{k}"
+        base = next(f for f in PAPER_FACTORS if f.key == _key(k, w, source))
+        if v is None:
+            fs.append(base)
+            continue
+        if not isinstance(v, (list, tuple)) or len(v) != 2:
+            raise ConfigError(w, f"must be [low, high] or null (Table 3 range), got {v!r}", source)
+        lo, hi = (_num(x, w, source) for x in v)
+        for x in (lo, hi):
+            try:
+                FACTOR_BY_KEY[base.key].check(x, w)
+            except ConfigError as err:
+                raise ConfigError(w, err.problem, source) from None
+        if not lo < hi:
+            raise ConfigError(w, f"needs low < high, got {v!r}", source)
+        fs.append(base.with_levels(lo, hi))
+    return fs
+
+
+def _key(name: Any, where: str, source) -> str:
+    info = FACTOR_BY_KEY.get(str(name)) or FACTOR_BY_SYMBOL.get(str(name))
+    if info is None:
+        raise ConfigError(where, f"unknown factor {name!r}; use X1..X9 or {', '.join(FACTOR_BY_KEY)}", source)
+    return info.key
+
+
+def _map(raw: Any, where: str, allowed: set[str] | None, source) -> dict:
+    if raw is None:
+        return {}
+    if not isinstance(raw, Mapping):
+        raise ConfigError(where, f"must be a mapping, got {raw!r}", source)
+    for k in raw:
+        if allowed is not None and k not in allowed:
+            raise ConfigError(f"{where}.{k}", f"unknown key; allowed: {', '.join(sorted(allowed))}", source)
+    return dict(raw)
+
+
+def _num(raw: Any, where: str, source, lo=-math.inf, hi=math.inf, integer=False) -> float:
+    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not math.isfinite(raw) \
+            or not lo <= raw <= hi or (integer and float(raw) != int(raw)):
+        kind = "a whole number" if integer else "a number"
+        raise ConfigError(where, f"must be {kind} in [{lo:g}, {hi:g}], got {raw!r}", source)
+    return int(raw) if integer else float(raw)
+
+
+def _values(raw: Any, where: str, source) -> dict[str, float]:
+    out = {}
+    for k, v in _map(raw, where, None, source).items():
+        key = _key(k, f"{where}.{k}", source)
+        out[key] = _num(v, f"{where}.{k}", source)
+    return out
+
+
+def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> CampaignSpec:
+    """Validate the ``campaign:`` mapping; errors name ``campaign.<key>``.
+
+    ``n_seeds`` is the number of the design's ``seeds`` (simulations per design point),
+    which the adaptive budget check needs.
+    """
+    top = _map(raw, "campaign", {"target_aor_deg", "screening", "steepest_ascent", "ccd", "choose",
+                                 "verification", "jam_retry", "retry_failed", "strategy", "adaptive", "response"},
+               source)
+    if "target_aor_deg" not in top:
+        raise ConfigError("campaign.target_aor_deg", "is required: the physical angle of repose, deg", source)
+    kw: dict[str, Any] = {"target": _num(top["target_aor_deg"], "campaign.target_aor_deg", source, 1.0, 89.0)}
+    s = _map(top.get("screening"), "campaign.screening", {"runs", "generator", "factors", "ranges", "alpha", "top_k",
+             "min_factors", "max_factors", "significant"}, source)
+    ranges = {}
+    for k, v in _map(s.get("ranges"), "campaign.screening.ranges", None, source).items():
+        w = f"campaign.screening.ranges.{k}"
+        if not isinstance(v, (list, tuple)) or len(v) != 2:
+            raise ConfigError(w, f"must be [low, high], got {v!r}", source)
+        lo, hi = (_num(x, w, source) for x in v)
+        key = _key(k, w, source)
+        for x in (lo, hi):
+            try:
+                FACTOR_BY_KEY[key].check(x, w)
+            except ConfigError as err:
+                raise ConfigError(w, err.problem, source) from None
+        if not lo < hi:
+            raise ConfigError(w, f"needs low < high, got {v!r}", source)
+        ranges[key] = (lo, hi)
+    names = s.get("factors")
+    if names is None:
+        keys = [f.key for f in PAPER_FACTORS]
+    elif not isinstance(names, list) or len(names) < 2:
+        raise ConfigError("campaign.screening.factors", f"must be a list of >= 2 factors, got {names!r}", source)
+    else:
+        keys = [_key(n, "campaign.screening.factors", source) for n in names]
+    extra = sorted(set(ranges) - set(keys))
+    if extra:
+        raise ConfigError("campaign.screening.ranges", f"{extra} are not screened (campaign.screening.factors)", source)
+    keys = [f.key for f in PAPER_FACTORS if f.key in keys]
+    kw["screen"] = tuple(f.with_levels(*ranges[f.key]) if f.key in ranges else f for f in PAPER_FACTORS if f.key in keys)
+    kw["pb_runs"] = _num(s.get("runs", 20), "campaign.screening.runs", source, 4, 96, integer=True)
+    kw["pb_generator"] = s.get("generator", "cyclic" if kw["pb_runs"] in (4, 8, 12, 20, 24) else "pyDOE3")
+    if kw["pb_generator"] not in ("cyclic", "pyDOE3"):
+        raise ConfigError("campaign.screening.generator", f"must be cyclic or pyDOE3, got {kw['pb_generator']!r}",
+                          source)
+    if kw["pb_runs"] < len(keys) + 2:
+        raise ConfigError("campaign.screening.runs", f"{kw['pb_runs']} runs leave no residual df for "
+                          f"{len(keys)} factors; need >= {len(keys) + 2}", source)
+    try:
+        plackett_burman(kw["screen"], kw["pb_runs"], kw["pb_generator"])
+    except InputError as err:
+        raise ConfigError("campaign.screening.runs", str(err), source) from None
+    kw["alpha"] = _num(s.get("alpha", 0.05), "campaign.screening.alpha", source, 1e-6, 0.5)
+    if "top_k" in s:
+        kw["top_k"] = _num(s["top_k"], "campaign.screening.top_k", source, 2, len(keys), integer=True)
+    kw["min_factors"] = _num(s.get("min_factors", 2), "campaign.screening.min_factors", source, 2, len(keys), True)
+    kw["max_factors"] = _num(s.get("max_factors", 3), "campaign.screening.max_factors", source,
+                             kw["min_factors"], len(keys), True)
+    if "significant" in s:
+        sig = s["significant"]
+        if not isinstance(sig, list) or len(sig) < 2:
+            raise ConfigError("campaign.screening.significant", "must list >= 2 factors", source)
+        kw["significant"] = tuple(_key(n, "campaign.screening.significant", source) for n in sig)
+        if set(kw["significant"]) - set(keys):
+            raise ConfigError("campaign.screening.significant", "names a factor that is not screened", source)
+    a = _map(top.get("steepest_ascent"), "campaign.steepest_ascent", {"steps", "start", "step", "base_factor",
+             "base_step"}, source)
+    kw["steps"] = _num(a.get("steps", 6), "campaign.steepest_ascent.steps", source, 3, 50, integer=True)
+    kw["start"] = _values(a.get("start"), "campaign.steepest_ascent.start", source)
+    kw["step"] = _values(a.get("step"), "campaign.steepest_ascent.step", source)
+    if set(kw["start"]) - set(kw["step"]) and kw["step"]:
+        raise ConfigError("campaign.steepest_ascent.start", "names a factor that step does not", source)
+    for k, d in kw["step"].items():
+        for i in (0, kw["steps"] - 1):
+            v = kw["start"].get(k, _level(kw["screen"], k, d)) + i * d
+            try:
+                FACTOR_BY_KEY[k].check(round(v, 12), f"campaign.steepest_ascent.step.{k}")
+            except ConfigError as err:
+                raise ConfigError(err.key, f"the path reaches {v:g} at step {i + 1}: {err.problem}", source) from None
+    if "base_factor" in a:
+        kw["base_factor"] = _key(a["base_factor"], "campaign.steepest_ascent.base_factor", source)
+    if "base_step" in a:
+        kw["base_step"] = _num(a["base_step"], "campaign.steepest_ascent.base_step", source, 1e-12)
+    c = _map(top.get("ccd"), "campaign.ccd", {"alpha", "center", "face"}, source)
+    kw.update(ccd_alpha=c.get("alpha", 0.5), ccd_center=c.get("center", 5), ccd_face=c.get("face", "circumscribed"))
+    try:
+        central_composite({"friction_rr": (0.5, 0.6), "rolling_rr": (0.01, 0.03)}, kw["ccd_alpha"], kw["ccd_face"],
+                          kw["ccd_center"])
+    except (InputError, TypeError, ValueError) as err:
+        raise ConfigError("campaign.ccd", str(err), source) from None
+    ch = _map(top.get("choose"), "campaign.choose", {"closest_to", "solve_for"}, source)
+    kw["closest_to"] = _values(ch.get("closest_to"), "campaign.choose.closest_to", source)
+    if "solve_for" in ch:
+        kw["solve_for"] = FACTOR_BY_KEY[_key(ch["solve_for"], "campaign.choose.solve_for", source)].symbol
+    v = _map(top.get("verification"), "campaign.verification", {"replicates", "seeds"}, source)
+    kw["replicates"] = _num(v.get("replicates", 3), "campaign.verification.replicates", source, 1, 50, integer=True)
+    if "seeds" in v:
+        kw["ver_seeds"] = tuple(v["seeds"]) if isinstance(v["seeds"], list) else v["seeds"]
+    try:
+        verification_design({}, kw["replicates"], kw.get("ver_seeds"))
+    except (InputError, TypeError, ValueError) as err:
+        raise ConfigError("campaign.verification.seeds", str(err), source) from None
+    jr = top.get("jam_retry", {})
+    if jr is False or jr is None:
+        kw["jam_retry_taps"] = None
+    else:
+        jr = _map(jr, "campaign.jam_retry", {"max_taps"}, source)
+        kw["jam_retry_taps"] = _num(jr.get("max_taps", 10), "campaign.jam_retry.max_taps", source, 1, 100, True)
+    rf = top.get("retry_failed", False)
+    if not isinstance(rf, bool):
+        raise ConfigError("campaign.retry_failed", f"must be true or false, got {rf!r}", source)
+    kw["retry_failed"] = rf
+    kw["response"] = top.get("response", "aor_deg")
+    if kw["response"] not in AOR_RESPONSES:
+        raise ConfigError("campaign.response", f"must be one of {', '.join(AOR_RESPONSES)}, got {kw['response']!r}",
+                          source)
+    kw["strategy"] = top.get("strategy", "chain")
+    if kw["strategy"] not in STRATEGIES:
+        raise ConfigError("campaign.strategy", f"must be one of {', '.join(STRATEGIES)}, got {kw['strategy']!r}",
+                          source)
+    if kw["strategy"] != "chain" or "adaptive" in top:
+        if "adaptive" not in top:
+            raise ConfigError("campaign.adaptive", f"strategy {kw['strategy']} needs the campaign.adaptive "
+                              "mapping (at least second_response: {key, target})", source)
+        kw["adaptive"] = parse_adaptive(top["adaptive"], kw["replicates"], n_seeds, source)
+    return CampaignSpec(**kw)
+
+
+def _level(fs, key: str, step: float) -> float:
+    """Default path start: the low end of the factor's range (high end for a negative step)."""
+    f = next((f for f in fs if f.key == key), None) or next(f for f in PAPER_FACTORS if f.key == key)
+    return f.low if step >= 0 else f.high
+
+
+def check_engine_limits(f: Factors, stage: str, run: int, source: str | None = None) -> None:
+    """Refuse, before any run, a factor set that LIGGGHTS would reject at once.
+
+    LIGGGHTS 3.8 stops with "youngsModulus >= 5e6 required for SI units" unless the deck
+    says ``soft_particles yes``; Table 3's low shear modulus (1 MPa) gives E = 2.4-2.6 MPa.
+    """
+    if f.youngs_modulus_pa >= MIN_YOUNGS_PA or "soft_particles" in (TEMPLATE_DIR / TEMPLATE_NAME).read_text():
+        return
+    key = "campaign.screening.ranges.X3" if stage == "screening" else "factors.shear_modulus_mpa"
+    raise ConfigError(key, f"{stage} run {run}: shear modulus {f.shear_modulus_mpa:g} MPa and Poisson's ratio "
+                      f"{f.poisson_ratio:g} give E = {f.youngs_modulus_pa / 1e6:.2f} MPa, below the 5 MPa that "
+                      "LIGGGHTS accepts without 'soft_particles yes' in the deck; use a shear modulus >= "
+                      f"{MIN_YOUNGS_PA / 2e6 / (1 + f.poisson_ratio):.3g} MPa", source)

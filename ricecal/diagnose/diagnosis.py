@@ -1,0 +1,500 @@
+"""``ricecal diagnose RECORDING --design DESIGN.yaml``: where the model misses a recording, and why.
+
+1. **Base calibration.** The recording fixes the rig, fill mass and mean grain; the design
+   the physics. The ``diagnose.factors`` (default friction_rr, rolling_rr) are calibrated
+   to the ``diagnose.responses`` (default AOR and mean discharge rate): a 2^k factorial
+   plus centre in the factor box (``design_seeds`` seeds a point), a linear model of every
+   observable on the coded factors (its Jacobian is reused below), the weighted
+   least-squares point of the responses, then that point simulated with all the design's
+   seeds.
+2. **Residuals.** Every observable (:data:`~ricecal.diagnose.spec.DIAG_KEYS` and the
+   folded flank profile on r / base radius) is compared: z = (simulated - recorded) / SE,
+   with the scatter of one repeat pooled over the recording and every simulated point so
+   far (3 repeats alone give a poor SD), SE = sd sqrt(1/n_rec + 1/n_sim), never under the
+   measurement resolution. The fitted set is every scalar not held out; ``chi2`` its sum of
+   z^2. "No missing physics detected" when chi2 is within its chi-square(m - k) range at
+   ``alpha`` and no |z| passes the Bonferroni bound.
+3. **Attribution.** Each candidate (:mod:`ricecal.diagnose.candidates`) is simulated at its probe
+   value around the calibrated point; its signature is the observables' change. Base and
+   base + candidate are refitted linearly (bounded least squares on the coded factors and
+   the candidate's parameter); ranked by BIC (chi2 + p ln m), with the likelihood-ratio
+   p-value and the share of the base misfit explained. The best one goes on when it is
+   significant (BIC lower by ``bic_margin``, likelihood-ratio p < ``alpha``); otherwise "not
+   explained by the catalogue".
+4. **Model it.** Every significant candidate within :data:`~ricecal.diagnose.attribution.CONTENDER_BIC`
+   of the best is simulated at its probe, its refitted setting and a secant-updated refit; the
+   best simulated fit is *named* when it removes ``min_share`` of the fitted misfit and lowers
+   the held-out misfit (never fitted), and "ambiguous" when a rival's chi2 is within
+   :data:`~ricecal.diagnose.attribution.RIVAL_SD` SD of the noise (:func:`~ricecal.diagnose.attribution.chi2_gap`).
+
+The statistics (item tables, pooled scatter, linear models, refits, verdict) are pure
+functions in :mod:`ricecal.diagnose.attribution`; this module runs the simulations and composes them.
+Outputs go to ``OUT`` (default ``<design output>/diagnose-<recording folder>``); see
+:mod:`ricecal.diagnose.report`.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+
+from ricecal.diagnose.attribution import (RIVAL_SD, LinearModel, Refit, Verdict, base_is_clean, calibration_points, chi2, chi2_gap,
+                          confirm, contenders, fit_linear, item_table, pooled_sd, rank, refit, residuals, screen,
+                          signature, solve_calibration, told_apart, words)
+from ricecal.diagnose.candidates import CATALOGUE, Candidate
+from ricecal.model.design import Design, SampleSpec
+from ricecal.diagnose.spec import DIAG_KEYS, PROFILE, DiagnoseSpec, parse_diagnose
+from ricecal.errors import ConfigError, RicecalError, RunError
+from ricecal.model.factors import Factors
+from ricecal.measure.recording import Recording
+
+log = logging.getLogger(__name__)
+
+#: Default camera scale for simulated piles when the recording does not give one, mm/px.
+DEFAULT_MM_PER_PX = 0.125
+
+
+# ---------------------------------------------------------------- simulations
+@dataclass(frozen=True)
+class Point:
+    """One simulated setting and what its seeds gave."""
+
+    label: str
+    design: Design
+    table: pd.DataFrame | None
+    n_ok: int
+    statuses: tuple[str, ...]
+    run_dirs: tuple[Path, ...]
+    error: str = ""
+
+
+class Simulator:
+    """Runs designs through the normal runner and measures their piles like the recording."""
+
+    def __init__(self, engine, workers: int, timeout_s: float | None, progress: bool, via: str,
+                 mm_per_px: float, window, counts: dict | None = None):
+        self.engine, self.workers, self.timeout_s, self.progress = engine, workers, timeout_s, progress
+        self.via, self.mm_per_px, self.window = via, mm_per_px, window
+        self.counts = counts if counts is not None else {"run_now": 0, "reused": 0, "sim_wall_s": 0.0}
+
+    def like(self, recording: Recording) -> "Simulator":
+        """The same simulator measuring piles like ``recording``'s camera (the counts shared)."""
+        return Simulator(self.engine, self.workers, self.timeout_s, self.progress, self.via,
+                         recording.camera.mm_per_px or DEFAULT_MM_PER_PX, self.window, self.counts)
+
+    def points(self, named: Sequence[tuple[str, Design]], keys: Sequence[str], min_ok: int = 2) -> dict[str, Point]:
+        """Simulate every (label, design) x its seeds in one batch; measure the ok runs.
+
+        A point with fewer than ``min_ok`` settled runs (the rest jammed) gets no table.
+        """
+        from ricecal.sim.runner import prepare_all, run_batch
+        from ricecal.diagnose.simrun import observables_from_runs
+        from ricecal.sim.statepoint import statepoints
+        from ricecal.sim.store import RunStore
+
+        preps, owner = [], []
+        for label, d in named:
+            for p in prepare_all(statepoints(d), d.output_dir):
+                preps.append(p)
+                owner.append(label)
+        store = RunStore(named[0][1].output_dir)
+        recs = run_batch(preps, store, self.engine, self.workers, self.timeout_s, self.window, False, self.progress)
+        busy = [r for r in recs if r.busy]
+        if busy:
+            raise RunError(f"{len(busy)} run(s) are being run by another process (e.g. {busy[0].run_dir}); "
+                           "rerun diagnose when they have finished")
+        out = {}
+        for label, d in named:
+            mine = [r for r, o in zip(recs, owner) if o == label]
+            for r in mine:
+                self.counts["reused" if r.skipped else "run_now"] += 1
+                self.counts["sim_wall_s"] += float((r.result or {}).get("wall_time_s") or 0.0)
+            statuses = tuple((r.result or {}).get("status", "missing") for r in mine)
+            bad = [r for r, s in zip(mine, statuses) if s not in ("ok", "jammed")]
+            for r in bad:  # a failed seed (e.g. a blow-up) is left out of the point, never measured
+                res = r.result or {}
+                log.warning("%s: run %s %s: %s", label, r.run_dir, res.get("status", "missing"),
+                            " ".join(str(res.get("error", "")).split()))
+            ok = [r.run_dir for r, s in zip(mine, statuses) if s == "ok"]
+            table, error = None, ""
+            if len(ok) >= min_ok:
+                try:
+                    obs = observables_from_runs(ok, via=self.via, mm_per_px=self.mm_per_px, label=label,
+                                                window=self.window)
+                    table = item_table(obs, keys)
+                except RicecalError as err:  # e.g. a pile one grain high: no flank to photograph
+                    error = " ".join(str(err).split())
+                    log.warning("%s: its piles cannot be measured (%s); the point is left out", label, error)
+            if len(ok) < len(mine) and not error:
+                error = ", ".join(f"{statuses.count(k)} of {len(mine)} runs {k}" for k in sorted(set(statuses) - {"ok"}))
+            out[label] = Point(label, d, table, len(ok), statuses, tuple(r.run_dir for r in mine), error)
+        return out
+
+
+# ---------------------------------------------------------------- the base design and its points
+def design_for_recording(design: Design, rec: Recording) -> Design:
+    """The design with the recording's rig, fill mass and mean grain (monodisperse, whole)."""
+    g = rec.grain
+    grain = replace(g, length_sd_mm=None, width_sd_mm=None, thickness_sd_mm=None)
+    sample = SampleSpec(rec.sample if _is_token(rec.sample) else design.sample.label, grain,
+                        design.sample.spheres_per_grain)
+    return replace(design, sample=sample, rig=rec.rig, fill_mass_g=rec.fill_mass_g)
+
+
+def _is_token(s: str) -> bool:
+    return bool(s) and all((c.isascii() and c.isalnum()) or c in "_-." for c in s)
+
+
+def at(design: Design, factors: Sequence, coded: Sequence[float]) -> Design:
+    """The design with its calibrated factors at ``coded`` levels (one run, its seeds)."""
+    values = {f.key: float(f"{float(f.to_natural(c)):.6g}") for f, c in zip(factors, coded)}
+    f = Factors.from_mapping(values, "diagnose.factors", design.factors)
+    return replace(design, factors=f, runs=(f,))
+
+
+def natural(factors: Sequence, coded: Sequence[float]) -> dict[str, float]:
+    """Factors at a coded point in natural units, by factor key."""
+    return {f.key: float(f.to_natural(c)) for f, c in zip(factors, coded)}
+
+
+@dataclass(frozen=True)
+class Calibrated:
+    """The calibrated base model and what every later stage compares with.
+
+    ``rec`` is the recording's item table and ``sd`` the pooled repeat scatter of every item;
+    ``model`` the linear model of the observables on the coded ``factors`` around the box, and
+    ``coded_cal`` the calibrated coded point, simulated as ``point``; ``base`` the residuals of
+    that point against the recording.
+    """
+
+    sim: "Simulator"
+    spec: DiagnoseSpec
+    base_design: Design
+    factors: tuple
+    keys: list[str]
+    rec: pd.DataFrame
+    model: LinearModel
+    coded_cal: np.ndarray
+    point: Point
+    sd: pd.Series
+    base: pd.DataFrame
+    fit_items: list[str]
+    held_items: list[str]
+    calibration: pd.DataFrame
+    edge: list[str]
+
+    def natural(self, coded: np.ndarray) -> dict[str, float]:
+        """The calibrated factors at a coded point, natural units, by factor key."""
+        return natural(self.factors, coded)
+
+
+def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
+    """Simulate a candidate's settings: its probe (already run), the linear refit, then refits after a
+    secant (Broyden) update of its signature from what the last run gave (``model_steps`` in all).
+
+    Returns
+    -------
+    best : (float, DataFrame, dict, Design) or None
+        Fitted chi2, residuals, setting and design of the best simulated setting.
+    steps : list of dict
+        One row per simulated setting (step 0 = the probe).
+    """
+    r: Refit = sg["refit"]
+    sig, step, b0 = sg["signature"].copy(), sg["probe"] - sg["base"], sg["base"]
+    lo, hi = c.bounds(cb.base_design)
+    cal_table, model = cb.point.table, cb.model
+
+    def row(setting, res):
+        return {**setting, "chi2_fitted": chi2(res, cb.fit_items)[0] if res is not None else math.nan,
+                "chi2_held_out": chi2(res, cb.held_items)[0] if res is not None else math.nan}
+
+    probe_res = residuals(cb.rec, sg["point"].table, cb.sd, "after")
+    setting = {"candidate": c.name, "value": sg["probe"], "words": c.describe(sg["probe"]), "step": 0,
+               **cb.natural(cb.coded_cal), "n_ok": sg["point"].n_ok}
+    steps = [row(setting, probe_res)]
+    best = (steps[0]["chi2_fitted"], probe_res, setting, sg["point"].design)
+    for n in range(cb.spec.model_steps):
+        value = float(np.clip(b0 + r.theta * step, lo, hi))
+        if c.discrete:
+            value = float(round(value))
+        label = f"{c.name}-model{n + 1}"
+        pt = cb.sim.points([(label, c.apply(at(cb.base_design, cb.factors, r.coded), value))], cb.keys)[label]
+        setting = {"candidate": c.name, "value": value, "words": c.describe(value), "step": n + 1,
+                   **cb.natural(r.coded), "n_ok": pt.n_ok}
+        if pt.table is None:
+            steps.append(row(setting, None))
+            notes.append(f"{c.name} step {n + 1} ({c.describe(value)}) gave no measurable pile ({pt.error})")
+            break
+        res_n = residuals(cb.rec, pt.table, cb.sd, "after")
+        steps.append(row(setting, res_n))
+        if steps[-1]["chi2_fitted"] < best[0]:
+            best = (steps[-1]["chi2_fitted"], res_n, setting, pt.design)
+        theta_now = (value - b0) / step
+        if c.discrete or abs(theta_now) < 1e-9 or n + 1 == cb.spec.model_steps:
+            break
+        # Broyden: what the linear model predicted at the simulated setting (factors and
+        # signature x theta) against what the run gave; the miss per unit theta updates the signature
+        pred = cal_table["mean"] + pd.Series({i: model.slopes[model.items.index(i)] @ (r.coded - cb.coded_cal)
+                                              for i in cal_table.index if i in model.items}) + sig * theta_now
+        sig = sig + (pt.table["mean"] - pred).reindex(sig.index).fillna(0.0) / theta_now
+        r = refit(c.name, cal_table, cb.rec, cb.sd, model, cb.coded_cal, cb.fit_items, sig, sg["theta_bounds"])
+    return best, steps
+
+
+# ---------------------------------------------------------------- the whole diagnosis
+@dataclass
+class Diagnosis:
+    """Everything diagnose found (the report renders it)."""
+
+    recording: Recording
+    design: Design
+    spec: DiagnoseSpec
+    out_dir: Path
+    responses: tuple[str, ...]
+    factors: tuple
+    fit_items: list[str]
+    held_items: list[str]
+    calibration: pd.DataFrame
+    coded_cal: np.ndarray
+    sd: pd.Series
+    base: pd.DataFrame  # residuals of the calibrated base model
+    clean: bool
+    p_base: float
+    z_bound: float
+    signatures: dict[str, dict]
+    ranking: pd.DataFrame
+    verdict: Verdict
+    after: pd.DataFrame | None
+    after_setting: dict | None
+    steps: list[dict]
+    counts: dict
+    wall_time_s: float
+    notes: list[str]
+    checks: list = field(default_factory=list)  # ricecal.diagnose.checks.Check, one per check recording
+
+    @property
+    def located(self) -> str:
+        """Where the base model's residuals lie, in words."""
+        return words(self.base)
+
+
+def _gap_words(gap: float, sd: float) -> str:
+    return f"chi2 gap {gap:.1f}, {gap / sd:.1f} SD" if sd > 0 else f"chi2 gap {gap:.1f}"
+
+
+def _probe_value(c: Candidate, d: Design, given: float | None) -> float:
+    v = c.probe(d) if given is None else given
+    lo, hi = c.bounds(d)
+    if not lo <= v <= hi or v == c.base(d):
+        raise ConfigError(f"diagnose.candidates.{c.name}.probe", f"must differ from the base value "
+                          f"{c.base(d):g} and lie in [{lo:g}, {hi:g}], got {v:g}", d.source)
+    return v
+
+
+def calibrate(sim: Simulator, spec: DiagnoseSpec, design: Design, base_design: Design, factors: tuple,
+              responses: tuple[str, ...], rec: pd.DataFrame, keys: list[str], held_scalars: list[str],
+              notes: list[str]) -> Calibrated:
+    """Stage 1: the factorial plus centre, its linear model, the calibrated point simulated.
+
+    Raises
+    ------
+    RunError
+        If too few calibration points, or the calibrated point, gave a measurable pile.
+    """
+    x = calibration_points(len(factors))
+    dseeds = design.seeds[:spec.design_seeds]
+    named = [(f"cal{j}", replace(at(base_design, factors, row), seeds=dseeds)) for j, row in enumerate(x)]
+    cal = sim.points(named, keys, min_ok=1)
+    tables = [cal[f"cal{j}"].table for j in range(len(x))]
+    if sum(t is not None for t in tables) < len(factors) + 1:
+        raise RunError("too few calibration points gave a measurable pile (jammed, failed or flat); narrow diagnose.factors")
+    sd0 = pooled_sd([rec] + [t for t in tables if t is not None])
+    model = fit_linear(x, [t if t is not None else pd.DataFrame(columns=["mean"]) for t in tables], list(rec.index))
+    coded_cal = solve_calibration(model, rec, sd0, responses)
+    edge = [f"{f.key} {float(f.to_natural(c)):.4g} ({'low' if c < 0 else 'high'} end)"
+            for f, c in zip(factors, coded_cal) if abs(c) >= 0.999]
+    if edge:
+        notes.append(f"the base calibration stopped at the edge of diagnose.factors: {', '.join(edge)}; the base "
+                     "model cannot meet the recorded responses inside the box (a sign of missing physics, or "
+                     "widen the range)")
+    calp = sim.points([("calibrated", at(base_design, factors, coded_cal))], keys)["calibrated"]
+    if calp.table is None:
+        raise RunError(f"the calibrated point gave no measurable pile ({calp.error or 'too few settled runs'}); "
+                       "narrow diagnose.factors or check the recording's rig")
+    sd = pooled_sd([rec, calp.table] + [t for t in tables if t is not None])
+    base = residuals(rec, calp.table, sd, "base")
+    held_items = [i for i in base.index if (i in held_scalars) or (PROFILE in spec.held_out and i.startswith(PROFILE))]
+    fit_items = [i for i in keys if i not in held_scalars and i in base.index]
+    calibration = pd.DataFrame([{"point": f"cal{j}", **{f"{f.symbol}_coded": c for f, c in zip(factors, row)},
+                                 **natural(factors, row),
+                                 "n_ok": cal[f"cal{j}"].n_ok,
+                                 **({r: tables[j].loc[r, "mean"] for r in responses if r in tables[j].index}
+                                    if tables[j] is not None else {})} for j, row in enumerate(x)])
+    return Calibrated(sim, spec, base_design, factors, keys, rec, model, coded_cal, calp, sd, base, fit_items,
+                      held_items, calibration, edge)
+
+
+def attribute(cb: Calibrated, notes: list[str]) -> tuple[dict[str, dict], list[Refit]]:
+    """Stage 2: every candidate probed around the calibrated point, its signature refitted.
+
+    Returns
+    -------
+    signatures : dict
+        By candidate name: probe value, status, and for a measured probe its signature, refit,
+        point, refitted value and theta bounds.
+    refits : list of Refit
+        The refits of the measured candidates, for :func:`ricecal.diagnose.attribution.rank`.
+    """
+    cal_design, spec = cb.point.design, cb.spec
+    signatures: dict[str, dict] = {}
+    refits: list[Refit] = []
+    cands = [(CATALOGUE[n], _probe_value(CATALOGUE[n], cal_design, probe)) for n, probe in spec.candidates]
+    probes = cb.sim.points([(c.name, c.apply(cal_design, v)) for c, v in cands], cb.keys)
+    for c, v in cands:
+        pt = probes[c.name]
+        if pt.table is None and not c.discrete:  # the probe jammed, failed or lay flat: half-way, once
+            half = c.base(cal_design) + 0.5 * (v - c.base(cal_design))
+            notes.append(f"{c.name}: the probe {c.describe(v)} gave no measurable pile ({pt.error}); "
+                         f"probed half-way, at {c.describe(half)}")
+            v = half
+            pt = cb.sim.points([(c.name + "-half", c.apply(cal_design, v))], cb.keys)[c.name + "-half"]
+        if pt.table is None:
+            signatures[c.name] = {"probe": v, "status": "not measured", "statuses": pt.statuses}
+            notes.append(f"{c.name}: its probe ({c.describe(v)}) gave no measurable pile ({pt.error}); "
+                         "not ranked")
+            continue
+        sig = signature(pt.table, cb.point.table)
+        b0, lo, hi = c.base(cal_design), *c.bounds(cal_design)
+        step = v - b0
+        tb = tuple(sorted(((lo - b0) / step, (hi - b0) / step)))
+        r = refit(c.name, cb.point.table, cb.rec, cb.sd, cb.model, cb.coded_cal, cb.fit_items, sig, tb,
+                  fixed_theta=1.0 if c.discrete else None)
+        refits.append(r)
+        signatures[c.name] = {"probe": v, "base": b0, "status": "ok", "signature": sig, "refit": r, "point": pt,
+                              "value": b0 + r.theta * step, "theta_bounds": tb}
+    return signatures, refits
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """Stages 3-4: the verdict and the model it names (``after`` is None when none was simulated)."""
+
+    verdict: Verdict
+    after: pd.DataFrame | None
+    after_setting: dict | None
+    steps: list[dict]
+    checks: list
+
+
+def decide(cb: Calibrated, ranking: pd.DataFrame, signatures: dict[str, dict], clean: bool, p_base: float,
+           zb: float, checks: Sequence, notes: list[str]) -> Outcome:
+    """Stages 3-4: screen, simulate the contenders, confirm, rule out rivals, break a tie and judge
+    by the check recordings (:mod:`ricecal.diagnose.checks`)."""
+    from ricecal.diagnose.checks import break_tie, judge, run_checks
+
+    spec, n_k = cb.spec, len(cb.factors)
+    after, after_setting, after_design, steps = None, None, None, []
+    if clean:
+        edge = cb.edge
+        verdict = Verdict("none", None, "no missing physics detected: the calibrated base model matches every "
+                          f"fitted observable within noise (chi2 p {p_base:.3g} >= {spec.alpha:g}, every |z| < {zb:.2f})"
+                          + (f", but at the edge of diagnose.factors ({', '.join(edge)}): widen the box before "
+                             "trusting the calibrated values" if edge else ""))
+        chosen = None
+    else:
+        chosen, why = screen(ranking, spec)
+        if chosen is None:
+            verdict = Verdict("unexplained", None, f"not explained by the catalogue: {why}")
+    if chosen is not None:  # 3. model it: every contender's probe, refitted setting and secant-updated refit
+        modelled = {}
+        for name in contenders(ranking, spec):
+            best, st = model_candidate(CATALOGUE[name], signatures[name], cb, notes)
+            steps += st
+            if best is not None:
+                modelled[name] = best
+        if modelled:
+            order = sorted(modelled, key=lambda n: modelled[n][0])
+            if len(modelled) > 1:
+                why += f"; simulated, {order[0]} fits best of {', '.join(order)}"
+            chosen = order[0]
+            _, after, after_setting, after_design = modelled[chosen]
+        verdict = confirm(chosen, why, cb.base, after, cb.fit_items, cb.held_items, n_k, spec)
+        gaps = {n: chi2_gap(modelled[chosen][1], modelled[n][1], cb.fit_items) for n in order[1:]} if modelled else {}
+        rivals = [n for n, (g, g_sd) in gaps.items() if not told_apart(g, g_sd, spec.bic_margin)]
+        if verdict.kind == "named" and rivals:
+            verdict = Verdict("ambiguous", None, f"not named: {chosen} and {', '.join(rivals)} each explain the "
+                              f"misfit about as well when simulated (fitted chi2 {chosen} {modelled[chosen][0]:.1f}, "
+                              + ", ".join(f"{n} {modelled[n][0]:.1f} ({_gap_words(*gaps[n])})" for n in rivals)
+                              + f"; a gap of {RIVAL_SD:g} SD of the seed and repeat noise is needed); the "
+                              "observables cannot tell them apart")
+        elif verdict.kind == "named" and gaps:
+            verdict = replace(verdict, text=verdict.text + "; it beats " + ", ".join(
+                f"{n} by {_gap_words(g, g_sd)}" for n, (g, g_sd) in gaps.items()))
+    if verdict.kind == "ambiguous" and checks:  # 4. a tie broken by the check recordings, or left
+        tie = [chosen] + rivals
+        winner, why_tie = break_tie(checks, {n: modelled[n][3] for n in tie}, cb.sim.like, spec.bic_margin)
+        if winner is None:
+            verdict = replace(verdict, text=f"{verdict.text}; {why_tie}")
+        else:
+            _, after, after_setting, after_design = modelled[winner]
+            verdict = confirm(winner, f"{why}; {why_tie}", cb.base, after, cb.fit_items, cb.held_items, n_k, spec)
+            if verdict.kind == "named":
+                verdict = replace(verdict, text=f"{verdict.text}; {why_tie}")
+    checked = run_checks(checks, cb.point.design, after_design if verdict.kind == "named" else None,
+                         cb.sim.like) if checks else []
+    notes += [n for c in checked for n in c.notes]
+    return Outcome(judge(verdict, checked), after, after_setting, steps, checked)
+
+
+def run_diagnosis(recording: Recording, design: Design, engine, workers: int, timeout_s: float | None = None,
+                  progress: bool = True, out_dir: Path | None = None, checks: Sequence[Recording] = ()) -> Diagnosis:
+    """Calibrate, locate, attribute and model (module docstring); nothing is written here.
+
+    ``checks`` are recordings of the same rice at another fill or rig, never fitted: the base and
+    recalibrated models are predicted on them (:mod:`ricecal.diagnose.checks`).
+    """
+    from ricecal.diagnose.checks import load_checks
+    from ricecal.diagnose.observables import observables_from_recording
+
+    checks = load_checks(recording, checks)  # before any simulation: a wrong check recording fails at once
+    t0 = time.monotonic()
+    spec = parse_diagnose(design.extra.get("diagnose"), design.source, len(design.seeds))
+    notes: list[str] = []
+    base_design = design_for_recording(design, recording)
+    recorded = observables_from_recording(recording)
+    keys = [k for k in DIAG_KEYS if k in recorded.stats]
+    rec = item_table(recorded, keys)
+    responses = tuple(r for r in spec.responses if r in rec.index)
+    factors = spec.factors
+    if len(responses) < len(spec.responses):
+        notes.append(f"the recording has no {', '.join(sorted(set(spec.responses) - set(responses)))}; "
+                     f"calibrated to {', '.join(responses) or 'nothing'}")
+    if not responses:
+        raise ConfigError("diagnose.responses", "none of the responses is in the recording "
+                          f"(it has {', '.join(keys)})", design.source)
+    if len(factors) > len(responses):
+        notes.append(f"only {len(responses)} response(s): calibrating {', '.join(f.key for f in factors[:len(responses)])}"
+                     f", not {', '.join(f.key for f in factors[len(responses):])}")
+        factors = factors[:len(responses)]
+    held_scalars = [h for h in spec.held_out if h != PROFILE]
+    sim = Simulator(engine, workers, timeout_s, progress, spec.via,
+                    recording.camera.mm_per_px or DEFAULT_MM_PER_PX, design.post.window)
+
+    cb = calibrate(sim, spec, design, base_design, factors, responses, rec, keys, held_scalars, notes)
+    clean, p_base, zb = base_is_clean(cb.base, cb.fit_items, len(factors), spec.alpha)
+    base_fit = refit("base", cb.point.table, rec, cb.sd, cb.model, cb.coded_cal, cb.fit_items)
+    signatures, refits = attribute(cb, notes) if (not clean or spec.attribute_always) else ({}, [])
+    ranking = rank(refits, base_fit, spec.alpha)
+    out = decide(cb, ranking, signatures, clean, p_base, zb, checks, notes)
+    wall = time.monotonic() - t0
+    return Diagnosis(recording, base_design, spec, Path(out_dir or (design.output_dir / f"diagnose-{recording.folder.name}")),
+                     responses, cb.factors, cb.fit_items, cb.held_items, cb.calibration, cb.coded_cal, cb.sd, cb.base,
+                     clean, p_base, zb, signatures, ranking, out.verdict, out.after, out.after_setting, out.steps,
+                     dict(sim.counts), wall, notes, out.checks)

@@ -1,0 +1,131 @@
+"""A finished simulation run read back as what a lab would have measured.
+
+:func:`load_finished_run` reads a run directory (``statepoint.json``, ``result.json``,
+``final.dump``, ``discharge.txt``) into the settled pile's particles and the discharge
+curve at the outlet; :func:`observables_from_runs` turns the seeds of one state point
+into an :class:`~ricecal.diagnose.observables.ObservableSet`, measuring each pile through the
+recording's camera (the photo path) or its dump profile, and each discharge as a balance
+under the plate would see it (delayed by the fall from the outlet).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+from ricecal.measure.discharge import DischargeCurve, arrival_curve, run_discharge_curve
+from ricecal.errors import InputError, ResultError, RicecalError
+from ricecal.model.rig import RigSpec
+from ricecal.diagnose.observables import ObservableSet, build_observables
+from ricecal.model.particles import Particles
+from ricecal.measure.pile import PileProfile
+from ricecal.sim.results import FINAL_DUMP, pile_only
+from ricecal.sim.store import RESULT_NAME, STATEPOINT_NAME
+
+log = logging.getLogger(__name__)
+
+VIA = ("photo", "dump")
+
+
+@dataclass(frozen=True)
+class FinishedRun:
+    """One finished run, as measured quantities.
+
+    Parameters
+    ----------
+    run_dir : Path
+        The run directory.
+    result : dict
+        Its ``result.json``.
+    rig : RigSpec
+        The rig it ran in (from ``statepoint.json``).
+    particles : Particles
+        The settled pile: spheres below the gate (grains left in the funnel excluded), SI.
+    outflow : DischargeCurve or None
+        Mass that has left the funnel (g) against time since the gate opened (s), or None
+        when the run has no usable discharge record.
+    """
+
+    run_dir: Path
+    result: dict[str, Any]
+    rig: RigSpec
+    particles: Particles
+    outflow: DischargeCurve | None
+
+    def balance_curve(self) -> DischargeCurve | None:
+        """The outflow as a balance under the plate records it (delayed by the fall), g vs s."""
+        return None if self.outflow is None else arrival_curve(self.outflow, self.rig.outlet_height_mm)
+
+
+def _json(path: Path) -> dict[str, Any]:
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, ValueError) as err:
+        raise ResultError(f"{path}: cannot read ({err}); is this a finished ricecal run directory?") from err
+    if not isinstance(doc, dict):
+        raise ResultError(f"{path}: not a JSON object")
+    return doc
+
+
+def load_finished_run(run_dir: str | Path) -> FinishedRun:
+    """Read a run directory whose ``result.json`` says ``ok``.
+
+    Raises
+    ------
+    ResultError
+        Missing or unreadable files, or a run that is not ``ok`` (jammed, failed...).
+    """
+    from ricecal.measure.profile import read_dump  # scipy: import late
+
+    d = Path(run_dir)
+    result = _json(d / RESULT_NAME)
+    if result.get("status") != "ok":
+        raise ResultError(f"{d}: run status is {result.get('status')!r}, not 'ok'; it has no settled pile to measure")
+    sp = _json(d / STATEPOINT_NAME).get("statepoint", {})
+    rig = RigSpec.from_mapping(sp.get("rig"), source=str(d / STATEPOINT_NAME))
+    particles = pile_only(read_dump(d / FINAL_DUMP), rig.gate_z_mm * 1e-3 - 1e-3)
+    outflow = None
+    try:
+        outflow = run_discharge_curve(d, result)
+    except RicecalError as err:
+        log.warning("%s: no discharge curve: %s", d, err)
+    return FinishedRun(d, result, rig, particles, outflow)
+
+
+def pile_profile(run: FinishedRun, via: str = "photo", mm_per_px: float = 0.125) -> PileProfile:
+    """The pile's profile through the photo path (rendered front view) or from the dump, mm."""
+    if via == "photo":
+        from ricecal.measure.photos import measure_particles_as_photo
+
+        return measure_particles_as_photo(run.particles, mm_per_px=mm_per_px).profile
+    if via == "dump":
+        from ricecal.measure.profile import profile_from_particles
+
+        return profile_from_particles(run.particles)
+    raise InputError(f"via must be one of {', '.join(VIA)}, got {via!r}")
+
+
+def observables_from_runs(run_dirs: Sequence[str | Path], *, via: str = "photo", mm_per_px: float = 0.125,
+                          label: str = "simulation", **kwargs) -> ObservableSet:
+    """The observables of a state point's seeds (one finished run directory per seed).
+
+    Parameters
+    ----------
+    run_dirs : sequence of path
+        Run directories (status ``ok``).
+    via : {"photo", "dump"}
+        Measure each pile as the recording's camera sees it (default) or from its dump.
+    mm_per_px : float
+        Camera scale for ``via="photo"``, mm per pixel (use the recording's).
+    label : str
+        Name of the set.
+    **kwargs
+        ``radius_units``, ``grid``, ``window`` of :func:`ricecal.diagnose.observables.build_observables`.
+    """
+    runs = [load_finished_run(d) for d in run_dirs]
+    curves = [c for c in (r.balance_curve() for r in runs) if c is not None]
+    profiles = [pile_profile(r, via, mm_per_px) for r in runs]
+    return build_observables(profiles, curves or None, label=label, **kwargs)

@@ -1,0 +1,145 @@
+"""The ``diagnose:`` section of a design, validated once at load.
+
+.. code-block:: yaml
+
+    diagnose:
+      factors: {friction_rr: [0.4, 0.8], rolling_rr: [0.0, 0.1]}  # calibrated; null: Table 3 range
+      responses: [aor_deg, discharge_rate_g_s]   # fitted to the recording by the base calibration
+      held_out: [profile]        # never fitted: "profile" (the folded flank profile) and/or scalars
+      candidates: [cohesion, plate_friction, wall_friction, polydispersity, broken_grains, finer_clump]
+                                 # or a mapping name -> {probe: value}; default: the whole catalogue
+      design_seeds: 2            # seeds (the design's first ones) per calibration design point
+      alpha: 0.01                # significance of "the residuals exceed the noise"
+      bic_margin: 2.0            # a candidate must lower the BIC by this much to be named
+      min_share: 0.5             # ... and explain at least this share of the base misfit
+      attribute_always: false    # simulate the candidates' signatures even when residuals are noise
+      via: photo                 # measure simulated piles as the camera sees them, or from the dump
+      model_steps: 2             # simulations of the recalibrated model (a secant update between them)
+
+The design's ``seeds`` (at least 2) are the simulation repeats of the calibrated point, of each
+candidate's signature and of the recalibrated model.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+from ricecal.calibrate.spec import _map, _num, factor_ranges
+from ricecal.diagnose.candidates import CATALOGUE
+from ricecal.calibrate.doe import Factor
+from ricecal.errors import ConfigError
+from ricecal.diagnose.observables import DISCHARGE_KEYS
+from ricecal.diagnose.simrun import VIA
+
+#: Scalar observables diagnose compares (AOR left/right are inside aor_deg's average).
+DIAG_KEYS = ("aor_deg", "pile_height_mm", "base_radius_mm", "apex_excess_mm", "apex_curvature_per_mm",
+             "toe_share") + DISCHARGE_KEYS
+PROFILE = "profile"
+KEYS = {"factors", "responses", "held_out", "candidates", "design_seeds", "alpha", "bic_margin", "min_share",
+        "attribute_always", "via", "model_steps"}
+
+
+@dataclass(frozen=True)
+class DiagnoseSpec:
+    """Validated ``diagnose:`` settings (see the module docstring)."""
+
+    factors: tuple[Factor, ...]
+    responses: tuple[str, ...]
+    held_out: tuple[str, ...]
+    candidates: tuple[tuple[str, float | None], ...]
+    design_seeds: int = 2
+    alpha: float = 0.01
+    bic_margin: float = 2.0
+    min_share: float = 0.5
+    attribute_always: bool = False
+    via: str = "photo"
+    model_steps: int = 2
+
+
+def _factors(raw: Any, source) -> tuple[Factor, ...]:
+    fs = factor_ranges({"friction_rr": None, "rolling_rr": None} if raw is None else raw, "diagnose.factors", source)
+    if not 1 <= len(fs) <= 3:
+        raise ConfigError("diagnose.factors", f"calibrate 1 to 3 factors, got {len(fs)}", source)
+    return tuple(fs)
+
+
+def _names(raw: Any, where: str, allowed, source) -> tuple[str, ...]:
+    if isinstance(raw, str):
+        raw = [raw]
+    if not isinstance(raw, (list, tuple)) or not raw:
+        raise ConfigError(where, f"must be a list of names, got {raw!r}", source)
+    out = []
+    for name in raw:
+        if name not in allowed:
+            raise ConfigError(where, f"unknown name {name!r}; use one of {', '.join(allowed)}", source)
+        if name in out:
+            raise ConfigError(where, f"{name!r} is listed twice", source)
+        out.append(name)
+    return tuple(out)
+
+
+def _candidates(raw: Any, source) -> tuple[tuple[str, float | None], ...]:
+    if raw is None:
+        return tuple((n, None) for n in CATALOGUE)
+    if isinstance(raw, Mapping):
+        out = []
+        for name, opts in raw.items():
+            w = f"diagnose.candidates.{name}"
+            if name not in CATALOGUE:
+                raise ConfigError(w, f"unknown candidate; the catalogue has {', '.join(CATALOGUE)}", source)
+            o = _map(opts or {}, w, {"probe"}, source)
+            out.append((name, None if o.get("probe") is None else _num(o["probe"], f"{w}.probe", source)))
+        if not out:
+            raise ConfigError("diagnose.candidates", "lists no candidate", source)
+        return tuple(out)
+    return tuple((n, None) for n in _names(raw, "diagnose.candidates", tuple(CATALOGUE), source))
+
+
+def parse_diagnose(raw: Any, source: str | None, n_seeds: int) -> DiagnoseSpec:
+    """Validate a design's ``diagnose:`` mapping (``None``: all defaults).
+
+    Parameters
+    ----------
+    raw : mapping or None
+        The YAML section.
+    source : str or None
+        The design file, for messages.
+    n_seeds : int
+        Number of the design's seeds.
+
+    Raises
+    ------
+    ConfigError
+        An unknown key or a bad value, named ``diagnose.<key>``.
+    """
+    d = _map(raw or {}, "diagnose", KEYS, source)
+    if n_seeds < 2:
+        raise ConfigError("seeds", "diagnose needs at least 2 seeds: the simulated observables' scatter is "
+                          "measured from them", source)
+    factors = _factors(d.get("factors"), source)
+    responses = _names(d.get("responses", ["aor_deg", "discharge_rate_g_s"]), "diagnose.responses", DIAG_KEYS,
+                       source)
+    if len(responses) < len(factors):
+        raise ConfigError("diagnose.responses", f"{len(factors)} calibrated factors need at least as many "
+                          f"responses, got {len(responses)}", source)
+    held = _names(d.get("held_out", [PROFILE]), "diagnose.held_out", (PROFILE,) + DIAG_KEYS, source)
+    if set(held) & set(responses):
+        raise ConfigError("diagnose.held_out", f"{sorted(set(held) & set(responses))} are fitted responses; "
+                          "an observable cannot be both fitted and held out", source)
+    ds = int(_num(d.get("design_seeds", 2), "diagnose.design_seeds", source, lo=1, hi=n_seeds, integer=True))
+    alpha = _num(d.get("alpha", 0.01), "diagnose.alpha", source, lo=1e-6, hi=0.5)
+    bic = _num(d.get("bic_margin", 2.0), "diagnose.bic_margin", source, lo=0.0, hi=100.0)
+    share = _num(d.get("min_share", 0.5), "diagnose.min_share", source, lo=0.0, hi=1.0)
+    always = d.get("attribute_always", False)
+    if not isinstance(always, bool):
+        raise ConfigError("diagnose.attribute_always", f"must be true or false, got {always!r}", source)
+    via = d.get("via", "photo")
+    if via not in VIA:
+        raise ConfigError("diagnose.via", f"must be one of {', '.join(VIA)}, got {via!r}", source)
+    if not math.isfinite(alpha):
+        raise ConfigError("diagnose.alpha", "must be finite", source)
+    steps = int(_num(d.get("model_steps", 2), "diagnose.model_steps", source, lo=1, hi=5, integer=True))
+    return DiagnoseSpec(factors, responses, held, _candidates(d.get("candidates"), source), ds, alpha, bic,
+                        share, always, via, steps)

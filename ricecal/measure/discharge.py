@@ -1,0 +1,212 @@
+"""Discharge curves: the mass that has left the funnel against time since the gate opened.
+
+One type, :class:`DischargeCurve`, for both sources: a run's ``discharge.txt`` (spheres left
+in the funnel every check interval, written by the deck) and a recording's balance CSV
+(``t_s,mass_g``, cumulative mass on the plate). :func:`discharge_metrics` reduces either to
+the observables compared between simulation and experiment:
+
+- ``discharge_start_s``: time from gate opening until 5 % of the final mass has left;
+- ``discharge_rate_g_s``: mean mass flow rate, the least-squares slope of mass against
+  time between 20 % and 80 % of the final mass (the steady part of a funnel discharge);
+- ``discharge_end_s``: time until 95 % has left;
+- ``discharge_intermittency``: share of the flowing time (5 %-95 %) in which the flow
+  ran at less than a fifth of the mean rate (stalls, arching and re-starts; 0 for a steady
+  stream).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ricecal.errors import InputError
+
+log = logging.getLogger(__name__)
+
+DISCHARGE_TXT = "discharge.txt"
+#: Fractions of the final mass that bound the start, the steady window and the end.
+START, STEADY, END = 0.05, (0.2, 0.8), 0.95
+#: A check interval whose flow is below this share of the mean rate counts as stalled.
+STALL_SHARE = 0.2
+#: Gravitational acceleration, m/s^2.
+G_M_S2 = 9.81
+METRIC_KEYS = ("discharge_start_s", "discharge_rate_g_s", "discharge_end_s", "discharge_intermittency",
+               "discharged_mass_g")
+
+
+@dataclass(frozen=True)
+class DischargeCurve:
+    """Cumulative discharged mass against time.
+
+    Parameters
+    ----------
+    t_s : numpy.ndarray
+        Time since the gate opened, s (increasing).
+    mass_g : numpy.ndarray
+        Mass that has left the funnel by then, g.
+    source : str
+        Where the curve came from (file name), for messages.
+    """
+
+    t_s: np.ndarray
+    mass_g: np.ndarray
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        t, m = np.asarray(self.t_s, float), np.asarray(self.mass_g, float)
+        if t.ndim != 1 or t.shape != m.shape or len(t) < 2:
+            raise InputError(f"{self.source or 'discharge curve'}: needs two equal-length columns of >= 2 values")
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(m))):
+            raise InputError(f"{self.source or 'discharge curve'}: holds non-finite values")
+        if np.any(np.diff(t) <= 0):
+            raise InputError(f"{self.source or 'discharge curve'}: time must increase row by row")
+        object.__setattr__(self, "t_s", t)
+        object.__setattr__(self, "mass_g", m)
+
+    def to_csv(self, path: Path) -> Path:
+        """Write the curve as a recording's balance CSV (``t_s,mass_g``)."""
+        rows = "\n".join(f"{t:.6f},{m:.6f}" for t, m in zip(self.t_s, self.mass_g))
+        Path(path).write_text("t_s,mass_g\n" + rows + "\n")
+        return Path(path)
+
+
+def read_sim_discharge(path: Path, t_gate_s: float, n_spheres_total: int, spheres_per_grain: int,
+                       grain_mass_g: float) -> DischargeCurve:
+    """The discharge curve of a run from the deck's ``discharge.txt``.
+
+    Parameters
+    ----------
+    path : Path
+        ``discharge.txt`` (columns ``t_s n_funnel_spheres n_spheres ke_per_grain_J``).
+    t_gate_s : float
+        Simulated time at which the gate started to open, s (``t_gate_s`` of the result).
+    n_spheres_total : int
+        Spheres inserted (grains x spheres per grain).
+    spheres_per_grain : int
+        Spheres of one clump.
+    grain_mass_g : float
+        Mass of one clump, g.
+    """
+    path = Path(path)
+    try:
+        data = np.loadtxt(path, skiprows=1, ndmin=2)
+    except (OSError, ValueError) as err:
+        raise InputError(f"{path}: cannot read the run's discharge record ({err})") from err
+    if data.shape[1] < 2:
+        raise InputError(f"{path}: expected columns t_s n_funnel_spheres ...")
+    t, n_funnel = data[:, 0], data[:, 1]
+    keep = t >= t_gate_s - 1e-12
+    if keep.sum() < 2:
+        raise InputError(f"{path}: fewer than two records after the gate opened at t = {t_gate_s:g} s")
+    t, n_funnel = t[keep], n_funnel[keep]
+    mass = np.clip(n_spheres_total - n_funnel, 0, None) / spheres_per_grain * grain_mass_g
+    t = np.concatenate([[0.0], t - t_gate_s])
+    mass = np.concatenate([[0.0], mass])
+    _, idx = np.unique(t, return_index=True)
+    return DischargeCurve(t[idx], mass[idx], str(path))
+
+
+def fall_time_s(drop_mm: float) -> float:
+    """Free-fall time from rest over ``drop_mm`` (mm) under gravity, s: sqrt(2 h / g)."""
+    return math.sqrt(2.0 * max(float(drop_mm), 0.0) * 1e-3 / G_M_S2)
+
+
+def arrival_curve(curve: DischargeCurve, drop_mm: float) -> DischargeCurve:
+    """The mass a balance under the plate sees: the funnel's outflow delayed by the fall.
+
+    Each grain leaving the outlet reaches the plate :func:`fall_time_s` (``drop_mm`` = the
+    outlet height, mm) later; a grain landing on the pile falls a little less, which this
+    ignores. The returned curve starts at t = 0 (gate opening) with zero mass.
+
+    Parameters
+    ----------
+    curve : DischargeCurve
+        Mass that has left the funnel against time since the gate opened (g, s).
+    drop_mm : float
+        Height of the outlet above the plate, mm.
+    """
+    t_fall = fall_time_s(drop_mm)
+    t = np.concatenate([[0.0], curve.t_s + t_fall])
+    m = np.concatenate([[0.0], curve.mass_g])
+    return DischargeCurve(t, m, curve.source) if t_fall > 0 else curve
+
+
+#: ``result.json`` fields :func:`run_discharge_curve` needs.
+RUN_FIELDS = ("t_gate_s", "n_grains", "n_spheres_per_grain", "grain_mass_mg")
+
+
+def run_discharge_curve(run_dir: Path, result: dict) -> DischargeCurve | None:
+    """A run's discharge curve from its ``discharge.txt`` and its result fields.
+
+    Returns ``None`` when the run has no record or its result lacks one of
+    :data:`RUN_FIELDS` (e.g. it failed before the gate opened).
+
+    Raises
+    ------
+    InputError
+        If the record is there but unreadable or too short.
+    """
+    path = Path(run_dir) / DISCHARGE_TXT
+    if not path.is_file() or any(result.get(k) is None for k in RUN_FIELDS):
+        return None
+    nsph = int(result["n_spheres_per_grain"])
+    return read_sim_discharge(path, float(result["t_gate_s"]), int(result["n_grains"]) * nsph, nsph,
+                              float(result["grain_mass_mg"]) * 1e-3)
+
+
+def curve_from_frame(df, source: str = "") -> DischargeCurve:
+    """A curve from a recording's DataFrame (columns ``t_s``, ``mass_g``)."""
+    return DischargeCurve(df["t_s"].to_numpy(float), df["mass_g"].to_numpy(float), source)
+
+
+def _crossing(t: np.ndarray, m: np.ndarray, level: float) -> float:
+    """First time the (running-maximum) mass reaches ``level``, linearly interpolated."""
+    i = int(np.argmax(m >= level))
+    if i == 0:
+        return float(t[0])
+    t0, t1, m0, m1 = t[i - 1], t[i], m[i - 1], m[i]
+    return float(t0 + (level - m0) / (m1 - m0) * (t1 - t0)) if m1 > m0 else float(t1)
+
+
+def discharge_metrics(curve: DischargeCurve) -> dict[str, float]:
+    """Start, mean rate, end and intermittency of a discharge (definitions in the module docstring).
+
+    Returns
+    -------
+    dict
+        ``discharge_start_s`` (s), ``discharge_rate_g_s`` (g/s), ``discharge_end_s`` (s),
+        ``discharge_intermittency`` (0..1), ``discharged_mass_g`` (g).
+
+    Raises
+    ------
+    InputError
+        If nothing was discharged or the steady window holds fewer than two records.
+    """
+    t = curve.t_s
+    m = np.maximum.accumulate(curve.mass_g)  # a balance's noise must not make mass flow back
+    total = float(m[-1] - m[0])
+    if not total > 0:
+        raise InputError(f"{curve.source or 'discharge curve'}: no mass was discharged")
+    m = m - m[0]
+    t_start, t_end = _crossing(t, m, START * total), _crossing(t, m, END * total)
+    lo, hi = STEADY[0] * total, STEADY[1] * total
+    sel = (m >= lo) & (m <= hi)
+    if sel.sum() < 2:  # a coarse record: take the two records around the window
+        i0 = max(0, int(np.argmax(m >= lo)) - 1)
+        i1 = min(len(m) - 1, int(np.argmax(m >= hi)))
+        sel = np.zeros(len(m), bool)
+        sel[i0:i1 + 1] = True
+    if sel.sum() < 2:
+        raise InputError(f"{curve.source or 'discharge curve'}: too few records to fit the discharge rate")
+    rate = float(np.polyfit(t[sel], m[sel], 1)[0])
+    dt, dm = np.diff(t), np.diff(m)
+    mid = 0.5 * (t[1:] + t[:-1])
+    flowing = (mid >= t_start) & (mid <= t_end)
+    stalled = flowing & (dm / dt < STALL_SHARE * rate)
+    inter = float(dt[stalled].sum() / dt[flowing].sum()) if dt[flowing].sum() > 0 else 0.0
+    return {"discharge_start_s": t_start, "discharge_rate_g_s": rate, "discharge_end_s": t_end,
+            "discharge_intermittency": inter, "discharged_mass_g": total}

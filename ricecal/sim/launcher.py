@@ -1,0 +1,171 @@
+"""Launching LIGGGHTS on this machine (the 'launcher' of writer / launcher / reader).
+
+The command comes from :mod:`ricecal.sim.site` (environment or site file, default
+``liggghts`` on PATH), never from a design. The child runs in its own process group
+(so a timeout kills MPI children too) and is killed if ricecal itself dies, so a
+killed campaign never leaves a LIGGGHTS writing into a run directory.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import os
+import re
+import shutil
+import signal
+import subprocess
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+from ricecal.errors import EngineNotFoundError
+from ricecal.sim.site import SiteSettings
+
+log = logging.getLogger(__name__)
+
+SCREEN_NAME = "liggghts.out"
+LOG_NAME = "log.liggghts"
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child
+    os.setsid()
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    except OSError:
+        pass
+
+
+@dataclass(frozen=True)
+class LaunchResult:
+    """Outcome of one LIGGGHTS process.
+
+    Parameters
+    ----------
+    returncode : int or None
+        Exit code (None if killed on timeout).
+    wall_time_s : float
+        Wall-clock time of the process, s.
+    timed_out : bool
+        True if it was killed at the time limit.
+    screen_tail : str
+        Last lines of its screen output (errors land there, also on MPI_ABORT).
+    """
+
+    returncode: int | None
+    wall_time_s: float
+    timed_out: bool
+    screen_tail: str
+
+    @property
+    def ok(self) -> bool:
+        """True if the process exited 0 within the time limit."""
+        return not self.timed_out and self.returncode == 0
+
+    def error_line(self) -> str:
+        """The LIGGGHTS ``ERROR`` line, if any, else the last non-empty line."""
+        lines = [ln.strip() for ln in self.screen_tail.splitlines() if ln.strip()]
+        for ln in reversed(lines):
+            if "ERROR" in ln:
+                return ln
+        return lines[-1] if lines else ""
+
+
+def tail(path: Path, n_lines: int = 40, max_bytes: int = 16384) -> str:
+    """Last ``n_lines`` of a text file ('' if it does not exist)."""
+    try:
+        with open(path, "rb") as fh:
+            fh.seek(0, os.SEEK_END)
+            size = fh.tell()
+            fh.seek(max(0, size - max_bytes))
+            text = fh.read().decode("utf-8", errors="replace")
+    except OSError:
+        return ""
+    return "\n".join(text.splitlines()[-n_lines:])
+
+
+class Liggghts:
+    """Knows how to run LIGGGHTS here.
+
+    Parameters
+    ----------
+    site : SiteSettings
+        Provides the command prefix.
+    """
+
+    def __init__(self, site: SiteSettings):
+        self.command = tuple(site.liggghts)
+        self.source = site.source
+
+    def executable(self) -> str:
+        """Absolute path of the LIGGGHTS binary (the last word of the command that resolves).
+
+        Raises
+        ------
+        EngineNotFoundError
+            If the binary is not found; the message says how to install or point to it.
+        """
+        # the program started (e.g. mpirun) and the LIGGGHTS binary it runs must both resolve
+        if any(shutil.which(word) is None for word in {self.command[0], self.command[-1]}):
+            raise EngineNotFoundError(
+                f"LIGGGHTS command {' '.join(self.command)!r} (from {self.source}) not found: install it with "
+                "'apt-get install liggghts' (or 'make setup'), or set RICECAL_LIGGGHTS to the command that runs it")
+        return shutil.which(self.command[-1])
+
+    def version(self) -> str:
+        """LIGGGHTS version string, e.g. ``LIGGGHTS-PUBLIC 3.8.0``."""
+        return _version(self.executable())
+
+    def run(self, workdir: Path, deck: str, timeout_s: float | None) -> LaunchResult:
+        """Run ``deck`` in ``workdir``; screen output goes to ``liggghts.out``.
+
+        Parameters
+        ----------
+        workdir : Path
+            Run directory holding the deck and its input files.
+        deck : str
+            Deck file name inside ``workdir``.
+        timeout_s : float or None
+            Wall-clock limit, s; the process group is killed when it is reached.
+        """
+        self.executable()
+        prefix = list(self.command)
+        if shutil.which("stdbuf"):
+            prefix = ["stdbuf", "-oL", "-eL", *prefix]  # keep the ERROR line when MPI_ABORT kills buffers
+        cmd = [*prefix, "-in", deck, "-log", LOG_NAME, "-echo", "none", "-nocite"]
+        t0 = time.monotonic()
+        with open(workdir / SCREEN_NAME, "wb") as screen:
+            proc = subprocess.Popen(cmd, cwd=workdir, stdout=screen, stderr=subprocess.STDOUT,
+                                    stdin=subprocess.DEVNULL, preexec_fn=_die_with_parent)
+            timed_out = False
+            try:
+                proc.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                timed_out = True
+                try:
+                    os.killpg(proc.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                proc.wait()
+            except BaseException:
+                try:
+                    os.killpg(proc.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                proc.wait()
+                raise
+        wall = time.monotonic() - t0
+        return LaunchResult(None if timed_out else proc.returncode, wall, timed_out, tail(workdir / SCREEN_NAME))
+
+
+@lru_cache(maxsize=4)
+def _version(executable: str) -> str:
+    try:
+        out = subprocess.run([executable, "-h", "-log", "none"], capture_output=True, text=True, timeout=30,
+                             stdin=subprocess.DEVNULL).stdout
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    m = re.search(r"Version\s+([^,()]+)", out)
+    return m.group(1).strip() if m else "unknown"

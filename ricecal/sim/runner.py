@@ -1,0 +1,312 @@
+"""Batches of runs: prepare, skip what is done, run the rest on N workers, collect.
+
+Composes the deck writer (:mod:`ricecal.sim.deck`), the launcher (:mod:`ricecal.sim.launcher`)
+and the reader (:mod:`ricecal.sim.results`) around the run store (:mod:`ricecal.sim.store`).
+A LIGGGHTS failure is recorded in that run's ``result.json`` (with the log's tail) and
+the batch goes on.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import signal
+import threading
+import time
+from functools import partial
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import pandas as pd
+from tqdm import tqdm
+
+from ricecal.model.design import Design
+from ricecal.sim.deck import DECK_NAME, PreparedRun, prepare
+from ricecal.sim.launcher import Liggghts
+from ricecal.sim.results import build_result
+from ricecal.sim.statepoint import StatePoint, statepoints
+from ricecal.fileio import atomic_write, write_json
+from ricecal.sim.store import RESULT_NAME, STATEPOINT_NAME, RunBusy, RunStore
+
+log = logging.getLogger(__name__)
+
+#: Sphere-steps per second assumed when estimating a run's time limit (measured 3.7-5.5 M here).
+ASSUMED_RATE = 2.0e6
+#: Simulated seconds assumed for a run when estimating its time limit.
+ASSUMED_SIM_TIME_S = 4.0
+FINAL_STATUSES = ("ok", "jammed")
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """One state point of a batch and what became of it.
+
+    ``skipped`` is True when the result was already there (``waited`` too if another
+    process was running it and this one waited for its result); ``busy`` when another
+    process was running it and no result is available here (``result`` is None).
+    """
+
+    prepared: PreparedRun
+    run_dir: Path
+    result: dict[str, Any] | None
+    skipped: bool = False
+    busy: bool = False
+    waited: bool = False
+
+
+def default_timeout(prep: PreparedRun) -> float:
+    """Wall-clock limit for one run, s: 5x a pessimistic estimate, at least 10 min."""
+    d = prep.derived
+    steps = ASSUMED_SIM_TIME_S / d.dt_s
+    est = d.n_clumps * d.clump.n_spheres * steps / ASSUMED_RATE
+    return max(600.0, 5.0 * est)
+
+
+def prepare_all(sps: Sequence[StatePoint], output_dir: Path) -> list[PreparedRun]:
+    """Render every state point (no LIGGGHTS yet); meshes go to ``output_dir/meshes``."""
+    mesh_dir = Path(output_dir) / "meshes"
+    return [prepare(sp, mesh_dir) for sp in sps]
+
+
+def materialise(store: RunStore, prep: PreparedRun) -> Path:
+    """Write statepoint.json, the deck and its input files into the run directory."""
+    d = store.run_dir(prep.hash)
+    write_json(d / STATEPOINT_NAME, prep.identity)
+    for name, data in prep.files.items():
+        atomic_write(d / name, data)
+    return d
+
+
+class _Interrupted(Exception):
+    """Internal: the batch is being stopped (Ctrl-C); the run is left partial, to be redone."""
+
+
+def execute(store: RunStore, prep: PreparedRun, engine: Liggghts, timeout_s: float | None,
+            window: tuple[float, float], retry_failed: bool = False, wait: bool = False,
+            stop: threading.Event | None = None) -> RunRecord:
+    """Run one prepared state point unless it is complete; never raises for a failed run.
+
+    With ``wait``, a run locked by another process is waited for: its result is then
+    returned (``waited``), or, if that process stopped without one, it is run here.
+    When ``stop`` is set (the batch is interrupted) nothing is started and a run whose
+    LIGGGHTS was killed is left partial instead of being recorded as failed.
+    """
+    try:
+        with store.locked(prep.hash, wait=wait, stop=stop) as d:
+            done = store.load_result(prep.hash)
+            if done is not None and (done["status"] in FINAL_STATUSES or not retry_failed):
+                return RunRecord(prep, d, done, skipped=True, waited=wait)
+            if stop is not None and stop.is_set():
+                raise _Interrupted(prep.hash)
+            store.reset(prep.hash)
+            materialise(store, prep)
+            launch = engine.run(d, DECK_NAME, timeout_s if timeout_s else default_timeout(prep))
+            if stop is not None and stop.is_set() and not launch.ok:
+                raise _Interrupted(prep.hash)  # killed by the interrupt: not a failure of the run
+            result = build_result(d, prep, launch, engine.version(), window)
+            write_json(d / RESULT_NAME, result)
+            return RunRecord(prep, d, result)
+    except RunBusy as busy:
+        if not wait:
+            log.warning("run %s is being run by another process%s; will wait for it after the other runs",
+                        prep.hash, _holder(busy))
+        return RunRecord(prep, store.run_dir(prep.hash), None, busy=True)
+
+
+def _kill_own_children(root: Path) -> None:
+    """SIGKILL the LIGGGHTS this process started in run directories under ``root``.
+
+    The launcher starts each LIGGGHTS in its own session, so a Ctrl-C at the terminal
+    does not reach it, and the worker threads would wait for it. Only children of this
+    process working below ``root`` are killed (with their process group). Linux (/proc).
+    """
+    me, root = os.getpid(), Path(root).resolve()
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            if ppid != me:
+                continue
+            cwd = Path(os.readlink(stat.parent / "cwd"))
+        except (OSError, IndexError, ValueError):
+            continue
+        if root not in cwd.parents:
+            continue
+        pid = int(stat.parent.name)
+        try:
+            if os.getpgid(pid) == pid:
+                os.killpg(pid, signal.SIGKILL)
+            else:
+                os.kill(pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+
+
+def _holder(busy: RunBusy) -> str:
+    pid, _, host = busy.holder.partition(" ")
+    return f" (pid {pid} on {host})" if pid and host else ""
+
+
+def results_table(records: Sequence[RunRecord]) -> pd.DataFrame:
+    """One row per run: seed, the nine factors, and the scalar result fields."""
+    rows = []
+    for rec in records:
+        sp = rec.prepared.statepoint
+        row: dict[str, Any] = {"statepoint_hash": rec.prepared.hash, "seed": sp.seed, **sp.factors.to_dict()}
+        for k, v in (rec.result or {"status": "busy" if rec.busy else "missing"}).items():
+            if k in ("statepoint_hash", "log_tail") or isinstance(v, (list, dict)):
+                continue
+            row[k] = v
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def run_batch(preps: Sequence[PreparedRun], store: RunStore, engine: Liggghts, workers: int,
+              timeout_s: float | None = None, window: tuple[float, float] = (0.2, 0.8),
+              retry_failed: bool = False, progress: bool = True,
+              on_done: Callable[[RunRecord], None] | None = None, executor=None) -> list[RunRecord]:
+    """Run a batch on ``workers`` local threads (each drives one LIGGGHTS process).
+
+    Completed runs are returned at once without starting LIGGGHTS. The order of the
+    returned records is the order of ``preps``. ``executor`` (from
+    :func:`ricecal.sim.executors.make_executor`) sends the runs to a Dask cluster instead;
+    ``None`` or a local executor runs them on local threads.
+    """
+    records: dict[int, RunRecord] = {}
+    todo = []
+    for i, prep in enumerate(preps):
+        done = store.load_result(prep.hash)  # raises ResultError for a tampered run directory
+        if done is not None and (done["status"] in FINAL_STATUSES or not retry_failed):
+            records[i] = RunRecord(prep, store.run_dir(prep.hash), done, skipped=True)
+        else:
+            if done is None and (store.run_dir(prep.hash) / RESULT_NAME).exists():
+                log.warning("%s is unreadable or incomplete; the run will be redone",
+                            store.run_dir(prep.hash) / RESULT_NAME)
+            todo.append(i)
+    if todo:
+        engine.executable()  # one clear error before any work if LIGGGHTS is missing
+        log.info("%d of %d runs to do (%d done), %d worker(s)", len(todo), len(preps),
+                 len(preps) - len(todo), workers)
+    bar = tqdm(total=len(todo), disable=not progress or not todo, unit="run", desc="ricecal run",
+               dynamic_ncols=True)
+    t0 = time.monotonic()
+    stop = threading.Event()
+
+    def collect(fut, i: int) -> None:
+        collect_record(fut.result(), i)
+
+    def collect_record(rec: RunRecord, i: int) -> None:
+        records[i] = rec
+        if rec.busy:
+            return  # waited for below; counted then
+        res = rec.result or {}
+        status = res.get("status", "busy")
+        aor = res.get("aor_deg")
+        bar.set_postfix_str(f"{rec.prepared.hash[:8]} {status}" + (f" {aor:.1f} deg" if aor else ""))
+        bar.update(1)
+        if status in ("failed", "timeout"):
+            log.warning("run %s %s: %s", rec.prepared.hash, status, res.get("error", ""))
+        if on_done:
+            on_done(rec)
+
+    if executor is not None and executor.name != "local" and todo:
+        # remote workers: each task waits for a run another process holds, so nothing comes back busy
+        tasks = [partial(execute, store, preps[i], engine, timeout_s, window, retry_failed, wait=True)
+                 for i in todo]
+        try:
+            for k, rec in executor.run(tasks):
+                collect_record(rec, todo[k])
+        finally:
+            bar.close()
+        log.info("batch of %d runs on %s took %.0f s", len(todo), executor.name, time.monotonic() - t0)
+        return [records[i] for i in range(len(preps))]
+    pool = ThreadPoolExecutor(max_workers=max(1, min(workers, len(todo) or 1)))
+    try:
+        futures = {pool.submit(execute, store, preps[i], engine, timeout_s, window, retry_failed,
+                               stop=stop): i for i in todo}
+        for fut in as_completed(futures):
+            collect(fut, futures[fut])
+        # runs another process was running: wait for its result (or run them if it stopped without one),
+        # so that this process also ends with a complete table
+        busy = [i for i in todo if records[i].busy]
+        if busy:
+            log.warning("waiting for %d run(s) that another ricecal process is running (%s)", len(busy),
+                        ", ".join(preps[i].hash for i in busy[:3]) + (", ..." if len(busy) > 3 else ""))
+            futures = {pool.submit(execute, store, preps[i], engine, timeout_s, window, retry_failed,
+                                   wait=True, stop=stop): i for i in busy}
+            for fut in as_completed(futures):
+                collect(fut, futures[fut])
+    except KeyboardInterrupt:
+        # Ctrl-C: start nothing more, kill the running LIGGGHTS and leave their runs partial (redone on
+        # the next call); without this the worker threads would go on through the whole queue
+        stop.set()
+        pool.shutdown(wait=False, cancel_futures=True)
+        _kill_own_children(store.root)
+        pool.shutdown(wait=True)
+        raise
+    except BaseException:
+        pool.shutdown(wait=True, cancel_futures=True)  # let the running runs finish, start no more
+        raise
+    pool.shutdown(wait=True)
+    bar.close()
+    if todo:
+        log.info("batch of %d runs took %.0f s", len(todo), time.monotonic() - t0)
+    return [records[i] for i in range(len(preps))]
+
+
+def run_design(design: Design, engine: Liggghts, workers: int, timeout_s: float | None = None,
+               dry_run: bool = False, retry_failed: bool = False, progress: bool = True,
+               executor=None) -> list[RunRecord]:
+    """Run (or, with ``dry_run``, only render) every state point of a design.
+
+    Writes ``results.csv`` (one row per run) into the design's output folder.
+    """
+    store = RunStore(design.output_dir)
+    preps = prepare_all(statepoints(design), design.output_dir)
+    if dry_run:
+        recs = []
+        for prep in preps:
+            d = store.run_dir(prep.hash)
+            if store.load_result(prep.hash) is None:
+                try:
+                    with store.locked(prep.hash):
+                        materialise(store, prep)
+                except RunBusy as busy:  # being run right now: its deck is already there
+                    log.warning("run %s is being run by another process%s; its deck is left as it is",
+                                prep.hash, _holder(busy))
+            recs.append(RunRecord(prep, d, store.load_result(prep.hash), skipped=True))
+        return recs
+    records = run_batch(preps, store, engine, workers, timeout_s, design.post.window, retry_failed, progress,
+                        executor=executor)
+    table = results_table(records)
+    atomic_write(design.output_dir / "results.csv", table.to_csv(index=False))
+    return records
+
+
+def _origin(rec: RunRecord) -> str:
+    if rec.waited:
+        return "(done by another process)"
+    return "(done before)" if rec.skipped else ""
+
+
+def summarise(records: Sequence[RunRecord]) -> str:
+    """Human-readable lines: one per run, and the seed spread of AOR per factor set."""
+    lines = []
+    for rec in records:
+        r = rec.result or {}
+        aor = r.get("aor_deg")
+        aor_s = f"{aor:6.2f} deg (L {r.get('aor_left_deg', math.nan):.2f}, R {r.get('aor_right_deg', math.nan):.2f})" \
+            if isinstance(aor, (int, float)) else "   --"
+        lines.append(f"{rec.prepared.hash}  seed {rec.prepared.statepoint.seed:<4d} {r.get('status', 'busy'):8s} "
+                     f"{aor_s}  taps {r.get('taps', 0)}  {_origin(rec)}".rstrip())
+    table = results_table(records)
+    if "aor_deg" in table and table["aor_deg"].notna().sum() >= 2:
+        fac = [c for c in table.columns if c in records[0].prepared.statepoint.factors.to_dict()]
+        for _, grp in table.groupby(fac):
+            a = grp["aor_deg"].dropna()
+            if len(a) >= 2:
+                lines.append(f"seed spread over {len(a)} seeds: mean {a.mean():.2f} deg, sd {a.std(ddof=1):.2f} deg, "
+                             f"range {a.max() - a.min():.2f} deg")
+    return "\n".join(lines)

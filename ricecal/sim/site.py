@@ -1,0 +1,137 @@
+"""Site settings: how to launch LIGGGHTS and run batches on *this* machine.
+
+Never part of a design. Looked up, first found wins, key by key:
+
+1. environment: ``RICECAL_LIGGGHTS`` (command, e.g. ``liggghts`` or
+   ``mpirun -np 1 liggghts``), ``RICECAL_WORKERS``, ``RICECAL_EXECUTOR``;
+2. the YAML file named by ``RICECAL_SITE``, else ``~/.config/ricecal/site.yaml``;
+3. defaults: ``liggghts`` on PATH, all cores, the local executor.
+
+Site file example::
+
+    liggghts: liggghts          # or: [mpirun, -np, "1", liggghts]
+    workers: 2
+    executor: local             # or dask
+    dask: {scheduler: tcp://head:8786}
+"""
+
+from __future__ import annotations
+
+import os
+import shlex
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+from ricecal.errors import ConfigError
+
+SITE_KEYS = {"liggghts", "workers", "executor", "dask", "timeout_s"}
+EXECUTORS = ("local", "dask")
+
+
+@dataclass(frozen=True)
+class SiteSettings:
+    """Machine-specific settings.
+
+    Parameters
+    ----------
+    liggghts : tuple of str
+        Command prefix that runs LIGGGHTS; ricecal appends ``-in DECK ...``.
+    workers : int
+        Runs executed at once by the local executor.
+    executor : {"local", "dask"}
+        Where batches run.
+    dask : dict
+        Options of the Dask executor (``scheduler`` address or ``jobqueue`` settings).
+    timeout_s : float or None
+        Default wall-time limit per run, s (None: derived from the run size).
+    source : str
+        Where the settings came from, for messages.
+    """
+
+    liggghts: tuple[str, ...] = ("liggghts",)
+    workers: int = field(default_factory=lambda: os.cpu_count() or 1)
+    executor: str = "local"
+    dask: Mapping[str, Any] = field(default_factory=dict)
+    timeout_s: float | None = None
+    source: str = "defaults"
+
+
+def _site_file() -> Path | None:
+    env = os.environ.get("RICECAL_SITE")
+    if env:
+        p = Path(env)
+        if not p.is_file():
+            raise ConfigError("RICECAL_SITE", f"site file {p} does not exist; unset RICECAL_SITE or create it")
+        return p
+    p = Path.home() / ".config" / "ricecal" / "site.yaml"
+    return p if p.is_file() else None
+
+
+def _command(value: Any, key: str, source: str) -> tuple[str, ...]:
+    if isinstance(value, str):
+        parts = shlex.split(value)
+    elif isinstance(value, list) and all(isinstance(v, str) for v in value):
+        parts = list(value)
+    else:
+        raise ConfigError(key, f"must be a command string or a list of words, got {value!r}", source)
+    if not parts:
+        raise ConfigError(key, "is empty; name the LIGGGHTS executable, e.g. liggghts", source)
+    return tuple(parts)
+
+
+def _workers(value: Any, key: str, source: str) -> int:
+    try:
+        n = int(value)
+    except (TypeError, ValueError):
+        raise ConfigError(key, f"must be a whole number >= 1, got {value!r}", source) from None
+    if isinstance(value, bool) or n < 1 or (isinstance(value, float) and not value.is_integer()):
+        raise ConfigError(key, f"must be a whole number >= 1, got {value!r}", source)
+    return n
+
+
+def load_site() -> SiteSettings:
+    """Read site settings from the environment and the site file (see module doc)."""
+    data: dict[str, Any] = {}
+    source = "defaults"
+    path = _site_file()
+    if path is not None:
+        try:
+            loaded = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+        except (OSError, yaml.YAMLError) as err:
+            raise ConfigError("site", f"cannot read site file ({err})", str(path)) from err
+        if not isinstance(loaded, Mapping):
+            raise ConfigError("site", "must be a YAML mapping", str(path))
+        for k in loaded:
+            if k not in SITE_KEYS:
+                raise ConfigError(str(k), f"unknown site key; allowed: {', '.join(sorted(SITE_KEYS))}", str(path))
+        data.update(loaded)
+        source = str(path)
+    kw: dict[str, Any] = {"source": source}
+    if "liggghts" in data:
+        kw["liggghts"] = _command(data["liggghts"], "liggghts", source)
+    if "workers" in data:
+        kw["workers"] = _workers(data["workers"], "workers", source)
+    if "executor" in data:
+        kw["executor"] = data["executor"]
+    if "dask" in data:
+        if not isinstance(data["dask"], Mapping):
+            raise ConfigError("dask", "must be a mapping", source)
+        kw["dask"] = dict(data["dask"])
+    if data.get("timeout_s") is not None:
+        t = data["timeout_s"]
+        if isinstance(t, bool) or not isinstance(t, (int, float)) or t <= 0:
+            raise ConfigError("timeout_s", f"must be a positive number of seconds, got {t!r}", source)
+        kw["timeout_s"] = float(t)
+    env = os.environ
+    if env.get("RICECAL_LIGGGHTS"):
+        kw["liggghts"] = _command(env["RICECAL_LIGGGHTS"], "RICECAL_LIGGGHTS", "environment")
+    if env.get("RICECAL_WORKERS"):
+        kw["workers"] = _workers(env["RICECAL_WORKERS"], "RICECAL_WORKERS", "environment")
+    if env.get("RICECAL_EXECUTOR"):
+        kw["executor"] = env["RICECAL_EXECUTOR"]
+    if kw.get("executor", "local") not in EXECUTORS:
+        raise ConfigError("executor", f"must be one of {', '.join(EXECUTORS)}, got {kw['executor']!r}", source)
+    return SiteSettings(**kw)

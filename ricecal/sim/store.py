@@ -1,0 +1,153 @@
+"""Run directories: one per state point, named by its hash (signac-style).
+
+``<output>/<hash>/`` holds ``statepoint.json``, the deck and its input files, the
+LIGGGHTS log and screen output, and ``result.json``. A run is *complete* when
+``result.json`` exists, validates, and names the same hash as its directory, whose
+``statepoint.json`` still hashes to that name. Files are written atomically
+(temporary file + rename), and a run directory is locked while it is being run, so
+two ``ricecal run`` on one campaign never run the same state point twice.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import json
+import logging
+import os
+import shutil
+import socket
+import threading
+import time
+from pathlib import Path
+from typing import Any, Iterator
+
+
+from ricecal.errors import ResultError
+from ricecal.fileio import atomic_write, jsonable, write_json  # noqa: F401  (re-exported)
+from ricecal.sim.results import validate_result
+from ricecal.sim.statepoint import HASH_LENGTH, canonical_json, sha256_bytes
+
+log = logging.getLogger(__name__)
+
+STATEPOINT_NAME = "statepoint.json"
+RESULT_NAME = "result.json"
+LOCK_NAME = ".lock"
+
+
+class RunBusy(Exception):
+    """Another process holds the lock of this run directory.
+
+    ``holder`` is what that process wrote into the lock file (``pid host``), or ''.
+    """
+
+    def __init__(self, sp_hash: str, holder: str = ""):
+        super().__init__(sp_hash)
+        self.sp_hash = sp_hash
+        self.holder = holder
+
+
+class RunStore:
+    """The run directories under one output folder.
+
+    Parameters
+    ----------
+    root : Path
+        Output folder of a design (``output:``).
+    """
+
+    def __init__(self, root: Path):
+        self.root = Path(root)
+
+    def run_dir(self, sp_hash: str) -> Path:
+        """Directory of the run with this hash."""
+        return self.root / sp_hash
+
+    def integrity_problem(self, sp_hash: str) -> str | None:
+        """Why the directory cannot be trusted, or None if its statepoint matches its name."""
+        p = self.run_dir(sp_hash) / STATEPOINT_NAME
+        try:
+            doc = json.loads(p.read_text())
+        except FileNotFoundError:
+            if (self.run_dir(sp_hash) / RESULT_NAME).exists():
+                return (f"{p.parent}: has {RESULT_NAME} but no {STATEPOINT_NAME}, so its result cannot be "
+                        "verified; restore the file or delete the directory to rerun it")
+            return None
+        except (OSError, ValueError) as err:
+            return f"{p}: unreadable statepoint ({err})"
+        actual = sha256_bytes(canonical_json(doc).encode("utf-8"))[:HASH_LENGTH]
+        if actual != sp_hash:
+            return (f"{p} hashes to {actual}, not to its directory name {sp_hash}: the file was edited or "
+                    "copied; delete the directory to rerun it")
+        return None
+
+    def load_result(self, sp_hash: str) -> dict[str, Any] | None:
+        """The valid ``result.json`` of a complete run, else None.
+
+        Raises
+        ------
+        ResultError
+            If the run directory's statepoint does not match its hash (not trusted).
+        """
+        problem = self.integrity_problem(sp_hash)
+        if problem:
+            raise ResultError(problem)
+        p = self.run_dir(sp_hash) / RESULT_NAME
+        try:
+            doc = json.loads(p.read_text())
+        except (OSError, ValueError):
+            return None
+        return doc if validate_result(doc, sp_hash) else None
+
+    def lock_holder(self, sp_hash: str) -> str:
+        """What the process holding (or that last held) the run's lock wrote: ``pid host``."""
+        try:
+            return (self.run_dir(sp_hash) / LOCK_NAME).read_text().strip()
+        except OSError:
+            return ""
+
+    @contextlib.contextmanager
+    def locked(self, sp_hash: str, wait: bool = False, stop: threading.Event | None = None,
+               poll_s: float = 0.5) -> Iterator[Path]:
+        """Hold the exclusive lock of a run directory.
+
+        Parameters
+        ----------
+        wait : bool
+            If False, raise :class:`RunBusy` at once when another process holds the lock;
+            if True, wait (polling every ``poll_s`` s) until it is released.
+        stop : threading.Event, optional
+            While waiting, give up with :class:`RunBusy` as soon as this is set.
+        """
+        d = self.run_dir(sp_hash)
+        d.mkdir(parents=True, exist_ok=True)
+        fh = open(d / LOCK_NAME, "a+")
+        try:
+            while True:
+                try:
+                    fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    break
+                except BlockingIOError:
+                    if not wait or (stop is not None and stop.is_set()):
+                        raise RunBusy(sp_hash, self.lock_holder(sp_hash)) from None
+                    time.sleep(poll_s)
+            fh.truncate(0)  # who holds it, for the messages of other processes
+            fh.write(f"{os.getpid()} {socket.gethostname()}\n")
+            fh.flush()
+            yield d
+        finally:
+            fh.close()
+
+    def reset(self, sp_hash: str) -> Path:
+        """Remove every file of a partial run except the lock; returns the directory."""
+        d = self.run_dir(sp_hash)
+        # result.json first: a reset cut short must never leave a result without its statepoint
+        (d / RESULT_NAME).unlink(missing_ok=True)
+        for child in d.iterdir():
+            if child.name == LOCK_NAME:
+                continue
+            if child.is_dir():
+                shutil.rmtree(child)
+            else:
+                child.unlink()
+        return d
