@@ -12,5 +12,5 @@ rig: {outlet_diameter_mm: 15, tube_length_mm: 50, outlet_height_mm: 50,
       cone_half_angle_deg: 30, top_diameter_mm: 80}
 factors: {}          # all nine at the Table 3 means
 contact: {rolling_friction: cdt}
-simulation: {dt_fraction: 0.5}   # the time step these runs were made with (the default was 0.5 until 2026-12-13)
+# simulation: the defaults (dt_fraction 0.25 of the smallest sphere's Rayleigh time)
 seeds: [1]

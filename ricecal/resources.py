@@ -22,9 +22,11 @@ log = logging.getLogger(__name__)
 SHIPPED = ("templates", "meshes", "campaigns")
 #: Where the build puts them inside the package.
 SHIPPED_PACKAGE_DIR = "_shipped"
-#: The example designs ``ricecal init`` copies (paths inside ``campaigns/``).
+#: The example designs ``ricecal init`` copies (paths inside ``campaigns/``): every one uses the
+#: project's safe defaults (tests/test_wheel.py). The other files of ``campaigns/`` are the designs
+#: of committed measurements, kept as they ran (``campaigns/README.md``).
 EXAMPLES = ("single-hwr.yaml", "single-dwr.yaml", "hwr.yaml", "dwr.yaml", "quick.yaml", "ci.yaml",
-            "test-small.yaml", "bench.yaml", "diagnose/design.yaml")
+            "test-small.yaml", "bench.yaml")
 
 
 def resource_dir(name: str) -> Path:

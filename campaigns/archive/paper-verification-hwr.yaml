@@ -1,8 +1,10 @@
 # The paper's calibrated HWR point at full scale (40 g, Ø15 outlet 50 mm above the plate):
 # rice-rice static friction 0.5, rolling friction 0.0146, the other seven factors at the
 # Table 3 means. The paper (EDEM) reports 32.64, 34.02 and 33.27 deg for its three replicates.
+# Archived (a record of 2026-12-12, docs/measurements.md); paper/verification-hwr.yaml runs
+# the same point with three seeds.
 name: paper-verification-hwr
-output: ../runs/paper-verification-hwr
+output: ../../runs/paper-verification-hwr
 sample:
   label: HWR
   grain: {length_mm: 6.83, width_mm: 1.98, thickness_mm: 1.70}
