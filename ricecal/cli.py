@@ -98,6 +98,14 @@ def _cmd_init(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reference(args: argparse.Namespace) -> int:
+    from ricecal.reference import write_reference
+
+    for path in write_reference(args.out):
+        print(path)
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     import tempfile
     from pathlib import Path
@@ -273,6 +281,10 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("dir", metavar="DIR", help="a new or empty folder; the designs' runs go to DIR/runs/")
     i.add_argument("--force", action="store_true", help="overwrite example files that exist already")
     i.set_defaults(func=_cmd_init)
+
+    f = sub.add_parser("reference", help="write the design-key reference and its JSON Schema from the validators")
+    f.add_argument("--out", default="docs", help="folder for reference.md and design.schema.json (default: docs)")
+    f.set_defaults(func=_cmd_reference)
 
     b = sub.add_parser("bench", help="ricecal's deck against a naive deck, then 1 against 2 workers, side by side "
                        "(wall time, sphere-steps/s, pipeline overhead, AOR)")

@@ -56,7 +56,7 @@ def _imports(name: str, path: Path, mods: dict[str, Path]) -> set[str]:
 def _stage(name: str) -> str:
     if name in BASE:
         return "base"
-    if name in ("ricecal.cli", "ricecal.__main__"):
+    if name in ("ricecal.cli", "ricecal.__main__", "ricecal.reference"):
         return "cli"
     return name.split(".")[1]
 

@@ -73,7 +73,7 @@ def test_campaign_yamls_validate():
     ({"target_aor_deg": 30, "steepest_ascent": {"steps": 2}}, "campaign.steepest_ascent.steps"),
     ({"target_aor_deg": 30, "steepest_ascent": {"start": {"X6": 0.0}, "step": {"X6": -0.01}}},
      "campaign.steepest_ascent.step.rolling_rr"),
-    ({"target_aor_deg": 30, "ccd": {"alpha": -1}}, "campaign.ccd"),
+    ({"target_aor_deg": 30, "ccd": {"alpha": -1}}, "campaign.ccd.alpha"),
     ({"target_aor_deg": 30, "verification": {"replicates": 2, "seeds": [10007, 12]}}, "campaign.verification.seeds"),
     ({"target_aor_deg": 30, "jam_retry": {"max_taps": 0}}, "campaign.jam_retry.max_taps"),
 ])

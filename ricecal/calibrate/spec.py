@@ -16,6 +16,7 @@ from ricecal.sim.deck import TEMPLATE_DIR, TEMPLATE_NAME
 from ricecal.calibrate.doe import PAPER_FACTORS, Factor, central_composite, plackett_burman, verification_design
 from ricecal.errors import ConfigError, InputError
 from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL, Factors
+from ricecal.model.keys import REQUIRED, note, note_section
 
 #: Smallest Young's modulus LIGGGHTS 3.8 accepts in SI units without ``soft_particles yes``, Pa.
 MIN_YOUNGS_PA = 5e6
@@ -105,6 +106,12 @@ class AdaptiveSpec:
 
 def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> AdaptiveSpec:
     """Validate ``campaign.adaptive``; errors name ``campaign.adaptive.<key>``."""
+    note("campaign.adaptive.factors", "factors", default="{friction_rr: null, rolling_rr: null}",
+         note="{factor: [low, high] or null (its Table 3 range)}, or a list of factors; 1 to 4 factors")
+    note("campaign.adaptive.second_response.key", "choice", default=REQUIRED, choices=SECOND_RESPONSES)
+    note("campaign.adaptive.noise_sd", "factors", default=None,
+         note="{aor_deg: sd, <second_response.key>: sd}: one run's seed scatter of each response")
+    note("campaign.adaptive.initial", "integer", default="2 x (number of factors) + 2", lo=3, hi=100)
     a = _map(raw, "campaign.adaptive", {"factors", "second_response", "tolerance_pct", "budget", "initial",
                                         "seed", "noise_sd"}, source)
     fs = factor_ranges(a.get("factors", {"friction_rr": None, "rolling_rr": None}), "campaign.adaptive.factors",
@@ -124,17 +131,17 @@ def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> Adaptiv
                           f"{', '.join(SECOND_RESPONSES)}", source)
     kw = {"factors": tuple(fs), "second": sr["key"],
           "second_target": _num(sr["target"], "campaign.adaptive.second_response.target", source, 1e-9),
-          "second_tol_pct": _num(sr.get("tolerance_pct", 5.0), "campaign.adaptive.second_response.tolerance_pct",
+          "second_tol_pct": _opt(sr, "tolerance_pct", 5.0, "campaign.adaptive.second_response.tolerance_pct",
                                  source, 0.1, 50.0),
-          "tol_pct": _num(a.get("tolerance_pct", 3.0), "campaign.adaptive.tolerance_pct", source, 0.1, 50.0),
-          "seed": _num(a.get("seed", 0), "campaign.adaptive.seed", source, 0, 2 ** 31, integer=True)}
+          "tol_pct": _opt(a, "tolerance_pct", 3.0, "campaign.adaptive.tolerance_pct", source, 0.1, 50.0),
+          "seed": _opt(a, "seed", 0, "campaign.adaptive.seed", source, 0, 2 ** 31, integer=True)}
     ns = _map(a.get("noise_sd"), "campaign.adaptive.noise_sd", {"aor_deg", sr["key"]}, source)
     kw["noise_sd_aor"] = (None if ns.get("aor_deg") is None
                           else _num(ns["aor_deg"], "campaign.adaptive.noise_sd.aor_deg", source, 1e-9))
     kw["noise_sd_second"] = (None if ns.get(sr["key"]) is None
                              else _num(ns[sr["key"]], f"campaign.adaptive.noise_sd.{sr['key']}", source, 1e-9))
     kw["initial"] = _num(a.get("initial", 2 * len(fs) + 2), "campaign.adaptive.initial", source, 3, 100, True)
-    kw["budget"] = _num(a.get("budget", 15), "campaign.adaptive.budget", source, 3, 1000, True)
+    kw["budget"] = _opt(a, "budget", 15, "campaign.adaptive.budget", source, 3, 1000, True)
     need = kw["initial"] * n_seeds + n_replicates
     if kw["budget"] < need:
         raise ConfigError("campaign.adaptive.budget", f"{kw['budget']} simulations cannot hold the start "
@@ -181,6 +188,9 @@ def _key(name: Any, where: str, source) -> str:
 
 
 def _map(raw: Any, where: str, allowed: set[str] | None, source) -> dict:
+    note(where, "mapping")
+    if allowed is not None:
+        note_section(f"{where}.", allowed)
     if raw is None:
         return {}
     if not isinstance(raw, Mapping):
@@ -191,7 +201,17 @@ def _map(raw: Any, where: str, allowed: set[str] | None, source) -> dict:
     return dict(raw)
 
 
+def _opt(m: Mapping, name: str, default: Any, where: str, source, lo=-math.inf, hi=math.inf, integer=False, *,
+         bounds: str = "") -> float:
+    """``m[name]`` (or ``default``) checked by :func:`_num`; ``bounds`` says in words a range that
+    depends on other keys (the reference prints it instead of this design's numbers)."""
+    note(where, "integer" if integer else "number", default=default, lo=-math.inf if bounds else lo,
+         hi=math.inf if bounds else hi, note=bounds)
+    return _num(m.get(name, default), where, source, lo, hi, integer)
+
+
 def _num(raw: Any, where: str, source, lo=-math.inf, hi=math.inf, integer=False) -> float:
+    note(where, "integer" if integer else "number", default=REQUIRED, lo=lo, hi=hi)
     if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not math.isfinite(raw) \
             or not lo <= raw <= hi or (integer and float(raw) != int(raw)):
         kind = "a whole number" if integer else "a number"
@@ -216,6 +236,36 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     top = _map(raw, "campaign", {"target_aor_deg", "screening", "steepest_ascent", "ccd", "choose",
                                  "verification", "jam_retry", "retry_failed", "strategy", "adaptive", "response"},
                source)
+    note("campaign.target_aor_deg", "number", default=REQUIRED, lo=1.0, hi=89.0)
+    note("campaign.screening.ranges", "factors", default="Table 3",
+         note="{factor: [low, high]}: the -1/+1 levels, inside the factor's physical range")
+    note("campaign.screening.factors", "list", item="factor", default="all nine", note="at least 2; keys or X1..X9")
+    note("campaign.screening.generator", "choice", default="cyclic for 4, 8, 12, 20 or 24 runs, else pyDOE3",
+         choices=("cyclic", "pyDOE3"))
+    note("campaign.screening.significant", "list", item="factor", default=None,
+         note="fix the factors that go on (at least 2, all screened); the PB is still run and reported")
+    for k in ("start", "step"):
+        note(f"campaign.steepest_ascent.{k}", "factors", default="derived from the PB effects",
+             note="{factor: value}, natural units" + ("; the path's first point" if k == "start" else
+                                                      "; the change per step"))
+    note("campaign.steepest_ascent.base_step", "number", default="its range / (steps - 1)", lo=1e-12,
+         note="with base_factor: the step of that factor, natural units; the others follow the PB effects")
+    note("campaign.screening.top_k", "integer", default=None,
+         note="from 2 to the number of screened factors: keep the k largest |effect| instead of p < alpha")
+    note("campaign.steepest_ascent.base_factor", "choice", default="the factor with the largest |effect|",
+         choices=tuple(FACTOR_BY_KEY))
+    note("campaign.ccd.alpha", "number", default=0.5, lo=0.01, hi=10.0, note="coded units")
+    note("campaign.ccd.face", "choice", default="circumscribed", choices=("circumscribed", "inscribed", "faced"))
+    note("campaign.choose.closest_to", "factors", default="the design centre",
+         note="{factor: value}: pick the solution of model = target nearest these values")
+    note("campaign.choose.solve_for", "choice", default="chosen by the solver", choices=tuple(FACTOR_BY_KEY),
+         note="the factor solved for along the target curve")
+    note("campaign.verification.seeds", "list", item="integer", default="primes > 10000",
+         note="one per replicate")
+    note("campaign.jam_retry", "mapping", default="{max_taps: 10}", note="false: no retry")
+    note("campaign.retry_failed", "boolean", default=False)
+    note("campaign.response", "choice", default="aor_deg", choices=AOR_RESPONSES)
+    note("campaign.strategy", "choice", default="chain", choices=STRATEGIES)
     if "target_aor_deg" not in top:
         raise ConfigError("campaign.target_aor_deg", "is required: the physical angle of repose, deg", source)
     kw: dict[str, Any] = {"target": _num(top["target_aor_deg"], "campaign.target_aor_deg", source, 1.0, 89.0)}
@@ -248,7 +298,7 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
         raise ConfigError("campaign.screening.ranges", f"{extra} are not screened (campaign.screening.factors)", source)
     keys = [f.key for f in PAPER_FACTORS if f.key in keys]
     kw["screen"] = tuple(f.with_levels(*ranges[f.key]) if f.key in ranges else f for f in PAPER_FACTORS if f.key in keys)
-    kw["pb_runs"] = _num(s.get("runs", 20), "campaign.screening.runs", source, 4, 96, integer=True)
+    kw["pb_runs"] = _opt(s, "runs", 20, "campaign.screening.runs", source, 4, 96, integer=True)
     kw["pb_generator"] = s.get("generator", "cyclic" if kw["pb_runs"] in (4, 8, 12, 20, 24) else "pyDOE3")
     if kw["pb_generator"] not in ("cyclic", "pyDOE3"):
         raise ConfigError("campaign.screening.generator", f"must be cyclic or pyDOE3, got {kw['pb_generator']!r}",
@@ -260,12 +310,14 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
         plackett_burman(kw["screen"], kw["pb_runs"], kw["pb_generator"])
     except InputError as err:
         raise ConfigError("campaign.screening.runs", str(err), source) from None
-    kw["alpha"] = _num(s.get("alpha", 0.05), "campaign.screening.alpha", source, 1e-6, 0.5)
+    kw["alpha"] = _opt(s, "alpha", 0.05, "campaign.screening.alpha", source, 1e-6, 0.5)
     if "top_k" in s:
-        kw["top_k"] = _num(s["top_k"], "campaign.screening.top_k", source, 2, len(keys), integer=True)
-    kw["min_factors"] = _num(s.get("min_factors", 2), "campaign.screening.min_factors", source, 2, len(keys), True)
-    kw["max_factors"] = _num(s.get("max_factors", 3), "campaign.screening.max_factors", source,
-                             kw["min_factors"], len(keys), True)
+        kw["top_k"] = _opt(s, "top_k", None, "campaign.screening.top_k", source, 2, len(keys), integer=True,
+                           bounds="from 2 to the number of screened factors; instead of alpha")
+    kw["min_factors"] = _opt(s, "min_factors", 2, "campaign.screening.min_factors", source, 2, len(keys), True,
+                             bounds="from 2 to the number of screened factors")
+    kw["max_factors"] = _opt(s, "max_factors", 3, "campaign.screening.max_factors", source, kw["min_factors"],
+                             len(keys), True, bounds="from min_factors to the number of screened factors")
     if "significant" in s:
         sig = s["significant"]
         if not isinstance(sig, list) or len(sig) < 2:
@@ -275,7 +327,7 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
             raise ConfigError("campaign.screening.significant", "names a factor that is not screened", source)
     a = _map(top.get("steepest_ascent"), "campaign.steepest_ascent", {"steps", "start", "step", "base_factor",
              "base_step"}, source)
-    kw["steps"] = _num(a.get("steps", 6), "campaign.steepest_ascent.steps", source, 3, 50, integer=True)
+    kw["steps"] = _opt(a, "steps", 6, "campaign.steepest_ascent.steps", source, 3, 50, integer=True)
     kw["start"] = _values(a.get("start"), "campaign.steepest_ascent.start", source)
     kw["step"] = _values(a.get("step"), "campaign.steepest_ascent.step", source)
     if set(kw["start"]) - set(kw["step"]) and kw["step"]:
@@ -292,7 +344,9 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     if "base_step" in a:
         kw["base_step"] = _num(a["base_step"], "campaign.steepest_ascent.base_step", source, 1e-12)
     c = _map(top.get("ccd"), "campaign.ccd", {"alpha", "center", "face"}, source)
-    kw.update(ccd_alpha=c.get("alpha", 0.5), ccd_center=c.get("center", 5), ccd_face=c.get("face", "circumscribed"))
+    kw.update(ccd_alpha=_opt(c, "alpha", 0.5, "campaign.ccd.alpha", source, 0.01, 10.0),
+              ccd_center=_opt(c, "center", 5, "campaign.ccd.center", source, 0, 50, integer=True),
+              ccd_face=c.get("face", "circumscribed"))
     try:
         central_composite({"friction_rr": (0.5, 0.6), "rolling_rr": (0.01, 0.03)}, kw["ccd_alpha"], kw["ccd_face"],
                           kw["ccd_center"])
@@ -303,7 +357,7 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     if "solve_for" in ch:
         kw["solve_for"] = FACTOR_BY_KEY[_key(ch["solve_for"], "campaign.choose.solve_for", source)].symbol
     v = _map(top.get("verification"), "campaign.verification", {"replicates", "seeds"}, source)
-    kw["replicates"] = _num(v.get("replicates", 3), "campaign.verification.replicates", source, 1, 50, integer=True)
+    kw["replicates"] = _opt(v, "replicates", 3, "campaign.verification.replicates", source, 1, 50, integer=True)
     if "seeds" in v:
         kw["ver_seeds"] = tuple(v["seeds"]) if isinstance(v["seeds"], list) else v["seeds"]
     try:
@@ -315,7 +369,7 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
         kw["jam_retry_taps"] = None
     else:
         jr = _map(jr, "campaign.jam_retry", {"max_taps"}, source)
-        kw["jam_retry_taps"] = _num(jr.get("max_taps", 10), "campaign.jam_retry.max_taps", source, 1, 100, True)
+        kw["jam_retry_taps"] = _opt(jr, "max_taps", 10, "campaign.jam_retry.max_taps", source, 1, 100, True)
     rf = top.get("retry_failed", False)
     if not isinstance(rf, bool):
         raise ConfigError("campaign.retry_failed", f"must be true or false, got {rf!r}", source)

@@ -26,7 +26,8 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from ricecal.calibrate.spec import _map, _num, factor_ranges
+from ricecal.calibrate.spec import _map, _num, _opt, factor_ranges
+from ricecal.model.keys import note
 from ricecal.diagnose.candidates import CATALOGUE
 from ricecal.calibrate.doe import Factor
 from ricecal.errors import ConfigError
@@ -115,6 +116,16 @@ def parse_diagnose(raw: Any, source: str | None, n_seeds: int) -> DiagnoseSpec:
         An unknown key or a bad value, named ``diagnose.<key>``.
     """
     d = _map(raw or {}, "diagnose", KEYS, source)
+    note("diagnose.factors", "factors", default="{friction_rr: null, rolling_rr: null}",
+         note="{factor: [low, high] or null (its Table 3 range)}; 1 to 3 factors, calibrated to the recording")
+    note("diagnose.responses", "list", item="choice", choices=DIAG_KEYS, default=["aor_deg", "discharge_rate_g_s"],
+         note="fitted observables; at least as many as factors")
+    note("diagnose.held_out", "list", item="choice", choices=(PROFILE,) + DIAG_KEYS, default=[PROFILE],
+         note="observables never fitted, judged after")
+    note("diagnose.candidates", "list", item="choice", choices=tuple(CATALOGUE), default="the whole catalogue",
+         note="or a mapping {candidate: {probe: value}}")
+    note("diagnose.attribute_always", "boolean", default=False)
+    note("diagnose.via", "choice", choices=VIA, default="photo")
     if n_seeds < 2:
         raise ConfigError("seeds", "diagnose needs at least 2 seeds: the simulated observables' scatter is "
                           "measured from them", source)
@@ -128,10 +139,11 @@ def parse_diagnose(raw: Any, source: str | None, n_seeds: int) -> DiagnoseSpec:
     if set(held) & set(responses):
         raise ConfigError("diagnose.held_out", f"{sorted(set(held) & set(responses))} are fitted responses; "
                           "an observable cannot be both fitted and held out", source)
-    ds = int(_num(d.get("design_seeds", 2), "diagnose.design_seeds", source, lo=1, hi=n_seeds, integer=True))
-    alpha = _num(d.get("alpha", 0.01), "diagnose.alpha", source, lo=1e-6, hi=0.5)
-    bic = _num(d.get("bic_margin", 2.0), "diagnose.bic_margin", source, lo=0.0, hi=100.0)
-    share = _num(d.get("min_share", 0.5), "diagnose.min_share", source, lo=0.0, hi=1.0)
+    ds = int(_opt(d, "design_seeds", 2, "diagnose.design_seeds", source, lo=1, hi=n_seeds, integer=True,
+                  bounds="from 1 to the number of seeds"))
+    alpha = _opt(d, "alpha", 0.01, "diagnose.alpha", source, lo=1e-6, hi=0.5)
+    bic = _opt(d, "bic_margin", 2.0, "diagnose.bic_margin", source, lo=0.0, hi=100.0)
+    share = _opt(d, "min_share", 0.5, "diagnose.min_share", source, lo=0.0, hi=1.0)
     always = d.get("attribute_always", False)
     if not isinstance(always, bool):
         raise ConfigError("diagnose.attribute_always", f"must be true or false, got {always!r}", source)
@@ -140,6 +152,6 @@ def parse_diagnose(raw: Any, source: str | None, n_seeds: int) -> DiagnoseSpec:
         raise ConfigError("diagnose.via", f"must be one of {', '.join(VIA)}, got {via!r}", source)
     if not math.isfinite(alpha):
         raise ConfigError("diagnose.alpha", "must be finite", source)
-    steps = int(_num(d.get("model_steps", 2), "diagnose.model_steps", source, lo=1, hi=5, integer=True))
+    steps = int(_opt(d, "model_steps", 2, "diagnose.model_steps", source, lo=1, hi=5, integer=True))
     return DiagnoseSpec(factors, responses, held, _candidates(d.get("candidates"), source), ds, alpha, bic,
                         share, always, via, steps)

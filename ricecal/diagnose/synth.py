@@ -48,6 +48,7 @@ import yaml
 from ricecal.model.design import Design, load_design
 from ricecal.measure.discharge import DischargeCurve, arrival_curve
 from ricecal.errors import ConfigError, InputError, RunError
+from ricecal.model.keys import note, note_section
 from ricecal.measure.imaging import camera_effects, jpeg_roundtrip
 from ricecal.measure.recording import RECORDING_NAME
 from ricecal.diagnose.simrun import FinishedRun, load_finished_run
@@ -95,12 +96,24 @@ def parse_synth(raw: Any, source: str | None = None) -> SynthSpec:
     ConfigError
         Unknown key or bad value, named ``synth.<key>``.
     """
+    names = [f.name for f in fields(SynthSpec)]
+    note("synth", "mapping")
+    note_section("synth.", names)
+    d = SynthSpec()
+    for f in fields(SynthSpec):
+        if f.name in _RANGES:
+            lo, hi, closed = _RANGES[f.name]
+            note(f"synth.{f.name}", "integer" if f.name in ("jpeg_quality", "seed") else "number",
+                 default=getattr(d, f.name), lo=lo, hi=hi, open_lo=not closed)
+    note("synth.polarity", "choice", default=d.polarity, choices=tuple(LEVELS))
+    note("synth.label", "name", default="the design's sample.label")
+    note("synth.stated_rig", "factors", default=None,
+         note="{rig key: value}: rig values the lab writes down instead of the true ones")
     if raw is None:
         return SynthSpec()
     if not isinstance(raw, Mapping):
         raise ConfigError("synth", f"must be a mapping of camera and balance settings, got {type(raw).__name__}",
                           source)
-    names = [f.name for f in fields(SynthSpec)]
     kw: dict[str, Any] = {}
     for key, value in raw.items():
         if key not in names:

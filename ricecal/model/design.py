@@ -28,6 +28,7 @@ from __future__ import annotations
 import logging
 import math
 import re
+from contextvars import ContextVar
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping
@@ -37,10 +38,15 @@ import yaml
 from ricecal.errors import ConfigError, InputError
 from ricecal.model.factors import Factors
 from ricecal.model.rig import RigSpec
+from ricecal.model.keys import REQUIRED, note, note_section
 from ricecal.model.grain import BROKEN_FRACTION_RANGE, BROKEN_SHARE_RANGE, GrainDims, grain_mixture
 from ricecal.model.rolling import ROLLING_LEVERS
 
 log = logging.getLogger(__name__)
+
+#: Set by :mod:`ricecal.reference`: validate the branches a design does not take too (both ways of
+#: giving the grain, a probe), so that every key is noted.
+_TRACING_ALL: ContextVar[bool] = ContextVar("ricecal_trace_all_branches", default=False)
 
 ROLLING_MODELS = ("cdt", "epsd2")
 COHESION_MODELS = ("sjkr", "sjkr2")
@@ -55,6 +61,7 @@ def _mapping(value: Any, key: str, source: str | None) -> Mapping[str, Any]:
 
 
 def _check_keys(data: Mapping[str, Any], allowed: set[str], prefix: str, source: str | None) -> None:
+    note_section(prefix, allowed)
     for k in data:
         if k not in allowed:
             raise ConfigError(f"{prefix}{k}", f"unknown key; allowed keys are {', '.join(sorted(allowed))}", source)
@@ -62,6 +69,7 @@ def _check_keys(data: Mapping[str, Any], allowed: set[str], prefix: str, source:
 
 def _number(data: Mapping[str, Any], name: str, default: float, key: str, source: str | None, *,
             lo: float = 0.0, hi: float = math.inf, open_lo: bool = True, integer: bool = False) -> float:
+    note(key, "integer" if integer else "number", default=default, lo=lo, hi=hi, open_lo=open_lo)
     value = data.get(name, default)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(key, f"must be a number, got {value!r}", source)
@@ -291,7 +299,8 @@ TOP_KEYS = {"name", "output", "sample", "fill_mass_g", "rig", "factors", "contac
 EXTRA_KEYS = ("campaign", "synth", "diagnose")
 
 
-def _token(value: Any, key: str, source: str | None) -> str:
+def _token(value: Any, key: str, source: str | None, default: Any = None) -> str:
+    note(key, "name", default=default)
     # ASCII only: str.isalnum() alone accepts any Unicode letter or digit ('²', 'Ｈ')
     if not isinstance(value, str) or not value or not all(
             (c.isascii() and c.isalnum()) or c in "_-." for c in value):
@@ -299,8 +308,9 @@ def _token(value: Any, key: str, source: str | None) -> str:
     return value
 
 
-def _path_text(value: Any, key: str, what: str, source: str | None) -> str:
+def _path_text(value: Any, key: str, what: str, source: str | None, default: Any = None) -> str:
     """A path given in the YAML: a non-blank string without control characters (newline, NUL, tab...)."""
+    note(key, "path", default=default, note=what)
     if not isinstance(value, str) or not value.strip():
         raise ConfigError(key, f"must be {what}, got {value!r}", source)
     if any(ord(c) < 32 or ord(c) == 127 for c in value):
@@ -360,10 +370,19 @@ def _check_mixture(sample: SampleSpec, source: str | None) -> None:
 def _sample(data: Mapping[str, Any], base: Path, source: str | None) -> SampleSpec:
     _check_keys(data, {"label", "grain", "grains_csv", "spheres_per_grain", "broken_fraction",
                        "broken_length_share", "size_classes_from_csv"}, "sample.", source)
-    label = _token(data.get("label", "rice"), "sample.label", source)
+    label = _token(data.get("label", "rice"), "sample.label", source, default="rice")
+    note("sample.grain", "mapping", note="mean grain size; exactly one of sample.grain and sample.grains_csv")
     if ("grain" in data) == ("grains_csv" in data):
         raise ConfigError("sample", "give exactly one of sample.grain (mean L/B/T in mm) or sample.grains_csv", source)
     csv_path = None
+    if _TRACING_ALL.get():  # the reference: note both branches
+        _check_keys({}, {"length_mm", "width_mm", "thickness_mm", *GRAIN_SD_KEYS}, "sample.grain.", source)
+        for k in ("length_mm", "width_mm", "thickness_mm"):
+            note(f"sample.grain.{k}", "number", default=REQUIRED, lo=0.0, hi=100.0, open_lo=True)
+        _grain_sds({k: 0.0 for k in GRAIN_SD_KEYS}, source)
+        _path_text("x.csv", "sample.grains_csv", "a path to a CSV file (one grain a row: length_mm, width_mm, "
+                   "thickness_mm), relative to the design", source)
+        note("sample.size_classes_from_csv", "boolean", default=False)
     try:
         if "grain" in data:
             g = _mapping(data["grain"], "sample.grain", source)
@@ -372,7 +391,7 @@ def _sample(data: Mapping[str, Any], base: Path, source: str | None) -> SampleSp
             if missing:
                 raise ConfigError(f"sample.grain.{missing[0]}", "is required (mean grain size, mm)", source)
             for k in ("length_mm", "width_mm", "thickness_mm"):
-                _number(g, k, 0.0, f"sample.grain.{k}", source, hi=100.0)
+                _number(g, k, REQUIRED, f"sample.grain.{k}", source, hi=100.0)
             dims = GrainDims(length_mm=float(g["length_mm"]), width_mm=float(g["width_mm"]),
                              thickness_mm=float(g["thickness_mm"]), **_grain_sds(g, source))
         else:
@@ -394,6 +413,7 @@ def _sample(data: Mapping[str, Any], base: Path, source: str | None) -> SampleSp
     except InputError as err:
         raise ConfigError("sample.grain", str(err), source) from err
     default_n = 9 if dims.length_mm / max(dims.short_axis_mm, 1e-9) > 3.0 else 7
+    note("sample.spheres_per_grain", "integer", default="9 if L / D_S > 3, else 7")
     n = _number(data, "spheres_per_grain", default_n, "sample.spheres_per_grain", source, lo=1, hi=64,
                 open_lo=False, integer=True)
     broken_fraction, broken_share = _broken(data, source)
@@ -410,6 +430,9 @@ PLATE_KEYS = {"plate_friction": 2.0, "plate_rolling_friction": 1.0, "plate_resti
 def _contact(data: Mapping[str, Any], source: str | None) -> ContactSpec:
     _check_keys(data, {"rolling_friction", "rolling_lever", "cohesion", "cohesion_energy_density_rr",
                        "cohesion_energy_density_rs", *PLATE_KEYS}, "contact.", source)
+    note("contact.rolling_friction", "choice", default="cdt", choices=ROLLING_MODELS)
+    note("contact.rolling_lever", "choice", default="sphere", choices=ROLLING_LEVERS)
+    note("contact.cohesion", "choice", default=None, choices=COHESION_MODELS)
     model = data.get("rolling_friction", "cdt")
     if model not in ROLLING_MODELS:
         raise ConfigError("contact.rolling_friction", f"must be one of {', '.join(ROLLING_MODELS)}, got {model!r}", source)
@@ -424,6 +447,8 @@ def _contact(data: Mapping[str, Any], source: str | None) -> ContactSpec:
                      hi=1e9, open_lo=False)
     ced_rs = _number(data, "cohesion_energy_density_rs", 0.0, "contact.cohesion_energy_density_rs", source,
                      hi=1e9, open_lo=False)
+    for k, hi in PLATE_KEYS.items():
+        note(f"contact.{k}", "number", default=None, lo=0.0, hi=hi, note="default: the rice-steel factor")
     plate = {k: (None if data.get(k) is None else _number(data, k, 0.0, f"contact.{k}", source, hi=hi, open_lo=False))
              for k, hi in PLATE_KEYS.items()}
     return ContactSpec(model, coh, ced_rr, ced_rs, **plate, rolling_lever=lever)
@@ -439,6 +464,10 @@ def _simulation(data: Mapping[str, Any], source: str | None) -> SimSpec:
     for name, (lo, hi) in limits.items():
         kw[name] = _number(data, name, getattr(d, name), f"simulation.{name}", source, lo=lo, hi=hi,
                            open_lo=name != "insertion_speed_m_s")
+    note("simulation.write_vtk", "boolean", default=d.write_vtk)
+    note("simulation.probe", "mapping", default=None)
+    if _TRACING_ALL.get() and data.get("probe") is None:
+        _probe({"from_step": 0, "to_step": 0, "centre_mm": [0, 0, 0], "radius_mm": 1.0}, source)
     vtk = data.get("write_vtk", d.write_vtk)
     if not isinstance(vtk, bool):
         raise ConfigError("simulation.write_vtk", f"must be true or false, got {vtk!r}", source)
@@ -453,8 +482,9 @@ def _probe(data: Mapping[str, Any], source: str | None) -> ProbeSpec:
     for k in ("from_step", "to_step"):
         if k not in data:
             raise ConfigError(f"{key}.{k}", "missing; a probe needs from_step and to_step (time steps)", source)
-    first = int(_number(data, "from_step", 0, f"{key}.from_step", source, hi=1e12, open_lo=False, integer=True))
-    last = int(_number(data, "to_step", 0, f"{key}.to_step", source, hi=1e12, open_lo=False, integer=True))
+    first = int(_number(data, "from_step", REQUIRED, f"{key}.from_step", source, hi=1e12, open_lo=False, integer=True))
+    last = int(_number(data, "to_step", REQUIRED, f"{key}.to_step", source, hi=1e12, open_lo=False, integer=True))
+    note(f"{key}.centre_mm", "list", item="number", default=None, note="[x, y, z], mm; with radius_mm (default: the whole box)")
     every = int(_number(data, "every", 1, f"{key}.every", source, lo=1, hi=1e9, open_lo=False, integer=True))
     if last < first:
         raise ConfigError(f"{key}.to_step", f"{last} is before from_step {first}", source)
@@ -491,6 +521,8 @@ def _jam(data: Mapping[str, Any], source: str | None) -> JamSpec:
 
 def _post(data: Mapping[str, Any], source: str | None) -> PostSpec:
     _check_keys(data, {"window"}, "post.", source)
+    note("post.window", "list", item="number", default=list(PostSpec().window), lo=0.0, hi=1.0,
+         note="[lo, hi], 0 <= lo < hi <= 1")
     w = data.get("window", PostSpec().window)
     if (not isinstance(w, (list, tuple)) or len(w) != 2
             or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in w)
@@ -500,6 +532,7 @@ def _post(data: Mapping[str, Any], source: str | None) -> PostSpec:
 
 
 def _seeds(value: Any, source: str | None) -> tuple[int, ...]:
+    note("seeds", "list", item="integer", default=[1], lo=0, hi=999_999, note="distinct; one run per seed")
     if value is None:
         return (1,)
     if isinstance(value, int) and not isinstance(value, bool):
@@ -537,9 +570,16 @@ def design_from_mapping(data: Any, source: str | None = None, base_dir: Path | N
         raise ConfigError("(top level)", "a design must be a YAML mapping of keys to values", source)
     base = base_dir or Path.cwd()
     _check_keys(data, TOP_KEYS, "", source)
-    name = _token(data.get("name", Path(source).stem if source else "design"), "name", source)
-    out = _path_text(data.get("output", "runs"), "output", "a folder path", source)
+    name = _token(data.get("name", Path(source).stem if source else "design"), "name", source,
+                  default="the file's name without .yaml")
+    out = _path_text(data.get("output", "runs"), "output", "a folder, relative to the design file", source,
+                     default="runs")
     output_dir = _output_dir(out, base, source)
+    note("sample", "mapping", default=REQUIRED)
+    for section in ("rig", "factors", "contact", "simulation", "jam", "post"):
+        note(section, "mapping")
+    note("runs", "list", item="factors", default=None,
+         note="each item overrides some factors of `factors:`; without it, one run")
     if "sample" not in data:
         raise ConfigError("sample", "is required: give sample.grain (L/B/T in mm) or sample.grains_csv", source)
     sample = _sample(_mapping(data["sample"], "sample", source), base, source)

@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass, fields, replace
 from typing import Mapping
 
 from ricecal.errors import ConfigError
+from ricecal.model.keys import note, note_section
 
 
 @dataclass(frozen=True)
@@ -127,6 +128,10 @@ class Factors:
             Unknown key, wrong type or value out of range; the message names ``where.key``.
         """
         base = base or cls()
+        note_section(f"{where}.", [f.key for f in FACTOR_TABLE])
+        for f in FACTOR_TABLE:
+            note(f"{where}.{f.key}", "number", default=getattr(base, f.key), lo=f.min_value, hi=f.max_value,
+                 open_lo=f.open_min, note=f"Table 3: {f.low:g} to {f.high:g}")
         if data is None:
             return base
         if not isinstance(data, Mapping):

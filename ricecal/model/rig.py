@@ -47,6 +47,7 @@ import meshio
 import numpy as np
 
 from ricecal.errors import ConfigError, InputError
+from ricecal.model.keys import note, note_section
 
 logger = logging.getLogger(__name__)
 
@@ -69,6 +70,9 @@ _MIN_SEGMENTS = 8
 _MAX_SEGMENTS = 180
 _MIN_HALF_ANGLE_DEG = 5.0
 _MAX_HALF_ANGLE_DEG = 80.0
+#: What the rig validator checks beyond > 0 (for the reference).
+_RIG_NOTES = {"top_diameter_mm": "larger than outlet_diameter_mm",
+              "plate_radius_mm": "larger than the funnel's top radius"}
 
 
 @dataclass(frozen=True)
@@ -188,6 +192,17 @@ class RigSpec:
         if not isinstance(d, Mapping):
             raise ConfigError("rig", f"must be a mapping of rig settings, got {type(d).__name__}", source)
         known = [f.name for f in fields(cls)]
+        note_section("rig.", known)
+        for f in fields(cls):
+            if f.name == "n_segments":
+                note("rig.n_segments", "integer", default=f.default, lo=_MIN_SEGMENTS, hi=_MAX_SEGMENTS)
+            elif f.name == "plate":
+                note("rig.plate", "choice", default=f.default, choices=PLATE_MATERIALS)
+            elif f.name == "cone_half_angle_deg":
+                note("rig.cone_half_angle_deg", "number", default=f.default, lo=_MIN_HALF_ANGLE_DEG,
+                     hi=_MAX_HALF_ANGLE_DEG)
+            else:
+                note(f"rig.{f.name}", "number", default=f.default, lo=0.0, open_lo=True, note=_RIG_NOTES.get(f.name, ""))
         for key in d:
             if key not in known:
                 raise ConfigError(f"rig.{key}", f"unknown key; known keys: {', '.join(known)}", source)

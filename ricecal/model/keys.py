@@ -1,0 +1,113 @@
+"""What the validators accept, recorded as they check it: the source of the design-key reference.
+
+Every validator of a design file (:mod:`ricecal.model.design`, :mod:`ricecal.model.rig`,
+:mod:`ricecal.model.factors`, :mod:`ricecal.calibrate.spec`, :mod:`ricecal.diagnose.spec`,
+:mod:`ricecal.diagnose.synth`) calls :func:`note` for each key it checks, with the type, default
+and allowed range it applies, and :func:`note_section` for each mapping with the keys it allows.
+Outside :func:`tracing` these calls do nothing. :mod:`ricecal.reference` runs the loaders under
+:func:`tracing` and writes ``docs/reference.md`` and the JSON Schema from what they noted, so the
+reference says what the code checks and cannot drift from it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from contextvars import ContextVar
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Iterator
+
+#: No default: the key is required, or its default depends on other keys (said in ``note``).
+REQUIRED = "required"
+
+KINDS = ("number", "integer", "boolean", "choice", "name", "path", "list", "mapping", "factors")
+
+
+@dataclass
+class KeyInfo:
+    """One key of a design file as its validator checks it.
+
+    Parameters
+    ----------
+    key : str
+        Dotted path (``rig.outlet_diameter_mm``); ``[]`` marks the items of a list
+        (``runs[]``), ``<factor>`` a mapping keyed by factor names.
+    kind : str
+        One of :data:`KINDS`.
+    default : Any
+        The value used when the key is absent, :data:`REQUIRED`, or a sentence.
+    lo, hi : float
+        Allowed range (numbers and integers; ``-inf``/``inf``: unbounded).
+    open_lo, open_hi : bool
+        Whether the bound itself is excluded.
+    choices : tuple
+        Allowed values of a ``choice`` (or of the items of a ``list``).
+    item : str
+        Kind of a list's items.
+    note : str
+        What else the validator checks (a dependence on other keys, a length).
+    """
+
+    key: str
+    kind: str
+    default: Any = None
+    lo: float = -math.inf
+    hi: float = math.inf
+    open_lo: bool = False
+    open_hi: bool = False
+    choices: tuple = ()
+    item: str = ""
+    note: str = ""
+
+
+@dataclass
+class Trace:
+    """What the validators noted: every key and every section's allowed keys."""
+
+    keys: dict[str, KeyInfo] = field(default_factory=dict)
+    sections: dict[str, set[str]] = field(default_factory=dict)
+
+
+_TRACE: ContextVar[Trace | None] = ContextVar("ricecal_key_trace", default=None)
+
+
+@contextlib.contextmanager
+def tracing() -> Iterator[Trace]:
+    """Record every :func:`note` and :func:`note_section` made inside the ``with`` block."""
+    trace = Trace()
+    token = _TRACE.set(trace)
+    try:
+        yield trace
+    finally:
+        _TRACE.reset(token)
+
+
+def note(key: str, kind: str, *, default: Any = None, lo: float = -math.inf, hi: float = math.inf,
+         open_lo: bool = False, open_hi: bool = False, choices: Iterable = (), item: str = "",
+         note: str = "") -> None:
+    """Record that ``key`` is checked as ``kind`` (a no-op unless :func:`tracing`).
+
+    A key noted twice keeps the first record, widened by what the second adds (a note, choices).
+    """
+    trace = _TRACE.get()
+    if trace is None:
+        return
+    if kind not in KINDS:
+        raise ValueError(f"unknown key kind {kind!r}")
+    info = KeyInfo(key, kind, default, float(lo), float(hi), open_lo, open_hi, tuple(choices), item, note)
+    old = trace.keys.get(key)
+    if old is None:
+        trace.keys[key] = info
+    else:
+        old.note = old.note or info.note
+        old.choices = old.choices or info.choices
+        if old.default is None:
+            old.default = info.default
+
+
+def note_section(prefix: str, allowed: Iterable[str]) -> None:
+    """Record the keys a mapping allows; ``prefix`` is its dotted path with a trailing dot (or '')."""
+    trace = _TRACE.get()
+    if trace is None:
+        return
+    trace.sections.setdefault(prefix.rstrip("."), set()).update(str(k) for k in allowed)
