@@ -18,7 +18,7 @@ help:
 	@echo "make paper-compare    paper-campaign, then the table and plot against the paper (docs/paper-comparison/)"
 	@echo "make paper-table      the table and plot from the run store plus the committed records"
 	@echo "                      (docs/paper-comparison/runs.csv) for what the store lacks; runs nothing (~1 min)"
-	@echo "make diagnose-proof   the #5 proof cases: synthetic recordings with concealed effects, diagnosed"
+	@echo "make diagnose-proof   the proof cases: synthetic recordings with concealed effects, diagnosed"
 	@echo "                      (campaigns/diagnose/: reports in docs/diagnose/<case>/)"
 
 setup: setup-liggghts setup-python
@@ -64,7 +64,7 @@ campaign-ci:
 bench:
 	ricecal bench campaigns/bench.yaml
 
-# Issue #8: LIGGGHTS at the paper's settings against the paper's EDEM AORs. All the files share one
+# The paper comparison: LIGGGHTS at the paper's settings against the paper's EDEM AORs. All the files share one
 # run store (runs/paper), so a rerun runs only what is missing. paper-compare runs nothing itself:
 # `ricecal paper-compare campaigns/paper/*.yaml` alone tabulates whatever is done ("not run" rows).
 # Every file in campaigns/paper/ belongs to the comparison (tests/test_paper_compare.py checks each).
@@ -86,7 +86,7 @@ paper-compare:
 paper-table:
 	ricecal paper-compare --archive $(PAPER_OUT)/runs.csv --out $(PAPER_OUT) $(PAPER_CAMPAIGNS)
 
-# Issue #5: each truth becomes a recording (ricecal synth, its physics stated nowhere), then
+# The diagnose proof cases: each truth becomes a recording (ricecal synth, its physics stated nowhere), then
 # `ricecal diagnose` calibrates the base model to it and names (or not) the missing physics.
 # A case with a truth-<case>-check.yaml (the same lab at another fill mass) also gets that
 # recording, passed as --check: predicted, never fitted.

@@ -1,4 +1,4 @@
-# The paper's chain and the adaptive mode side by side on one campaign (issue #6), on the
+# The paper's chain and the adaptive mode side by side on one campaign, on the
 # bench rig (~300 long-grain HWR clumps, 15 mm outlet 20 mm above the plate, dt 0.5 of the
 # Rayleigh time). The targets are a synthetic lab (campaigns/compare/truth-bench.yaml): the means
 # of three seeds at friction_rr 0.6, rolling_rr 0.05, Table 3 means otherwise, so the true

@@ -1,5 +1,5 @@
 # The paper's chain and the adaptive mode side by side on a pile that scatters less than the
-# 3 % criterion (issue #6): 16 g of long-grain HWR (~980 clumps) through the paper's funnel
+# 3 % criterion: 16 g of long-grain HWR (~980 clumps) through the paper's funnel
 # 25 mm above the plate, calibrated on the azimuth-averaged AOR. The targets are a synthetic
 # lab whose answer is known: the three seeds of campaigns/timestep/mid-dt050.yaml (friction_rr
 # 0.5, rolling_rr 0.0146, Table 3 means otherwise; measured 2026-12-12 with the morning's deck):

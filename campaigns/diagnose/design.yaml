@@ -1,4 +1,4 @@
-# ricecal diagnose design for the bench-rig proof cases (issue #5):
+# ricecal diagnose design for the bench-rig proof cases:
 #   ricecal diagnose ../../runs/diagnose/rec-<case> --design design.yaml --out ../../docs/diagnose/<case>
 # The recording gives the rig, fill mass and grain; this file the base physics (Table 3 means, cdt,
 # no cohesion, the plate as the funnel's steel, the mean grain), the simulation seeds (3 per

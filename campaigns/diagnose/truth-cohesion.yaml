@@ -1,4 +1,4 @@
-# Proof case "cohesion" of ricecal diagnose (issue #5): surface moisture concealed in the recording.
+# Proof case "cohesion" of ricecal diagnose: surface moisture concealed in the recording.
 # Bench rig (~300 long-grain HWR clumps, 4.9 g, 15 mm outlet 20 mm above the plate), the base
 # model's physics at friction_rr 0.6, rolling_rr 0.05 (Table 3 means otherwise). Three lab
 # repeats (their own seeds). `ricecal synth truth-cohesion.yaml ../../runs/diagnose/rec-cohesion`

@@ -1,4 +1,4 @@
-# Check recording for proof case "moist" (issue #5): the truth of truth-moist.yaml, the same rice and
+# Check recording for proof case "moist": the truth of truth-moist.yaml, the same rice and
 # physics, poured at 7.5 g (~460 clumps) instead of 4.9 g, other repeat seeds. diagnose never fits it:
 # `ricecal diagnose rec-moist --design design.yaml --check rec-moist-check` predicts it with the calibrated
 # base model and with the recalibrated one.

@@ -1,4 +1,4 @@
-# Proof case "moist" of ricecal diagnose (issue #5): grains wet from water-mist polishing, the
+# Proof case "moist" of ricecal diagnose: grains wet from water-mist polishing, the
 # moisture concealed in the recording (truth-cohesion.yaml is the same at half the strength).
 # Bench rig (~300 long-grain HWR clumps, 4.9 g, 15 mm outlet 20 mm above the plate), the base
 # model's physics at friction_rr 0.6, rolling_rr 0.05 (Table 3 means otherwise). Three lab

@@ -1,4 +1,4 @@
-# Check recording for proof case "plate" (issue #5): the truth of truth-plate.yaml, the same rice and
+# Check recording for proof case "plate": the truth of truth-plate.yaml, the same rice and
 # physics, poured at 7.5 g (~460 clumps) instead of 4.9 g, other repeat seeds. diagnose never fits it:
 # `ricecal diagnose rec-plate --design design.yaml --check rec-plate-check` predicts it with the calibrated
 # base model and with the recalibrated one.

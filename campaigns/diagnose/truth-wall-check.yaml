@@ -1,4 +1,4 @@
-# Check recording for proof case "wall" (issue #5): the truth of truth-wall.yaml, the same rice and
+# Check recording for proof case "wall": the truth of truth-wall.yaml, the same rice and
 # physics, poured at 7.5 g (~460 clumps) instead of 4.9 g, other repeat seeds. diagnose never fits it:
 # `ricecal diagnose rec-wall --design design.yaml --check rec-wall-check` predicts it with the calibrated
 # base model and with the recalibrated one.

@@ -1,4 +1,4 @@
-# Modelling choice of issue #8: clump construction. Table 6 step 3, a middle setting (the paper's
+# Modelling choice of the paper comparison: clump construction. Table 6 step 3, a middle setting (the paper's
 # EDEM gives 34.01 deg), for DWR as in table6-dwr.yaml, but with a finer clump:
 # 11 spheres per grain on the long axis instead of the paper's 7 (clump volume -2.1 % of the
 # ellipsoid's against -4.9 %). Its end spheres are smaller, so the time step is too.

@@ -1,4 +1,4 @@
-# Modelling choice of issue #8: clump construction. The Table 6 middle settings (steps 3 and 4;
+# Modelling choice of the paper comparison: clump construction. The Table 6 middle settings (steps 3 and 4;
 # the paper's EDEM gives 36.22 and 38.72 deg) for HWR as in table6-hwr.yaml, but with a finer clump:
 # 13 spheres per grain on the long axis instead of the paper's 9 (clump volume -3.6 % of the
 # ellipsoid's against -7.1 %). Its end spheres are smaller, so the time step is too. Compare with

@@ -1,4 +1,4 @@
-# Modelling choice of issue #8: the rolling-friction lever arm. The six Table 6 settings for DWR
+# Modelling choice of the paper comparison: the rolling-friction lever arm. The six Table 6 settings for DWR
 # exactly as table6-dwr.yaml, but with the paper's rolling coefficients read as EDEM's
 # "standard rolling friction" (contact.rolling_lever: edem). EDEM's torque is mu_r F_n R_i with
 # R_i the contact point's distance from the grain's centre of mass; LIGGGHTS' cdt uses the

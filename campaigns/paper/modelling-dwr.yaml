@@ -1,4 +1,4 @@
-# Modelling choice of issue #8: the rolling-friction model. The Table 6 middle settings (steps 3
+# Modelling choice of the paper comparison: the rolling-friction model. The Table 6 middle settings (steps 3
 # and 4; the paper's EDEM gives 34.01 and 35.18 deg) for DWR as in table6-dwr.yaml, but with LIGGGHTS'
 # epsd2 rolling friction instead of cdt (constant directional torque, the closest to EDEM's
 # default model). Compare with steps 3 and 4 of table6-dwr.yaml. 2 settings x 1 seed = 2 runs.

@@ -1,4 +1,4 @@
-# Modelling choice of issue #8: the rolling-friction model. The Table 6 middle settings (steps 3
+# Modelling choice of the paper comparison: the rolling-friction model. The Table 6 middle settings (steps 3
 # and 4; the paper's EDEM gives 36.22 and 38.72 deg) for HWR as in table6-hwr.yaml, but with LIGGGHTS'
 # epsd2 rolling friction instead of cdt (constant directional torque, the closest to EDEM's
 # default model). Compare with steps 3 and 4 of table6-hwr.yaml. 2 settings x 1 seed = 2 runs.

@@ -1,4 +1,4 @@
-# Time-step study (issue #6): does the AOR move when dt goes from 0.25 to 0.5 or 0.7 of the Rayleigh
+# Time-step study: does the AOR move when dt goes from 0.25 to 0.5 or 0.7 of the Rayleigh
 # time? A mid-size pile: 16 g of long-grain HWR (~980 clumps) through the paper's funnel
 # (50 mm tube, 15 mm outlet) 25 mm above the plate, friction at the paper's calibrated HWR point.
 # Three seeds per time step; compare the seed means against the seed spread.

@@ -118,7 +118,7 @@ def markdown(dx: Diagnosis, figures: dict[str, Path | None]) -> str:
     rec = dx.recording
     lines = [f"# Diagnosis of {rec.folder.name}", "",
              f"**Verdict: {dx.verdict.text}.**", "",
-             f"Recording `{rec.folder}`: {len(rec.photos)} photos, {len(rec.discharge)} discharge curves; "
+             f"Recording `{rec.folder.name}`: {len(rec.photos)} photos, {len(rec.discharge)} discharge curves; "
              f"{rec.fill_mass_g:g} g of {dx.design.sample.label} (L {rec.grain.length_mm:g}, B {rec.grain.width_mm:g}, "
              f"T {rec.grain.thickness_mm:g} mm), outlet Ø{rec.rig.outlet_diameter_mm:g} mm "
              f"{rec.rig.outlet_height_mm:g} mm above the plate.", "",

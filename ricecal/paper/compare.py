@@ -1,4 +1,4 @@
-"""ricecal (LIGGGHTS) against the paper's own EDEM angles of repose (issue #8).
+"""ricecal (LIGGGHTS) against the paper's own EDEM angles of repose.
 
 The paper publishes the AOR of its six steepest-ascent settings (Table 6, one EDEM run
 each) and of its verification (three replicates per variety at the calibrated point). This
