@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 from ricecal.calibrate.spec import parse_campaign
+from ricecal.model.design import AUTO
 from ricecal.sim.stability import measured_dt_limit
 from ricecal.sim.statepoint import statepoints
 
@@ -33,6 +34,8 @@ def time_step_warning(design) -> str | None:
     e = lowest_restitution(design)
     limit = measured_dt_limit(e)
     dt = design.simulation.dt_fraction
+    if dt == AUTO:  # each run takes a share of the limit at its own restitution
+        return None
     if dt <= limit:
         return None
     return (f"simulation.dt_fraction {dt:g} is above {limit:.2f}, the largest step at which squeezed clumps stayed "

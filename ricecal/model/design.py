@@ -49,6 +49,9 @@ log = logging.getLogger(__name__)
 _TRACING_ALL: ContextVar[bool] = ContextVar("ricecal_trace_all_branches", default=False)
 
 ROLLING_MODELS = ("cdt", "epsd2")
+#: ``simulation.dt_fraction: auto``: each run's step from the measured stability limit (resolved per run by
+#: :func:`ricecal.sim.statepoint.statepoints`, so a run's identity holds the number).
+AUTO = "auto"
 COHESION_MODELS = ("sjkr", "sjkr2")
 
 
@@ -204,8 +207,9 @@ class SimSpec:
 
     Parameters
     ----------
-    dt_fraction : float
-        Time step as a fraction of the Rayleigh time of the smallest sphere. Default 0.25
+    dt_fraction : float or "auto"
+        Time step as a fraction of the Rayleigh time of the smallest sphere; ``"auto"``: 0.8 of the
+        stable step measured at each run's lowest restitution (:func:`ricecal.sim.stability.auto_dt_fraction`). Default 0.25
         (0.5 until 2026-12-13): at 0.5, 3 of 63 full-scale runs with the paper's clumps blew
         up, and the linearised step of the probed blown-up clusters was stable only below 0.41-0.43
         (``ricecal stability``; docs/paper-comparison.md). 0.7 blew up on a mid-size pile.
@@ -220,11 +224,17 @@ class SimSpec:
         Downward speed given to the grains when inserted above the funnel, m/s.
     write_vtk : bool
         Also write ``final.vtu`` for ParaView.
+    reuse_fill : bool
+        Fill the funnel once per grain, clump, density, modulus, restitution, contact model, rig,
+        fill mass, time step and seed, at fixed frictions (the Table 3 means), keep it as a
+        LIGGGHTS restart, and start each run from it: the run's own frictions are switched on and
+        the funnel re-settles before the gate opens. Runs that differ only in the four friction
+        factors or the jam settings share one fill. Default false: every run fills its own funnel.
     probe : ProbeSpec, optional
         Dump the spheres near a site at chosen steps (diagnosing a blow-up). Default: none.
     """
 
-    dt_fraction: float = 0.25
+    dt_fraction: float | str = 0.25
     settle_velocity_mm_s: float = 5.0
     check_interval_s: float = 0.02
     max_fill_time_s: float = 2.0
@@ -233,6 +243,7 @@ class SimSpec:
     insertion_speed_m_s: float = 0.5
     write_vtk: bool = False
     probe: ProbeSpec | None = None
+    reuse_fill: bool = False
 
 
 @dataclass(frozen=True)
@@ -461,10 +472,21 @@ def _simulation(data: Mapping[str, Any], source: str | None) -> SimSpec:
     limits = {"dt_fraction": (0.0, 1.0), "settle_velocity_mm_s": (0.0, 1000.0), "check_interval_s": (0.0, 1.0),
               "max_fill_time_s": (0.0, 100.0), "max_discharge_time_s": (0.0, 1000.0),
               "max_settle_time_s": (0.0, 100.0), "insertion_speed_m_s": (-1.0, 10.0)}
+    note("simulation.dt_fraction", "number", default=d.dt_fraction, lo=0.0, hi=1.0, open_lo=True,
+         note=f"or `{AUTO}`: each run takes 0.8 of the stable step measured at its lowest restitution "
+              "(0.32 at 0.40, 0.24 at 0.25)")
     for name, (lo, hi) in limits.items():
+        if name == "dt_fraction" and data.get(name) == AUTO:
+            kw[name] = AUTO
+            continue
         kw[name] = _number(data, name, getattr(d, name), f"simulation.{name}", source, lo=lo, hi=hi,
                            open_lo=name != "insertion_speed_m_s")
     note("simulation.write_vtk", "boolean", default=d.write_vtk)
+    note("simulation.reuse_fill", "boolean", default=d.reuse_fill,
+         note="runs that differ only in frictions or jam settings share one settled fill")
+    reuse = data.get("reuse_fill", d.reuse_fill)
+    if not isinstance(reuse, bool):
+        raise ConfigError("simulation.reuse_fill", f"must be true or false, got {reuse!r}", source)
     note("simulation.probe", "mapping", default=None)
     if _TRACING_ALL.get() and data.get("probe") is None:
         _probe({"from_step": 0, "to_step": 0, "centre_mm": [0, 0, 0], "radius_mm": 1.0}, source)
@@ -473,7 +495,7 @@ def _simulation(data: Mapping[str, Any], source: str | None) -> SimSpec:
         raise ConfigError("simulation.write_vtk", f"must be true or false, got {vtk!r}", source)
     probe = None if data.get("probe") is None else _probe(_mapping(data["probe"], "simulation.probe", source),
                                                            source)
-    return SimSpec(write_vtk=vtk, probe=probe, **kw)
+    return SimSpec(write_vtk=vtk, probe=probe, reuse_fill=reuse, **kw)
 
 
 def _probe(data: Mapping[str, Any], source: str | None) -> ProbeSpec:

@@ -135,6 +135,7 @@ def variant_of(design: Design) -> str:
     rig = design.rig.as_dict()
     if any(abs(rig[k] - val) > _TOL for k, val in PAPER_RIG.items()):
         parts.append("other rig")
-    if abs(design.simulation.dt_fraction - REFERENCE_DT_FRACTION) > _TOL:
-        parts.append(f"dt_fraction {design.simulation.dt_fraction:g}")
+    dt = design.simulation.dt_fraction
+    if isinstance(dt, str) or abs(dt - REFERENCE_DT_FRACTION) > _TOL:
+        parts.append(f"dt_fraction {dt:g}" if not isinstance(dt, str) else f"dt_fraction {dt}")
     return ", ".join(parts) or PAPER_VARIANT

@@ -21,7 +21,7 @@ import logging
 import math
 import re
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -32,12 +32,12 @@ import numpy as np
 from ricecal import __version__
 from ricecal.errors import DeckError
 from ricecal.resources import resource_dir
-from ricecal.model.factors import FACTOR_BY_KEY, STEEL_POISSON, STEEL_SHEAR_MODULUS_PA, youngs_modulus
-from ricecal.model.design import SampleSpec
+from ricecal.model.factors import FACTOR_BY_KEY, STEEL_POISSON, STEEL_SHEAR_MODULUS_PA, Factors, youngs_modulus
+from ricecal.model.design import JamSpec, SampleSpec, SimSpec
 from ricecal.model.rig import RigMeshes, RigSpec, write_rig_meshes
 from ricecal.model.grain import Clump, GrainTemplate, grain_mixture, number_fractions
 from ricecal.model.rolling import RollingLevers, rolling_levers
-from ricecal.sim.statepoint import StatePoint, identity, sha256_bytes
+from ricecal.sim.statepoint import SERIAL, StatePoint, identity, sha256_bytes
 
 log = logging.getLogger(__name__)
 
@@ -49,6 +49,16 @@ CLUMP_NAME = "clump.txt"
 MEAN_TEMPLATE = "mean"
 FUNNEL_NAME = "funnel.stl"
 GATE_NAME = "gate.stl"
+
+#: A reused fill (``simulation.reuse_fill``): the folder of the run store that holds the fills, its
+#: restart file, and the shortest re-settle with the run's own frictions before the gate opens, s.
+FILLS_DIR = "fills"
+FILL_RESTART = "fill.restart"
+FILL_STATUS = "fill_status.json"
+RESETTLE_MIN_S = 0.05
+#: The factors a shared fill is made at (the Table 3 means): the four frictions. Runs that differ
+#: only in these share a fill.
+FILL_FRICTIONS = ("friction_rr", "rolling_rr", "friction_rs", "rolling_rs")
 
 #: Volume fraction of clump *bounding spheres* aimed for in one insertion wave.
 INSERT_FRACTION = 0.2
@@ -314,6 +324,7 @@ def _context(sp: StatePoint, d: DerivedRun, sp_hash: str) -> dict[str, Any]:
                   "poisson_ratio": STEEL_POISSON},
         "dt_s": d.dt_s,
         "dt_fraction": sp.simulation.dt_fraction,
+        "processors": [int(n) for n in sp.processors],
         "rayleigh_time_s": float(f"{d.rayleigh_time_s:.6g}"),
         "r_min_m": float(f"{d.r_min_m:.6g}"),
         "n_clumps": d.n_clumps,
@@ -347,6 +358,8 @@ def _context(sp: StatePoint, d: DerivedRun, sp_hash: str) -> dict[str, Any]:
         "tap": {"amplitude_x_m": jam.tap_amplitude_mm * 1e-3, "amplitude_z_m": jam.tap_amplitude_mm * 1e-3,
                 "period_s": jam.tap_period_s, "steps": tap_steps},
         "write_vtk": sim.write_vtk,
+        "mode": "full",
+        "reuse": None,
         "probe": None if sim.probe is None else {
             "from_step": sim.probe.from_step, "to_step": sim.probe.to_step, "every": sim.probe.every,
             "region": None if sim.probe.centre_mm is None else  # x y z r, m
@@ -362,6 +375,8 @@ class PreparedRun:
     """A state point made concrete: identity, derived quantities and rendered deck text.
 
     ``files`` maps file names in the run directory to their bytes (deck, clump, meshes).
+    ``fill`` is the shared fill the run starts from (``simulation.reuse_fill``), itself prepared:
+    it lives in ``<output>/fills/<fill hash>/`` and is run once, before the first run that needs it.
     """
 
     statepoint: StatePoint
@@ -369,6 +384,24 @@ class PreparedRun:
     identity: dict[str, Any]
     derived: DerivedRun
     files: dict[str, bytes]
+    fill: "PreparedRun | None" = None
+
+
+def fill_statepoint(sp: StatePoint) -> StatePoint:
+    """The state point of the settled fill a ``reuse_fill`` run starts from.
+
+    The run's own grain, clump, rig, fill mass, density, modulus, Poisson ratio, restitutions,
+    contact model, time step and seed; the four frictions at the Table 3 means (the run switches to
+    its own before the gate opens); serial, with the default jam settings and stage limits (the fill
+    uses neither), no probe. Runs that differ only in frictions or jam settings share it.
+    """
+    means = Factors()
+    factors = replace(sp.factors, **{k: getattr(means, k) for k in FILL_FRICTIONS})
+    sim_default = SimSpec()
+    sim = replace(sp.simulation, probe=None, write_vtk=False, reuse_fill=False,
+                  max_discharge_time_s=sim_default.max_discharge_time_s,
+                  max_settle_time_s=sim_default.max_settle_time_s)
+    return replace(sp, factors=factors, simulation=sim, jam=JamSpec(), processors=SERIAL)
 
 
 @lru_cache(maxsize=32)
@@ -377,7 +410,7 @@ def _meshes(rig: RigSpec, mesh_dir: Path) -> RigMeshes:
 
 
 def prepare(sp: StatePoint, mesh_dir: Path, template: str = TEMPLATE_NAME,
-            extra_context: dict[str, Any] | None = None) -> PreparedRun:
+            extra_context: dict[str, Any] | None = None, *, mode: str | None = None) -> PreparedRun:
     """Derive, fingerprint and render one state point (writes meshes into ``mesh_dir``).
 
     Parameters
@@ -390,7 +423,13 @@ def prepare(sp: StatePoint, mesh_dir: Path, template: str = TEMPLATE_NAME,
         Template in ``templates/``; the default is the angle-of-repose deck. Others
         (``bench_naive.lmp.j2``) extend it, and their context goes in ``extra_context``,
         which is part of the run's identity.
+    mode : {None, "fill"}
+        ``"fill"``: the deck of a shared fill (stops at the closed gate and writes a restart). None:
+        the run's own deck; with ``simulation.reuse_fill`` it starts from its fill (prepared too).
     """
+    fill = None
+    if mode is None and sp.simulation.reuse_fill and template == TEMPLATE_NAME:
+        fill = prepare(fill_statepoint(sp), mesh_dir, mode="fill")
     d = derive(sp)
     meshes = _meshes(sp.rig, Path(mesh_dir))
     clump_files = _clump_files(sp.sample)
@@ -404,6 +443,10 @@ def prepare(sp: StatePoint, mesh_dir: Path, template: str = TEMPLATE_NAME,
         **{Path(name).stem: sha256_bytes(data) for name, data in clump_files.items()},  # clump, clump_small...
     }
     sp_doc = sp.to_dict()
+    if mode == "fill":
+        sp_doc["stage"] = "fill"
+    if fill is not None:
+        fingerprints["fill"] = fill.hash
     if template != TEMPLATE_NAME or extra_context:
         sp_doc["deck"] = {"template": template, "context": dict(extra_context or {})}
     # The rendered deck itself is an input: any change to how ricecal derives or renders a
@@ -411,6 +454,13 @@ def prepare(sp: StatePoint, mesh_dir: Path, template: str = TEMPLATE_NAME,
     # placeholder where the deck names its own state-point hash.
     tpl = env.get_template(template)
     ctx = {**_context(sp, d, _HASH_PLACEHOLDER), **(extra_context or {})}
+    if mode == "fill":
+        ctx["mode"] = "fill"
+    elif fill is not None:
+        check_s = d.check_steps * d.dt_s
+        ctx["mode"] = "continue"
+        ctx["reuse"] = {"hash": fill.hash, "restart": f"../{FILLS_DIR}/{fill.hash}/{FILL_RESTART}",
+                        "resettle_checks_min": max(1, int(math.ceil(RESETTLE_MIN_S / check_s)))}
     draft = tpl.render(**ctx)
     fingerprints["deck"] = sha256_bytes(draft.encode("ascii"))
     doc, sp_hash = identity(sp_doc, fingerprints)
@@ -422,4 +472,4 @@ def prepare(sp: StatePoint, mesh_dir: Path, template: str = TEMPLATE_NAME,
         GATE_NAME: Path(meshes.gate_path).read_bytes(),
     }
     log.debug("prepared %s: %d clumps, dt %.3g s", sp_hash, d.n_clumps, d.dt_s)
-    return PreparedRun(sp, sp_hash, doc, d, files)
+    return PreparedRun(sp, sp_hash, doc, d, files, fill)

@@ -24,6 +24,7 @@ Dask settings (site file, ``dask:``)::
 from __future__ import annotations
 
 import logging
+import os
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from typing import Any, Callable, Iterator, Mapping, Sequence
 
@@ -64,11 +65,15 @@ class DaskExecutor:
     ----------
     options : mapping
         The site file's ``dask:`` section (see module docstring).
+    ranks : int
+        MPI ranks of every run (site ``ranks``): a worker runs one task at a time and holds that
+        many cores (a jobqueue job books them: ``job_cpu`` on SLURM, ``ncpus`` on PBS; a
+        LocalCluster gets cores / ranks workers).
     """
 
     name = "dask"
 
-    def __init__(self, options: Mapping[str, Any]):
+    def __init__(self, options: Mapping[str, Any], ranks: int = 1):
         try:
             from distributed import Client, LocalCluster
         except ImportError as err:  # pragma: no cover - depends on the installation
@@ -80,11 +85,11 @@ class DaskExecutor:
         if "scheduler" in options:
             self.client = Client(str(options["scheduler"]))
         elif "jobqueue" in options:
-            self._cluster = _jobqueue_cluster(options["jobqueue"])
+            self._cluster = _jobqueue_cluster(options["jobqueue"], ranks)
             self.client = Client(self._cluster)
         else:
             local = dict(options.get("local") or {})
-            local.setdefault("n_workers", 2)
+            local.setdefault("n_workers", max(1, (os.cpu_count() or 2) // ranks) if ranks > 1 else 2)
             local.setdefault("threads_per_worker", 1)
             local.setdefault("processes", True)
             self._cluster = LocalCluster(**local)
@@ -107,7 +112,7 @@ class DaskExecutor:
             self._cluster.close()
 
 
-def _jobqueue_cluster(spec: Any):
+def _jobqueue_cluster(spec: Any, ranks: int = 1):
     if not isinstance(spec, Mapping):
         raise ConfigError("dask.jobqueue", "must be a mapping with kind: slurm | pbs and the job resources")
     opts = dict(spec)
@@ -119,8 +124,13 @@ def _jobqueue_cluster(spec: Any):
         import dask_jobqueue
     except ImportError as err:  # pragma: no cover
         raise ConfigError("dask.jobqueue", "needs the 'dask-jobqueue' package: pip install dask-jobqueue") from err
-    opts.setdefault("cores", 1)
+    opts.setdefault("cores", 1)  # worker threads: one run at a time
     opts.setdefault("memory", "2GB")
+    if ranks > 1:  # ... and the job books the cores its MPI ranks use
+        if kind == "slurm":
+            opts.setdefault("job_cpu", ranks)
+        else:
+            opts.setdefault("resource_spec", f"select=1:ncpus={ranks}")
     cluster = getattr(dask_jobqueue, JOBQUEUE_KINDS[kind])(**opts)
     cluster.scale(jobs=jobs)
     return cluster
@@ -129,5 +139,5 @@ def _jobqueue_cluster(spec: Any):
 def make_executor(site: SiteSettings, workers: int | None = None) -> LocalExecutor | DaskExecutor:
     """The executor the site settings ask for (``workers`` overrides the local count)."""
     if site.executor == "dask":
-        return DaskExecutor(site.dask)
+        return DaskExecutor(site.dask, getattr(site, "ranks", 1))
     return LocalExecutor(workers or site.workers)

@@ -22,6 +22,7 @@ from pathlib import Path
 
 from ricecal.errors import EngineNotFoundError
 from ricecal.sim.site import SiteSettings
+from ricecal.sim.statepoint import processor_grid
 
 log = logging.getLogger(__name__)
 
@@ -98,6 +99,19 @@ class Liggghts:
     def __init__(self, site: SiteSettings):
         self.command = tuple(site.liggghts)
         self.source = site.source
+        self.ranks = int(getattr(site, "ranks", 1))
+        self.mpirun = tuple(getattr(site, "mpirun", ("mpirun",)))
+
+    @property
+    def processors(self) -> tuple[int, int, int]:
+        """The MPI processor grid of every run this engine starts (``(1, 1, 1)``: serial)."""
+        return processor_grid(self.ranks)
+
+    def _prefix(self) -> list[str]:
+        """The command words before ``-in DECK``: the binary, behind the MPI launcher when ranks > 1."""
+        if self.ranks == 1:
+            return list(self.command)
+        return [*self.mpirun, "-np", str(self.ranks), *self.command]
 
     def executable(self) -> str:
         """Absolute path of the LIGGGHTS binary (the last word of the command that resolves).
@@ -112,13 +126,23 @@ class Liggghts:
             raise EngineNotFoundError(
                 f"LIGGGHTS command {' '.join(self.command)!r} (from {self.source}) not found: install it with "
                 "'apt-get install liggghts' (or 'make setup'), or set RICECAL_LIGGGHTS to the command that runs it")
+        if self.ranks > 1 and shutil.which(self.mpirun[0]) is None:
+            raise EngineNotFoundError(
+                f"MPI launcher {self.mpirun[0]!r} (site setting mpirun, from {self.source}) not found, and ranks is "
+                f"{self.ranks}: install OpenMPI ('apt-get install openmpi-bin') or set ranks: 1")
         return shutil.which(self.command[-1])
+
+    def _env(self) -> dict[str, str] | None:
+        """The child's environment: OpenMPI refuses root without these (containers, CI); None: inherit."""
+        if self.ranks == 1 or os.geteuid() != 0:
+            return None
+        return {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
 
     def version(self) -> str:
         """LIGGGHTS version string, e.g. ``LIGGGHTS-PUBLIC 3.8.0``."""
         return _version(self.executable())
 
-    def run(self, workdir: Path, deck: str, timeout_s: float | None) -> LaunchResult:
+    def run(self, workdir: Path, deck: str, timeout_s: float | None, serial: bool = False) -> LaunchResult:
         """Run ``deck`` in ``workdir``; screen output goes to ``liggghts.out``.
 
         Parameters
@@ -129,16 +153,18 @@ class Liggghts:
             Deck file name inside ``workdir``.
         timeout_s : float or None
             Wall-clock limit, s; the process group is killed when it is reached.
+        serial : bool
+            Run on one rank whatever the site's ``ranks`` (a shared fill, whose deck is serial).
         """
         self.executable()
-        prefix = list(self.command)
+        prefix = list(self.command) if serial else self._prefix()
         if shutil.which("stdbuf"):
             prefix = ["stdbuf", "-oL", "-eL", *prefix]  # keep the ERROR line when MPI_ABORT kills buffers
         cmd = [*prefix, "-in", deck, "-log", LOG_NAME, "-echo", "none", "-nocite"]
         t0 = time.monotonic()
         with open(workdir / SCREEN_NAME, "wb") as screen:
             proc = subprocess.Popen(cmd, cwd=workdir, stdout=screen, stderr=subprocess.STDOUT,
-                                    stdin=subprocess.DEVNULL, preexec_fn=_die_with_parent)
+                                    stdin=subprocess.DEVNULL, preexec_fn=_die_with_parent, env=self._env())
             timed_out = False
             try:
                 proc.wait(timeout=timeout_s)

@@ -8,6 +8,7 @@ the batch goes on.
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import os
@@ -16,7 +17,7 @@ import threading
 import time
 from functools import partial
 from concurrent.futures import ThreadPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
@@ -24,8 +25,8 @@ import pandas as pd
 from tqdm import tqdm
 
 from ricecal.model.design import Design
-from ricecal.sim.deck import DECK_NAME, PreparedRun, prepare
-from ricecal.sim.launcher import Liggghts
+from ricecal.sim.deck import DECK_NAME, FILL_RESTART, FILL_STATUS, FILLS_DIR, PreparedRun, prepare
+from ricecal.sim.launcher import LaunchResult, Liggghts
 from ricecal.sim.results import build_result
 from ricecal.sim.statepoint import StatePoint, statepoints
 from ricecal.fileio import atomic_write, write_json
@@ -65,9 +66,16 @@ def default_timeout(prep: PreparedRun) -> float:
     return max(600.0, 5.0 * est)
 
 
-def prepare_all(sps: Sequence[StatePoint], output_dir: Path) -> list[PreparedRun]:
-    """Render every state point (no LIGGGHTS yet); meshes go to ``output_dir/meshes``."""
+def prepare_all(sps: Sequence[StatePoint], output_dir: Path,
+                processors: tuple[int, int, int] | None = None) -> list[PreparedRun]:
+    """Render every state point (no LIGGGHTS yet); meshes go to ``output_dir/meshes``.
+
+    ``processors`` (the engine's :attr:`~ricecal.sim.launcher.Liggghts.processors`) sets the MPI grid
+    of every run; None keeps each state point's own.
+    """
     mesh_dir = Path(output_dir) / "meshes"
+    if processors is not None:
+        sps = [replace(sp, processors=tuple(processors)) for sp in sps]
     return [prepare(sp, mesh_dir) for sp in sps]
 
 
@@ -78,6 +86,67 @@ def materialise(store: RunStore, prep: PreparedRun) -> Path:
     for name, data in prep.files.items():
         atomic_write(d / name, data)
     return d
+
+
+#: What a finished shared fill leaves beside its restart file.
+FILL_RESULT_NAME = "fill.json"
+
+
+def _fill_done(fills: RunStore, fill: PreparedRun) -> dict[str, Any] | None:
+    """The record of a complete shared fill (restart written, every clump inserted), else None."""
+    if fills.integrity_problem(fill.hash):
+        return None
+    d = fills.run_dir(fill.hash)
+    try:
+        doc = json.loads((d / FILL_RESULT_NAME).read_text())
+    except (OSError, ValueError):
+        return None
+    ok = doc.get("statepoint_hash") == fill.hash and doc.get("status") == "ok" and (d / FILL_RESTART).is_file()
+    return doc if ok else None
+
+
+def ensure_fill(store: RunStore, fill: PreparedRun, engine: Liggghts, timeout_s: float | None,
+                stop: threading.Event | None = None) -> tuple[dict[str, Any], bool]:
+    """Make the shared fill a ``reuse_fill`` run starts from, unless it exists (waits for a process
+    making it). The fill always runs serially: its insertion does not depend on the MPI grid.
+
+    Returns
+    -------
+    record : dict
+        ``fill.json``: status (``ok`` or ``failed``), clumps inserted, gate time, wall time, error.
+    made : bool
+        True if this call ran the fill.
+    """
+    fills = RunStore(store.root / FILLS_DIR)
+    with fills.locked(fill.hash, wait=True, stop=stop) as d:
+        done = _fill_done(fills, fill)
+        if done is not None:
+            return done, False
+        if stop is not None and stop.is_set():
+            raise _Interrupted(fill.hash)
+        fills.reset(fill.hash)
+        materialise(fills, fill)
+        launch = engine.run(d, DECK_NAME, timeout_s if timeout_s else default_timeout(fill), serial=True)
+        if stop is not None and stop.is_set() and not launch.ok:
+            raise _Interrupted(fill.hash)
+        doc: dict[str, Any] = {"statepoint_hash": fill.hash, "wall_time_s": round(launch.wall_time_s, 3),
+                               "liggghts_version": engine.version()}
+        try:
+            status = json.loads((d / FILL_STATUS).read_text())
+        except (OSError, ValueError):
+            status = {}
+        doc.update(status)
+        if not launch.ok or not (d / FILL_RESTART).is_file():
+            why = "timed out" if launch.timed_out else launch.error_line() or f"exit code {launch.returncode}"
+            doc.update(status="failed", error=f"the shared fill {fill.hash} failed: {why}")
+        elif int(status.get("n_inserted", -1)) != int(status.get("n_clumps", -2)):
+            doc.update(status="failed", error=f"the shared fill {fill.hash} inserted {status.get('n_inserted')} of "
+                                              f"{status.get('n_clumps')} clumps; widen the funnel top or fill less")
+        else:
+            doc["status"] = "ok"
+        write_json(d / FILL_RESULT_NAME, doc)
+        log.info("shared fill %s: %s in %.0f s", fill.hash, doc["status"], launch.wall_time_s)
+        return doc, True
 
 
 class _Interrupted(Exception):
@@ -103,10 +172,20 @@ def execute(store: RunStore, prep: PreparedRun, engine: Liggghts, timeout_s: flo
                 raise _Interrupted(prep.hash)
             store.reset(prep.hash)
             materialise(store, prep)
-            launch = engine.run(d, DECK_NAME, timeout_s if timeout_s else default_timeout(prep))
+            fill_doc = None
+            if prep.fill is not None:
+                fill_doc, made = ensure_fill(store, prep.fill, engine, timeout_s, stop)
+                fill_doc = {**fill_doc, "made_by_this_run": made}
+            if fill_doc is not None and fill_doc["status"] != "ok":
+                launch = LaunchResult(1, 0.0, False, f"ERROR: {fill_doc.get('error', 'the shared fill failed')}")
+            else:
+                launch = engine.run(d, DECK_NAME, timeout_s if timeout_s else default_timeout(prep))
             if stop is not None and stop.is_set() and not launch.ok:
                 raise _Interrupted(prep.hash)  # killed by the interrupt: not a failure of the run
             result = build_result(d, prep, launch, engine.version(), window)
+            if fill_doc is not None:
+                result["fill"] = {k: fill_doc.get(k) for k in ("statepoint_hash", "status", "wall_time_s",
+                                                                "t_gate_s", "made_by_this_run")}
             write_json(d / RESULT_NAME, result)
             return RunRecord(prep, d, result)
     except RunBusy as busy:
@@ -264,7 +343,7 @@ def run_design(design: Design, engine: Liggghts, workers: int, timeout_s: float 
     Writes ``results.csv`` (one row per run) into the design's output folder.
     """
     store = RunStore(design.output_dir)
-    preps = prepare_all(statepoints(design), design.output_dir)
+    preps = prepare_all(statepoints(design), design.output_dir, engine.processors)
     if dry_run:
         recs = []
         for prep in preps:

@@ -2,15 +2,17 @@
 
 Never part of a design. Looked up, first found wins, key by key:
 
-1. environment: ``RICECAL_LIGGGHTS`` (command, e.g. ``liggghts`` or
-   ``mpirun -np 1 liggghts``), ``RICECAL_WORKERS``, ``RICECAL_EXECUTOR``;
+1. environment: ``RICECAL_LIGGGHTS`` (command, e.g. ``liggghts``), ``RICECAL_RANKS``,
+   ``RICECAL_WORKERS``, ``RICECAL_EXECUTOR``;
 2. the YAML file named by ``RICECAL_SITE``, else ``~/.config/ricecal/site.yaml``;
 3. defaults: ``liggghts`` on PATH, all cores, the local executor.
 
 Site file example::
 
-    liggghts: liggghts          # or: [mpirun, -np, "1", liggghts]
-    workers: 2
+    liggghts: liggghts          # the binary (or a wrapper); ricecal appends -in DECK ...
+    ranks: 2                    # MPI ranks per run (default 1: serial); each run then holds 2 cores
+    mpirun: mpirun              # the MPI launcher ranks > 1 uses (default mpirun; e.g. [srun, --mpi=pmix])
+    workers: 1                  # runs at once (default: cores / ranks)
     executor: local             # or dask
     dask: {scheduler: tcp://head:8786}
 """
@@ -27,7 +29,9 @@ import yaml
 
 from ricecal.errors import ConfigError
 
-SITE_KEYS = {"liggghts", "workers", "executor", "dask", "timeout_s"}
+SITE_KEYS = {"liggghts", "workers", "executor", "dask", "timeout_s", "ranks", "mpirun"}
+#: Programs that are MPI launchers: with ``ranks`` > 1, ``liggghts`` must not start with one.
+MPI_LAUNCHERS = ("mpirun", "mpiexec", "srun", "orterun")
 EXECUTORS = ("local", "dask")
 
 
@@ -47,6 +51,13 @@ class SiteSettings:
         Options of the Dask executor (``scheduler`` address or ``jobqueue`` settings).
     timeout_s : float or None
         Default wall-time limit per run, s (None: derived from the run size).
+    ranks : int
+        MPI ranks per run; 1 runs LIGGGHTS directly. With more, ricecal starts
+        ``mpirun -np RANKS liggghts ...`` and the deck's ``processors`` grid splits the rig
+        through its axis (:func:`ricecal.sim.statepoint.processor_grid`); a parallel run is a
+        state point of its own.
+    mpirun : tuple of str
+        The MPI launcher used when ``ranks`` > 1.
     source : str
         Where the settings came from, for messages.
     """
@@ -57,6 +68,8 @@ class SiteSettings:
     dask: Mapping[str, Any] = field(default_factory=dict)
     timeout_s: float | None = None
     source: str = "defaults"
+    ranks: int = 1
+    mpirun: tuple[str, ...] = ("mpirun",)
 
 
 def _site_file() -> Path | None:
@@ -114,6 +127,10 @@ def load_site() -> SiteSettings:
         kw["liggghts"] = _command(data["liggghts"], "liggghts", source)
     if "workers" in data:
         kw["workers"] = _workers(data["workers"], "workers", source)
+    if "ranks" in data:
+        kw["ranks"] = _workers(data["ranks"], "ranks", source)
+    if "mpirun" in data:
+        kw["mpirun"] = _command(data["mpirun"], "mpirun", source)
     if "executor" in data:
         kw["executor"] = data["executor"]
     if "dask" in data:
@@ -130,6 +147,15 @@ def load_site() -> SiteSettings:
         kw["liggghts"] = _command(env["RICECAL_LIGGGHTS"], "RICECAL_LIGGGHTS", "environment")
     if env.get("RICECAL_WORKERS"):
         kw["workers"] = _workers(env["RICECAL_WORKERS"], "RICECAL_WORKERS", "environment")
+    if env.get("RICECAL_RANKS"):
+        kw["ranks"] = _workers(env["RICECAL_RANKS"], "RICECAL_RANKS", "environment")
+    ranks = kw.get("ranks", 1)
+    if ranks > 1 and Path(kw.get("liggghts", ("liggghts",))[0]).name in MPI_LAUNCHERS:
+        raise ConfigError("ranks", f"is {ranks}, but the LIGGGHTS command {' '.join(kw['liggghts'])!r} starts an MPI "
+                          "launcher itself; give the binary as liggghts (and the launcher as mpirun), or drop ranks",
+                          source)
+    if ranks > 1 and "workers" not in kw:
+        kw["workers"] = max(1, (os.cpu_count() or 1) // ranks)  # each run holds `ranks` cores
     if env.get("RICECAL_EXECUTOR"):
         kw["executor"] = env["RICECAL_EXECUTOR"]
     if kw.get("executor", "local") not in EXECUTORS:

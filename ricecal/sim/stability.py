@@ -331,3 +331,26 @@ def measured_dt_limit(restitution: float) -> float:
     """
     es, crit = zip(*MEASURED_CRITICAL_DT)
     return float(np.interp(restitution, es, crit))
+
+
+#: Share of the measured limit that ``simulation.dt_fraction: auto`` takes.
+AUTO_DT_SAFETY = 0.8
+
+
+def auto_dt_fraction(restitution: float) -> float:
+    """The time step ``simulation.dt_fraction: auto`` gives a run whose lowest restitution is this.
+
+    :data:`AUTO_DT_SAFETY` of :func:`measured_dt_limit`, rounded down to 0.01 (0.32 at the Table 3
+    means' 0.40, 0.24 at the screening's low 0.25).
+
+    Parameters
+    ----------
+    restitution : float
+        The lowest coefficient of restitution of the run's pairs (rice-rice, rice-steel, rice-plate).
+
+    Returns
+    -------
+    float
+        Time step as a fraction of the Rayleigh time of the smallest sphere.
+    """
+    return math.floor(100.0 * AUTO_DT_SAFETY * measured_dt_limit(restitution) + 1e-9) / 100.0

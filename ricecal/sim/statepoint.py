@@ -11,12 +11,13 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
-from ricecal.model.design import ContactSpec, Design, JamSpec, SampleSpec, SimSpec
+from ricecal.model.design import AUTO, ContactSpec, Design, JamSpec, SampleSpec, SimSpec
 from ricecal.model.factors import Factors
 from ricecal.model.rig import RigSpec
+from ricecal.sim.stability import auto_dt_fraction
 
 #: Bump when the meaning of a state point changes (e.g. a new deck stage).
 STATEPOINT_VERSION = 1
@@ -25,6 +26,10 @@ HASH_LENGTH = 16
 #: so adding each one kept every older run's identity.
 CONTACT_OMITTED_AT_DEFAULT = ("plate_friction", "plate_rolling_friction", "plate_restitution", "rolling_lever")
 _CONTACT_DEFAULTS = asdict(ContactSpec())
+
+
+#: The processor grid of a serial run.
+SERIAL = (1, 1, 1)
 
 
 def _canon(value: Any) -> Any:
@@ -68,6 +73,10 @@ class StatePoint:
         Model options and numerical settings.
     seed : int
         Run seed (insertion positions and orientations).
+    processors : tuple of int
+        MPI processor grid of the run (x, y, z); ``(1, 1, 1)``: serial. It comes from the site's
+        ``ranks``, not from the design; a parallel run inserts its grains per sub-domain, so it is
+        another realisation of the same physics and has an identity of its own.
     """
 
     sample: SampleSpec
@@ -78,6 +87,7 @@ class StatePoint:
     simulation: SimSpec
     jam: JamSpec
     seed: int
+    processors: tuple[int, int, int] = SERIAL
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form (without file fingerprints)."""
@@ -86,7 +96,9 @@ class StatePoint:
         if not self.sample.broken_fraction:  # left out when unused, so adding them keeps old identities
             sample.pop("broken_fraction")
             sample.pop("broken_length_share")
+        parallel = {} if tuple(self.processors) == SERIAL else {"processors": list(self.processors)}
         return {
+            **parallel,  # left out of a serial run's identity, so every earlier hash stands
             "version": STATEPOINT_VERSION,
             "sample": sample,
             "rig": self.rig.as_dict(),
@@ -106,14 +118,38 @@ def _simulation_dict(sim: SimSpec) -> dict[str, Any]:
     d = asdict(sim)
     if sim.probe is None:
         d.pop("probe")
+    if not sim.reuse_fill:  # left out when off, so adding the key kept every earlier identity
+        d.pop("reuse_fill")
     return d
+
+
+def processor_grid(ranks: int) -> tuple[int, int, int]:
+    """The LIGGGHTS ``processors`` grid for ``ranks`` MPI ranks: sub-domains side by side in x and y.
+
+    The rig is axisymmetric about the vertical axis and everything stands on the plate, so a cut in
+    z leaves one rank idle; cuts through the axis in x (and y) give each rank an equal share of the
+    funnel and the pile. 2 ranks: 2 x 1 x 1; 4: 2 x 2 x 1; 6: 3 x 2 x 1.
+    """
+    if ranks < 1:
+        raise ValueError(f"ranks must be >= 1, got {ranks}")
+    py = max(d for d in range(1, int(math.isqrt(ranks)) + 1) if ranks % d == 0)
+    return (ranks // py, py, 1)
+
+
+def resolved_simulation(sim: SimSpec, factors: Factors, contact: ContactSpec) -> SimSpec:
+    """``sim`` with ``dt_fraction: auto`` replaced by the number it means for these factors."""
+    if sim.dt_fraction != AUTO:
+        return sim
+    e = min(factors.restitution_rr, factors.restitution_rs,
+            contact.plate_restitution if contact.plate_restitution is not None else 1.0)
+    return replace(sim, dt_fraction=auto_dt_fraction(e))
 
 
 def statepoints(design: Design) -> list[StatePoint]:
     """All state points of a design: every run times every seed, in design order."""
     return [
         StatePoint(design.sample, design.rig, design.fill_mass_g, factors, design.contact,
-                   design.simulation, design.jam, seed)
+                   resolved_simulation(design.simulation, factors, design.contact), design.jam, seed)
         for factors in design.runs
         for seed in design.seeds
     ]
