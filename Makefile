@@ -5,7 +5,8 @@ WORKERS ?=
 RUN    := ricecal run $(if $(WORKERS),--workers $(WORKERS))
 
 .PHONY: setup setup-liggghts setup-python test test-fast campaign-single-hwr campaign-single-dwr \
-        campaign-ci campaign-quick campaign-hwr campaign-dwr paper-campaign paper-compare paper-table diagnose-proof bench clean help
+        campaign-ci campaign-quick campaign-hwr campaign-dwr paper-campaign paper-compare paper-table diagnose-proof bench \
+        bench-full speed-check clean help
 
 help:
 	@echo "make setup      install LIGGGHTS (Debian package 'liggghts') and ricecal"
@@ -18,6 +19,8 @@ help:
 	@echo "make paper-compare    paper-campaign, then the table and plot against the paper (docs/paper-comparison/)"
 	@echo "make paper-table      the table and plot from the run store plus the committed records"
 	@echo "                      (docs/paper-comparison/runs.csv) for what the store lacks; runs nothing (~1 min)"
+	@echo "make bench / bench-full   the deck against a naive one (small rig) / the speed options at 40 g"
+	@echo "make speed-check      each speed option against the default deck on the 16 g rig, three seeds"
 	@echo "make diagnose-proof   the proof cases: synthetic recordings with concealed effects, diagnosed"
 	@echo "                      (campaigns/diagnose/: reports in docs/diagnose/<case>/)"
 
@@ -63,6 +66,18 @@ campaign-ci:
 
 bench:
 	ricecal bench campaigns/bench.yaml
+
+# One 40 g run of each rice at the paper's calibrated point: the default deck against the fast one
+# (dt_fraction auto, a shared fill) side by side, then the fast one on 2 MPI ranks (~2-3 h on 2 cores;
+# a rerun reuses the runs). RANKS=1 leaves MPI out.
+RANKS ?= 2
+bench-full:
+	ricecal bench-full campaigns/speed/full-hwr.yaml campaigns/speed/full-dwr.yaml --ranks $(RANKS)
+
+# Does each speed option keep the physics? Three seeds on the 16 g mid rig, every option against the
+# default deck (~1 h on 2 cores).
+speed-check:
+	ricecal speed-check campaigns/speed/mid.yaml --ranks $(RANKS)
 
 # The paper comparison: LIGGGHTS at the paper's settings against the paper's EDEM AORs. All the files share one
 # run store (runs/paper), so a rerun runs only what is missing. paper-compare runs nothing itself:

@@ -106,6 +106,48 @@ def _cmd_reference(args: argparse.Namespace) -> int:
     return 0
 
 
+def _speed_engines(args: argparse.Namespace):
+    from dataclasses import replace
+
+    from ricecal.sim.launcher import Liggghts
+    from ricecal.sim.site import load_site
+
+    site = load_site()
+    serial = Liggghts(replace(site, ranks=1))
+    mpi = Liggghts(replace(site, ranks=args.ranks)) if args.ranks and args.ranks > 1 else None
+    return site, serial, mpi
+
+
+def _cmd_bench_full(args: argparse.Namespace) -> int:
+    from ricecal.fileio import atomic_write
+    from ricecal.model.design import load_design
+    from ricecal.sim.speed import bench_full, bench_full_text
+
+    _, serial, mpi = _speed_engines(args)
+    designs = [load_design(p) for p in args.designs]
+    table = bench_full(designs, serial, mpi)
+    print(bench_full_text(table))
+    out = designs[0].output_dir / "bench-full.csv"
+    atomic_write(out, table.to_csv(index=False))
+    print(f"table: {out}")
+    return 0 if (table["status"] == "ok").all() else 3
+
+
+def _cmd_speed_check(args: argparse.Namespace) -> int:
+    from ricecal.fileio import atomic_write
+    from ricecal.model.design import load_design
+    from ricecal.sim.speed import speed_check, speed_check_text
+
+    site, serial, mpi = _speed_engines(args)
+    design = load_design(args.design)
+    runs = speed_check(design, serial, args.workers or site.workers, mpi)
+    print(speed_check_text(runs))
+    out = design.output_dir / "speed-check.csv"
+    atomic_write(out, runs.to_csv(index=False))
+    print(f"runs: {out}")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     import tempfile
     from pathlib import Path
@@ -291,6 +333,20 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("design", metavar="DESIGN.yaml", help="a one-run design, e.g. campaigns/bench.yaml")
     b.add_argument("--out", default=None, help="folder for the bench runs (default: a temporary folder)")
     b.set_defaults(func=_cmd_bench)
+
+    bf = sub.add_parser("bench-full", help="one full-scale run per design: the default deck against the fast one "
+                        "(dt auto, shared fill) side by side, then on MPI ranks; wall and simulated time per stage, "
+                        "sphere-steps/s, AOR, pile height, discharge rate")
+    bf.add_argument("designs", nargs="+", metavar="DESIGN.yaml", help="e.g. campaigns/speed/full-hwr.yaml")
+    bf.add_argument("--ranks", type=int, default=2, help="MPI ranks of the last column (default 2; 1: none)")
+    bf.set_defaults(func=_cmd_bench_full)
+
+    sc = sub.add_parser("speed-check", help="each speed option (and MPI ranks) against the default deck on a "
+                        "design's seeds: do the azimuthal AOR, pile height and discharge rate stay within scatter?")
+    sc.add_argument("design", metavar="DESIGN.yaml", help="e.g. campaigns/speed/mid.yaml (three seeds)")
+    sc.add_argument("--ranks", type=int, default=2, help="MPI ranks of the last check (default 2; 1: none)")
+    sc.add_argument("--workers", "-j", type=int, default=None, help="serial runs at once (default: site setting)")
+    sc.set_defaults(func=_cmd_speed_check)
 
     x = sub.add_parser("diagnose-index", help="the index of diagnosed proof cases (docs/diagnose/README.md)")
     x.add_argument("docs_dir", metavar="DOCS_DIR", help="folder holding one report folder per case")

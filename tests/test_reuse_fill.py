@@ -81,3 +81,34 @@ def test_two_runs_start_from_one_fill(tmp_path):
     # a rerun reuses the runs and the fill
     again = run_design(d, engine, workers=1, progress=False)
     assert all(r.skipped for r in again)
+
+
+@pytest.mark.liggghts
+@needs_liggghts
+def test_speed_check_runs_every_option_and_mpi_on_the_ci_rig(tmp_path):
+    """`ricecal speed-check` end to end on the CI rig, one seed: every option and 2 MPI ranks run
+    (a parallel run keeps every clump whole and drains the funnel) and the report is made."""
+    import shutil
+
+    from ricecal.sim.speed import OPTIONS, compare_options, speed_check, speed_check_text
+
+    if shutil.which("mpirun") is None:
+        pytest.skip("no mpirun (apt-get install openmpi-bin)")
+    d = load_design(write_design(tmp_path, seeds=[1]))
+    runs = speed_check(d, Liggghts(SiteSettings()), 2, Liggghts(SiteSettings(ranks=2)))
+    assert list(runs["option"]) == [*OPTIONS, "2 ranks"]
+    assert (runs["status"] == "ok").all(), runs[["option", "status"]]
+    assert list(runs["processors"]) == ["1x1x1"] * len(OPTIONS) + ["2x1x1"]
+    assert runs.loc[runs["option"] == "dt auto", "dt_fraction"].iloc[0] == 0.32
+    assert (runs.loc[runs["option"].isin(["reuse fill", "fast"]), "shared_fill_wall_s"] > 0).all()
+    assert (runs["wall_discharge_s"] > 0).all() and (runs["sim_discharge_s"] > 0).all()
+    mpi = runs[runs["option"] == "2 ranks"].iloc[0]
+    result = json.loads((Path(d.output_dir) / mpi["statepoint_hash"] / "result.json").read_text())
+    assert result["n_lost_grains"] == 0 and result["discharged_fraction"] == 1.0
+    from ricecal.measure.dumpio import read_dump
+    import numpy as np
+
+    p = read_dump(Path(d.output_dir) / mpi["statepoint_hash"] / "final.dump")
+    counts = np.bincount(np.asarray(p.mol, dtype=int))
+    assert set(counts[counts > 0]) == {9}                     # every clump whole after the parallel run
+    assert "within scatter" in speed_check_text(runs) and len(compare_options(runs)) == len(OPTIONS) + 1
