@@ -148,6 +148,18 @@ def _cmd_speed_check(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_export(args: argparse.Namespace) -> int:
+    from ricecal.calibrate.export import export_material
+    from ricecal.model.design import load_design
+
+    design = load_design(args.design)
+    ex = export_material(design, args.out, from_campaign=args.from_campaign)
+    print(ex.doc["provenance"])
+    for path in (ex.include, ex.clump, ex.json):
+        print(path)
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     import tempfile
     from pathlib import Path
@@ -333,6 +345,13 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("design", metavar="DESIGN.yaml", help="a one-run design, e.g. campaigns/bench.yaml")
     b.add_argument("--out", default=None, help="folder for the bench runs (default: a temporary folder)")
     b.set_defaults(func=_cmd_bench)
+
+    e = sub.add_parser("export", help="the calibrated material as a LIGGGHTS include file, its clump file and a JSON")
+    e.add_argument("design", metavar="DESIGN.yaml", help="the design (its factors), or a campaign with --from-campaign")
+    e.add_argument("--from-campaign", action="store_true",
+                   help="take the factors of the finished campaign's verification (<output>/campaign/verification.json)")
+    e.add_argument("--out", default="material", help="folder for the files (default: ./material)")
+    e.set_defaults(func=_cmd_export)
 
     bf = sub.add_parser("bench-full", help="one full-scale run per design: the default deck against the fast one "
                         "(dt auto, shared fill) side by side, then on MPI ranks; wall and simulated time per stage, "

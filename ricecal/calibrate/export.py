@@ -1,0 +1,150 @@
+"""``ricecal export``: a calibrated material as a LIGGGHTS user takes it into a machine simulation.
+
+From a design (its base factors) or from the verification of its finished campaign (the chosen
+point), it writes into a folder:
+
+* ``<name>.lmp``: an include file that sets the material properties of rice and steel, the
+  contact and rolling model, the clump template and its distribution, and the time step, with the
+  units and where every value came from in comments (template ``templates/material.lmp.j2``);
+* ``<name>-clump.txt``: the clump's spheres (x y z r, m), as the include file reads it;
+* ``<name>.json``: the same values as data.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import logging
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import jinja2
+
+from ricecal import __version__
+from ricecal.errors import InputError
+from ricecal.fileio import atomic_write, jsonable
+from ricecal.model.design import Design
+from ricecal.model.factors import FACTOR_TABLE, STEEL_POISSON, STEEL_SHEAR_MODULUS_PA, Factors, youngs_modulus
+from ricecal.sim.deck import TEMPLATE_DIR, derive, liggghts_seeds, mixture_for
+from ricecal.sim.statepoint import statepoints
+
+log = logging.getLogger(__name__)
+
+EXPORT_TEMPLATE = "material.lmp.j2"
+#: Where a finished campaign keeps its verification (the calibrated point).
+VERIFICATION_JSON = Path("campaign") / "verification.json"
+
+
+@dataclass(frozen=True)
+class Export:
+    """The files written and the material they hold."""
+
+    include: Path
+    clump: Path
+    json: Path
+    doc: dict[str, Any]
+
+
+def calibrated_factors(design: Design) -> tuple[Factors, str]:
+    """The factors of a finished campaign's verification, and a line saying where they came from.
+
+    Raises
+    ------
+    InputError
+        If the design's campaign has no verification yet.
+    """
+    path = design.output_dir / VERIFICATION_JSON
+    try:
+        ver = json.loads(path.read_text())
+    except (OSError, ValueError):
+        raise InputError(f"{path}: no verification of this design's campaign yet; run `ricecal run "
+                         f"{design.source}` to the end, or export the design's own factors without "
+                         "--from-campaign") from None
+    f = Factors.from_mapping({k: v for k, v in ver["point"].items() if k in {i.key for i in FACTOR_TABLE}})
+    aor = ", ".join(f"{a:.2f}" for a in ver.get("aor_deg", []))
+    line = (f"Calibrated by ricecal's campaign: verification AOR {aor} deg (mean {ver.get('mean_aor_deg', 0):.2f}, "
+            f"relative error of the mean {ver.get('rel_error_of_mean_pct', 0):.2f} %) at seeds {ver.get('seeds')}.")
+    return f, line
+
+
+def export_material(design: Design, out_dir: str | Path, *, from_campaign: bool = False,
+                    name: str | None = None) -> Export:
+    """Write the include file, clump file and JSON of the design's material into ``out_dir``.
+
+    Parameters
+    ----------
+    design : Design
+        A single-grain design (a mixture of clump templates is not exported).
+    out_dir : str or Path
+        Folder for the files (made if missing).
+    from_campaign : bool
+        Take the factors of the campaign's verification (``<output>/campaign/verification.json``)
+        instead of the design's ``factors:``.
+    name : str, optional
+        File stem (default ``<sample label>-<design name>``).
+    """
+    sp = statepoints(design)[0]
+    if from_campaign:
+        factors, provenance = calibrated_factors(design)
+        sp = replace(sp, factors=factors)
+    else:
+        provenance = "The factors of the design's `factors:` section (others at the Table 3 means)."
+    templates = mixture_for(sp.sample)
+    if len(templates) > 1:
+        raise InputError(f"{design.source}: sample has {len(templates)} clump templates (size classes or broken "
+                         "grains); export a design with one mean grain")
+    d = derive(sp)
+    stem = name or f"{design.sample.label}-{design.name}"
+    out = Path(out_dir)
+    include, clump, js = out / f"{stem}.lmp", out / f"{stem}-clump.txt", out / f"{stem}.json"
+    f = sp.factors
+    lev = d.rolling_levers
+    rolling = {"rr": f.rolling_rr, "rs": f.rolling_rs} if lev is None else \
+        {"rr": lev.rice_rice(f.rolling_rr), "rs": lev.rice_steel(f.rolling_rs)}
+    fac = {**f.to_dict(), "rolling_rr": rolling["rr"], "rolling_rs": rolling["rs"],
+           "shear_modulus_pa": f.shear_modulus_pa}
+    c = sp.contact
+    cohesion = None if not c.cohesion else {"model": c.cohesion, "rr": c.cohesion_energy_density_rr,
+                                             "rs": c.cohesion_energy_density_rs}
+    seeds = liggghts_seeds(sp.seed)
+    ctx = {
+        "label": design.sample.label, "ricecal_version": __version__, "date": _dt.date.today().isoformat(),
+        "source": Path(design.source).name if design.source else design.name, "provenance": provenance,
+        "include_name": include.name, "clump_name": clump.name, "rolling_model": c.rolling_friction,
+        "cohesion": cohesion, "f": fac,
+        "levers": None if lev is None else {"edem_rr": f.rolling_rr, "edem_rs": f.rolling_rs,
+                                            "ratio_rr": f"{lev.pair_ratio:.4g}", "ratio_rs": f"{lev.wall_ratio:.4g}"},
+        "steel": {"youngs_modulus_pa": youngs_modulus(STEEL_SHEAR_MODULUS_PA, STEEL_POISSON),
+                  "poisson_ratio": STEEL_POISSON},
+        "n_spheres": d.n_spheres_per_grain,
+        "grain": {"length_mm": sp.sample.grain.length_mm, "width_mm": sp.sample.grain.width_mm,
+                  "thickness_mm": sp.sample.grain.thickness_mm,
+                  "short_axis_mm": f"{sp.sample.grain.short_axis_mm:.4g}"},
+        "grain_mass_mg": f"{d.grain_mass_kg * 1e6:.4g}",
+        "seed_template": seeds[0], "seed_distribution": seeds[1],
+        "dt_fraction": sp.simulation.dt_fraction, "r_min_m": f"{d.r_min_m:.6g}",
+        "rayleigh_time_s": f"{d.rayleigh_time_s:.6g}", "dt_s": d.dt_s,
+    }
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATE_DIR)), undefined=jinja2.StrictUndefined,
+                             autoescape=False, keep_trailing_newline=True,  # a user's file: comments in words
+                             finalize=lambda v: f"{v:.12g}" if isinstance(v, float) else v)
+    text = env.get_template(EXPORT_TEMPLATE).render(**ctx)
+    out.mkdir(parents=True, exist_ok=True)
+    templates[0].clump.write_multisphere(clump)
+    atomic_write(include, text)
+    doc = {"label": design.sample.label, "provenance": provenance, "source": ctx["source"],
+           "ricecal_version": __version__, "units": "SI (m, kg, s, Pa)",
+           "factors": f.to_dict(), "liggghts_rolling": rolling, "rolling_model": c.rolling_friction,
+           "rolling_lever": c.rolling_lever, "cohesion": cohesion,
+           "youngs_modulus_rice_pa": youngs_modulus(f.shear_modulus_pa, f.poisson_ratio),
+           "steel": ctx["steel"], "grain_mm": ctx["grain"], "grain_mass_kg": d.grain_mass_kg,
+           "clump": {"file": clump.name, "n_spheres": d.n_spheres_per_grain,
+                     "centres_mm": templates[0].clump.centres_xyz_mm().tolist() if callable(
+                         templates[0].clump.centres_xyz_mm) else templates[0].clump.centres_xyz_mm.tolist(),
+                     "radii_mm": list(templates[0].clump.radii_mm)},
+           "time_step": {"dt_s": d.dt_s, "dt_fraction": sp.simulation.dt_fraction,
+                         "rayleigh_time_s": d.rayleigh_time_s, "r_min_m": d.r_min_m}}
+    atomic_write(js, json.dumps(jsonable(doc), indent=2) + "\n")
+    log.info("exported %s to %s", design.sample.label, out)
+    return Export(include, clump, js, doc)

@@ -1,0 +1,74 @@
+"""``ricecal export``: the calibrated material in a LIGGGHTS deck of the user's own."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import pytest
+
+from conftest import needs_liggghts, write_design
+from ricecal.calibrate.export import export_material
+from ricecal.errors import InputError
+from ricecal.model.design import load_design
+
+OWN_DECK = """# a user's own deck: a box, the exported material, a few grains dropped on a plate
+atom_style granular
+atom_modify map array
+boundary f f f
+newton off
+communicate single vel yes
+units si
+region box block -0.02 0.02 -0.02 0.02 0.0 0.04 units box
+create_box 2 box
+neighbor 0.0005 bin
+neigh_modify delay 0
+include {include}
+timestep ${{rice_dt_max}}
+fix gravi all gravity 9.81 vector 0.0 0.0 -1.0
+fix floor all wall/gran model hertz tangential history rolling_friction cdt primitive type 2 zplane 0.0
+region drop cylinder z 0.0 0.0 0.015 0.01 0.035 units box
+fix ins all insert/pack seed 32452843 distributiontemplate rice_pdd insert_every once overlapcheck yes all_in yes particles_in_region 20 region drop ntry_mc 10000
+run 3000
+print "GRAINS $(count(all))"
+"""
+
+
+def test_export_writes_an_include_file_its_clump_and_json(tmp_path):
+    design = load_design(write_design(tmp_path, factors={"friction_rr": 0.55, "rolling_rr": 0.02}))
+    ex = export_material(design, tmp_path / "material")
+    text = ex.include.read_text()
+    assert "variable rice_friction_rr     equal 0.55" in text and "variable rice_rolling_rr      equal 0.02" in text
+    assert "variable rice_restitution_rs  equal 0.45 " in text          # 12 significant digits, not 0.4499...
+    assert f"spheres file {ex.clump.name}" in text and "fix rice_ms all multisphere" in text
+    doc = json.loads(ex.json.read_text())
+    assert doc["factors"]["friction_rr"] == 0.55 and doc["clump"]["n_spheres"] == 9
+    assert len(doc["clump"]["radii_mm"]) == 9 and doc["time_step"]["dt_s"] > 0
+    assert len([ln for ln in ex.clump.read_text().splitlines() if not ln.startswith("#")]) == 9
+
+
+def test_export_from_a_campaign_takes_the_verified_point(tmp_path):
+    design = load_design(write_design(tmp_path))
+    with pytest.raises(InputError, match="no verification"):
+        export_material(design, tmp_path / "m", from_campaign=True)
+    ver = design.output_dir / "campaign" / "verification.json"
+    ver.parent.mkdir(parents=True)
+    ver.write_text(json.dumps({"point": {"friction_rr": 0.61, "rolling_rr": 0.033, "poisson_ratio": 0.25},
+                               "aor_deg": [32.1, 32.9, 32.5], "mean_aor_deg": 32.5, "rel_error_of_mean_pct": 0.37,
+                               "seeds": [10007, 10009, 10037]}))
+    ex = export_material(design, tmp_path / "m", from_campaign=True)
+    assert "equal 0.61" in ex.include.read_text() and "relative error of the mean 0.37 %" in ex.doc["provenance"]
+
+
+@pytest.mark.liggghts
+@needs_liggghts
+def test_the_exported_material_runs_in_a_deck_of_its_own(tmp_path):
+    design = load_design(write_design(tmp_path))
+    ex = export_material(design, tmp_path / "material")
+    deck = ex.include.parent / "own.in"
+    deck.write_text(OWN_DECK.format(include=ex.include.name))
+    proc = subprocess.run(["liggghts", "-in", deck.name, "-log", "log.own"], cwd=deck.parent, capture_output=True,
+                          text=True, timeout=600, stdin=subprocess.DEVNULL)
+    assert proc.returncode == 0, proc.stdout[-2000:]
+    assert "ERROR" not in proc.stdout
+    assert "GRAINS 180" in proc.stdout                        # 20 clumps of 9 spheres
