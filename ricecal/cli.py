@@ -160,6 +160,26 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_archive(args: argparse.Namespace) -> int:
+    from ricecal.model.design import load_design
+    from ricecal.sim.store import RunStore, archive_runs
+
+    design = load_design(args.design)
+    written = archive_runs(RunStore(design.output_dir), args.dest)
+    print(f"{len(written)} run record(s) written to {args.dest}")
+    return 0
+
+
+def _cmd_restore(args: argparse.Namespace) -> int:
+    from ricecal.model.design import load_design
+    from ricecal.sim.store import RunStore, restore_runs
+
+    design = load_design(args.design)
+    restored = restore_runs(args.src, RunStore(design.output_dir))
+    print(f"{len(restored)} archived run(s) restored into {design.output_dir}; `ricecal run {args.design}` skips them")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     import tempfile
     from pathlib import Path
@@ -352,6 +372,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="take the factors of the finished campaign's verification (<output>/campaign/verification.json)")
     e.add_argument("--out", default="material", help="folder for the files (default: ./material)")
     e.set_defaults(func=_cmd_export)
+
+    ar = sub.add_parser("archive", help="copy statepoint.json and result.json of every finished run of a design's "
+                        "store into a folder (a few kB a run: commit it as a long campaign goes)")
+    ar.add_argument("design", metavar="DESIGN.yaml")
+    ar.add_argument("dest", metavar="DEST", help="e.g. docs/calibration/hwr/runs")
+    ar.set_defaults(func=_cmd_archive)
+
+    rs = sub.add_parser("restore", help="put archived runs back into a design's run store, so that ricecal run "
+                        "skips them (each checked against its hash)")
+    rs.add_argument("src", metavar="ARCHIVE")
+    rs.add_argument("design", metavar="DESIGN.yaml")
+    rs.set_defaults(func=_cmd_restore)
 
     bf = sub.add_parser("bench-full", help="one full-scale run per design: the default deck against the fast one "
                         "(dt auto, shared fill) side by side, then on MPI ranks; wall and simulated time per stage, "

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 
-from ricecal.errors import ResultError
+from ricecal.errors import InputError, ResultError
 from ricecal.fileio import atomic_write, jsonable, write_json  # noqa: F401  (re-exported)
 from ricecal.sim.results import validate_result
 from ricecal.sim.statepoint import HASH_LENGTH, canonical_json, sha256_bytes
@@ -151,3 +151,68 @@ class RunStore:
             else:
                 child.unlink()
         return d
+
+    def complete_hashes(self) -> list[str]:
+        """Hashes of every complete run in the store (folders named by a hash, with a valid result)."""
+        out = []
+        for d in sorted(self.root.iterdir()) if self.root.is_dir() else []:
+            if d.is_dir() and len(d.name) == HASH_LENGTH and all(c in "0123456789abcdef" for c in d.name):
+                try:
+                    if self.load_result(d.name) is not None:
+                        out.append(d.name)
+                except ResultError:
+                    log.warning("%s: not archived (%s)", d, "its statepoint does not match its name")
+        return out
+
+
+#: What a run archive keeps of each run: enough for the store to count it as done.
+ARCHIVED_FILES = (STATEPOINT_NAME, RESULT_NAME)
+
+
+def archive_runs(store: RunStore, dest: str | Path) -> list[str]:
+    """Copy ``statepoint.json`` and ``result.json`` of every complete run into ``dest/<hash>/``.
+
+    A few kB a run, so a long campaign's records can be committed as it goes and put back into a
+    fresh run store by :func:`restore_runs` (the dumps and logs stay behind). Returns the hashes
+    written (those already in ``dest`` with the same result are left alone).
+    """
+    dest = Path(dest)
+    written = []
+    for h in store.complete_hashes():
+        src = store.run_dir(h)
+        tgt = dest / h
+        if all((tgt / n).is_file() and (tgt / n).read_bytes() == (src / n).read_bytes() for n in ARCHIVED_FILES):
+            continue
+        for n in ARCHIVED_FILES:
+            atomic_write(tgt / n, (src / n).read_bytes())
+        written.append(h)
+    log.info("archived %d runs of %s into %s", len(written), store.root, dest)
+    return written
+
+
+def restore_runs(src: str | Path, store: RunStore) -> list[str]:
+    """Put archived runs (:func:`archive_runs`) into ``store`` where it has no complete result.
+
+    Each archived run is checked as the store checks its own: the statepoint must hash to its
+    folder's name and the result must validate for it; a run that fails either is skipped with a
+    warning. Returns the hashes restored.
+
+    Raises
+    ------
+    InputError
+        If ``src`` is not a folder.
+    """
+    src = Path(src)
+    if not src.is_dir():
+        raise InputError(f"{src}: no such archive folder; give the folder `ricecal archive` wrote")
+    archive = RunStore(src)
+    restored = []
+    for h in archive.complete_hashes():
+        if store.run_dir(h).is_dir() and store.load_result(h) is not None:
+            continue
+        with store.locked(h) as d:
+            for n in ARCHIVED_FILES:
+                atomic_write(d / n, (archive.run_dir(h) / n).read_bytes())
+        restored.append(h)
+    log.info("restored %d archived runs into %s", len(restored), store.root)
+    return restored
