@@ -98,7 +98,7 @@ def test_speed_check_runs_every_option_and_mpi_on_the_ci_rig(tmp_path):
     runs = speed_check(d, Liggghts(SiteSettings()), 2, Liggghts(SiteSettings(ranks=2)))
     assert list(runs["option"]) == [*OPTIONS, "2 ranks"]
     assert (runs["status"] == "ok").all(), runs[["option", "status"]]
-    assert list(runs["processors"]) == ["1x1x1"] * len(OPTIONS) + ["2x1x1"]
+    assert list(runs["processors"]) == ["1x1x1"] * len(OPTIONS) + ["1x2x1"]
     assert runs.loc[runs["option"] == "dt auto", "dt_fraction"].iloc[0] == 0.32
     assert (runs.loc[runs["option"].isin(["reuse fill", "fast"]), "shared_fill_wall_s"] > 0).all()
     assert (runs["wall_discharge_s"] > 0).all() and (runs["sim_discharge_s"] > 0).all()

@@ -45,20 +45,20 @@ def test_auto_time_step_has_the_identity_of_the_number_it_resolves_to(tmp_path):
 
 
 def test_processor_grid_cuts_through_the_axis():
-    assert [processor_grid(n) for n in (1, 2, 3, 4, 6, 8)] == [(1, 1, 1), (2, 1, 1), (3, 1, 1), (2, 2, 1),
-                                                                (3, 2, 1), (4, 2, 1)]
+    assert [processor_grid(n) for n in (1, 2, 3, 4, 6, 8)] == [(1, 1, 1), (1, 2, 1), (1, 3, 1), (2, 2, 1),
+                                                                (2, 3, 1), (2, 4, 1)]
 
 
 def test_a_parallel_run_is_a_state_point_of_its_own_and_a_serial_one_keeps_its_hash(tmp_path):
     d = load_design(CAMPAIGNS / "test-small.yaml")
     serial = prepare_all(statepoints(d), tmp_path)
     same = prepare_all(statepoints(d), tmp_path, (1, 1, 1))
-    mpi = prepare_all(statepoints(d), tmp_path, (2, 1, 1))
+    mpi = prepare_all(statepoints(d), tmp_path, (1, 2, 1))
     assert [p.hash for p in serial] == [p.hash for p in same]
     assert not set(p.hash for p in serial) & set(p.hash for p in mpi)
-    assert all(p.identity["statepoint"]["processors"] == [2, 1, 1] for p in mpi)
+    assert all(p.identity["statepoint"]["processors"] == [1, 2, 1] for p in mpi)
     assert all("processors" not in p.identity["statepoint"] for p in serial)
-    assert "processors      2 1 1" in mpi[0].files["in.deck"].decode()
+    assert "processors      1 2 1" in mpi[0].files["in.deck"].decode()
 
 
 def test_site_ranks_start_the_mpi_launcher(tmp_path, monkeypatch):
@@ -70,7 +70,7 @@ def test_site_ranks_start_the_mpi_launcher(tmp_path, monkeypatch):
     s = load_site()
     assert s.ranks == 2 and s.mpirun == ("mpiexec", "--bind-to", "none")
     eng = Liggghts(s)
-    assert eng.processors == (2, 1, 1)
+    assert eng.processors == (1, 2, 1)
     assert eng._prefix() == ["mpiexec", "--bind-to", "none", "-np", "2", "liggghts"]
     assert Liggghts(SiteSettings())._prefix() == ["liggghts"] and Liggghts(SiteSettings()).processors == (1, 1, 1)
     monkeypatch.setenv("RICECAL_RANKS", "4")

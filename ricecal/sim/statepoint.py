@@ -124,16 +124,18 @@ def _simulation_dict(sim: SimSpec) -> dict[str, Any]:
 
 
 def processor_grid(ranks: int) -> tuple[int, int, int]:
-    """The LIGGGHTS ``processors`` grid for ``ranks`` MPI ranks: sub-domains side by side in x and y.
+    """The LIGGGHTS ``processors`` grid for ``ranks`` MPI ranks: sub-domains side by side in y and x.
 
     The rig is axisymmetric about the vertical axis and everything stands on the plate, so a cut in
-    z leaves one rank idle; cuts through the axis in x (and y) give each rank an equal share of the
-    funnel and the pile. 2 ranks: 2 x 1 x 1; 4: 2 x 2 x 1; 6: 3 x 2 x 1.
+    z leaves one rank idle (measured: all 8829 spheres of the 16 g rig on one rank of 1 x 1 x 2).
+    Cuts through the axis give each rank an equal share of the funnel and the pile, and y is cut
+    first: the gate slides out along x, and on the 16 g rig 1 x 2 x 1 stepped the discharge 1.43x
+    faster than one rank, 2 x 1 x 1 only 1.29x. 2 ranks: 1 x 2 x 1; 4: 2 x 2 x 1; 6: 2 x 3 x 1.
     """
     if ranks < 1:
         raise ValueError(f"ranks must be >= 1, got {ranks}")
-    py = max(d for d in range(1, int(math.isqrt(ranks)) + 1) if ranks % d == 0)
-    return (ranks // py, py, 1)
+    px = max(d for d in range(1, int(math.isqrt(ranks)) + 1) if ranks % d == 0)
+    return (px, ranks // px, 1)
 
 
 def resolved_simulation(sim: SimSpec, factors: Factors, contact: ContactSpec) -> SimSpec:
