@@ -273,7 +273,7 @@ class Chain:
         self.sims: dict[str, int] = {}  # simulations per stage, jam retries included
 
     def _batch(self, sps) -> list:
-        preps = prepare_all(sps, self.design.output_dir, self.engine.processors)
+        preps = prepare_all(sps, self.design.output_dir, getattr(self.engine, "processors", None))
         uniq = list({p.hash: p for p in preps}.values())
         recs = run_batch(uniq, self.store, self.engine, self.workers, self.timeout_s, self.design.post.window,
                          self.spec.retry_failed, self.progress)

@@ -101,7 +101,7 @@ class Simulator:
 
         preps, owner = [], []
         for label, d in named:
-            for p in prepare_all(statepoints(d), d.output_dir, self.engine.processors):
+            for p in prepare_all(statepoints(d), d.output_dir, getattr(self.engine, "processors", None)):
                 preps.append(p)
                 owner.append(label)
         store = RunStore(named[0][1].output_dir)

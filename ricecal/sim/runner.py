@@ -343,7 +343,7 @@ def run_design(design: Design, engine: Liggghts, workers: int, timeout_s: float 
     Writes ``results.csv`` (one row per run) into the design's output folder.
     """
     store = RunStore(design.output_dir)
-    preps = prepare_all(statepoints(design), design.output_dir, engine.processors)
+    preps = prepare_all(statepoints(design), design.output_dir, getattr(engine, "processors", None))
     if dry_run:
         recs = []
         for prep in preps:
