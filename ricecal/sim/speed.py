@@ -121,10 +121,12 @@ def bench_full(designs: Sequence[Design], engine: Liggghts, mpi_engine: Liggghts
     return pd.DataFrame(rows)
 
 
-def speed_check(design: Design, engine: Liggghts, workers: int, mpi_engine: Liggghts | None = None) -> pd.DataFrame:
-    """Every option (and MPI ranks) on the design's seeds: one row per run."""
+def speed_check(design: Design, engine: Liggghts, workers: int, mpi_engine: Liggghts | None = None,
+                options: Sequence[str] = tuple(OPTIONS)) -> pd.DataFrame:
+    """Every option (and MPI ranks) on the design's seeds: one row per run. ``options``: a subset of
+    :data:`OPTIONS` (``default`` first)."""
     rows = []
-    for option in OPTIONS:
+    for option in options:
         rows += _run(with_option(design, option), engine, workers, option)
     if mpi_engine is not None and mpi_engine.ranks > 1:
         rows += _run(design, mpi_engine, max(1, workers // mpi_engine.ranks), f"{mpi_engine.ranks} ranks")
