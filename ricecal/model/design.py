@@ -594,8 +594,8 @@ def design_from_mapping(data: Any, source: str | None = None, base_dir: Path | N
     _check_keys(data, TOP_KEYS, "", source)
     name = _token(data.get("name", Path(source).stem if source else "design"), "name", source,
                   default="the file's name without .yaml")
-    out = _path_text(data.get("output", "runs"), "output", "a folder, relative to the design file", source,
-                     default="runs")
+    note("output", "path", default="runs", note="a folder, relative to the design file")
+    out = _path_text(data.get("output", "runs"), "output", "a folder path", source)
     output_dir = _output_dir(out, base, source)
     note("sample", "mapping", default=REQUIRED)
     for section in ("rig", "factors", "contact", "simulation", "jam", "post"):
