@@ -68,8 +68,9 @@ def test_wheel_ships_templates_meshes_and_designs(venv):
 
 
 def test_installed_ricecal_renders_a_design_outside_the_repository(venv, tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     where = subprocess.run([venv["python"], "-c", "import ricecal, sys; print(ricecal.__file__)"],
-                           cwd=tmp_path, capture_output=True, text=True, check=True).stdout.strip()
+                           cwd=tmp_path, capture_output=True, text=True, check=True, env=env).stdout.strip()
     assert where.startswith(str(venv["purelib"])), where      # the wheel, not the checkout
     design = yaml.safe_load((CAMPAIGNS / "test-small.yaml").read_text())
     design["output"] = "runs"
