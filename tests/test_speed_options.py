@@ -71,8 +71,9 @@ def test_site_ranks_start_the_mpi_launcher(tmp_path, monkeypatch):
     assert s.ranks == 2 and s.mpirun == ("mpiexec", "--bind-to", "none")
     eng = Liggghts(s)
     assert eng.processors == (1, 2, 1)
-    assert eng._prefix() == ["mpiexec", "--bind-to", "none", "-np", "2", "liggghts"]
-    assert Liggghts(SiteSettings())._prefix() == ["liggghts"] and Liggghts(SiteSettings()).processors == (1, 1, 1)
+    assert eng._prefix(eng.ranks) == ["mpiexec", "--bind-to", "none", "-np", "2", "liggghts"]
+    assert eng._prefix(1) == ["liggghts"]                      # a shared fill runs serially
+    assert Liggghts(SiteSettings()).processors == (1, 1, 1)
     monkeypatch.setenv("RICECAL_RANKS", "4")
     assert load_site().ranks == 4
 

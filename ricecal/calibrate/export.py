@@ -140,8 +140,7 @@ def export_material(design: Design, out_dir: str | Path, *, from_campaign: bool 
            "youngs_modulus_rice_pa": youngs_modulus(f.shear_modulus_pa, f.poisson_ratio),
            "steel": ctx["steel"], "grain_mm": ctx["grain"], "grain_mass_kg": d.grain_mass_kg,
            "clump": {"file": clump.name, "n_spheres": d.n_spheres_per_grain,
-                     "centres_mm": templates[0].clump.centres_xyz_mm().tolist() if callable(
-                         templates[0].clump.centres_xyz_mm) else templates[0].clump.centres_xyz_mm.tolist(),
+                     "centres_mm": templates[0].clump.centres_xyz_mm.tolist(),
                      "radii_mm": list(templates[0].clump.radii_mm)},
            "time_step": {"dt_s": d.dt_s, "dt_fraction": sp.simulation.dt_fraction,
                          "rayleigh_time_s": d.rayleigh_time_s, "r_min_m": d.r_min_m}}

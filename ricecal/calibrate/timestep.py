@@ -6,11 +6,9 @@ by :mod:`ricecal.sim.stability` (:data:`~ricecal.sim.stability.MEASURED_CRITICAL
 
 from __future__ import annotations
 
-import math
-
 from ricecal.calibrate.spec import parse_campaign
 from ricecal.model.design import AUTO
-from ricecal.sim.stability import measured_dt_limit
+from ricecal.sim.stability import auto_dt_fraction, measured_dt_limit
 from ricecal.sim.statepoint import statepoints
 
 
@@ -29,16 +27,14 @@ def lowest_restitution(design) -> float:
 def time_step_warning(design) -> str | None:
     """A warning if a clump design's ``simulation.dt_fraction`` is above :data:`MEASURED_CRITICAL_DT`
     at its lowest restitution; None for spheres or a step below it."""
-    if design.sample.spheres_per_grain == 1:
+    dt = design.simulation.dt_fraction
+    if design.sample.spheres_per_grain == 1 or dt == AUTO:  # auto: each run takes a share of its own limit
         return None
     e = lowest_restitution(design)
     limit = measured_dt_limit(e)
-    dt = design.simulation.dt_fraction
-    if dt == AUTO:  # each run takes a share of the limit at its own restitution
-        return None
     if dt <= limit:
         return None
     return (f"simulation.dt_fraction {dt:g} is above {limit:.2f}, the largest step at which squeezed clumps stayed "
             f"stable at restitution {e:.2f} in the probed blow-ups of the paper's rig (docs/paper-comparison.md): "
             f"expect some runs to blow up at the plate impact; to avoid it, lower simulation.dt_fraction to "
-            f"{math.floor(0.8 * limit * 100) / 100:g} or less")
+            f"{auto_dt_fraction(e):g} or less (or to auto)")

@@ -139,5 +139,5 @@ def _jobqueue_cluster(spec: Any, ranks: int = 1):
 def make_executor(site: SiteSettings, workers: int | None = None) -> LocalExecutor | DaskExecutor:
     """The executor the site settings ask for (``workers`` overrides the local count)."""
     if site.executor == "dask":
-        return DaskExecutor(site.dask, getattr(site, "ranks", 1))
+        return DaskExecutor(site.dask, site.ranks)
     return LocalExecutor(workers or site.workers)

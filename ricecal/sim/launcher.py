@@ -99,19 +99,19 @@ class Liggghts:
     def __init__(self, site: SiteSettings):
         self.command = tuple(site.liggghts)
         self.source = site.source
-        self.ranks = int(getattr(site, "ranks", 1))
-        self.mpirun = tuple(getattr(site, "mpirun", ("mpirun",)))
+        self.ranks = site.ranks
+        self.mpirun = tuple(site.mpirun)
 
     @property
     def processors(self) -> tuple[int, int, int]:
         """The MPI processor grid of every run this engine starts (``(1, 1, 1)``: serial)."""
         return processor_grid(self.ranks)
 
-    def _prefix(self) -> list[str]:
+    def _prefix(self, ranks: int) -> list[str]:
         """The command words before ``-in DECK``: the binary, behind the MPI launcher when ranks > 1."""
-        if self.ranks == 1:
+        if ranks == 1:
             return list(self.command)
-        return [*self.mpirun, "-np", str(self.ranks), *self.command]
+        return [*self.mpirun, "-np", str(ranks), *self.command]
 
     def executable(self) -> str:
         """Absolute path of the LIGGGHTS binary (the last word of the command that resolves).
@@ -132,9 +132,9 @@ class Liggghts:
                 f"{self.ranks}: install OpenMPI ('apt-get install openmpi-bin') or set ranks: 1")
         return shutil.which(self.command[-1])
 
-    def _env(self) -> dict[str, str] | None:
+    def _env(self, ranks: int) -> dict[str, str] | None:
         """The child's environment: OpenMPI refuses root without these (containers, CI); None: inherit."""
-        if self.ranks == 1 or os.geteuid() != 0:
+        if ranks == 1 or os.geteuid() != 0:
             return None
         return {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
 
@@ -157,14 +157,15 @@ class Liggghts:
             Run on one rank whatever the site's ``ranks`` (a shared fill, whose deck is serial).
         """
         self.executable()
-        prefix = list(self.command) if serial else self._prefix()
+        ranks = 1 if serial else self.ranks
+        prefix = self._prefix(ranks)
         if shutil.which("stdbuf"):
             prefix = ["stdbuf", "-oL", "-eL", *prefix]  # keep the ERROR line when MPI_ABORT kills buffers
         cmd = [*prefix, "-in", deck, "-log", LOG_NAME, "-echo", "none", "-nocite"]
         t0 = time.monotonic()
         with open(workdir / SCREEN_NAME, "wb") as screen:
             proc = subprocess.Popen(cmd, cwd=workdir, stdout=screen, stderr=subprocess.STDOUT,
-                                    stdin=subprocess.DEVNULL, preexec_fn=_die_with_parent, env=self._env())
+                                    stdin=subprocess.DEVNULL, preexec_fn=_die_with_parent, env=self._env(ranks))
             timed_out = False
             try:
                 proc.wait(timeout=timeout_s)

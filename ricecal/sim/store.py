@@ -160,8 +160,8 @@ class RunStore:
                 try:
                     if self.load_result(d.name) is not None:
                         out.append(d.name)
-                except ResultError:
-                    log.warning("%s: not archived (%s)", d, "its statepoint does not match its name")
+                except ResultError as err:
+                    log.warning("left out: %s", err)
         return out
 
 
@@ -208,7 +208,7 @@ def restore_runs(src: str | Path, store: RunStore) -> list[str]:
     archive = RunStore(src)
     restored = []
     for h in archive.complete_hashes():
-        if store.run_dir(h).is_dir() and store.load_result(h) is not None:
+        if store.load_result(h) is not None:
             continue
         with store.locked(h) as d:
             for n in ARCHIVED_FILES:
