@@ -31,7 +31,7 @@ from ricecal.model.design import AUTO, Design
 from ricecal.sim.deck import FILLS_DIR
 from ricecal.sim.launcher import LOG_NAME, Liggghts
 from ricecal.sim.runner import RunRecord, prepare_all, run_batch
-from ricecal.sim.statepoint import SERIAL, statepoints
+from ricecal.sim.statepoint import statepoints
 from ricecal.sim.store import RunStore
 
 log = logging.getLogger(__name__)
@@ -91,15 +91,20 @@ def _row(rec: RunRecord, label: str, store_root: Path) -> dict[str, Any]:
         "sim_discharge_s": (t_empty - t_gate) if None not in (t_empty, t_gate) else math.nan,
         "sim_settle_s": (t_end - t_empty) if None not in (t_end, t_empty) else math.nan,
         "sphere_steps_per_s": (r.get("n_spheres") or 0) * steps / loop if loop else math.nan,
-        "msps": (r.get("n_spheres") or 0) * steps / loop / 1e6 if loop else math.nan,
         "taps": r.get("taps"), **{k: r.get(k) for k in PHYSICS},
     }
 
 
-def _run(design: Design, engine: Liggghts, workers: int, label: str) -> list[dict[str, Any]]:
-    preps = prepare_all(statepoints(design), design.output_dir, engine.processors)
-    recs = run_batch(preps, RunStore(design.output_dir), engine, workers, None, design.post.window, False, False)
-    return [_row(rec, label, Path(design.output_dir)) for rec in recs]
+def _run(labelled: Sequence[tuple[Design, str]], engine: Liggghts, workers: int) -> list[dict[str, Any]]:
+    """Run the designs (one store: the first one's output) as one batch; a row per run, labelled."""
+    root = labelled[0][0].output_dir
+    preps, labels = [], []
+    for design, label in labelled:
+        for p in prepare_all(statepoints(design), design.output_dir, engine.processors):
+            preps.append(p)
+            labels.append(label)
+    recs = run_batch(preps, RunStore(root), engine, workers, None, labelled[0][0].post.window, False, False)
+    return [_row(rec, label, Path(root)) for rec, label in zip(recs, labels)]
 
 
 def bench_full(designs: Sequence[Design], engine: Liggghts, mpi_engine: Liggghts | None = None) -> pd.DataFrame:
@@ -110,14 +115,11 @@ def bench_full(designs: Sequence[Design], engine: Liggghts, mpi_engine: Liggghts
     """
     rows = []
     for design in designs:
-        both = [with_option(design, "default"), with_option(design, "fast")]
-        preps = [prepare_all(statepoints(d), d.output_dir, SERIAL)[0] for d in both]
-        recs = run_batch(preps, RunStore(design.output_dir), engine, 2, None, design.post.window, False, False)
-        for rec, label in zip(recs, ("default", "fast")):
-            rows.append({"design": design.name, **_row(rec, label, Path(design.output_dir))})
+        fast = with_option(design, "fast")
+        runs = _run([(with_option(design, "default"), "default"), (fast, "fast")], engine, 2)
         if mpi_engine is not None and mpi_engine.ranks > 1:
-            for row in _run(both[1], mpi_engine, 1, f"fast, {mpi_engine.ranks} ranks"):
-                rows.append({"design": design.name, **row})
+            runs += _run([(fast, f"fast, {mpi_engine.ranks} ranks")], mpi_engine, 1)
+        rows += [{"design": design.name, **row} for row in runs]
     return pd.DataFrame(rows)
 
 
@@ -127,9 +129,9 @@ def speed_check(design: Design, engine: Liggghts, workers: int, mpi_engine: Ligg
     :data:`OPTIONS` (``default`` first)."""
     rows = []
     for option in options:
-        rows += _run(with_option(design, option), engine, workers, option)
+        rows += _run([(with_option(design, option), option)], engine, workers)
     if mpi_engine is not None and mpi_engine.ranks > 1:
-        rows += _run(design, mpi_engine, max(1, workers // mpi_engine.ranks), f"{mpi_engine.ranks} ranks")
+        rows += _run([(design, f"{mpi_engine.ranks} ranks")], mpi_engine, max(1, workers // mpi_engine.ranks))
     return pd.DataFrame(rows)
 
 
@@ -188,7 +190,7 @@ def bench_full_text(table: pd.DataFrame) -> str:
         line("simulated fill, s", "sim_fill_s", ".3f")
         line("simulated discharge, s", "sim_discharge_s", ".3f")
         line("simulated settle, s", "sim_settle_s", ".3f")
-        line("sphere-steps per s, M", "msps", ".2f", ratio=False)
+        line("sphere-steps per s", "sphere_steps_per_s", ".3g")
         line("AOR front, deg", "aor_deg", ".2f")
         line("AOR azimuthal, deg", "aor_azimuthal_deg", ".2f")
         line("pile height, mm", "pile_height_mm", ".2f")
