@@ -11,7 +11,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ricecal.calibrate.adaptive import MIN_DISTANCE, candidates, compare_strategies, propose
+from ricecal.calibrate.adaptive import (MIN_DISTANCE, candidates, compare_strategies, propose, propose_on_curve,
+                                        reference_point)
+from ricecal.calibrate.analysis import mean_interval
 from ricecal.calibrate.spec import parse_campaign
 from ricecal.measure.discharge import DischargeCurve, discharge_metrics, read_sim_discharge
 from ricecal.calibrate.doe import latin_hypercube
@@ -38,7 +40,8 @@ def test_adaptive_defaults():
     ({"strategy": "fast"}, "campaign.strategy"),
     ({"response": "aor_left_deg"}, "campaign.response"),
     ({"strategy": "adaptive"}, "campaign.adaptive"),
-    ({"strategy": "both", "adaptive": {}}, "campaign.adaptive.second_response"),
+    ({"strategy": "both", "adaptive": {"second_response": {"key": "discharge_rate_g_s"}}},
+     "campaign.adaptive.second_response"),
     ({"strategy": "both", "adaptive": {"second_response": {"key": "colour", "target": 1}}},
      "campaign.adaptive.second_response.key"),
     ({"strategy": "both", "adaptive": {**ADAPTIVE, "budget": 8}}, "campaign.adaptive.budget"),     # 6 + 3 > 8
@@ -125,6 +128,45 @@ def test_compare_strategies_rows():
     assert t["mean_second"].iloc[0] == pytest.approx(10.5)
     assert t["second_error_pct"].iloc[0] == pytest.approx(12.5)
     assert t["point"].iloc[0] == "friction_rr 0.6, rolling_rr 0.02"
+
+
+def test_without_a_second_response_the_search_aims_at_the_chains_point_of_the_curve():
+    s = parse_campaign({"target_aor_deg": 32.38, "strategy": "both", "adaptive": {},
+                        "choose": {"closest_to": {"friction_rr": 0.6}}}, "c.yaml")
+    assert s.adaptive.second is None and s.adaptive.second_target is None
+    ref, w, notes = reference_point(s.adaptive.factors, s.closest_to)
+    np.testing.assert_allclose(ref, [-0.4, 0.0])            # 0.6 in 0.45..0.95 is coded -0.4
+    np.testing.assert_allclose(w, [1.0, 1e-6])
+    assert notes == []
+    assert reference_point(s.adaptive.factors, {"friction_rs": 0.5})[2] == \
+        ["choose.closest_to friction_rs ignored: not a searched factor"]
+    # AOR only: the answer is where the curve crosses friction_rr = 0.6 (coded -0.4)
+    aor = lambda x: _truth(x)[:, 0]                          # noqa: E731
+    x0 = np.array([-0.4, 0.2])
+    target, tol = float(aor(x0)[0]), 0.03 * float(aor(x0)[0])
+    x = latin_hypercube(BOX, 6, 0)[["X5", "X6"]].to_numpy()
+    y = aor(x)
+    cands = candidates(2)
+    for _ in range(8):
+        prop, fits = propose_on_curve(x, y, target, tol, cands, ref, w)
+        if prop.confident:
+            break
+        x, y = np.vstack([x, prop.next]), np.append(y, aor(prop.next[None, :]))
+    assert len(fits) == 1 and len(prop.best_pred) == 1
+    assert abs(prop.best[0] - x0[0]) < 0.05 and abs(prop.best[1] - x0[1]) < 0.15
+    assert abs(float(aor(prop.best[None, :])[0]) - target) < tol
+    # a target above everything the box reaches: the closest approach, flagged by its misfit
+    far, _ = propose_on_curve(x, y, target + 30, tol, cands, ref, w)
+    assert far.best_misfit > 1 and not far.confident
+    assert np.allclose(far.best, [1.0, 1.0], atol=0.2)       # the box's highest-AOR corner
+
+
+def test_mean_interval_is_the_student_t_interval():
+    r = mean_interval([31.0, 33.0, 35.0, np.nan])
+    assert (r["n"], r["mean"], r["sd"]) == (3, 33.0, 2.0)
+    assert r["ci_half"] == pytest.approx(4.302653 * 2.0 / np.sqrt(3), rel=1e-6)
+    assert (r["ci_low"], r["ci_high"]) == pytest.approx((33.0 - r["ci_half"], 33.0 + r["ci_half"]))
+    assert np.isnan(mean_interval([30.0])["ci_half"])
 
 
 # ---------------------------------------------------------------- discharge observables

@@ -319,6 +319,33 @@ class TestChainSynthetic:
         got = pd.read_csv(tmp_path / "out" / "campaign" / "verification.csv")
         assert got["aor_deg"].tolist() == pytest.approx(ref["aor_deg"].tolist())
 
+    def test_both_strategies_without_a_second_response_aim_at_the_same_point(self, tmp_path, monkeypatch, capsys):
+        monkeypatch.setattr(C, "run_batch", SyntheticBatch())
+        design = _design(tmp_path, target_aor_deg=25.0, strategy="both", choose={"closest_to": {"friction_rr": 0.6}},
+                         adaptive={"budget": 24})
+        assert _run_campaign(design, None, 1, progress=False) == 0
+        out = tmp_path / "out" / "campaign"
+        ad = json.loads((out / "adaptive.json").read_text())
+        assert ad["second_response"] is None and ad["reference"]["closest_to"] == {"friction_rr": 0.6}
+        assert ad["simulations"] <= 24 and ad["verification"]["n_ok"] == 3
+        point = ad["verification"]["point"]
+        # the truth: 12 + 18 f + 80 r = 25 at f = 0.6 gives r = 0.02875
+        assert point["friction_rr"] == pytest.approx(0.6, abs=0.03)
+        assert 12 + 18 * point["friction_rr"] + 80 * point["rolling_rr"] == pytest.approx(25.0, abs=0.75)
+        assert ad["verification"]["interval"]["n"] == 3 and ad["verification"]["rel_error_of_mean_pct"] < 3
+        chain = json.loads((out / "target.json").read_text())["natural"]
+        assert chain["friction_rr"] == pytest.approx(0.6, abs=0.01)
+        ver = json.loads((out / "verification.json").read_text())
+        assert ver["interval"]["ci_low"] < ver["mean_aor_deg"] < ver["interval"]["ci_high"]
+        cmp_ = pd.read_csv(out / "strategies.csv")
+        assert list(cmp_["strategy"]) == ["chain (paper)", "adaptive"] and "second_error_pct" not in cmp_
+        assert cmp_[["aor_ci95_low_deg", "aor_ci95_high_deg"]].notna().all().all()
+        html = (out / "report.html").read_text()
+        assert "the chain&#39;s rule names" in html or "the chain's rule names" in html
+        assert "closest to friction_rr = 0.6" in html and (out / "adaptive.png").stat().st_size > 1000
+        assert html.count("95 % interval of the mean") == 2 and "takes about" in html
+        assert "adaptive: " in capsys.readouterr().out
+
     def test_unreachable_target_is_reported_not_a_crash(self, tmp_path, monkeypatch, capsys):
         monkeypatch.setattr(C, "run_batch", SyntheticBatch())
         design = _design(tmp_path, target_aor_deg=80.0)

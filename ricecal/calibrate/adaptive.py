@@ -21,6 +21,13 @@ two targets meet in one point, and spends simulations only where they help:
    allows. Every simulation counts against ``budget``, verification and jam retries
    included.
 
+Without a second response (a rice with no recorded discharge, as in the paper) one AOR leaves
+a curve of answers, and the search looks for the point of that curve that the chain's own rule
+picks, ``campaign.choose.closest_to`` (default: the box centre): the point where the
+surrogate AOR equals the target that lies nearest the reference in coded units of the listed
+factors (:func:`propose_on_curve`). Both strategies then aim at the same point, so their
+verified errors and simulation counts compare like with like.
+
 Schema (inside ``campaign:``; ``target_aor_deg``, ``verification`` and ``jam_retry`` are
 shared with the chain):
 
@@ -47,6 +54,7 @@ import numpy as np
 import pandas as pd
 
 from ricecal.calibrate.spec import SECOND_RESPONSES, AdaptiveSpec
+from ricecal.calibrate.analysis import mean_interval
 from ricecal.calibrate.doe import _frame, latin_hypercube, verification_design
 from ricecal.errors import InputError
 from ricecal.calibrate.surrogate import fit_gp
@@ -74,7 +82,8 @@ class Proposal:
     best : numpy.ndarray
         Coded point of least surrogate misfit (the current answer).
     best_pred, best_sd : tuple of float
-        Surrogate means and latent sd of (AOR, second response) there.
+        Surrogate means and latent sd of (AOR, second response) there; (AOR,) without a second
+        response.
     best_misfit : float
         ``J`` at ``best``.
     next : numpy.ndarray
@@ -87,8 +96,8 @@ class Proposal:
     """
 
     best: np.ndarray
-    best_pred: tuple[float, float]
-    best_sd: tuple[float, float]
+    best_pred: tuple[float, ...]
+    best_sd: tuple[float, ...]
     best_misfit: float
     next: np.ndarray
     kind: str
@@ -154,6 +163,93 @@ def propose(x: np.ndarray, y: np.ndarray, targets: tuple[float, float], tols: tu
     return prop, fits
 
 
+def propose_on_curve(x: np.ndarray, y: np.ndarray, target: float, tol: float, cands: np.ndarray,
+                     ref: np.ndarray, weight: np.ndarray, name: str = RESPONSE, seed: int = 0,
+                     noise_sd: float | None = None) -> tuple[Proposal, list]:
+    """One response: the point of the surrogate's target curve nearest a reference point.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Coded points simulated so far, (n, k).
+    y : numpy.ndarray
+        Their AOR, deg, (n,) or (n, 1).
+    target, tol : float
+        Target AOR and its absolute tolerance, deg.
+    cands : numpy.ndarray
+        Candidate coded points (:func:`candidates`).
+    ref, weight : numpy.ndarray
+        Coded reference point and per-factor weights of the distance ``sum w (x - ref)^2``
+        (``campaign.choose.closest_to``: weight 1 on the named factors, ~0 on the others).
+    noise_sd : float or None
+        Known seed scatter of one run; ``None``: fitted.
+
+    Returns
+    -------
+    (Proposal, list of GPFit)
+        ``best`` is the nearest candidate with ``|mu - target| <= tol / 4``, polished onto the
+        curve ``mu = target``; when no candidate reaches the target it is the candidate of least
+        ``|mu - target|`` (the target lies outside the box). ``next`` is ``best`` unless that was
+        simulated, else the unsimulated candidate that could lie on the curve (mean within
+        :data:`OPTIMISM_SD` latent sd of the target) nearest the reference.
+    """
+    from scipy import optimize
+
+    x, y = np.atleast_2d(np.asarray(x, float)), np.asarray(y, float).reshape(-1)
+    fit = fit_gp(x, y, name, seed, noise_sd)
+    mu, sd = fit.predict(cands)
+    ref, w = np.asarray(ref, float), np.asarray(weight, float)
+    d_ref = (w * (cands - ref) ** 2).sum(1)
+    on = np.abs(mu - target) <= tol / 4.0
+    if on.any():
+        idx = np.flatnonzero(on)
+        i = int(idx[np.argmin(d_ref[idx])])
+        res = optimize.minimize(lambda z: float((w * (z - ref) ** 2).sum()), cands[i], method="SLSQP",
+                                bounds=[(-1.0, 1.0)] * x.shape[1],
+                                constraints=[{"type": "eq", "fun": lambda z: float(fit.predict(z[None, :])[0][0])
+                                              - target}])
+        best = np.clip(res.x, -1.0, 1.0) if res.success else cands[i]
+        if abs(float(fit.predict(best[None, :])[0][0]) - target) > tol / 4.0:
+            best = cands[i]
+    else:
+        best = cands[int(np.argmin(np.abs(mu - target)))]
+    m_b, s_b = (float(v[0]) for v in fit.predict(best[None, :]))
+    j = ((m_b - target) / tol) ** 2
+    near = np.sqrt(((x - best) ** 2).sum(1)) < MIN_DISTANCE
+    seen_ok = bool(near.any() and abs(y[near].mean() - target) <= tol)
+    confident = bool(j <= 1.0 and s_b <= CONFIDENT_SD * tol and seen_ok)
+    dist = np.sqrt(((cands[:, None, :] - x[None, :, :]) ** 2).sum(-1)).min(1)
+    if np.sqrt(((x - best) ** 2).sum(1)).min() >= MIN_DISTANCE:
+        nxt, kind = best, "exploit"
+    else:
+        free = dist >= MIN_DISTANCE
+        if not free.any():
+            raise InputError("no unsimulated candidate left in the box; lower MIN_DISTANCE")
+        opt = np.clip(np.abs(mu - target) - OPTIMISM_SD * sd, 0.0, None) / tol
+        idx = np.flatnonzero(free)
+        jn = idx[np.lexsort((d_ref[idx], np.round(opt[idx], 6)))[0]]
+        nxt, kind = cands[jn], "explore"
+    prop = Proposal(np.asarray(best, float).copy(), (m_b,), (s_b,), float(j), np.asarray(nxt, float).copy(),
+                    kind, confident)
+    return prop, [fit]
+
+
+def reference_point(factors, closest_to: dict) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """Coded reference and weights of ``campaign.choose.closest_to`` in a searched box.
+
+    Factors the mapping names get weight 1 at their coded value, the others weight 1e-6 at the
+    centre (as the chain's :func:`ricecal.calibrate.analysis.solve_target`); an empty mapping
+    weighs every factor at the centre. Returns ``(ref, weight, notes)``; names outside the box
+    are noted and ignored.
+    """
+    keys = [f.key for f in factors]
+    near = {k: v for k, v in (closest_to or {}).items() if k in keys}
+    notes = [f"choose.closest_to {k} ignored: not a searched factor" for k in (closest_to or {}) if k not in keys]
+    ref = np.array([f.to_coded(float(near[f.key])) if f.key in near else 0.0 for f in factors])
+    w = np.array([1.0 if (f.key in near or not near) else 1e-6 for f in factors])
+    return ref, w, notes
+
+
 def _coded_frame(coded: np.ndarray, factors, first_run: int, **front) -> pd.DataFrame:
     df = _frame(np.atleast_2d(coded), factors, None)
     df["run"] = np.arange(first_run, first_run + len(df))
@@ -176,12 +272,16 @@ class AdaptiveSearch:
         self.factors = spec.factors
         self.keys = [f.key for f in spec.factors]
         self.syms = [f.symbol for f in spec.factors]
-        self.targets = (target, spec.second_target)
-        self.tols = (target * spec.tol_pct / 100.0, spec.second_target * spec.second_tol_pct / 100.0)
+        self.two = spec.second is not None
+        self.targets = (target, spec.second_target) if self.two else (target,)
+        self.tols = ((target * spec.tol_pct / 100.0, spec.second_target * spec.second_tol_pct / 100.0)
+                     if self.two else (target * spec.tol_pct / 100.0,))
+        self.cols = [RESPONSE, spec.second] if self.two else [RESPONSE]
+        self.ref, self.weight, ref_notes = reference_point(self.factors, chain.spec.closest_to)
         self.points: list[pd.DataFrame] = []
         self.runs: list[pd.DataFrame] = []
         self.history: list[dict] = []
-        self.notes: list[str] = []
+        self.notes: list[str] = [] if self.two else ref_notes
 
     @property
     def sims(self) -> int:
@@ -199,10 +299,18 @@ class AdaptiveSearch:
     def _data(self) -> tuple[np.ndarray, np.ndarray]:
         runs = pd.concat(self.runs, ignore_index=True)
         pts = pd.concat(self.points, ignore_index=True)
-        ok = runs[(runs["status"] == "ok") & runs[RESPONSE].notna() & runs[self.spec.second].notna()]
+        ok = runs[(runs["status"] == "ok") & runs[self.cols].notna().all(axis=1)]
         coded = pts.set_index("run")[self.syms]
         x = coded.loc[ok["point"]].to_numpy(float)
-        return x, ok[[RESPONSE, self.spec.second]].to_numpy(float)
+        return x, ok[self.cols].to_numpy(float)
+
+    def _propose(self, x: np.ndarray, y: np.ndarray, cands: np.ndarray) -> tuple[Proposal, list]:
+        spec = self.spec
+        if self.two:
+            return propose(x, y, self.targets, self.tols, cands, (RESPONSE, spec.second), spec.seed,
+                           (spec.noise_sd_aor, spec.noise_sd_second))
+        return propose_on_curve(x, y[:, 0], self.target, self.tols[0], cands, self.ref, self.weight, RESPONSE,
+                                spec.seed, spec.noise_sd_aor)
 
     def _seeds(self, n: int) -> list[tuple[int, ...]]:
         return [tuple(self.chain.design.seeds)] * n
@@ -221,8 +329,7 @@ class AdaptiveSearch:
             if len(y) < 3:
                 raise InputError(f"adaptive: only {len(y)} of {spec.initial} start runs gave both responses; "
                                  "the surrogates need >= 3 (see the problems table)")
-            prop, fits = propose(x, y, self.targets, self.tols, cands, (RESPONSE, spec.second), spec.seed,
-                                 (spec.noise_sd_aor, spec.noise_sd_second))
+            prop, fits = self._propose(x, y, cands)
             left = spec.budget - self.sims
             rec = {"iteration": it + 1, "n_data": len(y), "sims_so_far": self.sims,
                    "best_coded": prop.best.tolist(), "best_natural": self._natural(prop.best),
@@ -265,17 +372,24 @@ class AdaptiveSearch:
         pts = self._run(df, "adaptive_verification", [tuple(int(s) for s in seeds)])  # one point, several seeds
         runs = self.runs[-1]
         ok = runs[runs["status"] == "ok"]
-        aor, sec = ok[RESPONSE].astype(float), ok[self.spec.second].astype(float)
+        aor = ok[RESPONSE].astype(float)
         res = {"point": point, "coded": prop.best.tolist(), "predicted": prop.best_pred, "seeds": runs["seed"].tolist(),
-               "aor_deg": aor.tolist(), "second": sec.tolist(), "n_ok": int(len(ok))}
+               "aor_deg": aor.tolist(), "n_ok": int(len(ok))}
+        if self.two:
+            res["second"] = ok[self.spec.second].astype(float).tolist()
         if len(ok):
-            res.update(mean_aor_deg=float(aor.mean()), mean_second=float(sec.mean()),
+            res.update(mean_aor_deg=float(aor.mean()),
                        rel_error_of_mean_pct=float(abs(aor.mean() - self.target) / self.target * 100),
                        rel_error_pct=(abs(aor - self.target) / self.target * 100).tolist(),
-                       second_rel_error_pct=float(abs(sec.mean() - self.targets[1]) / self.targets[1] * 100))
+                       interval=mean_interval(aor.to_numpy()),
+                       azimuthal=mean_interval(ok["aor_azimuthal_deg"].astype(float).to_numpy()))
             res["max_rel_error_pct"] = float(max(res["rel_error_pct"]))
-            res["success"] = bool(res["rel_error_of_mean_pct"] < self.spec.tol_pct
-                                  and res["second_rel_error_pct"] < self.spec.second_tol_pct)
+            res["success"] = bool(res["rel_error_of_mean_pct"] < self.spec.tol_pct)
+            if self.two:
+                sec = np.asarray(res["second"])
+                res.update(mean_second=float(sec.mean()),
+                           second_rel_error_pct=float(abs(sec.mean() - self.targets[1]) / self.targets[1] * 100))
+                res["success"] = bool(res["success"] and res["second_rel_error_pct"] < self.spec.second_tol_pct)
         else:
             res["success"] = False
         res["table"] = pts
@@ -284,7 +398,10 @@ class AdaptiveSearch:
     def _summary(self, verified: dict | None, fits) -> dict:
         return {"stage": "adaptive", "factors": self.keys,
                 "box": {f.key: [f.low, f.high] for f in self.factors},
-                "second_response": self.spec.second, "second_unit": SECOND_RESPONSES[self.spec.second],
+                "second_response": self.spec.second,
+                "second_unit": SECOND_RESPONSES[self.spec.second] if self.two else None,
+                "reference": None if self.two else {"coded": self.ref.tolist(), "weight": self.weight.tolist(),
+                                                    "closest_to": dict(self.chain.spec.closest_to)},
                 "targets": list(self.targets), "tolerances": list(self.tols), "budget": self.spec.budget,
                 "simulations": self.sims, "history": self.history, "verification": verified,
                 "final_fits": [f.to_dict() for f in fits], "notes": self.notes,
@@ -311,12 +428,18 @@ def compare_strategies(stages: dict, sims: dict[str, int], target: float, spec: 
     """
     rows = []
     sec = spec.second if spec else None
+
+    def spread(ver: dict) -> dict:
+        ci, az = ver.get("interval") or {}, ver.get("azimuthal") or {}
+        return {"aor_ci95_low_deg": ci.get("ci_low", np.nan), "aor_ci95_high_deg": ci.get("ci_high", np.nan),
+                "aor_azimuthal_mean_deg": az.get("mean", np.nan)}
+
     v = stages.get("verification")
     if v and "mean_aor_deg" in v:
         row = {"strategy": "chain (paper)", "simulations": sum(sims.get(s, 0) for s in CHAIN_STAGES),
                "point": ", ".join(f"{k} {x:.4g}" for k, x in (stages.get("target") or {}).get("natural", {}).items()),
                "mean_aor_deg": v["mean_aor_deg"], "aor_error_of_mean_pct": v["rel_error_of_mean_pct"],
-               "max_replicate_error_pct": v["max_rel_error_pct"]}
+               "max_replicate_error_pct": v["max_rel_error_pct"], **spread(v)}
         if sec is not None and v.get("runs") is not None and sec in v["runs"]:
             r = v["runs"]
             val = pd.to_numeric(r.loc[r["status"] == "ok", sec], errors="coerce").mean()
@@ -325,11 +448,13 @@ def compare_strategies(stages: dict, sims: dict[str, int], target: float, spec: 
     a = stages.get("adaptive")
     if a and a.get("verification") and a["verification"].get("n_ok"):
         av = a["verification"]
-        rows.append({"strategy": "adaptive", "simulations": a["simulations"],
-                     "point": ", ".join(f"{k} {x:.4g}" for k, x in av["point"].items()),
-                     "mean_aor_deg": av["mean_aor_deg"], "aor_error_of_mean_pct": av["rel_error_of_mean_pct"],
-                     "max_replicate_error_pct": av["max_rel_error_pct"], "mean_second": av["mean_second"],
-                     "second_error_pct": av["second_rel_error_pct"]})
+        row = {"strategy": "adaptive", "simulations": a["simulations"],
+               "point": ", ".join(f"{k} {x:.4g}" for k, x in av["point"].items()),
+               "mean_aor_deg": av["mean_aor_deg"], "aor_error_of_mean_pct": av["rel_error_of_mean_pct"],
+               "max_replicate_error_pct": av["max_rel_error_pct"], **spread(av)}
+        if "mean_second" in av:
+            row.update(mean_second=av["mean_second"], second_error_pct=av["second_rel_error_pct"])
+        rows.append(row)
     out = pd.DataFrame(rows)
     if len(out):
         out.insert(4, "target_aor_deg", target)

@@ -259,6 +259,40 @@ def relative_error(beta, alpha):
     return out.item() if out.ndim == 0 else out
 
 
+def mean_interval(values, level: float = 0.95) -> dict[str, float]:
+    """Mean of replicate runs and its Student-t interval.
+
+    Parameters
+    ----------
+    values : array_like
+        One value per replicate (e.g. AOR, deg); NaN are dropped.
+    level : float
+        Confidence level of the interval.
+
+    Returns
+    -------
+    dict
+        ``n``, ``mean``, ``sd`` (sample, ddof 1), ``ci_low``, ``ci_high``, ``ci_half`` (same unit
+        as ``values``); the interval is NaN for fewer than 2 values.
+
+    Examples
+    --------
+    >>> r = mean_interval([30.0, 32.0, 34.0])
+    >>> round(r["ci_half"], 3)    # t(0.975, 2) = 4.303, sd 2, n 3
+    4.968
+    """
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    n = len(v)
+    mean = float(v.mean()) if n else float("nan")
+    if n < 2:
+        return {"n": n, "mean": mean, "sd": float("nan"), "ci_low": float("nan"), "ci_high": float("nan"),
+                "ci_half": float("nan")}
+    sd = float(v.std(ddof=1))
+    half = float(stats.t.ppf(0.5 + level / 2, n - 1) * sd / np.sqrt(n))
+    return {"n": n, "mean": mean, "sd": sd, "ci_low": mean - half, "ci_high": mean + half, "ci_half": half}
+
+
 @dataclass(frozen=True)
 class SteepestBracket:
     """Result of :func:`steepest_ascent_bracket`.

@@ -71,7 +71,8 @@ from typing import Callable, Mapping
 import numpy as np
 import pandas as pd
 
-from ricecal.calibrate.analysis import analyze_pb, fit_ccd, relative_error, solve_target, steepest_ascent_bracket
+from ricecal.calibrate.analysis import (analyze_pb, fit_ccd, mean_interval, relative_error, solve_target,
+                                       steepest_ascent_bracket)
 from ricecal.calibrate.spec import (SECOND_RESPONSES, TEMPLATE_DIR, TEMPLATE_NAME, CampaignSpec, check_engine_limits,
                             parse_campaign)
 from ricecal.model.design import Design, with_runs
@@ -458,6 +459,9 @@ class Chain:
                 "mean_rel_error_pct": float(rel.mean()),
                 "rel_error_of_mean_pct": float(relative_error(ok[RESPONSE].mean(), spec.target) * 100),
                 "predicted_aor_deg": chosen["predicted"], "target_reached": chosen["reached"],
+                "interval": mean_interval(ok[RESPONSE]),
+                "front": mean_interval(runs.loc[runs["status"] == "ok", "aor_front_deg"]),
+                "azimuthal": mean_interval(runs.loc[runs["status"] == "ok", "aor_azimuthal_deg"]),
                 "excluded_runs": excluded,
                 "notes": [f"replicates {excluded} gave no AOR"] if excluded else []}
         self._save("verification", points, runs, summ)
@@ -507,13 +511,15 @@ def _run_adaptive(chain: Chain, spec: CampaignSpec, say: Callable[[str], None]) 
     table = ver.pop("table", None) if ver else None
     chain._save("adaptive", pts, runs, res)
     chain.stages["adaptive"].update(models=models, verification_table=table)
-    u = SECOND_RESPONSES[spec.adaptive.second]
     if ver.get("n_ok"):
+        sec = ""
+        if spec.adaptive.second:
+            sec = (f", {spec.adaptive.second} {ver['mean_second']:.3g} {SECOND_RESPONSES[spec.adaptive.second]} "
+                   f"(error {ver['second_rel_error_pct']:.2f} %)")
         say(f"adaptive: {res['simulations']} simulations; verified "
-              + ", ".join(f"{k} = {v:.4g}" for k, v in ver["point"].items())
-              + f": AOR {ver['mean_aor_deg']:.2f} deg (error of the mean {ver['rel_error_of_mean_pct']:.2f} %), "
-              f"{spec.adaptive.second} {ver['mean_second']:.3g} {u} (error {ver['second_rel_error_pct']:.2f} %)"
-              + _notes(res["notes"]))
+            + ", ".join(f"{k} = {v:.4g}" for k, v in ver["point"].items())
+            + f": AOR {ver['mean_aor_deg']:.2f} deg (error of the mean {ver['rel_error_of_mean_pct']:.2f} %)"
+            + sec + _notes(res["notes"]))
     else:
         say(f"adaptive: {res['simulations']} simulations; no verified point" + _notes(res["notes"]))
 

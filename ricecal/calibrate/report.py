@@ -84,7 +84,10 @@ by the rule <b>{{ s4.rule }}</b>{% else %}<b>Target not reached</b> inside the C
 {% if s5 %}<h2>5. Verification</h2>{{ s5.table }}
 <p><b>Verification: simulated AOR {{ s5.aors }}&deg; against the target {{ target }}&deg;; relative error
 {{ s5.errs }} % (mean {{ s5.mean_err }} %, max {{ s5.max_err }} %; error of the mean AOR {{ s5.err_mean }} %).</b>
-The model predicted {{ s5.pred }}&deg; at this point.</p>
+The model predicted {{ s5.pred }}&deg; at this point. Mean {{ s5.mean }}&deg;, 95 % interval of the mean
+{{ s5.ci }} ({{ s5.n }} runs, Student t); front photograph {{ s5.front }}&deg;, azimuthal mean {{ s5.az }}&deg;.
+{% if s5.needed %}Resolving the {{ s5.tol }} % criterion (&plusmn;{{ s5.tol_deg }}&deg;) at 95 % with this scatter
+(sd {{ s5.sd }}&deg; a run) takes about {{ s5.needed }} runs.{% endif %}</p>
 {% for n in s5.notes %}<p class="note">{{ n }}</p>{% endfor %}
 {% if s5.fig %}<img src="{{ s5.fig }}" alt="verification">{% endif %}{% endif %}
 [[ADAPTIVE]]
@@ -213,6 +216,24 @@ def _problems(problems: list[dict]) -> Markup | None:
     return _html(pd.DataFrame(rows), "Runs that jammed, failed, timed out or were retried")
 
 
+def verification_spread(s: dict, target: float, tol_pct: float = 3.0) -> dict:
+    """The verification's mean, 95 % interval, front and azimuthal means, and the runs needed.
+
+    ``needed`` is the replicate count whose 95 % half-interval ``1.96 sd / sqrt(n)`` falls to
+    ``tol_pct`` of the target at the observed run-to-run sd (empty with fewer than 2 runs).
+    """
+    from ricecal.calibrate.report_adaptive import _fmt_ci
+
+    ci = s.get("interval") or {}
+    f = lambda d: f"{d['mean']:.2f}" if d and np.isfinite(d.get("mean", np.nan)) else "n/a"  # noqa: E731
+    tol = tol_pct / 100 * target
+    sd = ci.get("sd", np.nan)
+    needed = int(np.ceil((1.96 * sd / tol) ** 2)) if np.isfinite(sd) and sd > 0 else None
+    return {"mean": f(ci), "ci": _fmt_ci(ci), "n": ci.get("n", 0), "front": f(s.get("front")),
+            "az": f(s.get("azimuthal")), "needed": needed, "tol": f"{tol_pct:g}", "tol_deg": f"{tol:.2f}",
+            "sd": f"{sd:.2f}" if np.isfinite(sd) else "n/a"}
+
+
 def write_report(out: Path, design, spec, stages: dict[str, dict], problems: list[dict], counts: dict,
                  stopped: str | None, comparison: pd.DataFrame | None = None) -> Path:
     """Write ``out/report.html`` and its PNG figures; returns the HTML path.
@@ -301,11 +322,11 @@ def write_report(out: Path, design, spec, stages: dict[str, dict], problems: lis
                      "errs": ", ".join(f"{x:.2f}" for x in s["rel_error_pct"]),
                      "mean_err": f"{s['mean_rel_error_pct']:.2f}", "max_err": f"{s['max_rel_error_pct']:.2f}",
                      "err_mean": f"{s['rel_error_of_mean_pct']:.2f}", "pred": f"{s['predicted_aor_deg']:.2f}",
-                     "notes": s["notes"],
+                     "notes": s["notes"], **verification_spread(s, spec.target),
                      "fig": verification_png(t, spec.target, design.sample.label, out / "verification.png")}
     a = stages.get("adaptive")
     if a and "history" in a:
-        ctx["ad"] = adaptive_context(a, spec, out, _html)
+        ctx["ad"] = adaptive_context(a, spec, out, _html, stages.get("target"))
     if comparison is not None and len(comparison):
         ctx["cmp"] = _html(comparison, "Strategies side by side (verification at each strategy's answer)")
     env = jinja2.Environment(autoescape=True, undefined=jinja2.ChainableUndefined)

@@ -73,9 +73,10 @@ class AdaptiveSpec:
     ----------
     factors : tuple of Factor
         Searched factors and their box (natural values at coded -1/+1).
-    second : str
-        Result key of the second response (one of :data:`SECOND_RESPONSES`).
-    second_target : float
+    second : str or None
+        Result key of the second response (one of :data:`SECOND_RESPONSES`); ``None``: AOR only,
+        and the answer is the point of the AOR curve nearest ``campaign.choose.closest_to``.
+    second_target : float or None
         Its measured value, in the units of :data:`SECOND_RESPONSES`.
     second_tol_pct : float
         Tolerance of the second response, % of its target.
@@ -93,8 +94,8 @@ class AdaptiveSpec:
     """
 
     factors: tuple
-    second: str
-    second_target: float
+    second: str | None = None
+    second_target: float | None = None
     second_tol_pct: float = 5.0
     tol_pct: float = 3.0
     budget: int = 15
@@ -108,6 +109,8 @@ def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> Adaptiv
     """Validate ``campaign.adaptive``; errors name ``campaign.adaptive.<key>``."""
     note("campaign.adaptive.factors", "factors", default="{friction_rr: null, rolling_rr: null}",
          note="{factor: [low, high] or null (its Table 3 range)}, or a list of factors; 1 to 4 factors")
+    note("campaign.adaptive.second_response", "mapping", default=None,
+         note="without it the search finds the point of the AOR curve that campaign.choose.closest_to names")
     note("campaign.adaptive.second_response.key", "choice", default=REQUIRED, choices=SECOND_RESPONSES)
     note("campaign.adaptive.noise_sd", "factors", default=None,
          note="{aor_deg: sd, <second_response.key>: sd}: one run's seed scatter of each response")
@@ -122,24 +125,27 @@ def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> Adaptiv
     fs.sort(key=lambda f: order[f.key])
     sr = _map(a.get("second_response"), "campaign.adaptive.second_response", {"key", "target", "tolerance_pct"},
               source)
-    if "key" not in sr or "target" not in sr:
-        raise ConfigError("campaign.adaptive.second_response", "needs key and target: one AOR does not fix "
-                          f"{len(fs)} factors, so a second measured response makes the answer unique "
-                          f"(key: one of {', '.join(SECOND_RESPONSES)})", source)
-    if sr["key"] not in SECOND_RESPONSES:
+    if sr and ("key" not in sr or "target" not in sr):
+        raise ConfigError("campaign.adaptive.second_response", "needs key and target (key: one of "
+                          f"{', '.join(SECOND_RESPONSES)}); leave it out to search for the point of the AOR "
+                          "curve that campaign.choose.closest_to names", source)
+    if sr and sr["key"] not in SECOND_RESPONSES:
         raise ConfigError("campaign.adaptive.second_response.key", f"unknown response {sr['key']!r}; use one of "
                           f"{', '.join(SECOND_RESPONSES)}", source)
-    kw = {"factors": tuple(fs), "second": sr["key"],
-          "second_target": _num(sr["target"], "campaign.adaptive.second_response.target", source, 1e-9),
-          "second_tol_pct": _opt(sr, "tolerance_pct", 5.0, "campaign.adaptive.second_response.tolerance_pct",
-                                 source, 0.1, 50.0),
+    kw = {"factors": tuple(fs),
           "tol_pct": _opt(a, "tolerance_pct", 3.0, "campaign.adaptive.tolerance_pct", source, 0.1, 50.0),
           "seed": _opt(a, "seed", 0, "campaign.adaptive.seed", source, 0, 2 ** 31, integer=True)}
-    ns = _map(a.get("noise_sd"), "campaign.adaptive.noise_sd", {"aor_deg", sr["key"]}, source)
+    if sr:
+        kw.update(second=sr["key"],
+                  second_target=_num(sr["target"], "campaign.adaptive.second_response.target", source, 1e-9),
+                  second_tol_pct=_opt(sr, "tolerance_pct", 5.0, "campaign.adaptive.second_response.tolerance_pct",
+                                      source, 0.1, 50.0))
+    ns = _map(a.get("noise_sd"), "campaign.adaptive.noise_sd", {"aor_deg", *([sr["key"]] if sr else [])}, source)
     kw["noise_sd_aor"] = (None if ns.get("aor_deg") is None
                           else _num(ns["aor_deg"], "campaign.adaptive.noise_sd.aor_deg", source, 1e-9))
-    kw["noise_sd_second"] = (None if ns.get(sr["key"]) is None
-                             else _num(ns[sr["key"]], f"campaign.adaptive.noise_sd.{sr['key']}", source, 1e-9))
+    if sr:
+        kw["noise_sd_second"] = (None if ns.get(sr["key"]) is None
+                                 else _num(ns[sr["key"]], f"campaign.adaptive.noise_sd.{sr['key']}", source, 1e-9))
     kw["initial"] = _num(a.get("initial", 2 * len(fs) + 2), "campaign.adaptive.initial", source, 3, 100, True)
     kw["budget"] = _opt(a, "budget", 15, "campaign.adaptive.budget", source, 3, 1000, True)
     need = kw["initial"] * n_seeds + n_replicates
@@ -385,7 +391,8 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     if kw["strategy"] != "chain" or "adaptive" in top:
         if "adaptive" not in top:
             raise ConfigError("campaign.adaptive", f"strategy {kw['strategy']} needs the campaign.adaptive "
-                              "mapping (at least second_response: {key, target})", source)
+                              "mapping (adaptive: {} for its defaults; second_response: {key, target} when a "
+                              "second response was measured)", source)
         kw["adaptive"] = parse_adaptive(top["adaptive"], kw["replicates"], n_seeds, source)
     return CampaignSpec(**kw)
 
