@@ -180,6 +180,18 @@ def _cmd_restore(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_report(args: argparse.Namespace) -> int:
+    from ricecal.calibrate.chain import run_campaign
+    from ricecal.model.design import load_design
+
+    design = load_design(args.design)
+    if design.extra.get("campaign") is None:
+        raise InputError(f"{args.design}: no campaign: section; ricecal report builds a campaign's report "
+                         "(a design without one has its results.csv from ricecal run)")
+    run_campaign(design, None, 1, progress=False, say=print, warn=print, stored_only=True, out=args.out)
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     import tempfile
     from pathlib import Path
@@ -384,6 +396,12 @@ def build_parser() -> argparse.ArgumentParser:
     rs.add_argument("src", metavar="ARCHIVE")
     rs.add_argument("design", metavar="DESIGN.yaml")
     rs.set_defaults(func=_cmd_restore)
+
+    rp = sub.add_parser("report", help="a campaign's report and tables from the runs already in its store "
+                        "(runs nothing; stops at the first stage with a run missing)")
+    rp.add_argument("design", metavar="DESIGN.yaml")
+    rp.add_argument("--out", default=None, help="folder for the report and tables (default: <output>/campaign)")
+    rp.set_defaults(func=_cmd_report)
 
     bf = sub.add_parser("bench-full", help="one full-scale run per design: the default deck against the fast one "
                         "(dt auto, shared fill) side by side, then on MPI ranks; wall and simulated time per stage, "

@@ -346,6 +346,37 @@ class TestChainSynthetic:
         assert html.count("95 % interval of the mean") == 2 and "takes about" in html
         assert "adaptive: " in capsys.readouterr().out
 
+    def test_report_from_the_store_regenerates_the_tables_and_stops_where_runs_are_missing(self, tmp_path,
+                                                                                            monkeypatch):
+        batch = SyntheticBatch()
+        monkeypatch.setattr(C, "run_batch", batch)
+        design = _design(tmp_path)
+        assert _run_campaign(design, None, 1, progress=False) == 0
+        out = tmp_path / "out" / "campaign"
+        n = len(batch.ran)
+        exe = shutil.which("ricecal") or "ricecal"                 # ricecal report runs nothing: no engine needed
+        proc = subprocess.run([exe, "report", str(design.source), "--out", str(tmp_path / "rep")], capture_output=True,
+                              text=True, timeout=300, stdin=subprocess.DEVNULL, env={**os.environ, "RICECAL_LIGGGHTS":
+                                                                                    "/nonexistent/liggghts"})
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        assert "verification: AOR" in proc.stdout and "0 run now" in proc.stdout
+        for f in sorted(out.glob("*.csv")):
+            assert (tmp_path / "rep" / f.name).read_text() == f.read_text(), f.name
+        runs = pd.read_csv(out / "runs.csv")
+        assert runs["statepoint_hash"].nunique() == n          # a CCD point on a path step is one run, two rows
+        assert set(runs["stage"]) == {"screening", "steepest_ascent", "ccd", "verification"}
+        assert {"friction_rr", "rolling_rr", "density_kg_m3", "statepoint_hash"} <= set(runs)
+        # a store with CCD runs missing: the report stops there and lists the runs so far
+        ccd, path = pd.read_csv(out / "ccd_runs.csv"), pd.read_csv(out / "steepest_ascent_runs.csv")
+        for h in ccd.loc[~ccd["statepoint_hash"].isin(path["statepoint_hash"]), "statepoint_hash"].iloc[:3]:
+            (tmp_path / "out" / h / "result.json").unlink()
+        assert C.run_campaign(design, None, 1, progress=False, stored_only=True, out=tmp_path / "part") == 3
+        part = pd.read_csv(tmp_path / "part" / "ccd_runs.csv")
+        assert (part["status"] == "not run yet").sum() == 3 and (part["status"] == "ok").sum() == len(part) - 3
+        html = (tmp_path / "part" / "report.html").read_text()
+        assert "Unfinished stage: ccd" in html and "3 of" in html and "Table 6" in html
+        assert not (tmp_path / "part" / "verification.csv").exists()
+
     def test_unreachable_target_is_reported_not_a_crash(self, tmp_path, monkeypatch, capsys):
         monkeypatch.setattr(C, "run_batch", SyntheticBatch())
         design = _design(tmp_path, target_aor_deg=80.0)

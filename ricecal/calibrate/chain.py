@@ -66,6 +66,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import replace
+from pathlib import Path
 from typing import Callable, Mapping
 
 import numpy as np
@@ -80,7 +81,7 @@ from ricecal.calibrate.doe import PAPER_FACTORS, central_composite, plackett_bur
 from ricecal.errors import ConfigError, InputError, RicecalError
 from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL, Factors
 from ricecal.sim.launcher import Liggghts
-from ricecal.sim.runner import prepare_all, run_batch
+from ricecal.sim.runner import RunRecord, prepare_all, run_batch
 from ricecal.sim.statepoint import statepoints
 from ricecal.fileio import atomic_write, jsonable, write_json
 from ricecal.sim.store import RunStore
@@ -262,11 +263,11 @@ class Chain:
     """Runs the stages of one campaign; ``self.stages`` collects what the report shows."""
 
     def __init__(self, design: Design, spec: CampaignSpec, engine: Liggghts, workers: int,
-                 timeout_s: float | None, progress: bool):
+                 timeout_s: float | None, progress: bool, stored_only: bool = False, out: Path | None = None):
         self.design, self.spec, self.engine, self.workers = design, spec, engine, workers
-        self.timeout_s, self.progress = timeout_s, progress
+        self.timeout_s, self.progress, self.stored_only = timeout_s, progress, stored_only
         self.store = RunStore(design.output_dir)
-        self.out = design.output_dir / "campaign"
+        self.out = Path(out) if out is not None else design.output_dir / "campaign"
         self.base = design.factors
         self.stages: dict[str, dict] = {}
         self.problems: list[dict] = []
@@ -276,16 +277,25 @@ class Chain:
     def _batch(self, sps) -> list:
         preps = prepare_all(sps, self.design.output_dir, getattr(self.engine, "processors", None))
         uniq = list({p.hash: p for p in preps}.values())
-        recs = run_batch(uniq, self.store, self.engine, self.workers, self.timeout_s, self.design.post.window,
-                         self.spec.retry_failed, self.progress)
+        if self.stored_only:
+            recs = self._stored(uniq)
+        else:
+            recs = run_batch(uniq, self.store, self.engine, self.workers, self.timeout_s, self.design.post.window,
+                             self.spec.retry_failed, self.progress)
         busy = [r for r in recs if r.busy]
         if busy:
             raise CampaignStop(f"{len(busy)} run(s) are being run by another process (e.g. {busy[0].run_dir}); "
                                "rerun this campaign when they have finished")
         for r in recs:
-            self.counts["reused" if r.skipped else "run_now"] += 1
+            if r.result is not None or not self.stored_only:
+                self.counts["reused" if r.skipped else "run_now"] += 1
         by = {r.prepared.hash: r for r in recs}
         return [by[p.hash] for p in preps]
+
+    def _stored(self, preps) -> list:
+        """The stored records of ``preps`` (``ricecal report``); a run not made yet has result None."""
+        return [RunRecord(p, self.store.run_dir(p.hash), self.store.load_result(p.hash), skipped=True)
+                for p in preps]
 
     def run_points(self, stage: str, df: pd.DataFrame, keys: list[str], seeds: list[tuple[int, ...]]):
         """Run every design row x its seeds (one batch, then one batch of jam retries)."""
@@ -309,20 +319,27 @@ class Chain:
             rec = retry.get(j, rec)
             r = rec.result or {}
             rows.append({"point": owner[j], "seed": sps[j].seed, "statepoint_hash": rec.prepared.hash,
+                         **sps[j].factors.to_dict(),
                          "status": r.get("status"), RESPONSE: r.get(self.spec.response),
                          "aor_front_deg": r.get("aor_deg"), "aor_left_deg": r.get("aor_left_deg"),
                          "aor_right_deg": r.get("aor_right_deg"), "taps": r.get("taps"),
                          "discharged_fraction": r.get("discharged_fraction"), "wall_time_s": r.get("wall_time_s"),
                          **{k: r.get(k) for k in OBSERVABLES},
-                         "reused": rec.skipped, "jam_retry": j in retry,
+                         "jam_retry": j in retry,
                          "first_status": first.get("status") if j in retry else None,
                          "first_hash": recs[j].prepared.hash if j in retry else None, "error": r.get("error")})
-            if r.get("status") != "ok" or j in retry:
+            if (r.get("status") != "ok" or j in retry) and r:  # r empty: not run yet (ricecal report)
                 self.problems.append({"stage": stage, "point": owner[j], "seed": sps[j].seed,
                                       "status": r.get("status"), "taps": r.get("taps"), "run_dir": str(rec.run_dir),
                                       "retried": j in retry, "first_status": first.get("status"),
                                       "error": r.get("error") or ""})
         runs = pd.DataFrame(rows)
+        if self.stored_only and runs["status"].isna().any():  # ricecal report: the stage is not finished
+            n = int(runs["status"].isna().sum())
+            runs["status"] = runs["status"].fillna("not run yet")
+            self._save(stage, aggregate(df, runs), runs, {"stage": stage, "stopped": True, "not_run": n})
+            raise CampaignStop(f"{stage}: {n} of {len(runs)} runs are not in the store yet; "
+                               f"`ricecal run {self.design.source}` runs them")
         self.sims[stage] = self.sims.get(stage, 0) + len(recs) + len(retry)
         return aggregate(df, runs), runs
 
@@ -526,20 +543,25 @@ def _run_adaptive(chain: Chain, spec: CampaignSpec, say: Callable[[str], None]) 
 
 def run_campaign(design: Design, engine: Liggghts, workers: int, timeout_s: float | None = None,
                  progress: bool = True, say: Callable[[str], None] = log.info,
-                 warn: Callable[[str], None] = log.warning) -> int:
+                 warn: Callable[[str], None] = log.warning, stored_only: bool = False,
+                 out: str | Path | None = None) -> int:
     """Run (or continue) the whole chain of ``design.extra['campaign']``; returns the exit code.
 
     ``say`` receives a line per stage and the closing summary, ``warn`` a stop or the problem
     count (the CLI prints them to stdout and stderr; by default they are logged).
+    ``stored_only`` runs nothing: the stages are built from the runs already in the store and
+    the report stops at the first stage with a run missing (``ricecal report``). ``out`` is
+    the folder of the report and the stage tables (default ``<output>/campaign``); it also
+    gets ``runs.csv``, one row per run of every stage (factors, seed, hash and observables).
 
     0: the chain finished (also when the target was not reached: the report says so);
-    3: it stopped (too few usable runs, or runs busy in another process); the report
-    shows the stages done and why it stopped.
+    3: it stopped (too few usable runs, runs busy in another process, or, with
+    ``stored_only``, runs not yet made); the report shows the stages done and why it stopped.
     """
     from ricecal.calibrate.report import write_report
 
     spec = parse_campaign(design.extra.get("campaign"), design.source, len(design.seeds))
-    chain = Chain(design, spec, engine, workers, timeout_s, progress)
+    chain = Chain(design, spec, engine, workers, timeout_s, progress, stored_only, out)
     stopped, fatal = None, None
     try:
         if spec.strategy in ("chain", "both"):
@@ -561,6 +583,11 @@ def run_campaign(design: Design, engine: Liggghts, workers: int, timeout_s: floa
     if len(comparison):
         atomic_write(chain.out / "strategies.csv", comparison.to_csv(index=False))
     write_json(chain.out / "campaign.json", jsonable(summary))
+    runs = [st["runs"] if "stage" in st["runs"] else st["runs"].assign(stage=name)
+            for name, st in chain.stages.items() if st.get("runs") is not None]
+    if runs:
+        table = pd.concat(runs, ignore_index=True)
+        atomic_write(chain.out / "runs.csv", table[["stage", *[c for c in table if c != "stage"]]].to_csv(index=False))
     report = write_report(chain.out, design, spec, chain.stages, chain.problems, chain.counts, stopped, comparison)
     if chain.problems:
         warn(f"{len(chain.problems)} run(s) jammed, failed or retried: listed in the report")

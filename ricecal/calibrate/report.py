@@ -23,6 +23,7 @@ from markupsafe import Markup, escape
 from scipy import stats
 
 from ricecal.calibrate.analysis import format_p
+from ricecal.calibrate.doe import PAPER_FACTORS
 from ricecal.calibrate.spec import AOR_RESPONSES
 from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL
 from ricecal.figures import plt, save_png
@@ -49,6 +50,9 @@ response: <code>{{ response }}</code>, {{ response_text }} (<code>campaign.respo
 them). Held factors (not varied by a stage): the design's <code>factors:</code>, Table 3 means unless overridden.<br>
 Runs: {{ counts.run_now }} run in this call, {{ counts.reused }} reused from the run store. Generated {{ now }}.</p>
 {% if stopped %}<p class="stop"><b>The campaign stopped:</b> {{ stopped }}</p>{% endif %}
+{% if partial %}<h2>Unfinished stage: {{ partial.stage }}</h2>
+<p>{{ partial.done }} of {{ partial.total }} runs are in the run store; the stage's analysis follows when all are.</p>
+{{ partial.table }}{% endif %}
 
 <h2>Jammed, failed and retried runs</h2>
 {% if problems is not none %}{{ problems }}{% else %}<p class="ok">Every run finished with an AOR; none was
@@ -253,6 +257,13 @@ def write_report(out: Path, design, spec, stages: dict[str, dict], problems: lis
         "target": f"{spec.target:g}", "seeds": list(design.seeds), "response": spec.response,
         "response_text": AOR_RESPONSES[spec.response], "counts": counts, "stopped": stopped,
         "now": _dt.datetime.now().isoformat(timespec="seconds"), "problems": _problems(problems)}
+    for name, st in stages.items():
+        r = st.get("runs")
+        if st.get("stopped") and st.get("not_run") and r is not None:
+            cols = ["point", "seed", "status", *[f.key for f in PAPER_FACTORS], "aor_deg", "aor_azimuthal_deg",
+                    "pile_height_mm", "discharge_rate_g_s", "wall_time_s"]
+            ctx["partial"] = {"stage": name, "done": int((r["status"] != "not run yet").sum()), "total": len(r),
+                              "table": _html(r[[c for c in cols if c in r]], f"{name}: runs so far")}
     s = stages.get("screening")
     if s and "pb" in s:
         t, pb = s["table"], s["pb"]
