@@ -52,3 +52,12 @@ campaign:
   choose: {closest_to: {friction_rr: 0.55}}                  # the paper's DWR friction_rr
   verification: {replicates: 3}
   jam_retry: {max_taps: 10}
+  # After the chain, the adaptive search on the same target, for one report with both
+  # (strategies.csv). DWR has no recorded discharge curve, so there is no second response: the
+  # search aims at the point of the AOR curve that `choose.closest_to` names, as the chain does.
+  strategy: both
+  adaptive:
+    factors: {friction_rr: null, rolling_rr: null}           # Table 3 box
+    budget: 15                                               # simulations, verification included
+    noise_sd: {aor_deg: 1.3}   # one 40 g run's front-AOR seed scatter: pooled sd over the Table 6
+                               # path, 3 seeds a step (docs/paper-comparison/runs.csv)
