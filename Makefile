@@ -6,7 +6,7 @@ RUN    := ricecal run $(if $(WORKERS),--workers $(WORKERS))
 
 .PHONY: setup setup-liggghts setup-python test test-fast campaign-single-hwr campaign-single-dwr \
         campaign-ci campaign-quick campaign-hwr campaign-dwr paper-campaign paper-compare paper-table diagnose-proof bench \
-        bench-full speed-check clean help
+        bench-full speed-check calibration-records clean help
 
 help:
 	@echo "make setup      install LIGGGHTS (Debian package 'liggghts') and ricecal"
@@ -14,6 +14,8 @@ help:
 	@echo "make campaign-single-hwr / campaign-single-dwr   one full 40 g run (~25-45 min on one core)"
 	@echo "make campaign-ci / campaign-quick   the calibration chain, small rig (<= 10 min) / mid-size (<= 30 min)"
 	@echo "make campaign-hwr / campaign-dwr    the paper's calibration chain at 40 g (~10-16 h on 2 cores)"
+	@echo "make calibration-records   archive both campaigns' finished runs and their reports into"
+	@echo "                      docs/calibration/<rice>/ (runs nothing; commit them as a campaign goes)"
 	@echo "make paper-campaign   the paper's Table 6 and verification settings and the modelling variants at 40 g"
 	@echo "                      (campaigns/paper/*.yaml: 70 runs of 7-67 min each on one core; 20.6 core-hours measured)"
 	@echo "make paper-compare    paper-campaign, then the table and plot against the paper (docs/paper-comparison/)"
@@ -57,6 +59,13 @@ campaign-hwr:
 
 campaign-dwr:
 	$(RUN) campaigns/dwr.yaml
+
+calibration-records:
+	for c in hwr dwr; do \
+	  [ -d runs/$$c ] || continue; \
+	  ricecal archive campaigns/$$c.yaml docs/calibration/$$c/runs && \
+	  ricecal report campaigns/$$c.yaml --out docs/calibration/$$c || exit 1; \
+	done
 
 campaign-quick:
 	$(RUN) campaigns/quick.yaml

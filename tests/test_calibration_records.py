@@ -1,0 +1,48 @@
+"""The committed calibration records (docs/calibration/<rice>/) regenerate the committed tables.
+
+Each folder holds the archived runs of ``campaigns/<rice>.yaml`` (``runs/``: statepoint.json and
+result.json per run) and the report and tables ``ricecal report`` made from them. Restored into an
+empty run store, the same runs must give the same tables: a record edited by hand, a table
+regenerated from other runs, or a change to the chain that moves a committed number fails here.
+No simulation runs (``ricecal report`` runs nothing).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+from ricecal.calibrate.chain import run_campaign
+from ricecal.model.design import load_design
+from ricecal.sim.store import RunStore, restore_runs
+
+ROOT = Path(__file__).resolve().parents[1]
+RECORDS = sorted(p.parent for p in (ROOT / "docs" / "calibration").glob("*/runs"))
+
+
+def test_there_are_committed_records():
+    assert RECORDS, "docs/calibration/<rice>/runs is missing: `make calibration-records` writes it"
+
+
+@pytest.mark.parametrize("folder", RECORDS, ids=[p.name for p in RECORDS])
+def test_committed_records_regenerate_the_committed_tables(folder, tmp_path):
+    src = ROOT / "campaigns" / f"{folder.name}.yaml"
+    doc = yaml.safe_load(src.read_text())
+    doc["output"] = str(tmp_path / "store")
+    design_path = tmp_path / src.name
+    design_path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    design = load_design(design_path)
+    restored = restore_runs(folder / "runs", RunStore(design.output_dir))
+    assert len(restored) == len(list((folder / "runs").iterdir()))
+    run_campaign(design, None, 1, progress=False, stored_only=True, out=tmp_path / "report")
+    tables = sorted(folder.glob("*.csv"))
+    assert any(t.name == "runs.csv" for t in tables)
+    for table in tables:
+        want, got = pd.read_csv(table), pd.read_csv(tmp_path / "report" / table.name)
+        pd.testing.assert_frame_equal(got, want, check_exact=False, rtol=1e-9, obj=str(table.relative_to(ROOT)))
+    runs = pd.read_csv(folder / "runs.csv")
+    done = runs[runs["status"] != "not run yet"]
+    assert set(done["statepoint_hash"]) <= {p.name for p in (folder / "runs").iterdir()}
