@@ -1,6 +1,6 @@
 # The paper's calibration chain for Dongnong 429 white rice (DWR) at full scale: 40 g through a
 # funnel with a 50 mm tube and a 15 mm outlet 50 mm above a stainless-steel plate; grain: Table 1
-# means, 7-sphere clump. One full run takes ~25-45 min on one core; the chain is 20 + 6 + 13 + 3
+# means, 7-sphere clump. One full run takes ~25-45 min on one core; the chain is 20 + 6 + 13 + 5
 # runs (fewer when CCD points coincide with path steps): ~10-16 h on 2 cores. A rerun continues
 # where it stopped. Don't run it in CI; campaigns/quick.yaml and ci.yaml are the small versions.
 # Time step: the default dt_fraction 0.25 (since 2026-12-13; at 0.5, 2 of 28 full-scale runs with
@@ -50,7 +50,7 @@ campaign:
     step: {friction_rr: 0.05, rolling_rr: 0.015}
   ccd: {alpha: 0.5, center: 5}                               # Table 8 layout
   choose: {closest_to: {friction_rr: 0.55}}                  # the paper's DWR friction_rr
-  verification: {replicates: 3}
+  verification: {replicates: 5}                              # the paper had 3; 5 narrow the interval of the mean
   jam_retry: {max_taps: 10}
   # After the chain, the adaptive search on the same target, for one report with both
   # (strategies.csv). DWR has no recorded discharge curve, so there is no second response: the
