@@ -106,6 +106,7 @@ MEANING = {
     "simulation.insertion_speed_m_s": "Downward speed of inserted grains.",
     "simulation.write_vtk": "Also write final.vtu for ParaView.",
     "simulation.reuse_fill": "Start each run from a shared settled fill (made at the Table 3 mean frictions).",
+    "simulation.gate_opening_s": "Time the slide gate takes to uncover the outlet (a lab's gate).",
     "simulation.probe": "A diagnostic dump of the spheres near a site (why a run blew up); its own state point.",
     "simulation.probe.from_step": "First time step dumped.",
     "simulation.probe.to_step": "Last time step dumped.",

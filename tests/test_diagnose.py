@@ -237,6 +237,47 @@ def test_a_recording_made_elsewhere_sets_rig_fill_and_mean_grain(tmp_path):
     assert "discharge_rate_g_s" not in t.index and t.loc["aor_deg", "mean"] == pytest.approx(29.5, abs=1.0)
 
 
+def test_the_labs_gate_and_kernel_mass_set_the_simulated_gate_and_clump_density(tmp_path):
+    import cv2
+    import yaml
+
+    from conftest import CAMPAIGNS
+    from ricecal.diagnose.diagnosis import design_for_recording
+    from ricecal.measure.recording import load_recording
+    from ricecal.measure.synthphoto import synth_pile_photo
+    from ricecal.sim.deck import _context, derive, mixture_for, prepare
+    from ricecal.sim.statepoint import statepoints
+
+    (tmp_path / "photos").mkdir()
+    cv2.imwrite(str(tmp_path / "photos/r0.png"), synth_pile_photo(30.0, seed=0)[0])
+    base = {"grain": {"length_mm": 6.83, "width_mm": 1.98, "thickness_mm": 1.70}, "fill_mass_g": 4.9,
+            "rig": {"outlet_diameter_mm": 15, "tube_length_mm": 10, "outlet_height_mm": 20}, "photos": ["photos/r0.png"]}
+    design = load_design(CAMPAIGNS / "diagnose" / "design.yaml")
+
+    def made(**extra):
+        (tmp_path / "recording.yaml").write_text(yaml.safe_dump({**base, **extra}))
+        notes: list[str] = []
+        return design_for_recording(design, load_recording(tmp_path), notes), notes
+    plain, n0 = made()
+    assert plain.simulation.gate_opening_s is None and plain.factors.density_kg_m3 == design.factors.density_kg_m3
+    assert "gate: unknown" in n0[0] and "first outflow" in n0[0] and "no kernel mass" in n0[1]
+    own, _ = made(gate={"opening_s": plain.rig.default_gate_opening_s()})     # ricecal's own gate: same runs
+    assert own.simulation.gate_opening_s is None
+    lab, n1 = made(gate={"opening_s": 0.08}, thousand_kernel_weight_g=21.0)
+    assert lab.simulation.gate_opening_s == 0.08 and "opened in 0.08 s" in n1[0]
+    clump = mixture_for(lab.sample)[0].clump
+    assert clump.mass_kg(lab.factors.density_kg_m3) * 1e6 == pytest.approx(21.0, rel=1e-5)   # one clump, one kernel
+    sp_plain, sp_lab = statepoints(plain)[0], statepoints(lab)[0]
+    assert derive(sp_lab).n_clumps == round(4.9e3 / 21.0)
+    assert "gate_opening_s" not in sp_plain.to_dict()["simulation"]           # earlier identities stand
+    gate_plain, gate_lab = (_context(sp, derive(sp), "h")["gate"] for sp in (sp_plain, sp_lab))
+    deck = prepare(sp_lab, tmp_path / "m").files["in.deck"].decode()
+    assert f"move/mesh mesh gate linear {gate_lab['speed_m_s']}" in deck
+    assert gate_plain["speed_m_s"] == 1.0
+    assert gate_lab["speed_m_s"] == pytest.approx(plain.rig.gate_opening_travel_mm * 1e-3 / 0.08)
+    assert gate_lab["steps"] > gate_plain["steps"]
+
+
 def test_grains_sliding_off_the_plate_are_told_from_a_blow_up(tmp_path):
     from ricecal.sim.results import SUDDEN_LOSS_SHARE, largest_loss_share
 

@@ -100,3 +100,4 @@ def test_the_report_locates_the_residuals_and_has_its_figures(diagnosed):
         assert (tmp / "out" / fig).stat().st_size > 0
     rec = (tmp / "rec" / "recording.yaml").read_text()
     assert "friction" not in rec and "plate:" in rec          # the plate named as steel, its physics not
+    assert "opening_s" in rec and "thousand_kernel_weight_g" not in rec   # the gate timed, the kernels not weighed

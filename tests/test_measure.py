@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 import cv2
+import numpy as np
 import pytest
 import yaml
 
@@ -125,3 +126,37 @@ def test_simulated_pile_dump_profile_and_rendered_photo_agree_within_1_degree(na
     photo = measure_particles_as_photo(particles, mm_per_px=0.125)
     assert photo.aor.aor_deg == pytest.approx(dump_aor.aor_deg, abs=1.0)
     assert photo.aor.pile_height_mm == pytest.approx(dump_aor.pile_height_mm, abs=0.5)
+
+
+# ---------------------------------------------------------------- what a lab knows: gate, kernel mass
+def test_gate_and_kernel_mass_in_the_recording_schema(tmp_path):
+    def sub(name):
+        (tmp_path / name).mkdir()
+        return tmp_path / name
+    rec = load_recording(_recording(sub("a"), n=1))
+    assert not rec.gate.known and rec.thousand_kernel_weight_g is None and rec.kernel_mass_mg is None
+    r2 = load_recording(_recording(sub("b"), n=1, gate={"opening_s": 0.06}, thousand_kernel_weight_g=18.5))
+    assert r2.gate.known and r2.gate.opening_s == 0.06 and r2.kernel_mass_mg == 18.5
+    assert not load_recording(_recording(sub("c"), n=1, gate="unknown")).gate.known
+    for i, (extra, key) in enumerate([({"gate": {"speed_mm_s": 500}}, "gate.speed_mm_s"),
+                                      ({"gate": {}}, "gate.opening_s"), ({"gate": "fast"}, "gate"),
+                                      ({"gate": {"opening_s": -1}}, "gate.opening_s"),
+                                      ({"thousand_kernel_weight_g": 0}, "thousand_kernel_weight_g")]):
+        with pytest.raises(ConfigError) as err:
+            load_recording(_recording(sub(f"bad{i}"), n=1, **extra))
+        assert err.value.key == key
+
+
+def test_curves_aligned_at_the_first_outflow_lose_the_gate_delay():
+    from ricecal.measure.discharge import DischargeCurve, aligned_at_first_outflow, discharge_metrics
+
+    t = np.round(np.arange(0, 1.5, 0.01), 6)
+    flow = lambda t0: np.clip(20 * (t - t0), 0, 10)                         # noqa: E731  20 g/s, 10 g
+    early, late = DischargeCurve(t, flow(0.05), "fast gate"), DischargeCurve(t, flow(0.12), "slow gate")
+    a, b = discharge_metrics(early), discharge_metrics(late)
+    assert b["discharge_start_s"] - a["discharge_start_s"] == pytest.approx(0.07, abs=1e-6)
+    aa, bb = (discharge_metrics(aligned_at_first_outflow(c)) for c in (early, late))
+    for k in ("discharge_start_s", "discharge_end_s", "discharge_rate_g_s"):
+        assert aa[k] == pytest.approx(bb[k], abs=1e-6), k
+    assert aa["discharge_start_s"] == pytest.approx((0.05 - 0.01) * 10 / 20)   # 1 % -> 5 % of 10 g at 20 g/s
+    assert aa["discharge_rate_g_s"] == pytest.approx(a["discharge_rate_g_s"])

@@ -79,15 +79,18 @@ class Simulator:
     """Runs designs through the normal runner and measures their piles like the recording."""
 
     def __init__(self, engine, workers: int, timeout_s: float | None, progress: bool, via: str,
-                 mm_per_px: float, window, counts: dict | None = None):
+                 mm_per_px: float, window, counts: dict | None = None, align: str = "gate"):
         self.engine, self.workers, self.timeout_s, self.progress = engine, workers, timeout_s, progress
-        self.via, self.mm_per_px, self.window = via, mm_per_px, window
+        self.via, self.mm_per_px, self.window, self.align = via, mm_per_px, window, align
         self.counts = counts if counts is not None else {"run_now": 0, "reused": 0, "sim_wall_s": 0.0}
 
     def like(self, recording: Recording) -> "Simulator":
         """The same simulator measuring piles like ``recording``'s camera (the counts shared)."""
+        from ricecal.diagnose.observables import alignment
+
         return Simulator(self.engine, self.workers, self.timeout_s, self.progress, self.via,
-                         recording.camera.mm_per_px or DEFAULT_MM_PER_PX, self.window, self.counts)
+                         recording.camera.mm_per_px or DEFAULT_MM_PER_PX, self.window, self.counts,
+                         alignment(recording))
 
     def points(self, named: Sequence[tuple[str, Design]], keys: Sequence[str], min_ok: int = 2) -> dict[str, Point]:
         """Simulate every (label, design) x its seeds in one batch; measure the ok runs.
@@ -127,7 +130,7 @@ class Simulator:
             if len(ok) >= min_ok:
                 try:
                     obs = observables_from_runs(ok, via=self.via, mm_per_px=self.mm_per_px, label=label,
-                                                window=self.window)
+                                                window=self.window, align=self.align)
                     table = item_table(obs, keys)
                 except RicecalError as err:  # e.g. a pile one grain high: no flank to photograph
                     error = " ".join(str(err).split())
@@ -139,13 +142,43 @@ class Simulator:
 
 
 # ---------------------------------------------------------------- the base design and its points
-def design_for_recording(design: Design, rec: Recording) -> Design:
-    """The design with the recording's rig, fill mass and mean grain (monodisperse, whole)."""
+def design_for_recording(design: Design, rec: Recording, notes: list[str] | None = None) -> Design:
+    """The design with the recording's rig, fill mass, mean grain (monodisperse, whole) and what
+    else the lab knew: its gate's opening time, and its kernel mass (the clump density is set so
+    that one clump weighs one kernel). ``notes`` gets a sentence on each, known or not."""
+    notes = notes if notes is not None else []
     g = rec.grain
     grain = replace(g, length_sd_mm=None, width_sd_mm=None, thickness_sd_mm=None)
     sample = SampleSpec(rec.sample if _is_token(rec.sample) else design.sample.label, grain,
                         design.sample.spheres_per_grain)
-    return replace(design, sample=sample, rig=rec.rig, fill_mass_g=rec.fill_mass_g)
+    out = replace(design, sample=sample, rig=rec.rig, fill_mass_g=rec.fill_mass_g)
+    gate = getattr(rec, "gate", None)
+    if gate is not None and gate.known:
+        own = rec.rig.default_gate_opening_s()
+        if abs(gate.opening_s - own) > 1e-6 * own:
+            out = replace(out, simulation=replace(out.simulation, gate_opening_s=gate.opening_s))
+        notes.append(f"the recording's gate opened in {gate.opening_s:g} s; the simulated gate opens in the same "
+                     "time, and discharge times count from its first movement in both")
+    else:
+        notes.append("the recording does not say how its gate opened (gate: unknown): every discharge curve is "
+                     "aligned at its first outflow (1 % of the mass out), so the start and end times count from "
+                     "there and the two gates drop out")
+    mass = getattr(rec, "kernel_mass_mg", None)
+    from ricecal.sim.deck import mixture_for
+
+    vol_m3 = mixture_for(out.sample)[0].clump.mass_kg(1.0)
+    if mass is not None:
+        rho = float(f"{mass * 1e-6 / vol_m3:.6g}")
+        f = Factors.from_mapping({"density_kg_m3": rho}, "thousand_kernel_weight_g", out.factors)
+        out = replace(out, factors=f, runs=tuple(replace(r, density_kg_m3=rho) for r in out.runs))
+        notes.append(f"kernel mass {mass:g} mg (thousand-kernel weight): the clump density is set to {rho:g} kg/m^3 "
+                     f"so that one clump weighs one kernel ({rec.fill_mass_g / mass * 1e3:.0f} grains in the fill)")
+    else:
+        rho = out.factors.density_kg_m3
+        notes.append(f"no kernel mass in the recording (thousand_kernel_weight_g): the clump weighs "
+                     f"{rho * vol_m3 * 1e6:.3g} mg at the design's density {rho:g} kg/m^3; the fill's grain count "
+                     "follows from it (add density_kg_m3 to diagnose.factors to calibrate it)")
+    return out
 
 
 def _is_token(s: str) -> bool:
@@ -461,13 +494,13 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
     recalibrated models are predicted on them (:mod:`ricecal.diagnose.checks`).
     """
     from ricecal.diagnose.checks import load_checks
-    from ricecal.diagnose.observables import observables_from_recording
+    from ricecal.diagnose.observables import alignment, observables_from_recording
 
     checks = load_checks(recording, checks)  # before any simulation: a wrong check recording fails at once
     t0 = time.monotonic()
     spec = parse_diagnose(design.extra.get("diagnose"), design.source, len(design.seeds))
     notes: list[str] = []
-    base_design = design_for_recording(design, recording)
+    base_design = design_for_recording(design, recording, notes)
     recorded = observables_from_recording(recording)
     keys = [k for k in DIAG_KEYS if k in recorded.stats]
     rec = item_table(recorded, keys)
@@ -485,7 +518,8 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
         factors = factors[:len(responses)]
     held_scalars = [h for h in spec.held_out if h != PROFILE]
     sim = Simulator(engine, workers, timeout_s, progress, spec.via,
-                    recording.camera.mm_per_px or DEFAULT_MM_PER_PX, design.post.window)
+                    recording.camera.mm_per_px or DEFAULT_MM_PER_PX, design.post.window,
+                    align=alignment(recording))
 
     cb = calibrate(sim, spec, design, base_design, factors, responses, rec, keys, held_scalars, notes)
     clean, p_base, zb = base_is_clean(cb.base, cb.fit_items, len(factors), spec.alpha)

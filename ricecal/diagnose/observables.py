@@ -41,6 +41,7 @@ import numpy as np
 import pandas as pd
 
 from ricecal.measure.discharge import DischargeCurve, discharge_metrics
+from ricecal.measure.discharge import align as align_curve
 from ricecal.errors import InputError, RicecalError
 from ricecal.measure.pile import PileProfile
 from ricecal.diagnose.observables_text import WORDS, summarise
@@ -219,7 +220,7 @@ def _grid(radius_units: str, grid, fits: Sequence[AORResult]) -> np.ndarray:
 
 def build_observables(profiles: Sequence[PileProfile], curves: Sequence[DischargeCurve] | None = None, *,
                       label: str = "", radius_units: str = "r/R", grid=None,
-                      window: tuple[float, float] = DEFAULT_WINDOW) -> ObservableSet:
+                      window: tuple[float, float] = DEFAULT_WINDOW, align: str = "gate") -> ObservableSet:
     """The :class:`ObservableSet` of a list of repeats.
 
     Parameters
@@ -237,6 +238,10 @@ def build_observables(profiles: Sequence[PileProfile], curves: Sequence[Discharg
         0 to 1.1 x the largest base radius by :data:`MM_STEP`.
     window : (float, float)
         Flank-fit window, fractions of the pile height.
+    align : {"gate", "first_outflow"}
+        Time origin of the discharge curves: the gate's first movement (as recorded), or the
+        first outflow (:func:`ricecal.measure.discharge.aligned_at_first_outflow`: a
+        recording whose gate is unknown, and every simulation compared with it).
 
     Raises
     ------
@@ -254,7 +259,7 @@ def build_observables(profiles: Sequence[PileProfile], curves: Sequence[Discharg
         metrics, cfloors = [], []
         for c in curves:
             try:
-                metrics.append(discharge_metrics(c))
+                metrics.append(discharge_metrics(align_curve(c, align)))
             except RicecalError as err:
                 raise InputError(f"{label or 'observables'}: {err}") from err
             dt = float(np.median(np.diff(c.t_s)))
@@ -365,4 +370,12 @@ def observables_from_recording(recording, **kwargs) -> ObservableSet:
     profiles = [measure_photo(p, mm_per_px=rec.camera.mm_per_px, plate_row_px=rec.camera.plate_row_px).profile
                 for p in rec.photos]
     curves = [curve_from_frame(read_discharge_csv(p), str(p)) for p in rec.discharge]
+    kwargs.setdefault("align", alignment(rec))
     return build_observables(profiles, curves or None, label=str(rec.folder), **kwargs)
+
+
+def alignment(recording) -> str:
+    """How discharge curves are compared with ``recording``: ``gate`` if its gate is known, else
+    ``first_outflow``."""
+    gate = getattr(recording, "gate", None)
+    return "gate" if gate is not None and gate.known else "first_outflow"

@@ -237,7 +237,7 @@ def write_recording(design: Design, spec: SynthSpec, runs: Sequence[FinishedRun]
     """Write the recording of ``runs`` (one per repeat) into ``out_dir``; returns recording.yaml.
 
     Only what a lab states is written: sample label, grain size, fill mass, rig, camera,
-    photos and balance records.
+    the gate's opening time, photos and balance records (not the kernel mass).
     """
     if not runs:
         raise InputError("no settled truth run to make a recording from")
@@ -264,6 +264,9 @@ def write_recording(design: Design, spec: SynthSpec, runs: Sequence[FinishedRun]
     doc["rig"] = {k: v for k, v in design.rig.as_dict().items() if k != "n_segments"}  # a mesh setting
     doc["rig"].update(spec.stated_rig or {})  # what the lab wrote down, right or wrong
     doc["camera"] = {"view": "front", "mm_per_px": spec.mm_per_px, "plate_row_px": 0.8 * size[1]}
+    # the truth's gate, as a lab that timed its gate states it (t = 0 of the balance records)
+    opening = design.simulation.gate_opening_s or design.rig.default_gate_opening_s()
+    doc["gate"] = {"opening_s": float(f"{opening:.6g}")}
     doc["photos"] = photos
     if len(curves) == len(runs):
         (out / "discharge").mkdir()

@@ -30,6 +30,10 @@ log = logging.getLogger(__name__)
 DISCHARGE_TXT = "discharge.txt"
 #: Fractions of the final mass that bound the start, the steady window and the end.
 START, STEADY, END = 0.05, (0.2, 0.8), 0.95
+#: Share of the final mass out that marks the first outflow (:func:`aligned_at_first_outflow`).
+FIRST = 0.01
+#: How curves are aligned in time: at the gate's first movement, or at the first outflow.
+ALIGNMENTS = ("gate", "first_outflow")
 #: A check interval whose flow is below this share of the mean rate counts as stalled.
 STALL_SHARE = 0.2
 #: Gravitational acceleration, m/s^2.
@@ -156,6 +160,33 @@ def run_discharge_curve(run_dir: Path, result: dict) -> DischargeCurve | None:
     nsph = int(result["n_spheres_per_grain"])
     return read_sim_discharge(path, float(result["t_gate_s"]), int(result["n_grains"]) * nsph, nsph,
                               float(result["grain_mass_mg"]) * 1e-3)
+
+
+def aligned_at_first_outflow(curve: DischargeCurve, share: float = FIRST) -> DischargeCurve:
+    """The curve with t = 0 where ``share`` of its final mass has left (the first outflow).
+
+    When a recording does not say how its gate opened, start and end times counted from the
+    gate differ between two rigs by the gates alone; counted from the first outflow, they
+    describe the flow. Rate and intermittency do not change.
+
+    Raises
+    ------
+    InputError
+        If nothing was discharged.
+    """
+    m = np.maximum.accumulate(curve.mass_g)
+    total = float(m[-1] - m[0])
+    if not total > 0:
+        raise InputError(f"{curve.source or 'discharge curve'}: no mass was discharged")
+    t0 = _crossing(curve.t_s, m - m[0], share * total)
+    return DischargeCurve(curve.t_s - t0, curve.mass_g, curve.source)
+
+
+def align(curve: DischargeCurve, how: str) -> DischargeCurve:
+    """``curve`` aligned as ``how`` says (one of :data:`ALIGNMENTS`; ``gate``: unchanged)."""
+    if how not in ALIGNMENTS:
+        raise InputError(f"discharge alignment must be one of {', '.join(ALIGNMENTS)}, got {how!r}")
+    return curve if how == "gate" else aligned_at_first_outflow(curve)
 
 
 def curve_from_frame(df, source: str = "") -> DischargeCurve:

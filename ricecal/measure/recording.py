@@ -11,9 +11,23 @@ Schema (validated on load; paths are relative to the YAML's folder)::
     photos: [photos/repeat1.png, photos/repeat2.png]           # one per repeat
     discharge: [discharge/repeat1.csv, discharge/repeat2.csv]  # optional; columns t_s,mass_g
     measured_aor_deg: 32.38     # optional: what the lab reported
+    thousand_kernel_weight_g: 17.9   # optional: mass of 1000 kernels, g (a standard rice measurement)
+    gate: {opening_s: 0.06}     # optional: how the gate opened (below); default unknown
 
 Discharge CSVs are a balance under the plate: cumulative mass (g) against time (s) with
-t = 0 at gate opening.
+t = 0 when the gate started to open.
+
+What a lab may not know, and what is then aligned so that it does not matter:
+
+- ``gate``: ``{opening_s: s}``, the time from the gate's first movement until the outlet is
+  fully open (the simulation's slide gate then opens in the same time, and t = 0 is the
+  first movement in both); or ``unknown`` (the default). Unknown, the discharge curves of
+  the recording and of every simulation are aligned at their first outflow
+  (:data:`ricecal.measure.discharge.FIRST` of the mass out), so the start and end times count
+  from there and the rig's gate speed drops out.
+- ``thousand_kernel_weight_g``: known, the simulated clump's density is set so that one clump
+  weighs one kernel, and the fill holds as many grains as the lab's. Unknown, the design's
+  density stands (and with it the grain count), which ``diagnose.factors`` may calibrate.
 """
 
 from __future__ import annotations
@@ -33,7 +47,8 @@ from ricecal.model.grain import GrainDims
 
 RECORDING_NAME = "recording.yaml"
 KEYS = {"sample", "grain", "grains_csv", "fill_mass_g", "rig", "camera", "photos", "discharge",
-        "measured_aor_deg"}
+        "measured_aor_deg", "thousand_kernel_weight_g", "gate"}
+GATE_KEYS = {"opening_s"}
 CAMERA_KEYS = {"view", "mm_per_px", "plate_row_px"}
 VIEWS = ("front", "side")
 
@@ -46,6 +61,19 @@ class Camera:
     view: str = "front"
     mm_per_px: float | None = None
     plate_row_px: float | None = None
+
+
+@dataclass(frozen=True)
+class Gate:
+    """How the recording's gate opened: ``opening_s`` (first movement to fully open, s) or None
+    (unknown: discharge curves are aligned at the first outflow)."""
+
+    opening_s: float | None = None
+
+    @property
+    def known(self) -> bool:
+        """Whether the opening time is known."""
+        return self.opening_s is not None
 
 
 @dataclass(frozen=True)
@@ -72,6 +100,10 @@ class Recording:
         Discharge curves, one per repeat, or empty.
     measured_aor_deg : float or None
         AOR the lab reported, degrees.
+    thousand_kernel_weight_g : float or None
+        Mass of 1000 kernels, g (one kernel's mass in mg); None: not measured.
+    gate : Gate
+        How the gate opened (unknown by default).
     """
 
     folder: Path
@@ -83,6 +115,13 @@ class Recording:
     photos: tuple[Path, ...]
     discharge: tuple[Path, ...]
     measured_aor_deg: float | None
+    thousand_kernel_weight_g: float | None = None
+    gate: Gate = Gate()
+
+    @property
+    def kernel_mass_mg(self) -> float | None:
+        """Mean mass of one kernel, mg (the thousand-kernel weight in g), or None."""
+        return self.thousand_kernel_weight_g
 
     def discharge_curves(self) -> list[pd.DataFrame]:
         """Each discharge CSV as a DataFrame with columns ``t_s`` and ``mass_g``."""
@@ -207,4 +246,23 @@ def load_recording(path: str | Path) -> Recording:
     measured = data.get("measured_aor_deg")
     if measured is not None:
         measured = _num(measured, "measured_aor_deg", src, hi=90.0)
-    return Recording(folder, sample, grain, fill, rig, Camera(view, mmpp, row), photos, discharge, measured)
+    tkw = data.get("thousand_kernel_weight_g")
+    if tkw is not None:
+        tkw = _num(tkw, "thousand_kernel_weight_g", src, hi=1000.0)
+    return Recording(folder, sample, grain, fill, rig, Camera(view, mmpp, row), photos, discharge, measured, tkw,
+                     _gate(data.get("gate"), src))
+
+
+def _gate(raw: Any, src: str) -> Gate:
+    """``gate``: absent or ``unknown``, or ``{opening_s: s}``."""
+    if raw is None or raw == "unknown":
+        return Gate()
+    if not isinstance(raw, Mapping):
+        raise ConfigError("gate", f"must be unknown or {{opening_s: seconds}}, got {raw!r}", src)
+    for k in raw:
+        if k not in GATE_KEYS:
+            raise ConfigError(f"gate.{k}", f"unknown key; allowed: {', '.join(sorted(GATE_KEYS))} (the time from "
+                              "the gate's first movement until the outlet is fully open), or gate: unknown", src)
+    if "opening_s" not in raw:
+        raise ConfigError("gate.opening_s", "is required in a gate mapping (or write gate: unknown)", src)
+    return Gate(_num(raw["opening_s"], "gate.opening_s", src, hi=10.0))

@@ -232,6 +232,10 @@ class SimSpec:
         factors or the jam settings share one fill. Default false: every run fills its own funnel.
     probe : ProbeSpec, optional
         Dump the spheres near a site at chosen steps (diagnosing a blow-up). Default: none.
+    gate_opening_s : float, optional
+        Time the slide gate takes from its first movement until the outlet is fully open, s
+        (a recording's ``gate.opening_s``). Default: ricecal's gate, which slides at
+        :data:`ricecal.model.rig.GATE_SPEED_M_S` (17.5 ms for the 15 mm outlet).
     """
 
     dt_fraction: float | str = 0.25
@@ -244,6 +248,7 @@ class SimSpec:
     write_vtk: bool = False
     probe: ProbeSpec | None = None
     reuse_fill: bool = False
+    gate_opening_s: float | None = None
 
 
 @dataclass(frozen=True)
@@ -495,7 +500,12 @@ def _simulation(data: Mapping[str, Any], source: str | None) -> SimSpec:
         raise ConfigError("simulation.write_vtk", f"must be true or false, got {vtk!r}", source)
     probe = None if data.get("probe") is None else _probe(_mapping(data["probe"], "simulation.probe", source),
                                                            source)
-    return SimSpec(write_vtk=vtk, probe=probe, reuse_fill=reuse, **kw)
+    note("simulation.gate_opening_s", "number", default=None, lo=0.0, hi=10.0, open_lo=True,
+         note="s; default: ricecal's slide gate at 1 m/s")
+    gate = None if data.get("gate_opening_s") is None else _number(data, "gate_opening_s", None,
+                                                                   "simulation.gate_opening_s", source, lo=0.0,
+                                                                   hi=10.0)
+    return SimSpec(write_vtk=vtk, probe=probe, reuse_fill=reuse, gate_opening_s=gate, **kw)
 
 
 def _probe(data: Mapping[str, Any], source: str | None) -> ProbeSpec:

@@ -65,6 +65,8 @@ _DECIMALS = 6
 LIGGGHTS_MIN_ANGLE_SOFT_DEG = 0.5
 #: Allowed plate materials (the paper's plate is stainless steel).
 PLATE_MATERIALS = ("stainless_steel",)
+#: Speed of ricecal's slide gate, m/s (``simulation.gate_opening_s`` sets another).
+GATE_SPEED_M_S = 1.0
 
 _MIN_SEGMENTS = 8
 _MAX_SEGMENTS = 180
@@ -254,6 +256,19 @@ class RigSpec:
     def gate_z_mm(self) -> float:
         """Height of the gate's upper face: ``GATE_GAP_MM`` below the outlet rim, mm."""
         return self.outlet_height_mm - GATE_GAP_MM
+
+    @property
+    def gate_opening_travel_mm(self) -> float:
+        """How far the slide gate moves from closed until the outlet is fully uncovered, mm."""
+        return 0.5 * (self.gate_diameter_mm + self.outlet_diameter_mm)
+
+    def gate_speed_m_s(self, opening_s: float | None = None) -> float:
+        """Slide speed that opens the outlet in ``opening_s`` (None: :data:`GATE_SPEED_M_S`), m/s."""
+        return GATE_SPEED_M_S if opening_s is None else self.gate_opening_travel_mm * 1e-3 / float(opening_s)
+
+    def default_gate_opening_s(self) -> float:
+        """Time ricecal's own gate takes to uncover the outlet, s."""
+        return self.gate_opening_travel_mm * 1e-3 / GATE_SPEED_M_S
 
     @property
     def gate_diameter_mm(self) -> float:

@@ -291,7 +291,7 @@ def _context(sp: StatePoint, d: DerivedRun, sp_hash: str) -> dict[str, Any]:
     half = max(rig.plate_radius_mm * 1e-3, top_r + 0.01)
     tap_steps = max(1, int(round(jam.tap_cycles * jam.tap_period_s / d.dt_s)))
     gate_travel = rig.gate_diameter_mm * 1e-3 + rig.outlet_diameter_mm * 1e-3 + 0.01
-    gate_speed = 1.0
+    gate_speed = rig.gate_speed_m_s(sim.gate_opening_s)
     seeds = liggghts_seeds(sp.seed)
     check_s = d.check_steps * d.dt_s
     coh = None

@@ -120,6 +120,8 @@ def _simulation_dict(sim: SimSpec) -> dict[str, Any]:
         d.pop("probe")
     if not sim.reuse_fill:  # left out when off, so adding the key kept every earlier identity
         d.pop("reuse_fill")
+    if sim.gate_opening_s is None:  # ricecal's own gate: left out, as above
+        d.pop("gate_opening_s")
     return d
 
 
