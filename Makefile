@@ -62,7 +62,7 @@ campaign-dwr:
 
 calibration-records:
 	for c in hwr dwr; do \
-	  [ -d runs/$$c ] || continue; \
+	  ls runs/$$c/*/result.json >/dev/null 2>&1 || continue; \
 	  ricecal archive campaigns/$$c.yaml docs/calibration/$$c/runs && \
 	  ricecal report campaigns/$$c.yaml --out docs/calibration/$$c || exit 1; \
 	done

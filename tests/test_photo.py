@@ -262,3 +262,35 @@ def test_roi_coordinates(tmp_path):
     annotate(m, img, tmp_path / "roi.png")
     with pytest.raises(InputError, match="roi"):
         measure_photo(img, roi=(0, 0, 5000, 10))
+
+
+# grains lying one deep on the plate around the pile (a dense, flat layer: its top is a straight
+# line one grain thickness above the plate, which an edge-on plate band also shows)
+LAYER = {"scattered": 300, "scatter_tilt_deg": 2.0, "grain_mm": (6.83, 1.98), "grain_thickness_mm": 1.7,
+         "mm_per_px": 0.125, "width_px": 1200, "height_px": 700, "base_radius_mm": 40.0, "noise_sigma": 4.0}
+
+
+@pytest.mark.parametrize("scene,source", [
+    ({"plate_level": 45.0, "below_level": 45.0}, "under-grains"),        # no plate edge seen: the layer's bottom
+    ({"plate_level": 120.0, "below_level": 80.0}, "plate-band"),         # plate edge beneath the layer
+    ({"plate_level": LEVELS["bright"]["pile"]}, "plate-band"),           # plate edge as bright as the rice
+])
+@pytest.mark.parametrize("thickness_known", [True, False])
+def test_plate_line_found_beneath_grains_lying_on_the_plate(scene, source, thickness_known):
+    img, truth = synth_pile_photo(32.0, seed=1, **LAYER, **scene)
+    m = measure_photo(img, mm_per_px=0.125, grain_thickness_mm=1.7 if thickness_known else None)
+    assert m.plate_source == source
+    assert abs(m.plate_row_px - truth.plate_row_px) < 1.5, (m.plate_row_px, truth.plate_row_px)
+    given = measure_photo(img, mm_per_px=0.125, plate_row_px=truth.plate_row_px)
+    assert m.aor.pile_height_mm == pytest.approx(given.aor.pile_height_mm, abs=0.2)
+    assert m.aor.base_radius_mm == pytest.approx(given.aor.base_radius_mm, abs=0.5)
+    assert abs(m.aor.aor_deg - 32.0) < TOL_DEG
+
+
+def test_a_layer_thicker_than_a_grain_is_not_taken_for_grains():
+    """Three grain thicknesses of rice lying round the pile: with the thickness known it is not one
+    layer, so the band's top stays the plate (as for a plate edge), not its bottom."""
+    img, truth = synth_pile_photo(32.0, seed=1, **{**LAYER, "grain_thickness_mm": 5.1},
+                                  plate_level=45.0, below_level=45.0)
+    m = measure_photo(img, mm_per_px=0.125, grain_thickness_mm=1.7)
+    assert m.plate_source != "under-grains"

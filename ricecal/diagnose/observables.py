@@ -367,8 +367,8 @@ def observables_from_recording(recording, **kwargs) -> ObservableSet:
     from ricecal.measure.recording import load_recording, read_discharge_csv
 
     rec = recording if hasattr(recording, "photos") else load_recording(recording)
-    profiles = [measure_photo(p, mm_per_px=rec.camera.mm_per_px, plate_row_px=rec.camera.plate_row_px).profile
-                for p in rec.photos]
+    profiles = [measure_photo(p, mm_per_px=rec.camera.mm_per_px, plate_row_px=rec.camera.plate_row_px,
+                              grain_thickness_mm=rec.grain.thickness_mm).profile for p in rec.photos]
     curves = [curve_from_frame(read_discharge_csv(p), str(p)) for p in rec.discharge]
     kwargs.setdefault("align", alignment(rec))
     return build_observables(profiles, curves or None, label=str(rec.folder), **kwargs)

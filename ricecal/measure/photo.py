@@ -80,7 +80,9 @@ class PhotoMeasurement:
     plate_tilt_deg : float
         Angle by which the plate line descends to the right in the original image, deg.
     plate_source : str
-        ``"given"``, ``"pile-base"`` (flat bottom of the pile region) or ``"plate-band"``.
+        ``"given"``, ``"pile-base"`` (flat bottom of the pile region), ``"plate-band"`` (top of
+        the plate edge in the foreground) or ``"under-grains"`` (bottom of a layer of grains
+        lying one deep on the plate around the pile).
     mm_per_px : float or None
         Scale used, mm/px.
     axis_col_px : float
@@ -300,13 +302,61 @@ def _clean(mask: np.ndarray, k: int) -> np.ndarray:
     return (m > 0) | holes
 
 
-def _plate_from_component(comp: np.ndarray) -> tuple[float, str]:
+#: A band under the heap no thicker than this share of the heap's height is taken for grains
+#: lying one deep on the plate when the grain size is not known.
+LAYER_SHARE = 0.12
+#: ... and, when it is, no thicker than this many grain thicknesses.
+LAYER_GRAINS = 1.6
+
+
+def _grain_layer(comp: np.ndarray, r_top: int, layer_px: float | None) -> tuple[float, str] | None:
+    """The plate row under a band whose top is row ``r_top``, if grains lie on the plate there.
+
+    A plate edge in the foreground spans the frame. Grains lying one deep around a heap end
+    inside it, and the band they make is about one grain thick: measured in the columns
+    where the region holds nothing above the band (the layer alone), its median thickness is
+    at most ``layer_px`` (or :data:`LAYER_SHARE` of the heap's height). The plate is then the
+    band's bottom, where the grains rest: ``"under-grains"``. When the region below ``r_top``
+    spans the frame (the plate edge, with grains lying on it nearer the heap) and its top in the
+    outer tenth of the frame on both sides lies lower than ``r_top``, the plate is that lower
+    top: ``"plate-band"``.
+    Returns None when the band's top is the plate.
+    """
+    h, w = comp.shape
+    rows = np.flatnonzero(comp.any(axis=1))
+    cols = np.flatnonzero(comp[r_top:r_top + 3].any(axis=0))
+    if cols.size < 4:
+        return None
+    top = comp.argmax(axis=0)
+    below = np.flatnonzero(comp[r_top:].any(axis=0))
+    if below[0] <= 2 and below[-1] >= w - 3:  # the region reaches the frame's edges: a plate edge
+        edge = max(4, int(0.1 * w))
+        outer = [below[below < edge], below[below > w - 1 - edge]]
+        lows = [float(np.median(top[c])) for c in outer]
+        if min(lows) > r_top + 2 and abs(lows[0] - lows[1]) <= 2:  # grains lie on it nearer the heap
+            return float(np.mean(lows)) - 0.5, "plate-band"
+        return None
+    alone = cols[top[cols] >= r_top - 1]  # nothing of the heap above the band here
+    if alone.size < 4:
+        return None
+    bottom = h - 1 - comp[::-1, alone].argmax(axis=0)
+    thick = bottom - top[alone] + 1
+    limit = layer_px if layer_px else LAYER_SHARE * (r_top - rows[0])
+    if np.median(thick) > limit:
+        return None
+    return float(np.median(bottom)) + 0.5, "under-grains"
+
+
+def _plate_from_component(comp: np.ndarray, layer_px: float | None = None) -> tuple[float, str]:
     """Plate surface row (continuous) under a candidate region, and how it was found.
 
     Going down from the top, the region's fill fraction per row grows slowly along a
     heap; a jump of more than 0.12 of its column span within two rows is the top of a
-    band that the heap stands on (plate edge in the foreground): ``"plate-band"``.
-    Otherwise the plate is the flat bottom of the region: ``"pile-base"``.
+    band that the heap stands on. A band that spans the frame is the plate edge in the
+    foreground: the plate is its top, ``"plate-band"``. A thin band that ends inside the
+    frame is grains lying one deep on the plate around the heap (:func:`_grain_layer`): the
+    plate is its bottom, ``"under-grains"``. Otherwise the plate is the flat bottom of the
+    region: ``"pile-base"``.
     """
     rows = np.flatnonzero(comp.any(axis=1))
     cols = np.flatnonzero(comp.any(axis=0))
@@ -319,7 +369,8 @@ def _plate_from_component(comp: np.ndarray) -> tuple[float, str]:
             i = int(cand[0])
             j = min(i + int(np.argmax(jump[i:i + 3])), frac.size - 3)  # steepest rise nearby
             r = j + 1 + (1 if frac[j + 2] - frac[j + 1] > frac[j + 1] - frac[j] else 0)
-            return float(rows[0] + r) - 0.5, "plate-band"
+            under = _grain_layer(comp, int(rows[0] + r), layer_px)
+            return under if under is not None else (float(rows[0] + r) - 0.5, "plate-band")
     bottom = sub.shape[0] - 1 - sub[::-1].argmax(axis=0)
     span = bottom.size
     mid = slice(int(0.2 * span), max(int(0.8 * span), int(0.2 * span) + 1))
@@ -378,7 +429,8 @@ def _flat_bottom(region: np.ndarray, min_h: float) -> bool:
     return bool(q3 - q1 <= max(3.0, 0.08 * max(rows[-1] - rows[0] + 1, min_h)))
 
 
-def _find_pile(mask: np.ndarray, plate_y: float | None, min_h: float, strict: bool = True):
+def _find_pile(mask: np.ndarray, plate_y: float | None, min_h: float, strict: bool = True,
+               layer_px: float | None = None):
     """Largest heap standing on the plate line: (pile mask, plate row, source) or None."""
     n, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
     order = np.argsort(-stats[1:, cv2.CC_STAT_AREA])[:6] + 1
@@ -386,10 +438,10 @@ def _find_pile(mask: np.ndarray, plate_y: float | None, min_h: float, strict: bo
         if stats[i, cv2.CC_STAT_AREA] < 4 * min_h:
             break
         comp = lab == i
-        py, how = (plate_y, "given") if plate_y is not None else _plate_from_component(comp)
+        py, how = (plate_y, "given") if plate_y is not None else _plate_from_component(comp, layer_px)
         if strict and how == "pile-base" and not _flat_bottom(comp, min_h):
             continue
-        pile = _pile_on_plate(comp, py, min_h, flat_base=strict and how != "plate-band")
+        pile = _pile_on_plate(comp, py, min_h, flat_base=strict and how == "pile-base")
         if pile is not None:
             return pile, py, how
     return None
@@ -441,7 +493,8 @@ def measure_photo(image, mm_per_px: float | None = None, plate_row_px: float | N
                   plate_tilt_deg: float | None = None, polarity: str = "auto",
                   threshold: float | None = None, window: tuple[float, float] | None = None,
                   denoise_px: int | None = None,
-                  roi: tuple[int, int, int, int] | None = None) -> PhotoMeasurement:
+                  roi: tuple[int, int, int, int] | None = None,
+                  grain_thickness_mm: float | None = None) -> PhotoMeasurement:
     """Measure the angle of repose of a pile on a front photograph.
 
     Parameters
@@ -468,6 +521,10 @@ def measure_photo(image, mm_per_px: float | None = None, plate_row_px: float | N
         or a ruler. ``plate_row_px`` (a whole-photo row, at the roi's centre column),
         ``boundary_px`` and ``rotation`` refer to the whole photo; the levelled
         quantities (``plate_row_px``, ``axis_col_px``, ``mask`` of the result) to the roi.
+    grain_thickness_mm : float, optional
+        Grain thickness, mm (a recording's ``grain``). With ``mm_per_px`` it tells a band of
+        grains lying one deep on the plate (at most :data:`LAYER_GRAINS` thicknesses) from a
+        plate edge; without it the band may be at most :data:`LAYER_SHARE` of the pile height.
 
     Returns
     -------
@@ -504,6 +561,7 @@ def measure_photo(image, mm_per_px: float | None = None, plate_row_px: float | N
     else:
         tilt, tilt_src = float(plate_tilt_deg), "given"
     min_h = max(MIN_PILE_PX, MIN_PILE_FRAC * h)
+    layer_px = (LAYER_GRAINS * grain_thickness_mm / mm_per_px) if (grain_thickness_mm and mm_per_px) else None
     if polarity == "auto" and threshold is not None:
         polarity = "dark" if threshold < 1.0 else "bright"
     cands = ("dark", "bright") if polarity == "auto" else (polarity,)
@@ -516,10 +574,10 @@ def measure_photo(image, mm_per_px: float | None = None, plate_row_px: float | N
             contrasts[pol] = (rel, con)
             continue
         res = _measure_levelled(flat, t, pol, tilt or 0.0, plate_row_px, min_h, k,
-                                strict=tilt is not None)
+                                strict=tilt is not None, layer_px=layer_px)
         if res is not None and tilt is None:  # no plate line seen: level on the pile base
-            base_tilt = _base_tilt(res[0]) if res[4] != "plate-band" else 0.0
-            res = _measure_levelled(flat, t, pol, base_tilt, plate_row_px, min_h, k, strict=True)
+            base_tilt = _base_tilt(res[0]) if res[4] == "pile-base" else 0.0
+            res = _measure_levelled(flat, t, pol, base_tilt, plate_row_px, min_h, k, strict=True, layer_px=layer_px)
         if res is None:
             continue
         if best is None or res[0].sum() > best[1][0].sum():
@@ -567,7 +625,7 @@ def measure_photo(image, mm_per_px: float | None = None, plate_row_px: float | N
                             mask=pile, rotation=m, contrast=con, source=name, image_shape=shape)
 
 
-def _measure_levelled(flat, t, pol, tilt, plate_row_px, min_h, k, strict=True):
+def _measure_levelled(flat, t, pol, tilt, plate_row_px, min_h, k, strict=True, layer_px=None):
     """Level, binarise, find the pile: (pile, levelled flat, M, plate_y, how, tilt) or None."""
     h, w = flat.shape
     m = cv2.getRotationMatrix2D((0.5 * (w - 1), 0.5 * (h - 1)), tilt, 1.0)
@@ -577,7 +635,7 @@ def _measure_levelled(flat, t, pol, tilt, plate_row_px, min_h, k, strict=True):
     if plate_row_px is not None:
         plate_y = float((m @ np.array([0.5 * (w - 1), float(plate_row_px), 1.0]))[1])
     mask = _clean(_fg(flat_l, t, pol), k)
-    found = _find_pile(mask, plate_y, min_h, strict)
+    found = _find_pile(mask, plate_y, min_h, strict, layer_px)
     if found is None:
         return None
     pile, py, how = found

@@ -42,14 +42,17 @@ class PhotoRow:
 
 
 def measure_photos(photos: Sequence[Path], mm_per_px: float | None, plate_row_px: float | None = None,
-                   out_dir: Path | None = None) -> list[PhotoRow]:
-    """Measure each photo and write ``<stem>.aor.png`` next to it (or into ``out_dir``)."""
+                   out_dir: Path | None = None, grain_thickness_mm: float | None = None) -> list[PhotoRow]:
+    """Measure each photo and write ``<stem>.aor.png`` next to it (or into ``out_dir``).
+
+    ``grain_thickness_mm`` (a recording's grain) tells grains lying on the plate from a plate edge.
+    """
     rows = []
     for p in photos:
         p = Path(p)
         if not p.is_file():
             raise InputError(f"{p}: photo not found")
-        m = measure_photo(p, mm_per_px=mm_per_px, plate_row_px=plate_row_px)
+        m = measure_photo(p, mm_per_px=mm_per_px, plate_row_px=plate_row_px, grain_thickness_mm=grain_thickness_mm)
         target = (Path(out_dir) if out_dir else p.parent) / f"{p.stem}.aor.png"
         target.parent.mkdir(parents=True, exist_ok=True)
         annotate(m, p, target)
@@ -110,7 +113,8 @@ def measure_command(paths: Sequence[str], mm_per_px: float | None = None, as_jso
         recording = load_recording(ps[0])
         scale = mm_per_px if mm_per_px is not None else recording.camera.mm_per_px
         rows = measure_photos(recording.photos, scale, recording.camera.plate_row_px,
-                              Path(out_dir) if out_dir else recording.folder / "annotated")
+                              Path(out_dir) if out_dir else recording.folder / "annotated",
+                              recording.grain.thickness_mm)
     else:
         if mm_per_px is not None and (not math.isfinite(mm_per_px) or mm_per_px <= 0):
             raise InputError(f"--mm-per-px must be a positive number, got {mm_per_px}")

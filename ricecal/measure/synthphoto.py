@@ -117,7 +117,8 @@ def synth_pile_photo(angle_deg: float = 35.0, *, width_px: int = 800, height_px:
                      gradient: float = 0.0, vignetting: float = 0.0, noise_sigma: float = 0.0,
                      blur_sigma: float = 0.0, jpeg_quality: int | None = None,
                      clutter: int = 0, color: bool = False, seed: int = 0,
-                     pile: bool = True) -> tuple[np.ndarray, SynthTruth]:
+                     pile: bool = True, scattered: int = 0, scatter_reach_mm: float = 15.0, scatter_tilt_deg: float = 12.0,
+                     grain_thickness_mm: float | None = None) -> tuple[np.ndarray, SynthTruth]:
     """Draw a front photo of a granular cone of known angle standing on a plate.
 
     Parameters
@@ -160,6 +161,15 @@ def synth_pile_photo(angle_deg: float = 35.0, *, width_px: int = 800, height_px:
         Seed of the random grains, clutter and noise.
     pile : bool
         Draw the pile (False gives the empty scene: backdrop and plate only).
+    scattered : int
+        Grains lying one deep on the plate around the pile, out to ``scatter_reach_mm``
+        beyond its base (as a real pour leaves them): each rests on the plate surface, seen
+        from the front at its distance along the view's axis, so it shows at most its
+        thickness above the plate line.
+    scatter_reach_mm : float
+        How far beyond the base radius the scattered grains lie, mm.
+    grain_thickness_mm : float, optional
+        Height a grain lying on the plate shows, mm (default: the grain width).
 
     Returns
     -------
@@ -228,6 +238,16 @@ def synth_pile_photo(angle_deg: float = 35.0, *, width_px: int = 800, height_px:
         keep_out.append((cx - 0.5 * r_px, plate_y - 0.3 * h_px, 0.6 * r_px + 6 * g_len))
         keep_out.append((cx + 0.5 * r_px, plate_y - 0.3 * h_px, 0.6 * r_px + 6 * g_len))
         keep_out.append((cx, plate_y - 0.75 * h_px, 0.45 * h_px + 6 * g_len))
+    if scattered:
+        t_half = (grain_thickness_mm or grain_mm[1]) / mm_per_px / 2.0
+        reach = scatter_reach_mm / mm_per_px
+        for _ in range(int(scattered)):
+            r = r_px + rng.uniform(-0.3, 1.0) * reach       # some lie on the toe itself
+            x = cx + rng.choice([-1.0, 1.0]) * r * abs(math.cos(rng.uniform(0, math.pi / 2)))
+            ang = rng.normal(0, scatter_tilt_deg)            # lying nearly flat, seen end-on or side-on
+            half = g_len * rng.uniform(0.4, 1.0)             # foreshortened by its azimuth
+            _draw_grain(img, x, plate_y - t_half, half, t_half, ang, lv["pile"] + rng.normal(0, 8),
+                        lv["pile"] + (-35 if polarity == "bright" else 25))
     if clutter:
         _clutter(img, rng, clutter, keep_out, plate_y, lv, (pad, pad, pad + width_px, pad + height_px))
     # Plate edge and table, drawn last: nothing shows below the plate surface.
