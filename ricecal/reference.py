@@ -190,6 +190,7 @@ MEANING = {
     "diagnose.min_share": "Share of the misfit a named candidate must remove once simulated.",
     "diagnose.attribute_always": "Rank the catalogue even when the residuals are noise.",
     "diagnose.via": "Measure simulated piles as the camera sees them (photo) or from the dump.",
+    "diagnose.instrument": "Add the measured photo-versus-silhouette disagreement to every standard error.",
     "diagnose.model_steps": "Simulations of the recalibrated model.",
 }
 

@@ -294,3 +294,16 @@ def test_a_layer_thicker_than_a_grain_is_not_taken_for_grains():
                                   plate_level=45.0, below_level=45.0)
     m = measure_photo(img, mm_per_px=0.125, grain_thickness_mm=1.7)
     assert m.plate_source != "under-grains"
+
+
+@pytest.mark.parametrize("name", ["small_pile_hwr_seed1.dump", "small_pile_hwr_seed2.dump"])
+def test_plate_of_a_flat_simulated_pile_found_without_being_given(name):
+    """A 21-degree pile of 147 clumps: its widening foot is no plate band (it ends inside the frame
+    and is thicker than a grain); the plate is the region's flat bottom."""
+    from conftest import DATA
+    from ricecal.measure.profile import read_dump
+
+    img, row = render_silhouette(read_dump(DATA / name), mm_per_px=0.125, blur_sigma=0.0, return_plate_row=True)
+    m = measure_photo(img, mm_per_px=0.125)
+    assert abs(m.plate_row_px - row) < 1.5, (m.plate_row_px, row)
+    assert m.aor.aor_deg == pytest.approx(measure_photo(img, mm_per_px=0.125, plate_row_px=row).aor.aor_deg, abs=1.0)

@@ -69,23 +69,31 @@ def combined_se(a: pd.Series, b: pd.Series, sd_one: float) -> float:
     return max(se_pool, math.sqrt(a["floor"] ** 2 / a["n"] + b["floor"] ** 2 / b["n"]))
 
 
-def residuals(rec: pd.DataFrame, sim: pd.DataFrame, sd: pd.Series, label: str = "simulated") -> pd.DataFrame:
+def residuals(rec: pd.DataFrame, sim: pd.DataFrame, sd: pd.Series, label: str = "simulated",
+              instrument: pd.Series | None = None) -> pd.DataFrame:
     """Residual simulated - recorded, SE (pooled scatter, floored by resolution) and z per item.
 
     The frame has the columns of :func:`ricecal.diagnose.observables.compare` (``observable``, ``kind``,
     ``r``, ``recorded``, ``simulated``, ``residual``, ``se``, ``z``), so
-    :func:`ricecal.diagnose.observables_text.summarise` can say it in words.
+    :func:`ricecal.diagnose.observables_text.summarise` can say it in words. ``instrument`` (item ->
+    sd, :func:`ricecal.diagnose.instrument.load_instrument`) is how far a photo and a silhouette of one
+    pile disagree: it adds in quadrature, ``se = sqrt(se_stat^2 + se_camera^2)``, and never shrinks
+    with repeats; ``se_stat`` and ``se_camera`` are kept as columns.
     """
     items = [i for i in rec.index if i in sim.index]
     rows = []
     for i in items:
         a, b = rec.loc[i], sim.loc[i]
-        se = combined_se(a, b, sd.get(i, math.nan))
+        se_stat = combined_se(a, b, sd.get(i, math.nan))
+        cam = float(instrument.get(i, 0.0)) if instrument is not None else 0.0
+        cam = cam if math.isfinite(cam) else 0.0
+        se = math.sqrt(se_stat ** 2 + cam ** 2)
         res = b["mean"] - a["mean"]
         z = res / se if se > 0 else (0.0 if res == 0 else math.nan)
         rows.append({"item": i, "observable": PROFILE if a["kind"] == "profile" else i, "kind": a["kind"],
                      "r": a["r"], "recorded": a["mean"], "n_recorded": int(a["n"]), label: b["mean"],
                      "simulated": b["mean"], "n_simulated": int(b["n"]), "residual": res, "se": se, "z": z,
+                     "se_stat": se_stat, "se_camera": cam,
                      "unit": "mm" if a["kind"] == "profile" else WORDS[i][0]})
     df = pd.DataFrame(rows).set_index("item")
     df.attrs["radius_units"] = "r/R"
@@ -125,7 +133,8 @@ def chi2_gap(a: pd.DataFrame, b: pd.DataFrame, items: Sequence[str]) -> tuple[fl
         sa2, sb2 = float(ra["se"]) ** 2, float(rb["se"]) ** 2
         if sa2 <= 0 or sb2 <= 0:
             continue
-        v_rec = sa2 * inv_r / (inv_r + 1.0 / ra["n_simulated"])
+        cam2 = float(ra.get("se_camera", 0.0) or 0.0) ** 2  # the camera's share is common to both, as the recording
+        v_rec = (sa2 - cam2) * inv_r / (inv_r + 1.0 / ra["n_simulated"]) + cam2
         c = v_rec / math.sqrt(sa2 * sb2)
         mu_a, mu_b = float(ra["z"]), float(rb["z"])
         gap += mu_b ** 2 - mu_a ** 2
@@ -209,18 +218,22 @@ class Refit:
 
 def refit(name: str, base: pd.DataFrame, rec: pd.DataFrame, sd: pd.Series, model: LinearModel,
           coded0: np.ndarray, fit_items: Sequence[str], signature: pd.Series | None = None,
-          theta_bounds: tuple[float, float] = (0.0, 1.0), fixed_theta: float | None = None) -> Refit:
+          theta_bounds: tuple[float, float] = (0.0, 1.0), fixed_theta: float | None = None,
+          instrument: pd.Series | None = None) -> Refit:
     """Bounded WLS of (coded factors, candidate theta) on the fitted items around the calibrated point.
 
     Prediction: simulated(calibrated) + slopes (coded - coded0) + signature theta. Weights
-    use each item's SE (pooled scatter of one recording mean and one simulated mean).
+    use each item's SE (pooled scatter of one recording mean and one simulated mean, and the
+    ``instrument`` term as in :func:`residuals`).
     """
     items = [i for i in fit_items if i in model.items and i in base.index and i in rec.index
              and (signature is None or i in signature.index)]
     all_items = [i for i in base.index if i in model.items and i in rec.index]
     k = model.slopes.shape[1]
 
-    se = {i: combined_se(rec.loc[i], base.loc[i], sd.get(i, math.nan)) for i in items}
+    cam = instrument if instrument is not None else pd.Series(dtype=float)
+    se = {i: math.hypot(combined_se(rec.loc[i], base.loc[i], sd.get(i, math.nan)), float(cam.get(i, 0.0)))
+          for i in items}
     items = [i for i in items if se[i] > 0]
     w = np.array([1.0 / se[i] for i in items])
     J = np.array([model.slopes[model.items.index(i)] for i in items]).reshape(len(items), k)

@@ -107,7 +107,8 @@ def load_checks(recording: Recording, checks: Sequence[Recording]) -> list[Check
     return out
 
 
-def _predict(chk: CheckRecording, designs: dict[str, Design], make_sim) -> tuple[list[str], dict, tuple[str, ...]]:
+def _predict(chk: CheckRecording, designs: dict[str, Design], make_sim,
+             instrument=None) -> tuple[list[str], dict, tuple[str, ...]]:
     """Simulate every design at ``chk``'s rig and fill (one batch) and compare with it.
 
     Returns the check recording's items, a residual frame per design (None: no measurable
@@ -117,13 +118,14 @@ def _predict(chk: CheckRecording, designs: dict[str, Design], make_sim) -> tuple
                                          chk.keys)
     tables = {n: pts[f"check-{n}"].table for n in designs}
     sd = pooled_sd([chk.table] + [t for t in tables.values() if t is not None])
-    frames = {n: residuals(chk.table, t, sd, n) if t is not None else None for n, t in tables.items()}
+    frames = {n: residuals(chk.table, t, sd, n, instrument) if t is not None else None for n, t in tables.items()}
     notes = tuple(f"{chk.name}: the {n} model gave no measurable pile there ({pts[f'check-{n}'].error})"
                   for n, t in tables.items() if t is None)
     return list(chk.table.index), frames, notes
 
 
-def run_checks(checks: Sequence[CheckRecording], base: Design, after: Design | None, make_sim) -> list[Check]:
+def run_checks(checks: Sequence[CheckRecording], base: Design, after: Design | None, make_sim,
+               instrument=None) -> list[Check]:
     """Simulate ``base`` and ``after`` at every check recording's rig and compare.
 
     Parameters
@@ -134,10 +136,13 @@ def run_checks(checks: Sequence[CheckRecording], base: Design, after: Design | N
         The calibrated base model and the recalibrated model (None: nothing named).
     make_sim : callable
         ``make_sim(recording) -> Simulator`` measuring simulated piles like that recording's camera.
+    instrument : pandas.Series, optional
+        The photo-versus-silhouette term of every standard error (``diagnose.instrument``).
     """
     out = []
     for chk in checks:
-        items, frames, notes = _predict(chk, {"base": base, **({"after": after} if after else {})}, make_sim)
+        items, frames, notes = _predict(chk, {"base": base, **({"after": after} if after else {})}, make_sim,
+                                        instrument)
         b, a = frames["base"], frames.get("after")
         cb, n = chi2(b, items) if b is not None else (math.nan, 0)
         ca = chi2(a, items)[0] if a is not None else math.nan
@@ -168,7 +173,7 @@ def judge(verdict: Verdict, checks: Sequence[Check]) -> Verdict:
 
 
 def break_tie(checks: Sequence[CheckRecording], designs: dict[str, Design], make_sim,
-              margin: float) -> tuple[str | None, str]:
+              margin: float, instrument=None) -> tuple[str | None, str]:
     """Among candidates the diagnosed recording cannot tell apart, the one the check recordings single out.
 
     Each candidate's recalibrated design is simulated at every check recording's rig and fill
@@ -189,7 +194,7 @@ def break_tie(checks: Sequence[CheckRecording], designs: dict[str, Design], make
     frames: dict[str, list] = {n: [] for n in designs}
     item_sets = []
     for chk in checks:
-        items, res, _ = _predict(chk, designs, make_sim)
+        items, res, _ = _predict(chk, designs, make_sim, instrument)
         item_sets.append(items)
         for n in designs:
             frames[n].append(res[n])

@@ -49,6 +49,7 @@ from ricecal.diagnose.attribution import (RIVAL_SD, LinearModel, Refit, Verdict,
                           confirm, contenders, fit_linear, item_table, pooled_sd, rank, refit, residuals, screen,
                           signature, solve_calibration, told_apart, words)
 from ricecal.diagnose.candidates import CATALOGUE, Candidate
+from ricecal.diagnose.instrument import instrument_sd
 from ricecal.model.design import Design, SampleSpec
 from ricecal.diagnose.spec import DIAG_KEYS, PROFILE, DiagnoseSpec, parse_diagnose
 from ricecal.errors import ConfigError, RicecalError, RunError
@@ -222,6 +223,7 @@ class Calibrated:
     held_items: list[str]
     calibration: pd.DataFrame
     edge: list[str]
+    instrument: pd.Series | None = None
 
     def natural(self, coded: np.ndarray) -> dict[str, float]:
         """The calibrated factors at a coded point, natural units, by factor key."""
@@ -248,7 +250,7 @@ def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
         return {**setting, "chi2_fitted": chi2(res, cb.fit_items)[0] if res is not None else math.nan,
                 "chi2_held_out": chi2(res, cb.held_items)[0] if res is not None else math.nan}
 
-    probe_res = residuals(cb.rec, sg["point"].table, cb.sd, "after")
+    probe_res = residuals(cb.rec, sg["point"].table, cb.sd, "after", cb.instrument)
     setting = {"candidate": c.name, "value": sg["probe"], "words": c.describe(sg["probe"]), "step": 0,
                **cb.natural(cb.coded_cal), "n_ok": sg["point"].n_ok}
     steps = [row(setting, probe_res)]
@@ -265,7 +267,7 @@ def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
             steps.append(row(setting, None))
             notes.append(f"{c.name} step {n + 1} ({c.describe(value)}) gave no measurable pile ({pt.error})")
             break
-        res_n = residuals(cb.rec, pt.table, cb.sd, "after")
+        res_n = residuals(cb.rec, pt.table, cb.sd, "after", cb.instrument)
         steps.append(row(setting, res_n))
         if steps[-1]["chi2_fitted"] < best[0]:
             best = (steps[-1]["chi2_fitted"], res_n, setting, pt.design)
@@ -277,7 +279,8 @@ def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
         pred = cal_table["mean"] + pd.Series({i: model.slopes[model.items.index(i)] @ (r.coded - cb.coded_cal)
                                               for i in cal_table.index if i in model.items}) + sig * theta_now
         sig = sig + (pt.table["mean"] - pred).reindex(sig.index).fillna(0.0) / theta_now
-        r = refit(c.name, cal_table, cb.rec, cb.sd, model, cb.coded_cal, cb.fit_items, sig, sg["theta_bounds"])
+        r = refit(c.name, cal_table, cb.rec, cb.sd, model, cb.coded_cal, cb.fit_items, sig, sg["theta_bounds"],
+                  instrument=cb.instrument)
     return best, steps
 
 
@@ -362,7 +365,8 @@ def calibrate(sim: Simulator, spec: DiagnoseSpec, design: Design, base_design: D
         raise RunError(f"the calibrated point gave no measurable pile ({calp.error or 'too few settled runs'}); "
                        "narrow diagnose.factors or check the recording's rig")
     sd = pooled_sd([rec, calp.table] + [t for t in tables if t is not None])
-    base = residuals(rec, calp.table, sd, "base")
+    cam = instrument_sd(spec.instrument)
+    base = residuals(rec, calp.table, sd, "base", cam)
     held_items = [i for i in base.index if (i in held_scalars) or (PROFILE in spec.held_out and i.startswith(PROFILE))]
     fit_items = [i for i in keys if i not in held_scalars and i in base.index]
     calibration = pd.DataFrame([{"point": f"cal{j}", **{f"{f.symbol}_coded": c for f, c in zip(factors, row)},
@@ -371,7 +375,7 @@ def calibrate(sim: Simulator, spec: DiagnoseSpec, design: Design, base_design: D
                                  **({r: tables[j].loc[r, "mean"] for r in responses if r in tables[j].index}
                                     if tables[j] is not None else {})} for j, row in enumerate(x)])
     return Calibrated(sim, spec, base_design, factors, keys, rec, model, coded_cal, calp, sd, base, fit_items,
-                      held_items, calibration, edge)
+                      held_items, calibration, edge, cam)
 
 
 def attribute(cb: Calibrated, notes: list[str]) -> tuple[dict[str, dict], list[Refit]]:
@@ -408,7 +412,7 @@ def attribute(cb: Calibrated, notes: list[str]) -> tuple[dict[str, dict], list[R
         step = v - b0
         tb = tuple(sorted(((lo - b0) / step, (hi - b0) / step)))
         r = refit(c.name, cb.point.table, cb.rec, cb.sd, cb.model, cb.coded_cal, cb.fit_items, sig, tb,
-                  fixed_theta=1.0 if c.discrete else None)
+                  fixed_theta=1.0 if c.discrete else None, instrument=cb.instrument)
         refits.append(r)
         signatures[c.name] = {"probe": v, "base": b0, "status": "ok", "signature": sig, "refit": r, "point": pt,
                               "value": b0 + r.theta * step, "theta_bounds": tb}
@@ -472,7 +476,8 @@ def decide(cb: Calibrated, ranking: pd.DataFrame, signatures: dict[str, dict], c
                 f"{n} by {_gap_words(g, g_sd)}" for n, (g, g_sd) in gaps.items()))
     if verdict.kind == "ambiguous" and checks:  # 4. a tie broken by the check recordings, or left
         tie = [chosen] + rivals
-        winner, why_tie = break_tie(checks, {n: modelled[n][3] for n in tie}, cb.sim.like, spec.bic_margin)
+        winner, why_tie = break_tie(checks, {n: modelled[n][3] for n in tie}, cb.sim.like, spec.bic_margin,
+                                    cb.instrument)
         if winner is None:
             verdict = replace(verdict, text=f"{verdict.text}; {why_tie}")
         else:
@@ -481,7 +486,7 @@ def decide(cb: Calibrated, ranking: pd.DataFrame, signatures: dict[str, dict], c
             if verdict.kind == "named":
                 verdict = replace(verdict, text=f"{verdict.text}; {why_tie}")
     checked = run_checks(checks, cb.point.design, after_design if verdict.kind == "named" else None,
-                         cb.sim.like) if checks else []
+                         cb.sim.like, cb.instrument) if checks else []
     notes += [n for c in checked for n in c.notes]
     return Outcome(judge(verdict, checked), after, after_setting, steps, checked)
 
@@ -523,7 +528,8 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
 
     cb = calibrate(sim, spec, design, base_design, factors, responses, rec, keys, held_scalars, notes)
     clean, p_base, zb = base_is_clean(cb.base, cb.fit_items, len(factors), spec.alpha)
-    base_fit = refit("base", cb.point.table, rec, cb.sd, cb.model, cb.coded_cal, cb.fit_items)
+    base_fit = refit("base", cb.point.table, rec, cb.sd, cb.model, cb.coded_cal, cb.fit_items,
+                     instrument=cb.instrument)
     signatures, refits = attribute(cb, notes) if (not clean or spec.attribute_always) else ({}, [])
     ranking = rank(refits, base_fit, spec.alpha)
     out = decide(cb, ranking, signatures, clean, p_base, zb, checks, notes)

@@ -105,6 +105,29 @@ def _profile_agrees(pr: pd.DataFrame, to_norm) -> list[str]:
             for reg in ("apex", "flanks", "toe") if (region == reg).any() and ok[region == reg].all()]
 
 
+def _as_a_camera(sc: pd.DataFrame, pr: pd.DataFrame, to_norm) -> str:
+    """The items that the camera term alone keeps below :data:`SIGNIFICANT_Z`, in words ('' if none)."""
+    if "se_stat" not in sc.columns and "se_stat" not in pr.columns:
+        return ""
+
+    def hidden(t: pd.DataFrame) -> np.ndarray:
+        if "se_stat" not in t.columns or not len(t):
+            return np.zeros(len(t), bool)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z_stat = (t["residual"] / t["se_stat"]).abs().to_numpy(float)
+        return (np.isfinite(t["z"].to_numpy(float)) & (t["z"].abs().to_numpy(float) < SIGNIFICANT_Z)
+                & (z_stat >= SIGNIFICANT_Z) & (t["se_camera"].to_numpy(float) > 0))
+    names = [WORDS[r.observable][1] for r, h in zip(sc.itertuples(), hidden(sc)) if h]
+    hp = hidden(pr)
+    regions = [reg for reg in ("apex", "flanks", "toe")
+               if any(h and _region(to_norm(r)) == reg for r, h in zip(pr["r"], hp))] if len(pr) else []
+    names += [f"the profile {'on the flanks' if reg == 'flanks' else 'at the ' + reg}" for reg in regions]
+    if not names:
+        return ""
+    listed = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+    return f"{listed} {'differs' if len(names) == 1 else 'differ'}"
+
+
 def summarise(df: pd.DataFrame) -> str:
     """Say in words where a :func:`ricecal.diagnose.observables.compare` table's residuals lie.
 
@@ -124,6 +147,10 @@ def summarise(df: pd.DataFrame) -> str:
     names = [WORDS[r.observable][1] for r in sc.itertuples() if np.isfinite(r.z) and abs(r.z) < AGREE_Z]
     names += _profile_agrees(pr, to_norm)
     text = "; ".join(p for _, p in parts) if parts else f"no observable differs by {SIGNIFICANT_Z:g} SE or more"
+    camera = _as_a_camera(sc, pr, to_norm)
+    if camera:
+        text += f"; {camera} as a camera would (beyond the repeats' scatter, within how far a photo and a " \
+                "silhouette of one pile differ)"
     if names:
         listed = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
         text += f"; {listed} {'agrees' if len(names) == 1 else 'agree'} within {AGREE_Z:g} SE"

@@ -39,7 +39,10 @@ DIAG_KEYS = ("aor_deg", "pile_height_mm", "base_radius_mm", "apex_excess_mm", "a
              "toe_share") + DISCHARGE_KEYS
 PROFILE = "profile"
 KEYS = {"factors", "responses", "held_out", "candidates", "design_seeds", "alpha", "bic_margin", "min_share",
-        "attribute_always", "via", "model_steps"}
+        "attribute_always", "via", "model_steps", "instrument"}
+#: ``diagnose.instrument``: add the measured photo-versus-silhouette disagreement to every standard
+#: error (:mod:`ricecal.diagnose.instrument`), or only the repeats' scatter and the resolution.
+INSTRUMENTS = ("measured", "none")
 
 
 @dataclass(frozen=True)
@@ -57,6 +60,7 @@ class DiagnoseSpec:
     attribute_always: bool = False
     via: str = "photo"
     model_steps: int = 2
+    instrument: str = "measured"
 
 
 def _factors(raw: Any, source) -> tuple[Factor, ...]:
@@ -126,6 +130,8 @@ def parse_diagnose(raw: Any, source: str | None, n_seeds: int) -> DiagnoseSpec:
          note="or a mapping {candidate: {probe: value}}")
     note("diagnose.attribute_always", "boolean", default=False)
     note("diagnose.via", "choice", choices=VIA, default="photo")
+    note("diagnose.instrument", "choice", choices=INSTRUMENTS, default="measured",
+         note="measured: each standard error includes how far a photo and a silhouette of one pile disagree")
     if n_seeds < 2:
         raise ConfigError("seeds", "diagnose needs at least 2 seeds: the simulated observables' scatter is "
                           "measured from them", source)
@@ -153,5 +159,9 @@ def parse_diagnose(raw: Any, source: str | None, n_seeds: int) -> DiagnoseSpec:
     if not math.isfinite(alpha):
         raise ConfigError("diagnose.alpha", "must be finite", source)
     steps = int(_opt(d, "model_steps", 2, "diagnose.model_steps", source, lo=1, hi=5, integer=True))
+    instrument = d.get("instrument", "measured")
+    if instrument not in INSTRUMENTS:
+        raise ConfigError("diagnose.instrument", f"must be one of {', '.join(INSTRUMENTS)}, got {instrument!r}",
+                          source)
     return DiagnoseSpec(factors, responses, held, _candidates(d.get("candidates"), source), ds, alpha, bic,
-                        share, always, via, steps)
+                        share, always, via, steps, instrument)

@@ -307,6 +307,8 @@ def _clean(mask: np.ndarray, k: int) -> np.ndarray:
 LAYER_SHARE = 0.12
 #: ... and, when it is, no thicker than this many grain thicknesses.
 LAYER_GRAINS = 1.6
+#: :func:`_grain_layer`'s answer for a "band" that is neither a plate edge nor a layer of grains.
+NOT_A_BAND = (math.nan, "")
 
 
 def _grain_layer(comp: np.ndarray, r_top: int, layer_px: float | None) -> tuple[float, str] | None:
@@ -320,7 +322,8 @@ def _grain_layer(comp: np.ndarray, r_top: int, layer_px: float | None) -> tuple[
     spans the frame (the plate edge, with grains lying on it nearer the heap) and its top in the
     outer tenth of the frame on both sides lies lower than ``r_top``, the plate is that lower
     top: ``"plate-band"``.
-    Returns None when the band's top is the plate.
+    Returns None when the band's top is the plate, and :data:`NOT_A_BAND` when the band ends
+    inside the frame and is thicker than a grain (a flat heap's widening foot, not a band).
     """
     h, w = comp.shape
     rows = np.flatnonzero(comp.any(axis=1))
@@ -338,12 +341,12 @@ def _grain_layer(comp: np.ndarray, r_top: int, layer_px: float | None) -> tuple[
         return None
     alone = cols[top[cols] >= r_top - 1]  # nothing of the heap above the band here
     if alone.size < 4:
-        return None
+        return NOT_A_BAND
     bottom = h - 1 - comp[::-1, alone].argmax(axis=0)
     thick = bottom - top[alone] + 1
     limit = layer_px if layer_px else LAYER_SHARE * (r_top - rows[0])
-    if np.median(thick) > limit:
-        return None
+    if np.median(thick) > limit:  # neither a plate edge nor one grain: the heap's own widening foot
+        return NOT_A_BAND
     return float(np.median(bottom)) + 0.5, "under-grains"
 
 
@@ -355,8 +358,8 @@ def _plate_from_component(comp: np.ndarray, layer_px: float | None = None) -> tu
     band that the heap stands on. A band that spans the frame is the plate edge in the
     foreground: the plate is its top, ``"plate-band"``. A thin band that ends inside the
     frame is grains lying one deep on the plate around the heap (:func:`_grain_layer`): the
-    plate is its bottom, ``"under-grains"``. Otherwise the plate is the flat bottom of the
-    region: ``"pile-base"``.
+    plate is its bottom, ``"under-grains"``; a thicker one is the foot of a flat heap. Otherwise
+    the plate is the flat bottom of the region: ``"pile-base"``.
     """
     rows = np.flatnonzero(comp.any(axis=1))
     cols = np.flatnonzero(comp.any(axis=0))
@@ -370,7 +373,10 @@ def _plate_from_component(comp: np.ndarray, layer_px: float | None = None) -> tu
             j = min(i + int(np.argmax(jump[i:i + 3])), frac.size - 3)  # steepest rise nearby
             r = j + 1 + (1 if frac[j + 2] - frac[j + 1] > frac[j + 1] - frac[j] else 0)
             under = _grain_layer(comp, int(rows[0] + r), layer_px)
-            return under if under is not None else (float(rows[0] + r) - 0.5, "plate-band")
+            if under is None:
+                return float(rows[0] + r) - 0.5, "plate-band"
+            if under is not NOT_A_BAND:
+                return under
     bottom = sub.shape[0] - 1 - sub[::-1].argmax(axis=0)
     span = bottom.size
     mid = slice(int(0.2 * span), max(int(0.8 * span), int(0.2 * span) + 1))
