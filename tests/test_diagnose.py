@@ -308,3 +308,20 @@ def test_contenders_are_the_candidates_within_strong_evidence_of_the_best():
     assert name == "a" and "explains 81 %" in why
     name, why = screen(rk.assign(p_lr=0.05).reset_index(drop=True), _spec())
     assert name is None and "likelihood-ratio p-value is 0.05" in why
+
+
+def test_a_calibration_on_the_box_edge_widens_the_box_within_physical_limits():
+    from ricecal.diagnose.diagnosis import widen
+    from ricecal.diagnose.spec import parse_diagnose
+
+    f = parse_diagnose({"factors": {"friction_rr": [0.45, 0.75], "rolling_rr": [0.02, 0.08]}}, "d.yaml", 3).factors
+    assert widen(f, np.array([0.3, -0.5])) == f                               # inside: unchanged
+    hi = widen(f, np.array([1.0, 0.2]))
+    assert (hi[0].low, hi[0].high) == (0.45, 1.05) and hi[1] == f[1]          # one box width beyond the high end
+    lo = widen(f, np.array([0.0, -1.0]))
+    assert (lo[1].low, lo[1].high) == (0.0, 0.08)                             # clipped at rolling friction 0
+    assert widen(lo, np.array([0.0, -1.0]))[1] == lo[1]                       # at the physical limit: cannot widen
+    # the coded points of the old box, re-expressed in the new one, keep their natural values
+    x_old = np.array([[-1.0, 1.0], [1.0, -1.0]])
+    x_new = np.array([[w.to_coded(o.to_natural(c)) for o, w, c in zip(f, hi, row)] for row in x_old])
+    np.testing.assert_allclose([hi[0].to_natural(c) for c in x_new[:, 0]], [0.45, 0.75])

@@ -53,7 +53,7 @@ from ricecal.diagnose.instrument import instrument_sd
 from ricecal.model.design import Design, SampleSpec
 from ricecal.diagnose.spec import DIAG_KEYS, PROFILE, DiagnoseSpec, parse_diagnose
 from ricecal.errors import ConfigError, RicecalError, RunError
-from ricecal.model.factors import Factors
+from ricecal.model.factors import FACTOR_BY_KEY, Factors
 from ricecal.measure.recording import Recording
 
 log = logging.getLogger(__name__)
@@ -334,6 +334,30 @@ def _probe_value(c: Candidate, d: Design, given: float | None) -> float:
     return v
 
 
+#: A solution that moves by more than this (coded units) when the widened point joins the model is
+#: simulated again.
+RESOLVE_CODED = 0.15
+
+
+def widen(factors: tuple, coded: np.ndarray) -> tuple:
+    """The factors whose coded point lies on the box's edge, widened by the box's width beyond it.
+
+    A factor at its high end (coded >= 0.999) gets ``high + (high - low)``, at its low end
+    ``low - (high - low)``, each clipped to the factor's physical limits (an open lower limit
+    stays 1e-6 of the range inside); the others are unchanged.
+    """
+    out = []
+    for f, c in zip(factors, np.asarray(coded, float)):
+        info, width = FACTOR_BY_KEY[f.key], f.high - f.low
+        lo, hi = f.low, f.high
+        if c >= 0.999:
+            hi = min(info.max_value, f.high + width)
+        elif c <= -0.999:
+            lo = max(info.min_value + (1e-6 * width if info.open_min else 0.0), f.low - width)
+        out.append(f if (lo, hi) == (f.low, f.high) else f.with_levels(float(f"{lo:.6g}"), float(f"{hi:.6g}")))
+    return tuple(out)
+
+
 def calibrate(sim: Simulator, spec: DiagnoseSpec, design: Design, base_design: Design, factors: tuple,
               responses: tuple[str, ...], rec: pd.DataFrame, keys: list[str], held_scalars: list[str],
               notes: list[str]) -> Calibrated:
@@ -352,19 +376,46 @@ def calibrate(sim: Simulator, spec: DiagnoseSpec, design: Design, base_design: D
     if sum(t is not None for t in tables) < len(factors) + 1:
         raise RunError("too few calibration points gave a measurable pile (jammed, failed or flat); narrow diagnose.factors")
     sd0 = pooled_sd([rec] + [t for t in tables if t is not None])
-    model = fit_linear(x, [t if t is not None else pd.DataFrame(columns=["mean"]) for t in tables], list(rec.index))
+    empty = pd.DataFrame(columns=["mean"])
+    model = fit_linear(x, [t if t is not None else empty for t in tables], list(rec.index))
     coded_cal = solve_calibration(model, rec, sd0, responses)
-    edge = [f"{f.key} {float(f.to_natural(c)):.4g} ({'low' if c < 0 else 'high'} end)"
-            for f, c in zip(factors, coded_cal) if abs(c) >= 0.999]
-    if edge:
-        notes.append(f"the base calibration stopped at the edge of diagnose.factors: {', '.join(edge)}; the base "
-                     "model cannot meet the recorded responses inside the box (a sign of missing physics, or "
-                     "widen the range)")
+    box = factors
+    widened = widen(factors, coded_cal)
+    if widened != factors:  # the point lies on the box's edge: widen it, refit the model in the new box
+        x = np.array([[w.to_coded(f.to_natural(c)) for f, w, c in zip(factors, widened, row)] for row in x])
+        factors = widened
+        model = fit_linear(x, [t if t is not None else empty for t in tables], list(rec.index))
+        coded_cal = solve_calibration(model, rec, sd0, responses)
+        notes.append("the base calibration stopped at the edge of diagnose.factors; the box was widened by its own "
+                     "width beyond that edge (within the factors' physical limits) to "
+                     + ", ".join(f"{f.key} {f.low:.4g}..{f.high:.4g}" for f in factors)
+                     + ", the linear model re-expressed in it, and the point solved again")
     calp = sim.points([("calibrated", at(base_design, factors, coded_cal))], keys)["calibrated"]
     if calp.table is None:
         raise RunError(f"the calibrated point gave no measurable pile ({calp.error or 'too few settled runs'}); "
                        "narrow diagnose.factors or check the recording's rig")
-    sd = pooled_sd([rec, calp.table] + [t for t in tables if t is not None])
+    if widened != box:  # the calibrated point lies outside the sampled box: it joins the linear model
+        x = np.vstack([x, coded_cal])
+        tables = tables + [calp.table]
+        model = fit_linear(x, [t if t is not None else empty for t in tables], list(rec.index))
+        again = solve_calibration(model, rec, sd0, responses)
+        if np.max(np.abs(again - coded_cal)) > RESOLVE_CODED:
+            notes.append(f"refitted with the first widened point, the solution moved by "
+                         f"{np.max(np.abs(again - coded_cal)):.2f} coded units; simulated there")
+            coded_cal = again
+            nxt = sim.points([("calibrated", at(base_design, factors, coded_cal))], keys)["calibrated"]
+            calp = nxt if nxt.table is not None else calp
+    edge = [f"{f.key} {float(f.to_natural(c)):.4g} ({'low' if c < 0 else 'high'} end)"
+            for f, c in zip(factors, coded_cal) if abs(c) >= 0.999]
+    if edge:
+        stuck = [f.key for f, c in zip(factors, coded_cal)
+                 if (c >= 0.999 and f.high >= FACTOR_BY_KEY[f.key].max_value)
+                 or (c <= -0.999 and f.low <= FACTOR_BY_KEY[f.key].min_value + 1e-5 * (f.high - f.low))]
+        notes.append(f"the base calibration stopped at the edge of {'the widened ' if widened != box else ''}"
+                     f"diagnose.factors: {', '.join(edge)}; the base model cannot meet the recorded responses "
+                     "inside it (a sign of missing physics"
+                     + (f"; {', '.join(stuck)} cannot widen beyond its physical limit" if stuck else "") + ")")
+    sd = pooled_sd([rec, calp.table] + [t for t in tables[:len(cal)] if t is not None])
     cam = instrument_sd(spec.instrument)
     base = residuals(rec, calp.table, sd, "base", cam)
     held_items = [i for i in base.index if (i in held_scalars) or (PROFILE in spec.held_out and i.startswith(PROFILE))]
@@ -373,7 +424,7 @@ def calibrate(sim: Simulator, spec: DiagnoseSpec, design: Design, base_design: D
                                  **natural(factors, row),
                                  "n_ok": cal[f"cal{j}"].n_ok,
                                  **({r: tables[j].loc[r, "mean"] for r in responses if r in tables[j].index}
-                                    if tables[j] is not None else {})} for j, row in enumerate(x)])
+                                    if tables[j] is not None else {})} for j, row in enumerate(x[:len(cal)])])
     return Calibrated(sim, spec, base_design, factors, keys, rec, model, coded_cal, calp, sd, base, fit_items,
                       held_items, calibration, edge, cam)
 
