@@ -325,3 +325,22 @@ def test_a_calibration_on_the_box_edge_widens_the_box_within_physical_limits():
     x_old = np.array([[-1.0, 1.0], [1.0, -1.0]])
     x_new = np.array([[w.to_coded(o.to_natural(c)) for o, w, c in zip(f, hi, row)] for row in x_old])
     np.testing.assert_allclose([hi[0].to_natural(c) for c in x_new[:, 0]], [0.45, 0.75])
+
+
+def test_diagnosis_runs_at_a_stable_step_and_retries_a_failed_run_at_half_of_it():
+    from dataclasses import replace
+
+    from conftest import CAMPAIGNS
+    from ricecal.diagnose.diagnosis import smaller_step, stable_step
+    from ricecal.sim.statepoint import statepoints
+
+    d = load_design(CAMPAIGNS / "diagnose" / "design.yaml")          # dt_fraction 0.5, restitution 0.4
+    notes: list[str] = []
+    s = stable_step(d, notes)
+    assert s.simulation.dt_fraction == pytest.approx(0.32) and "above the stable limit 0.41" in notes[0]
+    ok = replace(d, simulation=replace(d.simulation, dt_fraction=0.25))
+    assert stable_step(ok, notes) is ok and len(notes) == 1
+    sp = statepoints(s)[0]
+    half = smaller_step(sp)
+    assert half.simulation.dt_fraction == pytest.approx(0.16) and half.seed == sp.seed
+    assert half.factors == sp.factors and half.sample == sp.sample

@@ -110,10 +110,23 @@ class Simulator:
                 owner.append(label)
         store = RunStore(named[0][1].output_dir)
         recs = run_batch(preps, store, self.engine, self.workers, self.timeout_s, self.window, False, self.progress)
-        busy = [r for r in recs if r.busy]
-        if busy:
-            raise RunError(f"{len(busy)} run(s) are being run by another process (e.g. {busy[0].run_dir}); "
-                           "rerun diagnose when they have finished")
+        self._busy(recs)
+        # a failed run (a blow-up: a candidate's clumps may be lighter than the base's) is retried once at
+        # RETRY_DT_SHARE of its step, not dropped; the retry is its own state point
+        failed = [j for j, r in enumerate(recs) if (r.result or {}).get("status") == "failed"]
+        if failed:
+            retry = prepare_all([smaller_step(recs[j].prepared.statepoint) for j in failed], named[0][1].output_dir,
+                                getattr(self.engine, "processors", None))
+            again = run_batch(retry, store, self.engine, self.workers, self.timeout_s, self.window, False,
+                              self.progress)
+            self._busy(again)
+            for j, r in zip(failed, again):
+                self.counts["retried"] = self.counts.get("retried", 0) + 1
+                self.counts["sim_wall_s"] += float((recs[j].result or {}).get("wall_time_s") or 0.0)
+                log.warning("%s: run %s failed at dt_fraction %g; retried at %g: %s", owner[j], recs[j].run_dir,
+                            recs[j].prepared.statepoint.simulation.dt_fraction,
+                            r.prepared.statepoint.simulation.dt_fraction, (r.result or {}).get("status"))
+                recs[j] = r
         out = {}
         for label, d in named:
             mine = [r for r, o in zip(recs, owner) if o == label]
@@ -140,6 +153,42 @@ class Simulator:
                 error = ", ".join(f"{statuses.count(k)} of {len(mine)} runs {k}" for k in sorted(set(statuses) - {"ok"}))
             out[label] = Point(label, d, table, len(ok), statuses, tuple(r.run_dir for r in mine), error)
         return out
+
+    @staticmethod
+    def _busy(recs) -> None:
+        busy = [r for r in recs if r.busy]
+        if busy:
+            raise RunError(f"{len(busy)} run(s) are being run by another process (e.g. {busy[0].run_dir}); "
+                           "rerun diagnose when they have finished")
+
+
+#: A failed diagnose run is retried once at this share of its time step.
+RETRY_DT_SHARE = 0.5
+
+
+def smaller_step(sp):
+    """The state point ``sp`` at :data:`RETRY_DT_SHARE` of its ``dt_fraction`` (a numeric one)."""
+    sim = sp.simulation
+    return replace(sp, simulation=replace(sim, dt_fraction=float(f"{float(sim.dt_fraction) * RETRY_DT_SHARE:.6g}")))
+
+
+def stable_step(design: Design, notes: list[str]) -> Design:
+    """``design`` at a time step inside the project's stability limit for its lowest restitution.
+
+    A ``dt_fraction`` above the measured limit (:func:`ricecal.sim.stability.measured_dt_limit`)
+    is lowered to :func:`~ricecal.sim.stability.auto_dt_fraction` for every run of the diagnosis
+    (base and candidates alike, so a signature is not a change of step) and ``notes`` says so.
+    """
+    from ricecal.sim.stability import auto_dt_fraction, measured_dt_limit
+
+    dt = design.simulation.dt_fraction
+    e = min(design.factors.restitution_rr, design.factors.restitution_rs)
+    if isinstance(dt, str) or dt <= measured_dt_limit(e):
+        return design
+    safe = float(f"{auto_dt_fraction(e):.3g}")
+    notes.append(f"the design's simulation.dt_fraction {dt:g} is above the stable limit "
+                 f"{measured_dt_limit(e):.2f} at restitution {e:g}: every run of this diagnosis takes {safe:g}")
+    return replace(design, simulation=replace(design.simulation, dt_fraction=safe))
 
 
 # ---------------------------------------------------------------- the base design and its points
@@ -556,7 +605,7 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
     t0 = time.monotonic()
     spec = parse_diagnose(design.extra.get("diagnose"), design.source, len(design.seeds))
     notes: list[str] = []
-    base_design = design_for_recording(design, recording, notes)
+    base_design = stable_step(design_for_recording(design, recording, notes), notes)
     recorded = observables_from_recording(recording)
     keys = [k for k in DIAG_KEYS if k in recorded.stats]
     rec = item_table(recorded, keys)

@@ -122,10 +122,12 @@ def markdown(dx: Diagnosis, figures: dict[str, Path | None]) -> str:
              f"{rec.fill_mass_g:g} g of {dx.design.sample.label} (L {rec.grain.length_mm:g}, B {rec.grain.width_mm:g}, "
              f"T {rec.grain.thickness_mm:g} mm), outlet Ø{rec.rig.outlet_diameter_mm:g} mm "
              f"{rec.rig.outlet_height_mm:g} mm above the plate.", "",
-             f"Simulations: {dx.counts['run_now'] + dx.counts['reused']} LIGGGHTS runs, "
+             f"Simulations: {dx.counts['run_now'] + dx.counts['reused'] + dx.counts.get('retried', 0)} LIGGGHTS runs, "
              f"{dx.counts['sim_wall_s'] / 60:.1f} min of LIGGGHTS wall time in all (each run's own "
              f"`wall_time_s`); this invocation ran {dx.counts['run_now']} of them and reused "
-             f"{dx.counts['reused']} from the run store, in {dx.wall_time_s / 60:.1f} min.", ""]
+             f"{dx.counts['reused']} from the run store, in {dx.wall_time_s / 60:.1f} min"
+             + (f"; {dx.counts['retried']} failed run(s) were retried at half the time step (counted once more "
+                "each)" if dx.counts.get("retried") else "") + ".", ""]
     if dx.notes:
         lines += ["Notes: " + "; ".join(dx.notes) + ".", ""]
     lines += ["## 1. Base calibration", "",
