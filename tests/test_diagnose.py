@@ -293,19 +293,22 @@ def test_grains_sliding_off_the_plate_are_told_from_a_blow_up(tmp_path):
     assert largest_loss_share(tmp_path / "missing", 100) == 1.0
 
 
-def test_contenders_are_the_candidates_within_strong_evidence_of_the_best():
+def test_contenders_are_every_significant_candidate_in_the_linear_refits_order():
     from ricecal.diagnose.attribution import contenders
 
     rk = pd.DataFrame({"candidate": ["a", "b", "c", "d", "e"], "delta_bic": [-21.9, -20.2, -8.0, -17.0, -1.0],
                        "p_lr": [1e-6, 2e-6, 1e-3, 0.02, 0.1],
                        "share_explained": [0.81, 0.75, 0.35, 0.2, 0.05]}).sort_values("delta_bic")
-    # d is within 6 of the best BIC but not significant at alpha 0.01; c is significant but too far
-    # behind; e is past neither bar. The share is not a bar here: confirm() asks it of the simulation.
-    assert contenders(rk, _spec()) == ["a", "b"]
-    assert contenders(rk.assign(share_explained=0.1), _spec()) == ["a", "b"]
+    # d is close to the best BIC but not significant at alpha 0.01; c is significant though 14 behind
+    # (a linear refit from a poor base ranks weakly: it is simulated in turn); e passes neither bar.
+    # The share is not a bar here: confirm() asks it of the simulation.
+    assert contenders(rk, _spec()) == ["a", "b", "c"]
+    assert contenders(rk.assign(share_explained=0.1), _spec()) == ["a", "b", "c"]
     assert contenders(rk.assign(p_lr=0.5), _spec()) == []
     name, why = screen(rk.reset_index(drop=True), _spec())
     assert name == "a" and "explains 81 %" in why
+    from ricecal.diagnose.attribution import separated
+    assert separated({}, {"a": 10.0}, [], 2.0) == (False, None)                  # one alone: nothing to tell apart
     name, why = screen(rk.assign(p_lr=0.05).reset_index(drop=True), _spec())
     assert name is None and "likelihood-ratio p-value is 0.05" in why
 
@@ -344,3 +347,21 @@ def test_diagnosis_runs_at_a_stable_step_and_retries_a_failed_run_at_half_of_it(
     half = smaller_step(sp)
     assert half.simulation.dt_fraction == pytest.approx(0.16) and half.seed == sp.seed
     assert half.factors == sp.factors and half.sample == sp.sample
+
+
+def test_simulated_candidates_are_separated_only_by_a_gap_beyond_the_noise():
+    from ricecal.diagnose.attribution import chi2, residuals, separated
+
+    items = [f"profile@{r:.2f}" for r in (0.2, 0.3, 0.4, 0.5, 0.6, 0.7)]
+    rec = pd.DataFrame({"kind": "profile", "r": [0.2, 0.3, 0.4, 0.5, 0.6, 0.7], "mean": 0.0, "sd": 1.0, "n": 3,
+                        "floor": 0.0}, index=items)
+    sd = pd.Series(1.0, index=items)
+
+    def frame(z):  # simulated means that sit z SE from the recording (SE = sqrt(2/3) at sd 1, n 3 + 3)
+        return residuals(rec, rec.assign(mean=np.full(6, z * np.sqrt(2 / 3))), sd)
+    good, close, bad = frame(0.5), frame(0.7), frame(3.0)
+    fits = {"good": good, "close": close, "bad": bad}
+    chi = {n: chi2(f, items)[0] for n, f in fits.items()}
+    assert separated({"good": good, "bad": bad}, {k: chi[k] for k in ("good", "bad")}, items, 2.0) == (True, "bad")
+    assert separated({"good": good, "close": close}, {k: chi[k] for k in ("good", "close")}, items, 2.0) \
+        == (False, "close")

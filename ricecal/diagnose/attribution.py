@@ -345,19 +345,32 @@ def confirm(name: str, why: str, before: pd.DataFrame, after: pd.DataFrame | Non
                    f"of the fitted misfit (chi2 {c0:.1f} -> {c1:.1f}; {held_txt}); {rest} (p {p_after:.3g})")
 
 
-#: Candidates within this BIC of the best one are simulated too (Kass & Raftery: 6 = strong evidence).
-CONTENDER_BIC = 6.0
+#: At most this many candidates are simulated (modelled) in one diagnosis.
+MAX_MODELLED = 3
 
 
 def contenders(ranking: pd.DataFrame, spec: DiagnoseSpec) -> list[str]:
-    """The screened candidates worth simulating: significant (as in :func:`screen`) and within
-    :data:`CONTENDER_BIC` of the best."""
+    """The screened candidates worth simulating, best linear refit first: significant (as in
+    :func:`screen`). However far behind the first the linear refit puts one, it is simulated in
+    turn until the simulated fits are told apart (:func:`separated`): a linear extrapolation from a
+    poor base ranks weakly."""
     p = ranking["p_lr"].fillna(0.0) if "p_lr" in ranking else pd.Series(0.0, index=ranking.index)
-    ok = ranking[(ranking["delta_bic"] <= -spec.bic_margin) & (p < spec.alpha)]
-    if not len(ok):
-        return []
-    best = float(ok["delta_bic"].min())
-    return [str(c) for c in ok.loc[ok["delta_bic"] <= best + CONTENDER_BIC, "candidate"]]
+    ok = ranking[(ranking["delta_bic"] <= -spec.bic_margin) & (p < spec.alpha)].sort_values("delta_bic")
+    return [str(c) for c in ok["candidate"]]
+
+
+def separated(fits: dict[str, pd.DataFrame], chi2s: dict[str, float], items: Sequence[str],
+              margin: float) -> tuple[bool, str | None]:
+    """Whether the best simulated candidate is told apart from the runner-up (:func:`told_apart`).
+
+    ``fits`` and ``chi2s`` are each simulated candidate's residual frame and fitted chi2. Returns
+    (separated, runner-up); one candidate alone is not separated from anything.
+    """
+    if len(chi2s) < 2:
+        return False, None
+    order = sorted(chi2s, key=chi2s.get)
+    gap, sd = chi2_gap(fits[order[0]], fits[order[1]], items)
+    return told_apart(gap, sd, margin), order[1]
 
 
 def words(df: pd.DataFrame) -> str:

@@ -21,9 +21,11 @@
    p-value and the share of the base misfit explained. The best one goes on when it is
    significant (BIC lower by ``bic_margin``, likelihood-ratio p < ``alpha``); otherwise "not
    explained by the catalogue".
-4. **Model it.** Every significant candidate within :data:`~ricecal.diagnose.attribution.CONTENDER_BIC`
-   of the best is simulated at its probe, its refitted setting and a secant-updated refit; the
-   best simulated fit is *named* when it removes ``min_share`` of the fitted misfit and lowers
+4. **Model it.** The significant candidates are simulated in the linear refit's order, each at
+   its probe, its refitted setting and a secant-updated refit, until the best two simulated fits
+   are told apart by the noise-scaled chi2 gap (at most
+   :data:`~ricecal.diagnose.attribution.MAX_MODELLED`); the best simulated fit is *named* when it
+   removes ``min_share`` of the fitted misfit and lowers
    the held-out misfit (never fitted), and "ambiguous" when a rival's chi2 is within
    :data:`~ricecal.diagnose.attribution.RIVAL_SD` SD of the noise (:func:`~ricecal.diagnose.attribution.chi2_gap`).
 
@@ -45,9 +47,10 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from ricecal.diagnose.attribution import (RIVAL_SD, LinearModel, Refit, Verdict, base_is_clean, calibration_points, chi2, chi2_gap,
-                          confirm, contenders, fit_linear, item_table, pooled_sd, rank, refit, residuals, screen,
-                          signature, solve_calibration, told_apart, words)
+from ricecal.diagnose.attribution import (MAX_MODELLED, RIVAL_SD, LinearModel, Refit, Verdict, base_is_clean,
+                                          calibration_points, chi2, chi2_gap, confirm, contenders, fit_linear,
+                                          item_table, pooled_sd, rank, refit, residuals, screen, separated, signature,
+                                          solve_calibration, told_apart, words)
 from ricecal.diagnose.candidates import CATALOGUE, Candidate
 from ricecal.diagnose.instrument import instrument_sd
 from ricecal.model.design import Design, SampleSpec
@@ -550,12 +553,20 @@ def decide(cb: Calibrated, ranking: pd.DataFrame, signatures: dict[str, dict], c
         if chosen is None:
             verdict = Verdict("unexplained", None, f"not explained by the catalogue: {why}")
     if chosen is not None:  # 3. model it: every contender's probe, refitted setting and secant-updated refit
-        modelled = {}
-        for name in contenders(ranking, spec):
+        modelled, queue = {}, contenders(ranking, spec)
+        for name in queue:  # in the linear refit's order, until the simulated fits are told apart
             best, st = model_candidate(CATALOGUE[name], signatures[name], cb, notes)
             steps += st
             if best is not None:
                 modelled[name] = best
+            apart, _ = separated({n: m[1] for n, m in modelled.items()}, {n: m[0] for n, m in modelled.items()},
+                                 cb.fit_items, spec.bic_margin)
+            if apart or len(modelled) >= MAX_MODELLED:
+                break
+        left = queue[queue.index(name) + 1:] if queue else []
+        notes.append(f"{len(modelled)} candidate(s) simulated ({', '.join(modelled) or 'none'}) of the "
+                     f"{len(queue)} the linear refit found significant"
+                     + (f"; not simulated: {', '.join(left)}" if left else ""))
         if modelled:
             order = sorted(modelled, key=lambda n: modelled[n][0])
             if len(modelled) > 1:
