@@ -189,6 +189,13 @@ def _cmd_report(args: argparse.Namespace) -> int:
         raise InputError(f"{args.design}: no campaign: section; ricecal report builds a campaign's report "
                          "(a design without one has its results.csv from ricecal run)")
     run_campaign(design, None, 1, progress=False, say=print, warn=print, stored_only=True, out=args.out)
+    from ricecal.paper.settings import VARIETIES
+    from ricecal.paper.statistics import write_beside
+
+    if design.sample.label in VARIETIES:  # one of the paper's rices: its Tables 5 and 9 beside ours
+        path = write_beside(args.out or design.output_dir / "campaign", design.sample.label)
+        if path is not None:
+            print(f"beside the paper: {path}")
     return 0
 
 
