@@ -185,6 +185,7 @@ MEANING = {
     "diagnose.held_out": "Observables never fitted.",
     "diagnose.candidates": "Candidate physics to attribute the misfit to.",
     "diagnose.design_seeds": "Seeds per calibration design point.",
+    "diagnose.probe_seeds": "Seeds per candidate probe and modelled setting.",
     "diagnose.alpha": "Significance level of the misfit and attribution tests.",
     "diagnose.bic_margin": "BIC drop a candidate needs.",
     "diagnose.min_share": "Share of the misfit a named candidate must remove once simulated.",

@@ -312,7 +312,8 @@ def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
         if c.discrete:
             value = float(round(value))
         label = f"{c.name}-model{n + 1}"
-        pt = cb.sim.points([(label, c.apply(at(cb.base_design, cb.factors, r.coded), value))], cb.keys)[label]
+        pt = cb.sim.points([(label, _probe_seeds(c.apply(at(cb.base_design, cb.factors, r.coded), value),
+                                                 cb.spec))], cb.keys)[label]
         setting = {"candidate": c.name, "value": value, "words": c.describe(value), "step": n + 1,
                    **cb.natural(r.coded), "n_ok": pt.n_ok}
         if pt.table is None:
@@ -481,6 +482,12 @@ def calibrate(sim: Simulator, spec: DiagnoseSpec, design: Design, base_design: D
                       held_items, calibration, edge, cam)
 
 
+def _probe_seeds(design: Design, spec: DiagnoseSpec) -> Design:
+    """A candidate's design with the first ``diagnose.probe_seeds`` of its seeds (its probe and its
+    modelled settings: the calibrated point, with every seed, is what each is compared with)."""
+    return replace(design, seeds=design.seeds[:spec.probe_seeds])
+
+
 def attribute(cb: Calibrated, notes: list[str]) -> tuple[dict[str, dict], list[Refit]]:
     """Stage 2: every candidate probed around the calibrated point, its signature refitted.
 
@@ -496,7 +503,7 @@ def attribute(cb: Calibrated, notes: list[str]) -> tuple[dict[str, dict], list[R
     signatures: dict[str, dict] = {}
     refits: list[Refit] = []
     cands = [(CATALOGUE[n], _probe_value(CATALOGUE[n], cal_design, probe)) for n, probe in spec.candidates]
-    probes = cb.sim.points([(c.name, c.apply(cal_design, v)) for c, v in cands], cb.keys)
+    probes = cb.sim.points([(c.name, _probe_seeds(c.apply(cal_design, v), spec)) for c, v in cands], cb.keys)
     for c, v in cands:
         pt = probes[c.name]
         if pt.table is None and not c.discrete:  # the probe jammed, failed or lay flat: half-way, once
@@ -504,7 +511,8 @@ def attribute(cb: Calibrated, notes: list[str]) -> tuple[dict[str, dict], list[R
             notes.append(f"{c.name}: the probe {c.describe(v)} gave no measurable pile ({pt.error}); "
                          f"probed half-way, at {c.describe(half)}")
             v = half
-            pt = cb.sim.points([(c.name + "-half", c.apply(cal_design, v))], cb.keys)[c.name + "-half"]
+            pt = cb.sim.points([(c.name + "-half", _probe_seeds(c.apply(cal_design, v), spec))],
+                               cb.keys)[c.name + "-half"]
         if pt.table is None:
             signatures[c.name] = {"probe": v, "status": "not measured", "statuses": pt.statuses}
             notes.append(f"{c.name}: its probe ({c.describe(v)}) gave no measurable pile ({pt.error}); "

@@ -9,6 +9,7 @@
       candidates: [cohesion, plate_friction, wall_friction, polydispersity, broken_grains, finer_clump]
                                  # or a mapping name -> {probe: value}; default: the whole catalogue
       design_seeds: 2            # seeds (the design's first ones) per calibration design point
+      probe_seeds: 2             # seeds per candidate probe and modelled setting (the calibrated point has all)
       alpha: 0.01                # significance of "the residuals exceed the noise"
       bic_margin: 2.0            # a candidate must lower the BIC by this much to be named
       min_share: 0.5             # ... and explain at least this share of the base misfit
@@ -38,7 +39,8 @@ from ricecal.diagnose.simrun import VIA
 DIAG_KEYS = ("aor_deg", "pile_height_mm", "base_radius_mm", "apex_excess_mm", "apex_curvature_per_mm",
              "toe_share") + DISCHARGE_KEYS
 PROFILE = "profile"
-KEYS = {"factors", "responses", "held_out", "candidates", "design_seeds", "alpha", "bic_margin", "min_share",
+KEYS = {"factors", "responses", "held_out", "candidates", "design_seeds", "probe_seeds", "alpha", "bic_margin",
+        "min_share",
         "attribute_always", "via", "model_steps", "instrument"}
 #: ``diagnose.instrument``: add the measured photo-versus-silhouette disagreement to every standard
 #: error (:mod:`ricecal.diagnose.instrument`), or only the repeats' scatter and the resolution.
@@ -61,6 +63,7 @@ class DiagnoseSpec:
     via: str = "photo"
     model_steps: int = 2
     instrument: str = "measured"
+    probe_seeds: int = 2
 
 
 def _factors(raw: Any, source) -> tuple[Factor, ...]:
@@ -147,6 +150,8 @@ def parse_diagnose(raw: Any, source: str | None, n_seeds: int) -> DiagnoseSpec:
                           "an observable cannot be both fitted and held out", source)
     ds = int(_opt(d, "design_seeds", 2, "diagnose.design_seeds", source, lo=1, hi=n_seeds, integer=True,
                   bounds="from 1 to the number of seeds"))
+    ps = int(_opt(d, "probe_seeds", min(2, n_seeds), "diagnose.probe_seeds", source, lo=2, hi=n_seeds, integer=True,
+                  bounds="from 2 to the number of seeds"))
     alpha = _opt(d, "alpha", 0.01, "diagnose.alpha", source, lo=1e-6, hi=0.5)
     bic = _opt(d, "bic_margin", 2.0, "diagnose.bic_margin", source, lo=0.0, hi=100.0)
     share = _opt(d, "min_share", 0.5, "diagnose.min_share", source, lo=0.0, hi=1.0)
@@ -164,4 +169,4 @@ def parse_diagnose(raw: Any, source: str | None, n_seeds: int) -> DiagnoseSpec:
         raise ConfigError("diagnose.instrument", f"must be one of {', '.join(INSTRUMENTS)}, got {instrument!r}",
                           source)
     return DiagnoseSpec(factors, responses, held, _candidates(d.get("candidates"), source), ds, alpha, bic,
-                        share, always, via, steps, instrument)
+                        share, always, via, steps, instrument, ps)
