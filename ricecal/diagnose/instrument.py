@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Sequence
@@ -36,10 +35,9 @@ import pandas as pd
 
 from ricecal.diagnose.observables import NORMALISED_GRID, folded_profile, pile_observables
 from ricecal.diagnose.spec import DIAG_KEYS, PROFILE
-from ricecal.measure.imaging import camera_effects, jpeg_roundtrip
+from ricecal.diagnose.synth import SynthSpec, photo_of
 from ricecal.measure.photo import measure_photo
 from ricecal.measure.photos import measure_particles_as_photo
-from ricecal.measure.render import render_silhouette
 
 log = logging.getLogger(__name__)
 
@@ -49,32 +47,19 @@ TABLE = "instrument.csv"
 REFERENCE_MM_PER_PX = 0.125
 
 
-@dataclass(frozen=True)
-class Camera:
-    """One camera of :data:`CAMERAS`: scale (mm/px), lighting, blur and noise (px, grey levels),
-    JPEG quality, polarity, and whether its plate row is known."""
-
-    mm_per_px: float = 0.125
-    gradient: float = 0.0
-    vignetting: float = 0.0
-    blur_px: float = 0.0
-    noise_sigma: float = 0.0
-    jpeg_quality: int | None = None
-    polarity: str = "dark"
-    plate_row_known: bool = False
-
-
-#: The cameras a lab might have: other scales, lighting, focus, noise, polarity; the plate found.
+#: The cameras a lab might have (:class:`ricecal.diagnose.synth.SynthSpec`'s camera settings): other
+#: scales, lighting, focus, noise, compression and polarity; the plate line is found, never given.
 CAMERAS = {
-    "as simulated, plate found": Camera(),
-    "coarser (0.2 mm/px)": Camera(mm_per_px=0.2, noise_sigma=3.0, blur_px=0.8),
-    "finer (0.08 mm/px)": Camera(mm_per_px=0.08, noise_sigma=3.0, blur_px=1.2),
-    "defocused": Camera(blur_px=2.5, noise_sigma=3.0),
-    "uneven light": Camera(gradient=0.5, vignetting=0.35, noise_sigma=4.0),
-    "noisy, compressed": Camera(noise_sigma=10.0, jpeg_quality=40, blur_px=0.8),
-    "white rice on dark cloth": Camera(polarity="bright", noise_sigma=4.0, blur_px=1.0),
-    "everything": Camera(mm_per_px=0.15, gradient=0.4, vignetting=0.3, blur_px=1.5, noise_sigma=6.0,
-                         jpeg_quality=50),
+    "as simulated, plate found": SynthSpec(noise_sigma=0.0, blur_px=0.0, gradient=0.0, vignetting=0.0),
+    "coarser (0.2 mm/px)": SynthSpec(mm_per_px=0.2, noise_sigma=3.0, blur_px=0.8, gradient=0.0, vignetting=0.0),
+    "finer (0.08 mm/px)": SynthSpec(mm_per_px=0.08, noise_sigma=3.0, blur_px=1.2, gradient=0.0, vignetting=0.0),
+    "defocused": SynthSpec(blur_px=2.5, noise_sigma=3.0, gradient=0.0, vignetting=0.0),
+    "uneven light": SynthSpec(gradient=0.5, vignetting=0.35, noise_sigma=4.0, blur_px=0.0),
+    "noisy, compressed": SynthSpec(noise_sigma=10.0, jpeg_quality=40, blur_px=0.8, gradient=0.0, vignetting=0.0),
+    "white rice on dark cloth": SynthSpec(polarity="bright", noise_sigma=4.0, blur_px=1.0, gradient=0.0,
+                                          vignetting=0.0),
+    "everything": SynthSpec(mm_per_px=0.15, gradient=0.4, vignetting=0.3, blur_px=1.5, noise_sigma=6.0,
+                            jpeg_quality=50),
 }
 
 
@@ -87,21 +72,14 @@ def _items(profile, grain_thickness_mm: float | None = None) -> dict[str, float]
     return out
 
 
-def photograph(particles, camera: Camera, seed: int = 0, grain_thickness_mm: float | None = None):
-    """A pile photographed by ``camera`` and measured like a lab's photo (the profile)."""
-    img, row = render_silhouette(particles, mm_per_px=camera.mm_per_px, polarity=camera.polarity, blur_sigma=0.0,
-                                 seed=seed, return_plate_row=True)
-    rng = np.random.default_rng(seed)
-    out = camera_effects(img, rng, gradient=camera.gradient, vignetting=camera.vignetting, blur_sigma=camera.blur_px,
-                         noise_sigma=camera.noise_sigma)
-    if camera.jpeg_quality is not None:
-        out = jpeg_roundtrip(out, camera.jpeg_quality)
-    m = measure_photo(out, mm_per_px=camera.mm_per_px, plate_row_px=row if camera.plate_row_known else None,
-                      grain_thickness_mm=grain_thickness_mm)
-    return m.profile
+def photograph(particles, camera: SynthSpec, seed: int = 0, grain_thickness_mm: float | None = None):
+    """A pile photographed by ``camera`` (:func:`ricecal.diagnose.synth.photo_of`) and measured like a
+    lab's photo, the plate line found (the profile)."""
+    img = photo_of(particles, camera, None, np.random.default_rng(seed))
+    return measure_photo(img, mm_per_px=camera.mm_per_px, grain_thickness_mm=grain_thickness_mm).profile
 
 
-def disagreements(piles: Sequence, cameras: dict[str, Camera] | None = None, seed: int = 0,
+def disagreements(piles: Sequence, cameras: dict[str, SynthSpec] | None = None, seed: int = 0,
                   grain_thickness_mm: float | None = None) -> pd.DataFrame:
     """Photo minus silhouette, per pile, camera and item (long table: pile, camera, item, difference).
 
@@ -110,7 +88,7 @@ def disagreements(piles: Sequence, cameras: dict[str, Camera] | None = None, see
     piles : sequence of Particles
         Settled piles (SI, plate at z = 0).
     cameras : dict, optional
-        Name -> :class:`Camera` (default :data:`CAMERAS`).
+        Name -> camera settings (default :data:`CAMERAS`).
     seed : int
         Seed of the cameras' noise.
     grain_thickness_mm : float, optional
@@ -126,7 +104,7 @@ def disagreements(piles: Sequence, cameras: dict[str, Camera] | None = None, see
     return pd.DataFrame(rows)
 
 
-def instrument_table(piles: Sequence, cameras: dict[str, Camera] | None = None, seed: int = 0,
+def instrument_table(piles: Sequence, cameras: dict[str, SynthSpec] | None = None, seed: int = 0,
                      grain_thickness_mm: float | None = None) -> pd.DataFrame:
     """Per item: ``offset`` (mean difference), ``sd`` (root mean square difference), ``n``, ``unit``.
 

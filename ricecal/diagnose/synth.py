@@ -177,7 +177,12 @@ def frame_size(runs: Sequence[FinishedRun], mm_per_px: float) -> tuple[int, int]
 
 def synth_photo(run: FinishedRun, spec: SynthSpec, size: tuple[int, int], rng: np.random.Generator) -> np.ndarray:
     """The front photo of one settled pile with the camera effects of ``spec`` (uint8 grey)."""
-    img = render_silhouette(run.particles, mm_per_px=spec.mm_per_px, view="front", image_size=size,
+    return photo_of(run.particles, spec, size, rng)
+
+
+def photo_of(particles, spec: SynthSpec, size: tuple[int, int] | None, rng: np.random.Generator) -> np.ndarray:
+    """:func:`synth_photo` of bare particles (SI, plate z = 0); ``size`` None: the pile's own frame."""
+    img = render_silhouette(particles, mm_per_px=spec.mm_per_px, view="front", image_size=size,
                             polarity=spec.polarity, plate_thickness_mm=PLATE_EDGE_MM, blur_sigma=0.0,
                             seed=int(rng.integers(2 ** 31)))
     out = camera_effects(img, rng, gradient=spec.gradient, vignetting=spec.vignetting, blur_sigma=spec.blur_px,
