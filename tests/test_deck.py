@@ -225,6 +225,11 @@ def test_polydisperse_broken_mixture_deck(tmp_path):
     sample = prep.identity["statepoint"]["sample"]
     assert sample["broken_fraction"] == 0.2 and sample["broken_length_share"] == 0.5
     assert sample["grain"]["length_sd_mm"] == 0.26
+    # the fill of a mixture waits until every clump is in (a later insertion may still be due)
+    stop = next(ln for ln in deck.splitlines() if ln.startswith('if "(${ke_grain} < ${ke_settle})'))
+    assert "(${n_grains_now} >= ${n_clumps})" in stop
+    single, _ = _deck(tmp_path)
+    assert "(${n_grains_now} >= ${n_clumps})" not in single
 
 
 def test_mixture_result_counts_the_mixture(tmp_path):
