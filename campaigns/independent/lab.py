@@ -55,7 +55,7 @@ BASE = {"nu": 0.25, "G": 2.375e6, "e_rr": 0.4, "e_rs": 0.45, "mu_rr": 0.6, "mu_r
 CASES = {
     "null": {},
     "plate": {"mu_rp": 0.15},                        # a slippery plate (in ricecal's catalogue)
-    "cohesion": {"cohesion": 6000.0},                # moist grains (in the catalogue)
+    "cohesion": {"cohesion": 40000.0},               # moist grains (in the catalogue), as the synth "moist" case
     "bouncy": {"e_rr": 0.85, "e_rs": 0.85},          # very elastic grains: not in the catalogue
 }
 SEEDS = (10007, 10009, 10037, 10039, 10061)
