@@ -120,7 +120,7 @@ def deck(run_dir, physics, seed, fill_g):
          "mur_rp": physics.get("mur_rp", physics["mur_rs"])}
     fill = {"half": f"{RIG['plate_radius_mm'] * 1e-3 + 0.01:.4f}", "zmax": f"{zlo + pour_h + 0.01:.4f}",
             "skin": f"{max(r_min, 2e-4):.4e}", "E_rice": f"{2 * G * (1 + nu):.6e}", "nu_rice": nu,
-            "cohesion_fix": (f"fix m6 all property/global cohesionEnergyDensity peratomtypepair 3 " + " ".join(
+            "cohesion_fix": ("fix m6 all property/global cohesionEnergyDensity peratomtypepair 3 " + " ".join(
                 [f"{coh:g}"] * 9)) if coh else "", "cohesion_kw": "cohesion sjkr" if coh else "",
             "dt": f"{dt:.4e}", "gate_z": f"{RIG['outlet_height_mm'] * 1e-3 - 0.5e-3:.5f}", "rho": f"{rho:.3f}",
             "nspheres": len(x), "pour_r": f"{pour_r:.5f}", "pour_zlo": f"{zlo:.5f}",
