@@ -15,6 +15,7 @@ help:
 	@echo "make campaign-ci / campaign-quick   the calibration chain, small rig (<= 10 min) / mid-size (<= 30 min)"
 	@echo "make campaign-hwr / campaign-dwr    the paper's calibration chain at 40 g (~10-16 h on 2 cores)"
 	@echo "make calibration-records   archive both campaigns' finished runs and their reports into"
+	@echo "                      (a run that finishes meanwhile is archived and reported too)"
 	@echo "                      docs/calibration/<rice>/ (runs nothing; commit them as a campaign goes)"
 	@echo "make paper-campaign   the paper's Table 6 and verification settings and the modelling variants at 40 g"
 	@echo "                      (campaigns/paper/*.yaml: 70 runs of 7-67 min each on one core; 20.6 core-hours measured)"
@@ -65,6 +66,9 @@ calibration-records:
 	  ls runs/$$c/*/result.json >/dev/null 2>&1 || continue; \
 	  ricecal archive campaigns/$$c.yaml docs/calibration/$$c/runs && \
 	  ricecal report campaigns/$$c.yaml --out docs/calibration/$$c || exit 1; \
+	  while ricecal archive campaigns/$$c.yaml docs/calibration/$$c/runs | grep -qv '^0 run record'; do \
+	    ricecal report campaigns/$$c.yaml --out docs/calibration/$$c || exit 1; \
+	  done; \
 	done
 
 campaign-quick:
