@@ -144,23 +144,41 @@ def propose(x: np.ndarray, y: np.ndarray, targets: tuple[float, float], tols: tu
     t, s = np.asarray(targets, float), np.asarray(tols, float)
     j = (((mu - t) / s) ** 2).sum(1)
     i = int(np.argmin(j))
-    dist = np.sqrt(((cands[:, None, :] - x[None, :, :]) ** 2).sum(-1)).min(1)
-    near = np.sqrt(((x - cands[i]) ** 2).sum(1)) < MIN_DISTANCE
-    seen_ok = bool(near.any() and np.all(np.abs(y[near].mean(0) - t) <= s))
-    confident = bool(j[i] <= 1.0 and np.all(sd[i] <= CONFIDENT_SD * s) and seen_ok)
+    dist = _distance_to_runs(cands, x)
+    confident = _confident(x, y, cands[i], j[i], sd[i], t, s)
     if dist[i] >= MIN_DISTANCE:
         nxt, kind = cands[i], "exploit"
     else:
         opt = ((np.clip(np.abs(mu - t) - OPTIMISM_SD * sd, 0.0, None) / s) ** 2).sum(1)
-        free = dist >= MIN_DISTANCE
-        if not free.any():
-            raise InputError("no unsimulated candidate left in the box; lower MIN_DISTANCE")
-        idx = np.flatnonzero(free)
-        jn = idx[np.lexsort((-dist[idx], np.round(opt[idx], 6)))[0]]
-        nxt, kind = cands[jn], "explore"
+        nxt, kind = _explore(cands, dist, opt, -dist), "explore"  # ties: farthest from the runs made
     prop = Proposal(cands[i].copy(), tuple(map(float, mu[i])), tuple(map(float, sd[i])), float(j[i]),
                     nxt.copy(), kind, confident)
     return prop, fits
+
+
+def _distance_to_runs(points: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Coded distance of each of ``points`` to the nearest simulated point of ``x``."""
+    return np.sqrt(((np.atleast_2d(points)[:, None, :] - x[None, :, :]) ** 2).sum(-1)).min(1)
+
+
+def _confident(x: np.ndarray, y: np.ndarray, best: np.ndarray, misfit: float, sd, targets, tols) -> bool:
+    """The stop rule of the module docstring: misfit <= 1, every latent sd under :data:`CONFIDENT_SD`
+    of its tolerance at ``best``, and the runs already made there (closer than :data:`MIN_DISTANCE`)
+    within tolerance of every target."""
+    y2 = np.asarray(y, float).reshape(len(x), -1)
+    t, s = np.atleast_1d(np.asarray(targets, float)), np.atleast_1d(np.asarray(tols, float))
+    near = np.sqrt(((x - best) ** 2).sum(1)) < MIN_DISTANCE
+    seen_ok = bool(near.any() and np.all(np.abs(y2[near].mean(0) - t) <= s))
+    return bool(misfit <= 1.0 and np.all(np.asarray(sd) <= CONFIDENT_SD * s) and seen_ok)
+
+
+def _explore(cands: np.ndarray, dist: np.ndarray, optimistic: np.ndarray, tie: np.ndarray) -> np.ndarray:
+    """The unsimulated candidate of least optimistic misfit (to 6 decimals), ties broken by ``tie``."""
+    free = dist >= MIN_DISTANCE
+    if not free.any():
+        raise InputError("no unsimulated candidate left in the box; lower MIN_DISTANCE")
+    idx = np.flatnonzero(free)
+    return cands[idx[np.lexsort((tie[idx], np.round(optimistic[idx], 6)))[0]]]
 
 
 def propose_on_curve(x: np.ndarray, y: np.ndarray, target: float, tol: float, cands: np.ndarray,
@@ -215,20 +233,12 @@ def propose_on_curve(x: np.ndarray, y: np.ndarray, target: float, tol: float, ca
         best = cands[int(np.argmin(np.abs(mu - target)))]
     m_b, s_b = (float(v[0]) for v in fit.predict(best[None, :]))
     j = ((m_b - target) / tol) ** 2
-    near = np.sqrt(((x - best) ** 2).sum(1)) < MIN_DISTANCE
-    seen_ok = bool(near.any() and abs(y[near].mean() - target) <= tol)
-    confident = bool(j <= 1.0 and s_b <= CONFIDENT_SD * tol and seen_ok)
-    dist = np.sqrt(((cands[:, None, :] - x[None, :, :]) ** 2).sum(-1)).min(1)
-    if np.sqrt(((x - best) ** 2).sum(1)).min() >= MIN_DISTANCE:
+    confident = _confident(x, y, best, j, s_b, target, tol)
+    if _distance_to_runs(best, x)[0] >= MIN_DISTANCE:
         nxt, kind = best, "exploit"
     else:
-        free = dist >= MIN_DISTANCE
-        if not free.any():
-            raise InputError("no unsimulated candidate left in the box; lower MIN_DISTANCE")
         opt = np.clip(np.abs(mu - target) - OPTIMISM_SD * sd, 0.0, None) / tol
-        idx = np.flatnonzero(free)
-        jn = idx[np.lexsort((d_ref[idx], np.round(opt[idx], 6)))[0]]
-        nxt, kind = cands[jn], "explore"
+        nxt, kind = _explore(cands, _distance_to_runs(cands, x), opt, d_ref), "explore"  # ties: nearest the reference
     prop = Proposal(np.asarray(best, float).copy(), (m_b,), (s_b,), float(j), np.asarray(nxt, float).copy(),
                     kind, confident)
     return prop, [fit]
