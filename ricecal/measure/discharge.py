@@ -174,12 +174,8 @@ def aligned_at_first_outflow(curve: DischargeCurve, share: float = FIRST) -> Dis
     InputError
         If nothing was discharged.
     """
-    m = np.maximum.accumulate(curve.mass_g)
-    total = float(m[-1] - m[0])
-    if not total > 0:
-        raise InputError(f"{curve.source or 'discharge curve'}: no mass was discharged")
-    t0 = _crossing(curve.t_s, m - m[0], share * total)
-    return DischargeCurve(curve.t_s - t0, curve.mass_g, curve.source)
+    m, total = _discharged(curve)
+    return DischargeCurve(curve.t_s - _crossing(curve.t_s, m, share * total), curve.mass_g, curve.source)
 
 
 def align(curve: DischargeCurve, how: str) -> DischargeCurve:
@@ -192,6 +188,16 @@ def align(curve: DischargeCurve, how: str) -> DischargeCurve:
 def curve_from_frame(df, source: str = "") -> DischargeCurve:
     """A curve from a recording's DataFrame (columns ``t_s``, ``mass_g``)."""
     return DischargeCurve(df["t_s"].to_numpy(float), df["mass_g"].to_numpy(float), source)
+
+
+def _discharged(curve: DischargeCurve) -> tuple[np.ndarray, float]:
+    """Mass out since the first record (running maximum: a balance's noise must not make mass flow
+    back), g, and the total; raises :class:`InputError` if nothing was discharged."""
+    m = np.maximum.accumulate(curve.mass_g)
+    total = float(m[-1] - m[0])
+    if not total > 0:
+        raise InputError(f"{curve.source or 'discharge curve'}: no mass was discharged")
+    return m - m[0], total
 
 
 def _crossing(t: np.ndarray, m: np.ndarray, level: float) -> float:
@@ -218,11 +224,7 @@ def discharge_metrics(curve: DischargeCurve) -> dict[str, float]:
         If nothing was discharged or the steady window holds fewer than two records.
     """
     t = curve.t_s
-    m = np.maximum.accumulate(curve.mass_g)  # a balance's noise must not make mass flow back
-    total = float(m[-1] - m[0])
-    if not total > 0:
-        raise InputError(f"{curve.source or 'discharge curve'}: no mass was discharged")
-    m = m - m[0]
+    m, total = _discharged(curve)
     t_start, t_end = _crossing(t, m, START * total), _crossing(t, m, END * total)
     lo, hi = STEADY[0] * total, STEADY[1] * total
     sel = (m >= lo) & (m <= hi)
