@@ -49,28 +49,23 @@ def table5_beside(effects: pd.DataFrame, variety: str) -> pd.DataFrame:
     ``ricecal`` and ``paper`` columns (deg, deg^2, -).
     """
     v = _variety(variety)
-    paper = _packaged("paper_table5.csv").set_index("factor")
-    rows = []
-    for r in effects.itertuples():
-        p = paper.loc[r.factor] if r.factor in paper.index else None
-        rows.append({"factor": r.factor, "parameter": FACTOR_BY_SYMBOL[r.factor].description,
-                     "effect ricecal": r.effect, "effect paper": p[f"{v}_effect"] if p is not None else math.nan,
-                     "SS ricecal": r.ss, "SS paper": p[f"{v}_ss"] if p is not None else math.nan,
-                     "p ricecal": r.p, "p paper": p[f"{v}_p"] if p is not None else math.nan})
-    return pd.DataFrame(rows)
+    paper = _packaged("paper_table5.csv").set_index("factor").reindex(effects["factor"])  # NaN: not in Table 5
+    return pd.DataFrame({"factor": effects["factor"].to_numpy(),
+                         "parameter": [FACTOR_BY_SYMBOL[x].description for x in effects["factor"]],
+                         "effect ricecal": effects["effect"].to_numpy(),
+                         "effect paper": paper[f"{v}_effect"].to_numpy(),
+                         "SS ricecal": effects["ss"].to_numpy(), "SS paper": paper[f"{v}_ss"].to_numpy(),
+                         "p ricecal": effects["p"].to_numpy(), "p paper": paper[f"{v}_p"].to_numpy()})
 
 
 def table9_beside(anova: pd.DataFrame, variety: str) -> pd.DataFrame:
     """CCD Type III ANOVA of a campaign (``ccd_anova.csv``) beside Table 9 (df, SS and p of each)."""
     v = _variety(variety)
-    paper = _packaged("paper_table9.csv").set_index("source")
-    rows = []
-    for r in anova.itertuples():
-        p = paper.loc[r.source] if r.source in paper.index else None
-        rows.append({"source": r.source, "df ricecal": r.df, "df paper": p["df"] if p is not None else math.nan,
-                     "SS ricecal": r.ss, "SS paper": p[f"{v}_ss"] if p is not None else math.nan,
-                     "p ricecal": r.p, "p paper": p[f"{v}_p"] if p is not None else math.nan})
-    return pd.DataFrame(rows)
+    paper = _packaged("paper_table9.csv").set_index("source").reindex(anova["source"])  # NaN: not in Table 9
+    return pd.DataFrame({"source": anova["source"].to_numpy(), "df ricecal": anova["df"].to_numpy(),
+                         "df paper": paper["df"].to_numpy(), "SS ricecal": anova["ss"].to_numpy(),
+                         "SS paper": paper[f"{v}_ss"].to_numpy(), "p ricecal": anova["p"].to_numpy(),
+                         "p paper": paper[f"{v}_p"].to_numpy()})
 
 
 def _fmt(x, p_value: bool = False) -> str:
