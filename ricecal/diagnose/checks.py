@@ -73,12 +73,8 @@ def same_rice(rec: Recording, chk: Recording) -> None:
 
 def on_rig_of(design: Design, chk: Recording) -> Design:
     """``design`` (its physics, candidate and sample kept) at the check recording's rig, fill and gate."""
-    gate = getattr(chk, "gate", None)
-    opening = None
-    if gate is not None and gate.known and abs(gate.opening_s - chk.rig.default_gate_opening_s()) > 1e-9:
-        opening = gate.opening_s
     return replace(design, rig=chk.rig, fill_mass_g=chk.fill_mass_g,
-                   simulation=replace(design.simulation, gate_opening_s=opening))
+                   simulation=replace(design.simulation, gate_opening_s=chk.simulated_gate_opening_s))
 
 
 @dataclass(frozen=True)

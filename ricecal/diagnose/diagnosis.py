@@ -101,28 +101,21 @@ class Simulator:
 
         A point with fewer than ``min_ok`` settled runs (the rest jammed) gets no table.
         """
-        from ricecal.sim.runner import prepare_all, run_batch
         from ricecal.diagnose.simrun import observables_from_runs
         from ricecal.sim.statepoint import statepoints
-        from ricecal.sim.store import RunStore
 
-        preps, owner = [], []
+        sps, owner = [], []
         for label, d in named:
-            for p in prepare_all(statepoints(d), d.output_dir, getattr(self.engine, "processors", None)):
-                preps.append(p)
+            for sp in statepoints(d):
+                sps.append(sp)
                 owner.append(label)
-        store = RunStore(named[0][1].output_dir)
-        recs = run_batch(preps, store, self.engine, self.workers, self.timeout_s, self.window, False, self.progress)
-        self._busy(recs)
+        root = named[0][1].output_dir
+        recs = self._batch(sps, root)
         # a failed run (a blow-up: a candidate's clumps may be lighter than the base's) is retried once at
         # RETRY_DT_SHARE of its step, not dropped; the retry is its own state point
         failed = [j for j, r in enumerate(recs) if (r.result or {}).get("status") == "failed"]
         if failed:
-            retry = prepare_all([smaller_step(recs[j].prepared.statepoint) for j in failed], named[0][1].output_dir,
-                                getattr(self.engine, "processors", None))
-            again = run_batch(retry, store, self.engine, self.workers, self.timeout_s, self.window, False,
-                              self.progress)
-            self._busy(again)
+            again = self._batch([smaller_step(recs[j].prepared.statepoint) for j in failed], root)
             for j, r in zip(failed, again):
                 self.counts["retried"] = self.counts.get("retried", 0) + 1
                 self.counts["sim_wall_s"] += float((recs[j].result or {}).get("wall_time_s") or 0.0)
@@ -157,12 +150,19 @@ class Simulator:
             out[label] = Point(label, d, table, len(ok), statuses, tuple(r.run_dir for r in mine), error)
         return out
 
-    @staticmethod
-    def _busy(recs) -> None:
+    def _batch(self, sps, output_dir: Path) -> list:
+        """Prepare and run ``sps`` in one batch of the store at ``output_dir``; refuse runs busy elsewhere."""
+        from ricecal.sim.runner import prepare_all, run_batch
+        from ricecal.sim.store import RunStore
+
+        preps = prepare_all(sps, output_dir, getattr(self.engine, "processors", None))
+        recs = run_batch(preps, RunStore(output_dir), self.engine, self.workers, self.timeout_s, self.window, False,
+                         self.progress)
         busy = [r for r in recs if r.busy]
         if busy:
             raise RunError(f"{len(busy)} run(s) are being run by another process (e.g. {busy[0].run_dir}); "
                            "rerun diagnose when they have finished")
+        return recs
 
 
 #: A failed diagnose run is retried once at this share of its time step.
@@ -205,21 +205,19 @@ def design_for_recording(design: Design, rec: Recording, notes: list[str] | None
     sample = SampleSpec(rec.sample if _is_token(rec.sample) else design.sample.label, grain,
                         design.sample.spheres_per_grain)
     out = replace(design, sample=sample, rig=rec.rig, fill_mass_g=rec.fill_mass_g)
-    gate = getattr(rec, "gate", None)
-    if gate is not None and gate.known:
-        own = rec.rig.default_gate_opening_s()
-        if abs(gate.opening_s - own) > 1e-6 * own:
-            out = replace(out, simulation=replace(out.simulation, gate_opening_s=gate.opening_s))
-        notes.append(f"the recording's gate opened in {gate.opening_s:g} s; the simulated gate opens in the same "
+    if rec.simulated_gate_opening_s is not None:
+        out = replace(out, simulation=replace(out.simulation, gate_opening_s=rec.simulated_gate_opening_s))
+    if rec.gate.known:
+        notes.append(f"the recording's gate opened in {rec.gate.opening_s:g} s; the simulated gate opens in the same "
                      "time, and discharge times count from its first movement in both")
     else:
         notes.append("the recording does not say how its gate opened (gate: unknown): every discharge curve is "
                      "aligned at its first outflow (1 % of the mass out), so the start and end times count from "
                      "there and the two gates drop out")
-    mass = getattr(rec, "kernel_mass_mg", None)
+    mass = rec.kernel_mass_mg
     from ricecal.sim.deck import mixture_for
 
-    vol_m3 = mixture_for(out.sample)[0].clump.mass_kg(1.0)
+    vol_m3 = mixture_for(out.sample)[0].clump.volume_mm3 * 1e-9
     if mass is not None:
         rho = float(f"{mass * 1e-6 / vol_m3:.6g}")
         f = Factors.from_mapping({"density_kg_m3": rho}, "thousand_kernel_weight_g", out.factors)
@@ -461,9 +459,8 @@ def calibrate(sim: Simulator, spec: DiagnoseSpec, design: Design, base_design: D
     edge = [f"{f.key} {float(f.to_natural(c)):.4g} ({'low' if c < 0 else 'high'} end)"
             for f, c in zip(factors, coded_cal) if abs(c) >= 0.999]
     if edge:
-        stuck = [f.key for f, c in zip(factors, coded_cal)
-                 if (c >= 0.999 and f.high >= FACTOR_BY_KEY[f.key].max_value)
-                 or (c <= -0.999 and f.low <= FACTOR_BY_KEY[f.key].min_value + 1e-5 * (f.high - f.low))]
+        stuck = [f.key for f, w, c in zip(factors, widen(factors, coded_cal), coded_cal)  # widen() leaves it
+                 if abs(c) >= 0.999 and abs(w.low - f.low) + abs(w.high - f.high) <= 1e-5 * (f.high - f.low)]
         notes.append(f"the base calibration stopped at the edge of {'the widened ' if widened != box else ''}"
                      f"diagnose.factors: {', '.join(edge)}; the base model cannot meet the recorded responses "
                      "inside it (a sign of missing physics"

@@ -377,5 +377,4 @@ def observables_from_recording(recording, **kwargs) -> ObservableSet:
 def alignment(recording) -> str:
     """How discharge curves are compared with ``recording``: ``gate`` if its gate is known, else
     ``first_outflow``."""
-    gate = getattr(recording, "gate", None)
-    return "gate" if gate is not None and gate.known else "first_outflow"
+    return "gate" if recording.gate.known else "first_outflow"

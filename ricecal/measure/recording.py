@@ -119,6 +119,15 @@ class Recording:
     gate: Gate = Gate()
 
     @property
+    def simulated_gate_opening_s(self) -> float | None:
+        """``simulation.gate_opening_s`` for simulating this recording, s: its gate's opening time, or
+        None when that is unknown or the time ricecal's own slide gate takes (its runs keep their identity)."""
+        own = self.rig.default_gate_opening_s()
+        if not self.gate.known or abs(self.gate.opening_s - own) <= 1e-6 * own:
+            return None
+        return self.gate.opening_s
+
+    @property
     def kernel_mass_mg(self) -> float | None:
         """Mean mass of one kernel, mg (the thousand-kernel weight in g), or None."""
         return self.thousand_kernel_weight_g
