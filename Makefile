@@ -38,7 +38,7 @@ setup-python:
 	$(PYTHON) -m pip install -e '.[test]'
 
 test:
-	$(PYTHON) -m pytest -q
+	$(PYTHON) -m pytest -q --durations=15
 
 test-fast:
 	$(PYTHON) -m pytest -q -m "not liggghts"

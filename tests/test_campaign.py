@@ -16,17 +16,15 @@ import shutil
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-import yaml
 
 import ricecal.calibrate.chain as C
 from conftest import CAMPAIGNS, DATA, needs_liggghts, write_design
 from ricecal.calibrate.analysis import analyze_pb, fit_ccd, steepest_ascent_bracket
-from ricecal.calibrate.spec import parse_campaign
+from ricecal.calibrate.spec import TEMPLATE_DIR, TEMPLATE_NAME, parse_campaign
 from ricecal.model.design import load_design
 from ricecal.calibrate.doe import PAPER_FACTORS, central_composite, paper_ccd, steepest_path_from_effects
 from ricecal.errors import ConfigError
@@ -94,7 +92,7 @@ def test_bad_campaign_through_the_cli_is_one_line_exit_2(tmp_path):
 
 def test_youngs_modulus_below_the_engine_limit_is_refused_before_any_run(tmp_path, monkeypatch):
     # Table 3's shear modulus 1 MPa gives E = 2.4-2.6 MPa: LIGGGHTS 3.8 stops at once (E >= 5 MPa)
-    if "soft_particles" in (C.TEMPLATE_DIR / C.TEMPLATE_NAME).read_text():
+    if "soft_particles" in (TEMPLATE_DIR / TEMPLATE_NAME).read_text():
         pytest.skip("the deck allows soft particles")
     batch = SyntheticBatch()
     monkeypatch.setattr(C, "run_batch", batch)

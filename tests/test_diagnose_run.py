@@ -20,7 +20,7 @@ import yaml
 from conftest import CAMPAIGNS, needs_liggghts
 from smallrig import RICECAL
 
-pytestmark = needs_liggghts
+pytestmark = [pytest.mark.liggghts, needs_liggghts]
 
 RIG = {"outlet_diameter_mm": 15, "tube_length_mm": 10, "outlet_height_mm": 12, "cone_half_angle_deg": 30,
        "top_diameter_mm": 60, "plate_radius_mm": 60}

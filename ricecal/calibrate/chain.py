@@ -74,7 +74,7 @@ import pandas as pd
 
 from ricecal.calibrate.analysis import (analyze_pb, fit_ccd, mean_interval, relative_error, solve_target,
                                        steepest_ascent_bracket)
-from ricecal.calibrate.spec import (SECOND_RESPONSES, TEMPLATE_DIR, TEMPLATE_NAME, CampaignSpec, check_engine_limits,
+from ricecal.calibrate.spec import (SECOND_RESPONSES, CampaignSpec, check_engine_limits,
                             parse_campaign)
 from ricecal.model.design import Design, with_runs
 from ricecal.calibrate.doe import PAPER_FACTORS, central_composite, plackett_burman, steepest_ascent, verification_design
