@@ -282,7 +282,8 @@ class Calibrated:
 
 def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
     """Simulate a candidate's settings: its probe (already run), the linear refit, then refits after a
-    secant (Broyden) update of its signature from what the last run gave (``model_steps`` in all).
+    secant (Broyden) update of its signature from what the last run gave (``model_steps`` in all;
+    fewer when a step already fits within noise, which no further step could be told to beat).
 
     Returns
     -------
@@ -325,6 +326,9 @@ def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
         theta_now = (value - b0) / step
         if c.discrete or abs(theta_now) < 1e-9 or n + 1 == cb.spec.model_steps:
             break
+        if base_is_clean(res_n, cb.fit_items, len(cb.factors) + 1, cb.spec.alpha)[0]:
+            notes.append(f"{c.name}: step {n + 1} fits within noise; no secant step simulated")
+            break  # a further step cannot be told better than this one
         # Broyden: what the linear model predicted at the simulated setting (factors and
         # signature x theta) against what the run gave; the miss per unit theta updates the signature
         pred = cal_table["mean"] + pd.Series({i: model.slopes[model.items.index(i)] @ (r.coded - cb.coded_cal)
