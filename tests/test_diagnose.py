@@ -365,3 +365,40 @@ def test_simulated_candidates_are_separated_only_by_a_gap_beyond_the_noise():
     assert separated({"good": good, "bad": bad}, {k: chi[k] for k in ("good", "bad")}, items, 2.0) == (True, "bad")
     assert separated({"good": good, "close": close}, {k: chi[k] for k in ("good", "close")}, items, 2.0) \
         == (False, "close")
+
+
+def test_the_box_is_widened_again_while_the_calibrated_point_stays_on_its_edge():
+    """calibrate() on an exact plane (a stand-in for the piles, not a simulation): the recording
+    needs friction_rr 1.2, beyond the box's high end 0.75 by more than its width, so one widening
+    leaves the point on the new edge (1.05) and a second, by the widened box's width (to 1.65),
+    brings it inside."""
+    from ricecal.diagnose.diagnosis import Point, calibrate
+
+    from conftest import CAMPAIGNS
+
+    design = load_design(CAMPAIGNS / "diagnose" / "design.yaml")
+    spec = parse_diagnose({"factors": {"friction_rr": [0.45, 0.75], "rolling_rr": [0.02, 0.08]}}, "d.yaml", 3)
+
+    def plane(d):  # AOR and discharge rate: linear in friction and rolling friction, independent
+        f, r = d.factors.friction_rr, d.factors.rolling_rr
+        return [10.0 + 20.0 * f + 100.0 * r, 0.0, 0.0, 30.0 - 10.0 * f + 50.0 * r, 0.0]
+
+    class Plane:
+        calls: list = []
+
+        def points(self, named, keys, min_ok=2):
+            self.calls += [label for label, _ in named]
+            return {label: Point(label, d, _table(plane(d), sd=0.2), len(d.seeds), ("ok",) * len(d.seeds), ())
+                    for label, d in named}
+
+    truth = (1.2, 0.05)
+    rec = _table([10.0 + 20.0 * truth[0] + 100.0 * truth[1], 0.0, 0.0, 30.0 - 10.0 * truth[0] + 50.0 * truth[1], 0.0],
+                 sd=0.2)
+    notes: list[str] = []
+    cb = calibrate(Plane(), spec, design, design, spec.factors, ("aor_deg", "discharge_rate_g_s"), rec, ITEMS, [],
+                   notes)
+    fr, rr = cb.factors
+    assert (fr.low, fr.high) == (0.45, 1.65) and rr.low <= truth[1] <= rr.high        # friction widened twice
+    assert not cb.edge and any("widened again" in n for n in notes)
+    assert cb.point.design.factors.friction_rr == pytest.approx(truth[0], abs=1e-6)
+    assert cb.point.design.factors.rolling_rr == pytest.approx(truth[1], abs=1e-6)
