@@ -3,6 +3,10 @@ PYTHON ?= python3
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 WORKERS ?=
 RUN    := ricecal run $(if $(WORKERS),--workers $(WORKERS))
+# The tests run in one process per core (pytest-xdist), one test file per process, so a file's
+# shared fixtures are made once; TEST_JOBS=0 runs them in this process.
+TEST_JOBS ?= auto
+PYTEST_JOBS := $(if $(filter 0,$(TEST_JOBS)),,-n $(TEST_JOBS) --dist loadfile)
 
 .PHONY: setup setup-liggghts setup-python test test-fast campaign-single-hwr campaign-single-dwr \
         campaign-ci campaign-quick campaign-hwr campaign-dwr paper-campaign paper-compare paper-table diagnose-proof bench \
@@ -38,10 +42,10 @@ setup-python:
 	$(PYTHON) -m pip install -e '.[test]'
 
 test:
-	$(PYTHON) -m pytest -q --durations=15
+	$(PYTHON) -m pytest -q $(PYTEST_JOBS) --durations=15
 
 test-fast:
-	$(PYTHON) -m pytest -q -m "not liggghts"
+	$(PYTHON) -m pytest -q $(PYTEST_JOBS) -m "not liggghts"
 
 campaign-single-hwr:
 	$(RUN) campaigns/single-hwr.yaml

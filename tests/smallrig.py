@@ -120,8 +120,15 @@ class Reference:
 
 
 def reference_campaign(base_temp: Path) -> Reference:
-    """Run (or reuse, within one pytest session) the uninterrupted reference campaign."""
-    folder = Path(base_temp) / "small-rig-reference"
+    """Run (or reuse, within one pytest session) the uninterrupted reference campaign.
+
+    Under pytest-xdist each worker has its own ``base_temp`` inside the session's folder; the
+    reference then lives in that shared parent, so the workers make it once between them.
+    """
+    base_temp = Path(base_temp)
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        base_temp = base_temp.parent
+    folder = base_temp / "small-rig-reference"
     folder.mkdir(parents=True, exist_ok=True)
     with open(folder / ".session-lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)  # if two modules (or xdist workers) ask at once
