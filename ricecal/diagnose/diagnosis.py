@@ -563,8 +563,13 @@ def decide(cb: Calibrated, ranking: pd.DataFrame, signatures: dict[str, dict], c
         edge = cb.edge
         verdict = Verdict("none", None, "no missing physics detected: the calibrated base model matches every "
                           f"fitted observable within noise (chi2 p {p_base:.3g} >= {spec.alpha:g}, every |z| < {zb:.2f})"
-                          + (f", but at the edge of diagnose.factors ({', '.join(edge)}): widen the box before "
-                             "trusting the calibrated values" if edge else ""))
+                          + ("" if not edge else
+                             f", but only at {', '.join(edge)}, the edge of the box widened beyond diagnose.factors: "
+                             "the recorded observables cannot tell this value from physics it may stand in for; "
+                             "judge whether it is plausible before trusting the calibrated values"
+                             if tuple(cb.factors) != tuple(spec.factors) else
+                             f", but at the edge of diagnose.factors ({', '.join(edge)}), which cannot widen beyond "
+                             "the factors' physical limits: judge the calibrated values before trusting them"))
         chosen = None
     else:
         chosen, why = screen(ranking, spec)
