@@ -57,6 +57,8 @@ CASES = {
     "plate": {"mu_rp": 0.15},                        # a slippery plate (in ricecal's catalogue)
     "cohesion": {"cohesion": 40000.0},               # moist grains (in the catalogue), as the synth "moist" case
     "bouncy": {"e_rr": 0.85, "e_rs": 0.85},          # very elastic grains: not in the catalogue
+    "wet": {"cohesion": 80000.0},                    # wetter grains: twice the cohesion (in the catalogue)
+    "wall": {"mu_rs": 0.9, "mu_rp": 0.45},           # a rough funnel and gate, the plate smooth (in the catalogue)
 }
 SEEDS = (10007, 10009, 10037, 10039, 10061)
 #: The camera: distance in front of the pile axis and height above the plate, mm; pitch down, deg.
