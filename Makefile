@@ -10,7 +10,7 @@ PYTEST_JOBS := $(if $(filter 0,$(TEST_JOBS)),,-n $(TEST_JOBS) --dist loadfile)
 
 .PHONY: setup setup-liggghts setup-python test test-fast campaign-single-hwr campaign-single-dwr \
         campaign-ci campaign-quick campaign-hwr campaign-dwr paper-campaign paper-compare paper-table diagnose-proof bench \
-        bench-full speed-check calibration-records clean help
+        bench-full speed-check calibration-records diagnose-independent clean help
 
 help:
 	@echo "make setup      install LIGGGHTS (Debian package 'liggghts') and ricecal"
@@ -30,6 +30,8 @@ help:
 	@echo "make speed-check      each speed option against the default deck on the 16 g rig, three seeds"
 	@echo "make diagnose-proof   the proof cases: synthetic recordings with concealed effects, diagnosed"
 	@echo "                      (campaigns/diagnose/: reports in docs/diagnose/<case>/)"
+	@echo "make diagnose-independent   the independent lab's recordings (campaigns/independent/), diagnosed"
+	@echo "                      with the shipped design (reports in docs/diagnose/independent-<case>/)"
 
 setup: setup-liggghts setup-python
 
@@ -131,4 +133,16 @@ diagnose-proof:
 	  ricecal synth campaigns/diagnose/truth-$$c.yaml runs/diagnose/rec-$$c $(if $(WORKERS),-j $(WORKERS)) --no-progress && \
 	  ricecal diagnose runs/diagnose/rec-$$c --design campaigns/diagnose/design.yaml --out docs/diagnose/$$c $$chk \
 	    $(if $(WORKERS),-j $(WORKERS)) --no-progress || rc=$$?; [ $$rc -ge 128 ] && exit $$rc; done; \
+	  ricecal diagnose-index docs/diagnose campaigns/diagnose $(DIAGNOSE_CASES); exit $$rc
+
+# The independent lab's recordings (campaigns/independent: a deck, clump, gate, camera and balance
+# ricecal did not write), each diagnosed with the shipped design; reports in docs/diagnose/independent-<case>.
+INDEPENDENT_CASES ?= null plate cohesion wet wall bouncy
+diagnose-independent:
+	@rc=0; for c in $(INDEPENDENT_CASES); do echo "== $$c"; \
+	  $(PYTHON) campaigns/independent/lab.py $$c runs/independent/$$c >/dev/null && \
+	  ricecal diagnose runs/independent/$$c --design campaigns/diagnose/design.yaml \
+	    --out docs/diagnose/independent-$$c $(if $(WORKERS),-j $(WORKERS)) --no-progress && \
+	  cp runs/independent/$$c-truth.json docs/diagnose/independent-$$c/truth.json || rc=$$?; \
+	  [ $$rc -ge 128 ] && exit $$rc; done; \
 	  ricecal diagnose-index docs/diagnose campaigns/diagnose $(DIAGNOSE_CASES); exit $$rc

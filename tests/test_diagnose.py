@@ -365,3 +365,21 @@ def test_simulated_candidates_are_separated_only_by_a_gap_beyond_the_noise():
     assert separated({"good": good, "bad": bad}, {k: chi[k] for k in ("good", "bad")}, items, 2.0) == (True, "bad")
     assert separated({"good": good, "close": close}, {k: chi[k] for k in ("good", "close")}, items, 2.0) \
         == (False, "close")
+
+
+def test_the_proof_index_lists_the_synthetic_and_the_independent_cases(tmp_path):
+    import json
+    import shutil
+
+    from conftest import CAMPAIGNS, ROOT
+    from ricecal.diagnose.report import write_index
+
+    docs = tmp_path / "docs"
+    shutil.copytree(ROOT / "docs" / "diagnose" / "null", docs / "null")
+    shutil.copytree(ROOT / "docs" / "diagnose" / "independent-null", docs / "independent-null")
+    (docs / "independent-null" / "truth.json").write_text(json.dumps({"case": "null", "concealed": "nothing here"}))
+    text = write_index(docs, CAMPAIGNS / "diagnose", ["null", "plate"]).read_text()
+    synth, lab = text.split("## Recordings ricecal did not make")
+    assert "| [null](null/diagnosis.md) |" in synth and "| plate |" in synth and "not run" in synth
+    row = next(ln for ln in lab.splitlines() if ln.startswith("| [null]"))
+    assert "(independent-null/diagnosis.md)" in row and "| nothing here | no missing physics |" in row

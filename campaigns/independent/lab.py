@@ -60,6 +60,15 @@ CASES = {
     "wet": {"cohesion": 80000.0},                    # wetter grains: twice the cohesion (in the catalogue)
     "wall": {"mu_rs": 0.9, "mu_rp": 0.45},           # a rough funnel and gate, the plate smooth (in the catalogue)
 }
+#: What each case conceals, in words (its truth file says it; the recording does not).
+CONCEALED = {
+    "null": "nothing (the base model's physics, the lab's own clump, gate, camera and balance)",
+    "plate": "rice-plate friction 0.15 (the funnel's steel 0.45)",
+    "cohesion": "sjkr cohesion 40 kJ/m^3, rice-rice and rice-steel",
+    "bouncy": "restitution 0.85 rice-rice and rice-steel (the base 0.4 / 0.45); not in the catalogue",
+    "wet": "sjkr cohesion 80 kJ/m^3, rice-rice and rice-steel",
+    "wall": "rice-steel friction 0.9 in the funnel and gate (the plate 0.45)",
+}
 SEEDS = (10007, 10009, 10037, 10039, 10061)
 #: The camera: distance in front of the pile axis and height above the plate, mm; pitch down, deg.
 DIST_MM, CAM_Z_MM, TILT_DEG = 400.0, 8.0, 2.0
@@ -236,7 +245,7 @@ def run_case(case, out, repeats=3, liggghts="liggghts", fill_g=4.9, work=None):
            "fill_mass_g": fill_g, "rig": RIG, "camera": {"view": "front", "mm_per_px": 0.1},
            "photos": photos, "discharge": curves, "thousand_kernel_weight_g": KERNEL_MG, "gate": "unknown"}
     (out / "recording.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
-    truth = {"case": case, "physics": physics, **info, "seeds": list(SEEDS[:repeats])}
+    truth = {"case": case, "concealed": CONCEALED[case], "physics": physics, **info, "seeds": list(SEEDS[:repeats])}
     (out.parent / f"{out.name}-truth.json").write_text(json.dumps(truth, indent=1))
     return truth
 

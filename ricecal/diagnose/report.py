@@ -262,45 +262,60 @@ def diagnose_command(recording: str | Path, design_path: str | Path, out_dir: st
     return dx, write_diagnosis(dx)
 
 
+def _index_row(c: str, link: str, concealed: str, dx: dict) -> str:
+    """One index row: the case, what it conceals, the verdict, chi2 before and after, runs, wall time."""
+    fit = {(r["model"].split(" ")[0], r["observables"]): r["chi2"] for r in dx["fit"]}
+    verdict = {"none": "no missing physics", "named": f"**{dx['candidate']}**",
+               "ambiguous": "ambiguous (not named)",
+               "unexplained": "not explained by the catalogue",
+               "unconfirmed": "not confirmed by the check recording"}[dx["verdict"]]
+
+    def pair(part):
+        b, a = fit.get(("base", part)), fit.get(("recalibrated", part))
+        return "" if b is None else f"{b:.1f}" + ("" if a is None else f" -> {a:.1f}")
+
+    checks: dict[str, dict] = {}
+    for r in dx.get("checks", []):
+        e = checks.setdefault(r["check recording"], {"rig": r["rig"].split(",")[0], "chi2": []})
+        e["chi2"].append(f"{r['chi2']:.1f}")
+    check = "; ".join(f"{' -> '.join(e['chi2'])} ({e['rig']})" for e in checks.values())
+    sims = dx["simulations"]
+    return (f"| [{c}]({link}/diagnosis.md) | {concealed} | {verdict} | {pair('fitted')} | {pair('held out')} | "
+            f"{check} | {sims['run_now'] + sims['reused']} | {sims.get('sim_wall_s', math.nan) / 60:.0f} min |")
+
+
+INDEX_HEADER = ("| case | concealed in the recording | verdict | fitted chi2 base -> after | held-out chi2 base -> "
+                "after | check recording chi2 base -> after | runs | LIGGGHTS wall time |\n"
+                "|---|---|---|---|---|---|---|---|")
+#: Report folders of the independent lab's recordings (campaigns/independent) inside the docs folder.
+INDEPENDENT_PREFIX = "independent-"
+
+
 def write_index(docs_dir: str | Path, truth_dir: str | Path, cases: list[str]) -> Path:
     """``docs_dir/README.md``: one row per proof case (what was concealed, what diagnose said).
 
     Each case ``c`` has its truth in ``truth_dir/truth-<c>.yaml`` (whose ``# Concealed:`` comment
-    says what the recording hides) and its diagnosis in ``docs_dir/<c>/diagnosis.json``.
+    says what the recording hides) and its diagnosis in ``docs_dir/<c>/diagnosis.json``. The
+    independent lab's cases (``docs_dir/independent-<case>/``, each with the lab's ``truth.json``
+    whose ``concealed`` says what it hides) get a table of their own.
     """
     import json
 
     docs, truths = Path(docs_dir), Path(truth_dir)
-    rows = ["| case | concealed in the recording | verdict | fitted chi2 base -> after | held-out chi2 base -> "
-            "after | check recording chi2 base -> after | runs | LIGGGHTS wall time |",
-            "|---|---|---|---|---|---|---|---|"]
+    rows = [INDEX_HEADER]
     for c in cases:
         src = truths / f"truth-{c}.yaml"
         concealed = next((ln.split(":", 1)[1].strip() for ln in src.read_text().splitlines()
                           if ln.startswith("# Concealed:")), "?") if src.is_file() else "?"
         f = docs / c / "diagnosis.json"
-        if not f.is_file():
-            rows.append(f"| {c} | {concealed} | not run | | | | | |")
-            continue
-        dx = json.loads(f.read_text())
-        fit = {(r["model"].split(" ")[0], r["observables"]): r["chi2"] for r in dx["fit"]}
-        verdict = {"none": "no missing physics", "named": f"**{dx['candidate']}**",
-                   "ambiguous": "ambiguous (not named)",
-                   "unexplained": "not explained by the catalogue",
-                   "unconfirmed": "not confirmed by the check recording"}[dx["verdict"]]
-
-        def pair(part):
-            b, a = fit.get(("base", part)), fit.get(("recalibrated", part))
-            return "" if b is None else f"{b:.1f}" + ("" if a is None else f" -> {a:.1f}")
-
-        checks: dict[str, dict] = {}
-        for r in dx.get("checks", []):
-            e = checks.setdefault(r["check recording"], {"rig": r["rig"].split(",")[0], "chi2": []})
-            e["chi2"].append(f"{r['chi2']:.1f}")
-        check = "; ".join(f"{' -> '.join(e['chi2'])} ({e['rig']})" for e in checks.values())
-        sims = dx["simulations"]
-        rows.append(f"| [{c}]({c}/diagnosis.md) | {concealed} | {verdict} | {pair('fitted')} | {pair('held out')} | "
-                    f"{check} | {sims['run_now'] + sims['reused']} | {sims.get('sim_wall_s', math.nan) / 60:.0f} min |")
+        rows.append(_index_row(c, c, concealed, json.loads(f.read_text())) if f.is_file()
+                    else f"| {c} | {concealed} | not run | | | | | |")
+    lab = [INDEX_HEADER]
+    for d in sorted(docs.glob(INDEPENDENT_PREFIX + "*/diagnosis.json"), key=lambda p: p.parent.name):
+        truth = d.parent / "truth.json"
+        concealed = json.loads(truth.read_text()).get("concealed", "?") if truth.is_file() else "?"
+        lab.append(_index_row(d.parent.name[len(INDEPENDENT_PREFIX):], d.parent.name, concealed,
+                              json.loads(d.read_text())))
     out = docs / "README.md"
     atomic_write(out, "# ricecal diagnose: proof cases\n\n"
                  "Synthetic recordings (`ricecal synth campaigns/diagnose/truth-<case>.yaml`) whose physics is stated "
@@ -310,5 +325,14 @@ def write_index(docs_dir: str | Path, truth_dir: str | Path, cases: list[str]) -
                  "`truth-<case>-check.yaml` also has a check recording (the same truth at another fill), passed as "
                  "`--check` and never fitted. What the cases show "
                  "and where diagnose is weak: the repository README, section \"Proof cases\".\n\n"
-                 + "\n".join(rows) + "\n")
+                 + "\n".join(rows) + "\n"
+                 + ("" if len(lab) == 1 else
+                    "\n## Recordings ricecal did not make\n\n"
+                    "Made by the independent lab of `campaigns/independent/` (its own hand-written LIGGGHTS deck, "
+                    "5-sphere clump, drop-out gate, pinhole camera and balance; it states the thousand-kernel weight "
+                    "and leaves the gate unknown) and diagnosed with the same shipped design (`make "
+                    "diagnose-independent`: `python campaigns/independent/lab.py <case> runs/independent/<case>`, "
+                    "then `ricecal diagnose runs/independent/<case> --design campaigns/diagnose/design.yaml`). "
+                    "Each folder holds the report and the lab's `truth.json`.\n\n"
+                    + "\n".join(lab) + "\n"))
     return out
