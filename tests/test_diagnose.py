@@ -367,6 +367,36 @@ def test_simulated_candidates_are_separated_only_by_a_gap_beyond_the_noise():
         == (False, "close")
 
 
+def test_a_factor_that_reaches_the_edge_only_after_another_was_widened_is_widened_too():
+    """calibrate() on an exact plane (a stand-in for the piles, not a simulation). The recording
+    needs friction_rr 0.9 (beyond the box's 0.75) and rolling_rr 0.09 (beyond 0.08), but with
+    friction held at 0.75 the AOR is met at rolling 0.06, inside: the first widening takes only
+    friction; solved again, rolling reaches its edge and is widened in turn. Each factor once."""
+    from ricecal.diagnose.diagnosis import Point, calibrate
+
+    from conftest import CAMPAIGNS
+
+    design = load_design(CAMPAIGNS / "diagnose" / "design.yaml")
+    spec = parse_diagnose({"factors": {"friction_rr": [0.45, 0.75], "rolling_rr": [0.02, 0.08]}}, "d.yaml", 3)
+
+    def plane(f, r):  # the AOR falls with friction and rises with rolling; the rate follows friction only
+        return [10.0 - 20.0 * f + 100.0 * r, 0.0, 0.0, 30.0 - 10.0 * f, 0.0]
+
+    class Plane:
+        def points(self, named, keys, min_ok=2):
+            return {label: Point(label, d, _table(plane(d.factors.friction_rr, d.factors.rolling_rr), sd=0.2),
+                                 len(d.seeds), ("ok",) * len(d.seeds), ()) for label, d in named}
+
+    notes: list[str] = []
+    cb = calibrate(Plane(), spec, design, design, spec.factors, ("aor_deg", "discharge_rate_g_s"),
+                   _table(plane(0.9, 0.09), sd=0.2), ITEMS, [], notes)
+    fr, rr = cb.factors
+    assert (fr.low, fr.high) == (0.45, 1.05) and (rr.low, rr.high) == (0.02, 0.14)
+    assert sum("not yet widened" in n for n in notes) == 1 and not cb.edge
+    assert cb.point.design.factors.friction_rr == pytest.approx(0.9, abs=1e-6)
+    assert cb.point.design.factors.rolling_rr == pytest.approx(0.09, abs=1e-6)
+
+
 def test_the_proof_index_lists_the_synthetic_and_the_independent_cases(tmp_path):
     import json
     import shutil

@@ -434,38 +434,47 @@ def calibrate(sim: Simulator, spec: DiagnoseSpec, design: Design, base_design: D
     empty = pd.DataFrame(columns=["mean"])
     model = fit_linear(x, [t if t is not None else empty for t in tables], list(rec.index))
     coded_cal = solve_calibration(model, rec, sd0, responses)
-    box = factors
-    widened = widen(factors, coded_cal)
-    if widened != factors:  # the point lies on the box's edge: widen it, refit the model in the new box
+    box, calp, widened_keys = factors, None, set()
+    while True:  # a factor whose point lies on the box's edge is widened (once), the model refitted in the new box
+        widened = tuple(f if f.key in widened_keys else w for f, w in zip(factors, widen(factors, coded_cal)))
+        if widened == factors:
+            break
+        widened_keys |= {f.key for f, w in zip(factors, widened) if w != f}
         x = np.array([[w.to_coded(f.to_natural(c)) for f, w, c in zip(factors, widened, row)] for row in x])
         factors = widened
         model = fit_linear(x, [t if t is not None else empty for t in tables], list(rec.index))
         coded_cal = solve_calibration(model, rec, sd0, responses)
-        notes.append("the base calibration stopped at the edge of diagnose.factors; the box was widened by its own "
-                     "width beyond that edge (within the factors' physical limits) to "
+        notes.append(("the base calibration stopped at the edge of diagnose.factors; the box was widened by its own "
+                      "width beyond that edge" if calp is None else
+                      "the point reached the edge in a factor not yet widened; widened that factor too")
+                     + " (within the factors' physical limits) to "
                      + ", ".join(f"{f.key} {f.low:.4g}..{f.high:.4g}" for f in factors)
                      + ", the linear model re-expressed in it, and the point solved again")
-    calp = sim.points([("calibrated", at(base_design, factors, coded_cal))], keys)["calibrated"]
-    if calp.table is None:
-        raise RunError(f"the calibrated point gave no measurable pile ({calp.error or 'too few settled runs'}); "
-                       "narrow diagnose.factors or check the recording's rig")
-    if widened != box:  # the calibrated point lies outside the sampled box: it joins the linear model
+        calp = sim.points([("calibrated", at(base_design, factors, coded_cal))], keys)["calibrated"]
+        if calp.table is None:
+            break
+        # the simulated point lies outside the sampled box: it joins the linear model
         x = np.vstack([x, coded_cal])
         tables = tables + [calp.table]
         model = fit_linear(x, [t if t is not None else empty for t in tables], list(rec.index))
         again = solve_calibration(model, rec, sd0, responses)
         if np.max(np.abs(again - coded_cal)) > RESOLVE_CODED:
-            notes.append(f"refitted with the first widened point, the solution moved by "
+            notes.append(f"refitted with the widened point, the solution moved by "
                          f"{np.max(np.abs(again - coded_cal)):.2f} coded units; simulated there")
             coded_cal = again
             nxt = sim.points([("calibrated", at(base_design, factors, coded_cal))], keys)["calibrated"]
             calp = nxt if nxt.table is not None else calp
+    if calp is None:
+        calp = sim.points([("calibrated", at(base_design, factors, coded_cal))], keys)["calibrated"]
+    if calp.table is None:
+        raise RunError(f"the calibrated point gave no measurable pile ({calp.error or 'too few settled runs'}); "
+                       "narrow diagnose.factors or check the recording's rig")
     edge = [f"{f.key} {float(f.to_natural(c)):.4g} ({'low' if c < 0 else 'high'} end)"
             for f, c in zip(factors, coded_cal) if abs(c) >= 0.999]
     if edge:
         stuck = [f.key for f, w, c in zip(factors, widen(factors, coded_cal), coded_cal)  # widen() leaves it
                  if abs(c) >= 0.999 and abs(w.low - f.low) + abs(w.high - f.high) <= 1e-5 * (f.high - f.low)]
-        notes.append(f"the base calibration stopped at the edge of {'the widened ' if widened != box else ''}"
+        notes.append(f"the base calibration stopped at the edge of {'the widened ' if factors != box else ''}"
                      f"diagnose.factors: {', '.join(edge)}; the base model cannot meet the recorded responses "
                      "inside it (a sign of missing physics"
                      + (f"; {', '.join(stuck)} cannot widen beyond its physical limit" if stuck else "") + ")")
