@@ -324,7 +324,7 @@ def write_index(docs_dir: str | Path, truth_dir: str | Path, cases: list[str]) -
                  "outlet 20 mm above the plate; 3 lab repeats, 3 simulation seeds a setting. A case with "
                  "`truth-<case>-check.yaml` also has a check recording (the same truth at another fill), passed as "
                  "`--check` and never fitted. What the cases show "
-                 "and where diagnose is weak: the repository README, section \"Proof cases\".\n\n"
+                 "and where diagnose is weak: [measurements](../measurements.md), \"Diagnose proof cases\".\n\n"
                  + "\n".join(rows) + "\n"
                  + ("" if len(lab) == 1 else
                     "\n## Recordings ricecal did not make\n\n"
