@@ -274,6 +274,7 @@ class Calibrated:
     calibration: pd.DataFrame
     edge: list[str]
     instrument: pd.Series | None = None
+    widened: bool = False  # the box was widened beyond diagnose.factors
 
     def natural(self, coded: np.ndarray) -> dict[str, float]:
         """The calibrated factors at a coded point, natural units, by factor key."""
@@ -434,6 +435,10 @@ def calibrate(sim: Simulator, spec: DiagnoseSpec, design: Design, base_design: D
     empty = pd.DataFrame(columns=["mean"])
     model = fit_linear(x, [t if t is not None else empty for t in tables], list(rec.index))
     coded_cal = solve_calibration(model, rec, sd0, responses)
+
+    def simulated(coded: np.ndarray) -> Point:
+        return sim.points([("calibrated", at(base_design, factors, coded))], keys)["calibrated"]
+
     box, calp, widened_keys = factors, None, set()
     while True:  # a factor whose point lies on the box's edge is widened (once), the model refitted in the new box
         widened = tuple(f if f.key in widened_keys else w for f, w in zip(factors, widen(factors, coded_cal)))
@@ -450,7 +455,7 @@ def calibrate(sim: Simulator, spec: DiagnoseSpec, design: Design, base_design: D
                      + " (within the factors' physical limits) to "
                      + ", ".join(f"{f.key} {f.low:.4g}..{f.high:.4g}" for f in factors)
                      + ", the linear model re-expressed in it, and the point solved again")
-        calp = sim.points([("calibrated", at(base_design, factors, coded_cal))], keys)["calibrated"]
+        calp = simulated(coded_cal)
         if calp.table is None:
             break
         # the simulated point lies outside the sampled box: it joins the linear model
@@ -462,10 +467,10 @@ def calibrate(sim: Simulator, spec: DiagnoseSpec, design: Design, base_design: D
             notes.append(f"refitted with the widened point, the solution moved by "
                          f"{np.max(np.abs(again - coded_cal)):.2f} coded units; simulated there")
             coded_cal = again
-            nxt = sim.points([("calibrated", at(base_design, factors, coded_cal))], keys)["calibrated"]
+            nxt = simulated(coded_cal)
             calp = nxt if nxt.table is not None else calp
     if calp is None:
-        calp = sim.points([("calibrated", at(base_design, factors, coded_cal))], keys)["calibrated"]
+        calp = simulated(coded_cal)
     if calp.table is None:
         raise RunError(f"the calibrated point gave no measurable pile ({calp.error or 'too few settled runs'}); "
                        "narrow diagnose.factors or check the recording's rig")
@@ -489,7 +494,7 @@ def calibrate(sim: Simulator, spec: DiagnoseSpec, design: Design, base_design: D
                                  **({r: tables[j].loc[r, "mean"] for r in responses if r in tables[j].index}
                                     if tables[j] is not None else {})} for j, row in enumerate(x[:len(cal)])])
     return Calibrated(sim, spec, base_design, factors, keys, rec, model, coded_cal, calp, sd, base, fit_items,
-                      held_items, calibration, edge, cam)
+                      held_items, calibration, edge, cam, widened=factors != box)
 
 
 def _probe_seeds(design: Design, spec: DiagnoseSpec) -> Design:
@@ -567,7 +572,7 @@ def decide(cb: Calibrated, ranking: pd.DataFrame, signatures: dict[str, dict], c
                              f", but only at {', '.join(edge)}, the edge of the box widened beyond diagnose.factors: "
                              "the recorded observables cannot tell this value from physics it may stand in for; "
                              "judge whether it is plausible before trusting the calibrated values"
-                             if tuple(cb.factors) != tuple(spec.factors) else
+                             if cb.widened else
                              f", but at the edge of diagnose.factors ({', '.join(edge)}), which cannot widen beyond "
                              "the factors' physical limits: judge the calibrated values before trusting them"))
         chosen = None
