@@ -413,3 +413,41 @@ def test_the_proof_index_lists_the_synthetic_and_the_independent_cases(tmp_path)
     assert "| [null](null/diagnosis.md) |" in synth and "| plate |" in synth and "not run" in synth
     row = next(ln for ln in lab.splitlines() if ln.startswith("| [null]"))
     assert "(independent-null/diagnosis.md)" in row and "| nothing here | no missing physics |" in row
+
+
+def test_a_candidate_no_setting_of_which_fits_is_simulated_once_at_its_bound():
+    """A probe a tenth of the way up cohesion's range cannot see the arch that hangs a funnel up
+    at 50 kJ/m^3: a candidate none of whose settings fits within noise is simulated at its bound."""
+    from types import SimpleNamespace
+
+    from conftest import CAMPAIGNS
+    from ricecal.diagnose.diagnosis import _at_bound, bound_rung
+
+    d = load_design(CAMPAIGNS / "diagnose" / "design.yaml")
+    cb = SimpleNamespace(fit_items=ITEMS, factors=(None, None), spec=parse_diagnose({}, "d.yaml", 3))
+    rec = _table([30.0, 20.0, 40.0, 15.0, 0.1])
+    poor = residuals(rec, _table([26.0, 24.0, 48.0, 19.0, 0.3]), pd.Series(1.0, index=rec.index))
+    clean = residuals(rec, rec, pd.Series(1.0, index=rec.index))
+    coh, plate, finer = CATALOGUE["cohesion"], CATALOGUE["plate_friction"], CATALOGUE["finer_clump"]
+    steps = [{"value": v} for v in (5000.0, 10400.0, 8660.0)]
+    assert bound_rung(coh, d, steps, poor, cb) == 50_000.0                  # the side the probe points to
+    assert bound_rung(coh, d, steps, clean, cb) is None                     # a setting fits: no rung
+    assert bound_rung(coh, d, steps + [{"value": 50_000.0}], poor, cb) is None   # already there
+    assert bound_rung(plate, d, [{"value": 0.15}], poor, cb) == pytest.approx(0.05)  # below the base
+    assert bound_rung(finer, d, [{"value": 1.0}], poor, cb) is None         # discrete: nothing beyond
+    assert "at the catalogue's bound (cohesion energy density 5e+04 J/m^3)" in _at_bound(coh, d, 50_000.0)
+    assert _at_bound(coh, d, 20_000.0) == ""
+
+
+def test_a_run_that_jammed_is_read_up_to_its_first_tap(tmp_path):
+    from ricecal.measure.discharge import DischargeCurve, until
+    from ricecal.sim.results import first_tap_time_s
+
+    (tmp_path / "liggghts.out").write_text("RICECAL gate_open t=0.300069 n_funnel=2610\n"
+                                           "RICECAL tap 1 t=0.605143 n_funnel=1701\n"
+                                           "RICECAL tap 2 t=1.095248 n_funnel=846\n")
+    assert first_tap_time_s(tmp_path) == pytest.approx(0.605143)
+    assert first_tap_time_s(tmp_path / "nowhere") is None
+    c = DischargeCurve(np.arange(0.0, 1.0, 0.1), np.minimum(np.arange(0.0, 1.0, 0.1) * 10.0, 3.0))
+    cut = until(c, 0.305)
+    assert cut.t_s[-1] == pytest.approx(0.3) and cut.mass_g[-1] == pytest.approx(3.0)

@@ -101,3 +101,34 @@ def test_the_report_locates_the_residuals_and_has_its_figures(diagnosed):
     rec = (tmp / "rec" / "recording.yaml").read_text()
     assert "friction" not in rec and "plate:" in rec          # the plate named as steel, its physics not
     assert "opening_s" in rec and "thousand_kernel_weight_g" not in rec   # the gate timed, the kernels not weighed
+
+
+def test_a_funnel_that_hangs_up_is_measured_as_a_lab_that_does_not_tap_would(tmp_path):
+    """Cohesion 50 kJ/m^3 arches over a 9 mm outlet: the deck dumps the funnel when the flow first
+    stops, then taps; diagnose reads the pile and the outflow as they stood before the tap."""
+    import numpy as np
+
+    from conftest import write_design
+    from ricecal.diagnose.simrun import load_finished_run
+    from ricecal.measure.profile import read_dump
+
+    path = write_design(tmp_path, fill_mass_g=1.5, seeds=[1], jam={"max_taps": 1},
+                        rig={**RIG, "outlet_diameter_mm": 9, "outlet_height_mm": 20},
+                        factors={"density_kg_m3": 1501.9, "friction_rr": 0.81, "rolling_rr": 0.12},
+                        contact={"rolling_friction": "cdt", "cohesion": "sjkr", "cohesion_energy_density_rr": 50000,
+                                 "cohesion_energy_density_rs": 50000},
+                        simulation={**SIM, "dt_fraction": 0.32})
+    r = _cli("run", str(path), "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr[-2000:]
+    (run_dir,) = [p.parent for p in (tmp_path / "out").glob("*/result.json")]
+    res = json.loads((run_dir / "result.json").read_text())
+    assert res["taps"] >= 1 and (run_dir / "hangup.dump").is_file(), res.get("status")
+    run = load_finished_run(run_dir)
+    grain_g = res["grain_mass_mg"] * 1e-3
+    out_at_tap = run.outflow.mass_g[-1]
+    assert out_at_tap < 0.5 * res["n_grains"] * grain_g                 # most of the fill still in the funnel
+    assert out_at_tap < (res["discharged_fraction"] * res["n_grains"] + 0.5) * grain_g + 1e-9
+    final = read_dump(run_dir / "final.dump")
+    n_pile = len(run.particles.radii_m)
+    assert n_pile <= int(np.sum(final.positions_m[:, 2] < run.rig.gate_z_mm * 1e-3 - 1e-3))  # before the tap
+    assert abs(n_pile / res["n_spheres_per_grain"] - out_at_tap / grain_g) <= 1.5

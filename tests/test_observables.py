@@ -159,3 +159,27 @@ def test_bad_inputs():
         build_observables([p], radius_units="inch")
     with pytest.raises(InputError, match="increasing"):
         build_observables([p], grid=[0.5, 0.1])
+
+
+def _hung_up(total_g, plateau_g, readability_g=0.05, t_end=2.0):
+    """A balance record that rises at 10 g/s until ``plateau_g`` and stays there (the funnel hung up)."""
+    t = np.arange(0.0, t_end, 0.01)
+    m = np.minimum(10.0 * np.clip(t - 0.05, 0.0, None), min(plateau_g, total_g))
+    return DischargeCurve(t, np.round(m / readability_g) * readability_g)
+
+
+def test_a_funnel_that_hung_up_is_told_by_the_mass_it_let_out(small):
+    from ricecal.diagnose.observables import readability_g
+
+    lab = build_observables(small, [_hung_up(4.9, 1.45), _hung_up(4.9, 1.40)])
+    full = build_observables(small, [_hung_up(4.9, 4.9, readability_g=0.0169), _hung_up(4.9, 4.9, 0.0169)])
+    assert "discharged_mass_g" in DISCHARGE_KEYS
+    assert readability_g(_hung_up(4.9, 1.45)) == pytest.approx(0.05)
+    st = lab.stats["discharged_mass_g"]
+    assert st.mean == pytest.approx(1.425) and st.se >= 0.05 / math.sqrt(12) / math.sqrt(2) - 1e-12
+    df = compare(lab, full)
+    row = _row(df, "discharged_mass_g")
+    assert row["residual"] == pytest.approx(4.9 - 1.425, abs=0.02) and row["z"] > 50
+    assert "3.5 g more of the fill leaves the simulated funnel before the flow stops" in df.attrs["summary"]
+    # the rate is still the rate of what flowed, not of the fill
+    assert lab.stats["discharge_rate_g_s"].mean == pytest.approx(10.0, rel=0.1)

@@ -99,9 +99,10 @@ class Simulator:
     def points(self, named: Sequence[tuple[str, Design]], keys: Sequence[str], min_ok: int = 2) -> dict[str, Point]:
         """Simulate every (label, design) x its seeds in one batch; measure the ok runs.
 
-        A point with fewer than ``min_ok`` settled runs (the rest jammed) gets no table.
+        A point with fewer than ``min_ok`` measured runs (ok, or jammed: the pile of what came out and
+        the flow up to the hang-up, as a lab records a funnel that hung up) gets no table.
         """
-        from ricecal.diagnose.simrun import observables_from_runs
+        from ricecal.diagnose.simrun import MEASURED, observables_from_runs
         from ricecal.sim.statepoint import statepoints
 
         sps, owner = [], []
@@ -135,7 +136,7 @@ class Simulator:
                 res = r.result or {}
                 log.warning("%s: run %s %s: %s", label, r.run_dir, res.get("status", "missing"),
                             " ".join(str(res.get("error", "")).split()))
-            ok = [r.run_dir for r, s in zip(mine, statuses) if s == "ok"]
+            ok = [r.run_dir for r, s in zip(mine, statuses) if s in MEASURED]  # a hang-up is measured
             table, error = None, ""
             if len(ok) >= min_ok:
                 try:
@@ -284,7 +285,8 @@ class Calibrated:
 def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
     """Simulate a candidate's settings: its probe (already run), the linear refit, then refits after a
     secant (Broyden) update of its signature from what the last run gave (``model_steps`` in all;
-    fewer when a step already fits within noise, which no further step could be told to beat).
+    fewer when a step already fits within noise, which no further step could be told to beat), and
+    last, if none fits within noise, the candidate at its catalogue bound (:func:`bound_rung`).
 
     Returns
     -------
@@ -337,7 +339,44 @@ def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
         sig = sig + (pt.table["mean"] - pred).reindex(sig.index).fillna(0.0) / theta_now
         r = refit(c.name, cal_table, cb.rec, cb.sd, model, cb.coded_cal, cb.fit_items, sig, sg["theta_bounds"],
                   instrument=cb.instrument)
+    far = bound_rung(c, cb.point.design, steps, best[1], cb)
+    if far is not None:  # the effect at the catalogue's strongest, at the calibrated factors
+        label = f"{c.name}-bound"
+        pt = cb.sim.points([(label, _probe_seeds(c.apply(cb.point.design, far), cb.spec))], cb.keys)[label]
+        setting = {"candidate": c.name, "value": far, "words": c.describe(far), "step": len(steps),
+                   **cb.natural(cb.coded_cal), "n_ok": pt.n_ok}
+        notes.append(f"{c.name}: no simulated setting fitted within noise; simulated at its catalogue bound "
+                     f"({c.describe(far)}), where an effect that sets in beyond the probe's reach shows")
+        if pt.table is None:
+            steps.append(row(setting, None))
+            notes.append(f"{c.name} at its bound gave no measurable pile ({pt.error})")
+        else:
+            res_b = residuals(cb.rec, pt.table, cb.sd, "after", cb.instrument)
+            steps.append(row(setting, res_b))
+            if steps[-1]["chi2_fitted"] < best[0]:
+                best = (steps[-1]["chi2_fitted"], res_b, setting, pt.design)
     return best, steps
+
+
+def bound_rung(c: Candidate, design: Design, steps: Sequence[dict], best_res: pd.DataFrame | None,
+               cb: Calibrated) -> float | None:
+    """The catalogue bound at which a candidate is simulated once more, or None.
+
+    A probe a tenth of the way up a parameter's range gives a linear signature that cannot see an
+    effect that sets in further up (cohesion strong enough to arch over the outlet and hang the
+    funnel up). When no simulated setting of a continuous candidate fits within noise and none
+    reached the bound on the side of its probe, the candidate is simulated at that bound.
+    """
+    if c.discrete or not steps:
+        return None
+    b0, probe = c.base(design), steps[0]["value"]
+    lo, hi = c.bounds(design)
+    far = hi if probe > b0 else lo
+    if any(abs(s["value"] - far) <= 1e-9 * max(1.0, abs(far)) for s in steps):
+        return None
+    if best_res is not None and base_is_clean(best_res, cb.fit_items, len(cb.factors) + 1, cb.spec.alpha)[0]:
+        return None
+    return float(far)
 
 
 # ---------------------------------------------------------------- the whole diagnosis
@@ -375,6 +414,15 @@ class Diagnosis:
     def located(self) -> str:
         """Where the base model's residuals lie, in words."""
         return words(self.base)
+
+
+def _at_bound(c: Candidate, design: Design, value: float) -> str:
+    """Words for a named setting that lies on the catalogue's bound ("" inside it)."""
+    lo, hi = c.bounds(design)
+    if c.discrete or not any(abs(value - b) <= 1e-9 * max(1.0, abs(b)) for b in (lo, hi)):
+        return ""
+    return (f"; at the catalogue's bound ({c.describe(value)}): the recording may need a stronger effect "
+            "than the catalogue allows")
 
 
 def _gap_words(gap: float, sd: float) -> str:
@@ -613,6 +661,9 @@ def decide(cb: Calibrated, ranking: pd.DataFrame, signatures: dict[str, dict], c
         elif verdict.kind == "named" and gaps:
             verdict = replace(verdict, text=verdict.text + "; it beats " + ", ".join(
                 f"{n} by {_gap_words(g, g_sd)}" for n, (g, g_sd) in gaps.items()))
+        if verdict.kind == "named" and after_setting is not None:
+            verdict = replace(verdict, text=verdict.text + _at_bound(CATALOGUE[chosen], cb.point.design,
+                                                                     after_setting["value"]))
     if verdict.kind == "ambiguous" and checks:  # 4. a tie broken by the check recordings, or left
         tie = [chosen] + rivals
         winner, why_tie = break_tie(checks, {n: modelled[n][3] for n in tie}, cb.sim.like, spec.bic_margin,

@@ -20,12 +20,16 @@ repeat (a lab repeat, or a simulation seed) gives one value per observable:
   (their mean), on a common grid of r / base radius (each flank by its own base radius)
   or of r in mm; zero beyond the pile;
 - with discharge curves: ``discharge_start_s``, ``discharge_rate_g_s``,
-  ``discharge_end_s``, ``discharge_intermittency`` (:func:`ricecal.measure.discharge.discharge_metrics`).
+  ``discharge_end_s``, ``discharge_intermittency`` (:func:`ricecal.measure.discharge.discharge_metrics`)
+  and ``discharged_mass_g``, the mass on the balance when the flow stopped, g: less than the fill
+  when the funnel hung up (an arch over the outlet that nobody tapped loose). A run whose outlet
+  jammed is read up to the deck's first tap (:mod:`ricecal.diagnose.simrun`).
 
 Over the repeats, an observable is its mean with the standard error sd / sqrt(n), never
 less than the measurement's own resolution / sqrt(n) (fit standard error of an angle,
 pixel or bin size / sqrt(12) of a length, sampling interval of a time), so a single
-repeat or repeats that happen to agree do not claim zero uncertainty. :func:`compare`
+repeat or repeats that happen to agree do not claim zero uncertainty (a mass: the balance's
+readability, its smallest step, / sqrt(12)). :func:`compare`
 gives per observable (and per profile bin) the residual simulated - recorded, the
 combined standard error and the z-score, and says it in words.
 """
@@ -59,7 +63,8 @@ MM_STEP = 0.5
 RADIUS_UNITS = ("r/R", "mm")
 PILE_KEYS = ("aor_deg", "aor_left_deg", "aor_right_deg", "pile_height_mm", "base_radius_mm",
              "apex_excess_mm", "apex_curvature_per_mm", "toe_share")
-DISCHARGE_KEYS = ("discharge_start_s", "discharge_rate_g_s", "discharge_end_s", "discharge_intermittency")
+DISCHARGE_KEYS = ("discharge_start_s", "discharge_rate_g_s", "discharge_end_s", "discharge_intermittency",
+                  "discharged_mass_g")
 
 
 @dataclass(frozen=True)
@@ -218,6 +223,14 @@ def _grid(radius_units: str, grid, fits: Sequence[AORResult]) -> np.ndarray:
     return np.arange(0.0, math.ceil(r_max / MM_STEP) * MM_STEP + 0.5 * MM_STEP, MM_STEP)
 
 
+def readability_g(curve: DischargeCurve) -> float:
+    """A balance record's readability, g: its smallest step between two records that differ (a
+    simulated curve's: one grain)."""
+    steps = np.abs(np.diff(np.asarray(curve.mass_g, float)))
+    steps = steps[steps > 1e-9]
+    return float(steps.min()) if len(steps) else 0.0
+
+
 def build_observables(profiles: Sequence[PileProfile], curves: Sequence[DischargeCurve] | None = None, *,
                       label: str = "", radius_units: str = "r/R", grid=None,
                       window: tuple[float, float] = DEFAULT_WINDOW, align: str = "gate") -> ObservableSet:
@@ -266,7 +279,8 @@ def build_observables(profiles: Sequence[PileProfile], curves: Sequence[Discharg
             span = max(metrics[-1]["discharge_end_s"] - metrics[-1]["discharge_start_s"], dt)
             cfloors.append({"discharge_start_s": dt / math.sqrt(12), "discharge_end_s": dt / math.sqrt(12),
                             "discharge_rate_g_s": abs(metrics[-1]["discharge_rate_g_s"]) * dt / span,
-                            "discharge_intermittency": dt / span})
+                            "discharge_intermittency": dt / span,
+                            "discharged_mass_g": readability_g(c) / math.sqrt(12)})
         for k in DISCHARGE_KEYS:
             samples[k] = np.array([m[k] for m in metrics], float)
             floors[k] = np.array([u[k] for u in cfloors], float)

@@ -37,6 +37,8 @@ WORDS = {
     "discharge_end_s": ("s", "discharge end", "the discharge ends {d} {w}", "later", "earlier"),
     "discharge_intermittency": ("", "intermittency", "the simulated flow stalls {w} ({s} vs {r} of the "
                                 "flowing time", "more often", "less often"),
+    "discharged_mass_g": ("g", "mass discharged", "{d} {w} of the fill leaves the simulated funnel before the "
+                          "flow stops", "more", "less"),
 }
 
 

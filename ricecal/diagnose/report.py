@@ -168,9 +168,11 @@ def markdown(dx: Diagnosis, figures: dict[str, Path | None]) -> str:
     if dx.steps:
         st = pd.DataFrame(dx.steps)
         cols = ["candidate", "step", "words", *[f.key for f in dx.factors], "n_ok", "chi2_fitted", "chi2_held_out"]
-        lines += ["Simulated settings of base + candidate, for every candidate within 6 of the best BIC: "
-                  "step 0 is the probe itself (at the calibrated factors), step 1 the linear refit, step 2 the "
-                  "refit after a secant update of the signature from step 1. The best fitted chi2 is kept:", "",
+        lines += ["Simulated settings of base + candidate, for the significant candidates in the linear refit's "
+                  "order until the best two are told apart: step 0 is the probe itself (at the calibrated factors), "
+                  "step 1 the linear refit, step 2 the refit after a secant update of the signature from step 1, "
+                  "and a last step at the candidate's catalogue bound (at the calibrated factors) when none of "
+                  "these fits within noise. The best fitted chi2 is kept:", "",
                   _md_table(st[[c for c in cols if c in st.columns]].rename(columns={"words": "setting"})), ""]
     if dx.after is not None:
         lines += [f"Recalibrated: {dx.after_setting['words']}, "

@@ -2,7 +2,8 @@
 
 :func:`load_finished_run` reads a run directory (``statepoint.json``, ``result.json``,
 ``final.dump``, ``discharge.txt``) into the settled pile's particles and the discharge
-curve at the outlet; :func:`observables_from_runs` turns the seeds of one state point
+curve at the outlet (cut at the deck's first tap of a jammed funnel: a lab does not tap, and
+its balance records the flow stopping there); :func:`observables_from_runs` turns the seeds of one state point
 into an :class:`~ricecal.diagnose.observables.ObservableSet`, measuring each pile through the
 recording's camera (the photo path) or its dump profile, and each discharge as a balance
 under the plate would see it (delayed by the fall from the outlet).
@@ -16,13 +17,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
-from ricecal.measure.discharge import DischargeCurve, arrival_curve, run_discharge_curve
+from ricecal.measure.discharge import DischargeCurve, arrival_curve, run_discharge_curve, until
 from ricecal.errors import InputError, ResultError, RicecalError
 from ricecal.model.rig import RigSpec
 from ricecal.diagnose.observables import ObservableSet, build_observables
 from ricecal.model.particles import Particles
 from ricecal.measure.pile import PileProfile
-from ricecal.sim.results import FINAL_DUMP, pile_only
+from ricecal.sim.results import FINAL_DUMP, HANGUP_DUMP, first_tap_time_s, pile_only
 from ricecal.sim.store import RESULT_NAME, STATEPOINT_NAME
 
 log = logging.getLogger(__name__)
@@ -43,10 +44,11 @@ class FinishedRun:
     rig : RigSpec
         The rig it ran in (from ``statepoint.json``).
     particles : Particles
-        The settled pile: spheres below the gate (grains left in the funnel excluded), SI.
+        The pile: spheres below the gate (grains left in the funnel excluded), SI; for a run whose
+        outlet jammed, as it stood when the flow first stopped (before the deck's taps).
     outflow : DischargeCurve or None
-        Mass that has left the funnel (g) against time since the gate opened (s), or None
-        when the run has no usable discharge record.
+        Mass that has left the funnel (g) against time since the gate opened (s), up to the
+        deck's first tap if the outlet jammed, or None when the run has no usable discharge record.
     """
 
     run_dir: Path
@@ -70,28 +72,44 @@ def _json(path: Path) -> dict[str, Any]:
     return doc
 
 
+#: Run statuses whose pile is measured: a run still jammed after its taps has the pile of what
+#: came out, as a lab photographs a funnel that hung up.
+MEASURED = ("ok", "jammed")
+
+
 def load_finished_run(run_dir: str | Path) -> FinishedRun:
-    """Read a run directory whose ``result.json`` says ``ok``.
+    """Read a run directory whose ``result.json`` says ``ok`` or ``jammed``.
 
     Raises
     ------
     ResultError
-        Missing or unreadable files, or a run that is not ``ok`` (jammed, failed...).
+        Missing or unreadable files, or a run that failed or timed out.
     """
     from ricecal.measure.profile import read_dump  # scipy: import late
 
     d = Path(run_dir)
     result = _json(d / RESULT_NAME)
-    if result.get("status") != "ok":
-        raise ResultError(f"{d}: run status is {result.get('status')!r}, not 'ok'; it has no settled pile to measure")
+    if result.get("status") not in MEASURED:
+        raise ResultError(f"{d}: run status is {result.get('status')!r}, not one of {', '.join(MEASURED)}; "
+                          "it has no pile to measure")
     sp = _json(d / STATEPOINT_NAME).get("statepoint", {})
     rig = RigSpec.from_mapping(sp.get("rig"), source=str(d / STATEPOINT_NAME))
-    particles = pile_only(read_dump(d / FINAL_DUMP), rig.gate_z_mm * 1e-3 - 1e-3)
+    tapped = int(result.get("taps") or 0) > 0 or result.get("status") == "jammed"
+    dump = d / FINAL_DUMP
+    if tapped and (d / HANGUP_DUMP).is_file():
+        dump = d / HANGUP_DUMP  # the pile when the outlet first hung up: a lab does not tap
+    elif tapped:
+        log.warning("%s: the outlet jammed and the run has no %s (an older deck); its pile is the one after "
+                    "the taps", d, HANGUP_DUMP)
+    particles = pile_only(read_dump(dump), rig.gate_z_mm * 1e-3 - 1e-3)
     outflow = None
     try:
         outflow = run_discharge_curve(d, result)
     except RicecalError as err:
         log.warning("%s: no discharge curve: %s", d, err)
+    t_tap = first_tap_time_s(d) if tapped else None
+    if outflow is not None and t_tap is not None and result.get("t_gate_s") is not None:
+        outflow = until(outflow, t_tap - float(result["t_gate_s"]))
     return FinishedRun(d, result, rig, particles, outflow)
 
 
@@ -115,7 +133,7 @@ def observables_from_runs(run_dirs: Sequence[str | Path], *, via: str = "photo",
     Parameters
     ----------
     run_dirs : sequence of path
-        Run directories (status ``ok``).
+        Run directories (status ``ok`` or ``jammed``).
     via : {"photo", "dump"}
         Measure each pile as the recording's camera sees it (default) or from its dump.
     mm_per_px : float

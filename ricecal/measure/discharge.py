@@ -162,6 +162,18 @@ def run_discharge_curve(run_dir: Path, result: dict) -> DischargeCurve | None:
                               float(result["grain_mass_mg"]) * 1e-3)
 
 
+def until(curve: DischargeCurve, t_s: float) -> DischargeCurve:
+    """The curve up to time ``t_s`` (s, on the curve's own clock): its records at or before it.
+
+    Used to cut a run's outflow at the deck's first tap of a jammed funnel, so that it shows the
+    hang-up an untapped funnel (a lab's) would have recorded.
+    """
+    keep = curve.t_s <= t_s + 1e-12
+    if keep.sum() < 2:
+        keep[:2] = True
+    return DischargeCurve(curve.t_s[keep], curve.mass_g[keep], curve.source)
+
+
 def aligned_at_first_outflow(curve: DischargeCurve, share: float = FIRST) -> DischargeCurve:
     """The curve with t = 0 where ``share`` of its final mass has left (the first outflow).
 

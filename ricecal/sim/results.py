@@ -11,13 +11,14 @@ from __future__ import annotations
 import json
 import logging
 import math
+import re
 from pathlib import Path
 from typing import Any
 
 
 from ricecal.sim.deck import DerivedRun, PreparedRun
 from ricecal.errors import RicecalError
-from ricecal.sim.launcher import LaunchResult
+from ricecal.sim.launcher import SCREEN_NAME, LaunchResult
 from ricecal.model.particles import Particles
 
 log = logging.getLogger(__name__)
@@ -31,6 +32,8 @@ ENGINE_STATUS = "engine_status.json"
 #: (measured: 980 of 981 grains at dt = 0.7 t_R; a stable run loses 0.1-0.2 %).
 LOST_SHARE_UNSTABLE = 0.05
 FINAL_DUMP = "final.dump"
+#: The deck's dump at the first stall of a jammed outlet, before any tap (``jam:``).
+HANGUP_DUMP = "hangup.dump"
 #: A loss of more than this share of the spheres between two discharge records (0.02 s) is an
 #: integration blow-up (measured: all at once at dt 0.7 t_R and in a 1 mm tap); grains sliding
 #: off a slippery plate's edge leave a few at a time (at most 2.7 % a record, measured).
@@ -62,6 +65,28 @@ def pile_only(p: Particles, z_max_m: float) -> Particles:
                      None if p.atom_type is None else p.atom_type[keep],
                      None if p.velocities_m_s is None else p.velocities_m_s[keep],
                      p.timestep, dict(p.meta))
+
+
+#: The deck's line for a tap of the jammed funnel: ``RICECAL tap <n> t=<simulated time> ...``.
+TAP_LINE = re.compile(r"^RICECAL tap (\d+) t=([-+0-9.eE]+)")
+
+
+def first_tap_time_s(run_dir: Path) -> float | None:
+    """Simulated time (s) at which the deck first tapped a jammed funnel, or None if it never did.
+
+    Read from the run's screen output (``liggghts.out``); up to then the discharge is what a funnel
+    nobody taps gives: a lab that does not tap records the flow stopping there (a hang-up).
+    """
+    path = Path(run_dir) / SCREEN_NAME
+    try:
+        with open(path, errors="replace") as fh:
+            for line in fh:
+                m = TAP_LINE.match(line)
+                if m and int(m.group(1)) == 1:
+                    return float(m.group(2))
+    except OSError:
+        return None
+    return None
 
 
 def _float(v: Any) -> float | None:
