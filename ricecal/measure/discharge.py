@@ -11,7 +11,9 @@ the observables compared between simulation and experiment:
 - ``discharge_end_s``: time until 95 % has left;
 - ``discharge_intermittency``: share of the flowing time (5 %-95 %) in which the flow
   ran at less than a fifth of the mean rate (stalls, arching and re-starts; 0 for a steady
-  stream).
+  stream);
+- ``discharged_mass_g``: the mass on the balance once the flow has stopped (the median of the
+  later records after the end, :func:`settled_mass_g`), g: less than the fill when the funnel hung up.
 """
 
 from __future__ import annotations
@@ -254,4 +256,21 @@ def discharge_metrics(curve: DischargeCurve) -> dict[str, float]:
     stalled = flowing & (dm / dt < STALL_SHARE * rate)
     inter = float(dt[stalled].sum() / dt[flowing].sum()) if dt[flowing].sum() > 0 else 0.0
     return {"discharge_start_s": t_start, "discharge_rate_g_s": rate, "discharge_end_s": t_end,
-            "discharge_intermittency": inter, "discharged_mass_g": total}
+            "discharge_intermittency": inter, "discharged_mass_g": settled_mass_g(curve, t_end)}
+
+
+#: Records after the discharge end from which the settled mass is their median (fewer: the total).
+SETTLED_RECORDS = 6
+
+
+def settled_mass_g(curve: DischargeCurve, t_end_s: float) -> float:
+    """The mass on the balance once the flow has stopped, g, less the first record: the median of
+    the later half of the records from the discharge end (``t_end_s``, s) on (a balance's noise does
+    not raise it, as it raises a running maximum); the running maximum's total when the record
+    stops with the flow (fewer than :data:`SETTLED_RECORDS` records after the end). Less than the
+    fill when the funnel hung up."""
+    tail = curve.mass_g[curve.t_s >= t_end_s - 1e-12]
+    if len(tail) < SETTLED_RECORDS:
+        m = np.maximum.accumulate(curve.mass_g)
+        return float(m[-1] - m[0])
+    return float(np.median(tail[len(tail) // 2:]) - curve.mass_g[0])
