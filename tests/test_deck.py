@@ -175,10 +175,17 @@ def _sample(**extra) -> dict:
 
 
 def test_default_deck_is_byte_identical_to_before_mixtures(tmp_path):
+    """Identity and deck as before; the one line added since (the hang-up dump, output only) is
+    left out of the fingerprint, so every finished run stays valid."""
+    from ricecal.sim.deck import OUTPUT_ONLY, physics_text
+
     design = load_design(CAMPAIGNS / "test-small.yaml")
     for sp in statepoints(design):
         prep = prepare(sp, tmp_path / "meshes")
-        assert (prep.hash, hashlib.sha256(prep.files["in.deck"]).hexdigest()) == TEST_SMALL_DECKS[sp.seed]
+        deck = prep.files["in.deck"].decode()
+        tagged = [ln for ln in deck.splitlines() if ln.endswith(OUTPUT_ONLY)]
+        assert len(tagged) == 1 and tagged[0].startswith('if "${taps} == 0" then "write_dump all custom hangup.dump')
+        assert (prep.hash, hashlib.sha256(physics_text(deck).encode()).hexdigest()) == TEST_SMALL_DECKS[sp.seed]
         assert set(prep.files) == {"in.deck", "clump.txt", "funnel.stl", "gate.stl"}
         assert set(prep.identity["inputs"]) == {"clump", "deck", "funnel", "gate"}
         assert "broken_fraction" not in prep.identity["statepoint"]["sample"]

@@ -409,6 +409,17 @@ def _meshes(rig: RigSpec, mesh_dir: Path) -> RigMeshes:
     return write_rig_meshes(rig, mesh_dir)
 
 
+#: The tag (in the template) that ends a deck line which only writes a file (``write_dump``: it does
+#: not touch the atoms). Such lines are left out of the deck's fingerprint, so adding one keeps
+#: every identity.
+OUTPUT_ONLY = "# output only: not part of the run's identity"
+
+
+def physics_text(deck: str) -> str:
+    """The deck without its output-only lines (:data:`OUTPUT_ONLY`): what the fingerprint hashes."""
+    return "\n".join(ln for ln in deck.split("\n") if not ln.rstrip().endswith(OUTPUT_ONLY))
+
+
 def prepare(sp: StatePoint, mesh_dir: Path, template: str = TEMPLATE_NAME,
             extra_context: dict[str, Any] | None = None, *, mode: str | None = None) -> PreparedRun:
     """Derive, fingerprint and render one state point (writes meshes into ``mesh_dir``).
@@ -451,7 +462,8 @@ def prepare(sp: StatePoint, mesh_dir: Path, template: str = TEMPLATE_NAME,
         sp_doc["deck"] = {"template": template, "context": dict(extra_context or {})}
     # The rendered deck itself is an input: any change to how ricecal derives or renders a
     # value (not only to the template file) gives a new identity. It is hashed with a
-    # placeholder where the deck names its own state-point hash.
+    # placeholder where the deck names its own state-point hash, and without the lines that only
+    # write a file (OUTPUT_ONLY).
     tpl = env.get_template(template)
     ctx = {**_context(sp, d, _HASH_PLACEHOLDER), **(extra_context or {})}
     if mode == "fill":
@@ -462,7 +474,7 @@ def prepare(sp: StatePoint, mesh_dir: Path, template: str = TEMPLATE_NAME,
         ctx["reuse"] = {"hash": fill.hash, "restart": f"../{FILLS_DIR}/{fill.hash}/{FILL_RESTART}",
                         "resettle_checks_min": max(1, int(math.ceil(RESETTLE_MIN_S / check_s)))}
     draft = tpl.render(**ctx)
-    fingerprints["deck"] = sha256_bytes(draft.encode("ascii"))
+    fingerprints["deck"] = sha256_bytes(physics_text(draft).encode("ascii"))
     doc, sp_hash = identity(sp_doc, fingerprints)
     deck = draft.replace(_HASH_PLACEHOLDER, sp_hash)
     files = {
