@@ -75,7 +75,8 @@ calibration-records:
 	  while ricecal archive campaigns/$$c.yaml docs/calibration/$$c/runs | grep -qv '^0 run record'; do \
 	    ricecal report campaigns/$$c.yaml --out docs/calibration/$$c || exit 1; \
 	  done; \
-	done
+	done; \
+	ricecal calibrated-readme README.md --records docs/calibration
 
 campaign-quick:
 	$(RUN) campaigns/quick.yaml

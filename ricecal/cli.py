@@ -12,6 +12,7 @@ import json
 import logging
 import math
 import sys
+from pathlib import Path
 from typing import Sequence
 
 from ricecal import __version__
@@ -217,6 +218,15 @@ def _cmd_diagnose_index(args: argparse.Namespace) -> int:
     from ricecal.diagnose.report import write_index
 
     print(write_index(args.docs_dir, args.truth_dir, args.cases))
+    return 0
+
+
+def _cmd_calibrated_readme(args: argparse.Namespace) -> int:
+    from ricecal.paper.calibrated import update_readme
+
+    folders = {rice: Path(args.records) / rice.lower() for rice in ("HWR", "DWR")}
+    changed = update_readme(args.readme, folders)
+    print(f"{args.readme}: calibrated parameters {'updated' if changed else 'unchanged'}")
     return 0
 
 
@@ -429,6 +439,13 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument("truth_dir", metavar="TRUTH_DIR", help="folder of the cases' truth-<case>.yaml")
     x.add_argument("cases", nargs="+", metavar="CASE")
     x.set_defaults(func=_cmd_diagnose_index)
+
+    cr = sub.add_parser("calibrated-readme", help="the README's 'Calibrated parameters' section from the "
+                        "committed campaign records of both rices")
+    cr.add_argument("readme", metavar="README", help="the README with the section's markers")
+    cr.add_argument("--records", default="docs/calibration", metavar="DIR",
+                    help="folder holding hwr/ and dwr/ (make calibration-records; default docs/calibration)")
+    cr.set_defaults(func=_cmd_calibrated_readme)
 
     t = sub.add_parser("stability", help="growth per time step of the linearised contacts around chosen clumps "
                        "of a dump (why a run blew up; ricecal.sim.stability)")

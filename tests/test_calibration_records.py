@@ -46,3 +46,12 @@ def test_committed_records_regenerate_the_committed_tables(folder, tmp_path):
     runs = pd.read_csv(folder / "runs.csv")
     done = runs[runs["status"] != "not run yet"]
     assert set(done["statepoint_hash"]) <= {p.name for p in (folder / "runs").iterdir()}
+
+
+def test_the_readme_states_what_the_committed_records_hold():
+    """The README's "Calibrated parameters" table is the one the committed records give, not typed."""
+    from ricecal.paper.calibrated import readme_block, section
+
+    folders = {rice: ROOT / "docs" / "calibration" / rice.lower() for rice in ("HWR", "DWR")}
+    assert readme_block(ROOT / "README.md") == section(folders), \
+        "README.md is behind docs/calibration/: run `ricecal calibrated-readme README.md`"

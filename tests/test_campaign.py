@@ -343,6 +343,21 @@ class TestChainSynthetic:
         assert "closest to friction_rr = 0.6" in html and (out / "adaptive.png").stat().st_size > 1000
         assert html.count("95 % interval of the mean") == 2 and "takes about" in html
         assert "adaptive: " in capsys.readouterr().out
+        # the README's "Calibrated parameters" column of a finished campaign, read from its records
+        from ricecal.paper.calibrated import section
+
+        md = section({"HWR": out})
+        rows = {ln.split(" | ")[0].strip("| "): ln.split(" | ")[1].rstrip(" |") for ln in md.splitlines()[2:]
+                if ln.startswith("| ")}
+        assert rows["physical AOR (target)"] == "25.00°" and rows["status"] == "chain finished"
+        assert rows["friction_rr (X5)"] == f"{chain['friction_rr']:.3f} (EDEM 0.5)"
+        iv = ver["interval"]
+        assert rows["verification AOR, front (mean of L and R)"] == (
+            f"{ver['mean_aor_deg']:.2f}° [{iv['ci_low']:.2f}, {iv['ci_high']:.2f}] (95 %, 3 seeds)")
+        assert rows["error of the mean vs physical"].endswith("(within 3 %)")
+        assert rows["adaptive: simulations, error of the mean"].startswith(
+            f"chain (paper) {int(cmp_['simulations'][0])} / ")
+        assert "For HWR, take ricecal's friction_rr" in md
 
     def test_report_from_the_store_regenerates_the_tables_and_stops_where_runs_are_missing(self, tmp_path,
                                                                                             monkeypatch):

@@ -24,7 +24,8 @@ from ricecal.paper.settings import VARIETIES
 BESIDE_NAME = "beside-paper.md"
 
 
-def _packaged(name: str) -> pd.DataFrame:
+def packaged(name: str) -> pd.DataFrame:
+    """A packaged table of the paper (``ricecal/data/<name>``; ``#`` lines are comments)."""
     with resources.files("ricecal").joinpath("data", name).open("r", encoding="utf-8") as fh:
         return pd.read_csv(fh, comment="#")
 
@@ -49,7 +50,7 @@ def table5_beside(effects: pd.DataFrame, variety: str) -> pd.DataFrame:
     ``ricecal`` and ``paper`` columns (deg, deg^2, -).
     """
     v = _variety(variety)
-    paper = _packaged("paper_table5.csv").set_index("factor").reindex(effects["factor"])  # NaN: not in Table 5
+    paper = packaged("paper_table5.csv").set_index("factor").reindex(effects["factor"])  # NaN: not in Table 5
     return pd.DataFrame({"factor": effects["factor"].to_numpy(),
                          "parameter": [FACTOR_BY_SYMBOL[x].description for x in effects["factor"]],
                          "effect ricecal": effects["effect"].to_numpy(),
@@ -61,7 +62,7 @@ def table5_beside(effects: pd.DataFrame, variety: str) -> pd.DataFrame:
 def table9_beside(anova: pd.DataFrame, variety: str) -> pd.DataFrame:
     """CCD Type III ANOVA of a campaign (``ccd_anova.csv``) beside Table 9 (df, SS and p of each)."""
     v = _variety(variety)
-    paper = _packaged("paper_table9.csv").set_index("source").reindex(anova["source"])  # NaN: not in Table 9
+    paper = packaged("paper_table9.csv").set_index("source").reindex(anova["source"])  # NaN: not in Table 9
     return pd.DataFrame({"source": anova["source"].to_numpy(), "df ricecal": anova["df"].to_numpy(),
                          "df paper": paper["df"].to_numpy(), "SS ricecal": anova["ss"].to_numpy(),
                          "SS paper": paper[f"{v}_ss"].to_numpy(), "p ricecal": anova["p"].to_numpy(),
