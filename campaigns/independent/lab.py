@@ -18,7 +18,7 @@ It writes a recording folder (``recording.yaml``, ``photos/``, ``discharge/``) t
 would write down: grain size, the thousand-kernel weight, rig, camera scale, and that the gate's
 opening was not timed. Usage::
 
-    python campaigns/independent/lab.py CASE OUT_DIR [--repeats 3] [--liggghts liggghts] [--fill-g 4.9]
+    python campaigns/independent/lab.py CASE OUT_DIR [--repeats 3] [--liggghts liggghts] [--fill-g 4.9] [--tube-mm 10]
 
 CASE is one of :data:`CASES` (``null`` has no concealed physics; the others conceal one effect).
 The truth of a case is printed and written to ``OUT_DIR/truth.json`` (outside the recording).
@@ -57,7 +57,7 @@ CASES = {
     "plate": {"mu_rp": 0.15},                        # a slippery plate (in ricecal's catalogue)
     "cohesion": {"cohesion": 40000.0},               # moist grains (in the catalogue), as the synth "moist" case
     "bouncy": {"e_rr": 0.85, "e_rs": 0.85},          # very elastic grains: not in the catalogue
-    "wet": {"cohesion": 80000.0},                    # wetter grains: twice the cohesion (in the catalogue)
+    "wet": {"cohesion": 80000.0},                    # wetter grains: twice the cohesion (above the catalogue's bound)
     "wall": {"mu_rs": 0.9, "mu_rp": 0.45},           # a rough funnel and gate, the plate smooth (in the catalogue)
 }
 #: What each case conceals, in words (its truth file says it; the recording does not).
@@ -257,7 +257,10 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--liggghts", default="liggghts")
     ap.add_argument("--fill-g", type=float, default=4.9)
+    ap.add_argument("--tube-mm", type=float, default=RIG["tube_length_mm"],
+                    help="tube length of the funnel, mm (a check recording on another rig)")
     a = ap.parse_args(argv)
+    RIG["tube_length_mm"] = a.tube_mm
     if shutil.which(a.liggghts.split()[0]) is None:
         sys.exit(f"{a.liggghts}: not found")
     print(json.dumps(run_case(a.case, a.out_dir, a.repeats, a.liggghts, a.fill_g), indent=1))
