@@ -139,12 +139,13 @@ diagnose-proof:
 # The independent lab's recordings (campaigns/independent: a deck, clump, gate, camera and balance
 # ricecal did not write), each diagnosed with the shipped design; reports in docs/diagnose/independent-<case>.
 INDEPENDENT_CASES ?= null plate cohesion wet wall bouncy
-# The wall case also has a check recording of the same lab on a funnel with a 30 mm tube (never fitted).
+# The wall case also has a check recording of the same lab on a funnel with a 20 mm tube, never
+# fitted (at 30 mm the piles lie too flat to photograph a flank).
 diagnose-independent:
 	@rc=0; for c in $(INDEPENDENT_CASES); do echo "== $$c"; check=; \
 	  if [ $$c = wall ]; then \
-	    $(PYTHON) campaigns/independent/lab.py wall runs/independent/wall-tube30 --tube-mm 30 >/dev/null || exit 1; \
-	    check="--check runs/independent/wall-tube30"; fi; \
+	    $(PYTHON) campaigns/independent/lab.py wall runs/independent/wall-tube20 --tube-mm 20 >/dev/null || exit 1; \
+	    check="--check runs/independent/wall-tube20"; fi; \
 	  $(PYTHON) campaigns/independent/lab.py $$c runs/independent/$$c >/dev/null && \
 	  ricecal diagnose runs/independent/$$c --design campaigns/diagnose/design.yaml $$check \
 	    --out docs/diagnose/independent-$$c $(if $(WORKERS),-j $(WORKERS)) --no-progress && \
