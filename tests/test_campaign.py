@@ -350,7 +350,7 @@ class TestChainSynthetic:
         rows = {ln.split(" | ")[0].strip("| "): ln.split(" | ")[1].rstrip(" |") for ln in md.splitlines()[2:]
                 if ln.startswith("| ")}
         assert rows["physical AOR (target)"] == "25.00°" and rows["status"] == "chain finished"
-        assert rows["friction_rr (X5)"] == f"{chain['friction_rr']:.3f} (EDEM 0.5)"
+        assert rows["friction_rr (X5)"] == f"{chain['friction_rr']:.4g} (EDEM 0.5)"
         iv = ver["interval"]
         assert rows["verification AOR, front (mean of L and R)"] == (
             f"{ver['mean_aor_deg']:.2f}° [{iv['ci_low']:.2f}, {iv['ci_high']:.2f}] (95 %, 3 seeds)")

@@ -21,6 +21,7 @@ import pandas as pd
 
 from ricecal.errors import InputError
 from ricecal.fileio import atomic_write
+from ricecal.model.factors import FACTOR_BY_KEY
 from ricecal.paper.settings import PHYSICAL_AOR_DEG, VERIFICATION_AOR_DEG, VERIFICATION_POINT
 from ricecal.paper.statistics import packaged
 
@@ -82,15 +83,35 @@ def _significant(effects: pd.DataFrame, p_col: str, alpha: float = 0.05) -> str:
     return ", ".join(sig) or "none"
 
 
+def _factor_rows(rice: str, folder: Path, calibrated: Mapping[str, float]) -> dict[str, str]:
+    """A row per factor the paper calibrated (X5, X6) or the chain moves: ricecal's value (or the one
+    it holds) and the paper's EDEM value (its calibrated X5, X6; a Table 3 mean for the others)."""
+    edem = dict(zip(("friction_rr", "rolling_rr"), VERIFICATION_POINT[rice]))
+    screening = _json(folder, "screening") or {}
+    moving = list(calibrated) or list(screening.get("selected", []))
+    held = {**screening.get("held", {}), **(_json(folder, "steepest_ascent") or {}).get("held", {})}
+    rows = {}
+    for key in dict.fromkeys(["friction_rr", "rolling_rr", *moving]):
+        f = FACTOR_BY_KEY[key]
+        if key in calibrated:
+            mine = f"{calibrated[key]:.4g}"
+        elif key in moving:
+            mine = "to be calibrated"
+        elif key in held:
+            mine = f"held at {held[key]:g}"
+        else:
+            mine = "—"
+        paper = f"EDEM {edem[key]:g}" if key in edem else f"EDEM: the Table 3 mean {f.mean:g}"
+        rows[f"{key} ({f.symbol})"] = f"{mine} ({paper})"
+    return rows
+
+
 def _column(rice: str, folder: Path) -> dict[str, str]:
     """The rows of one rice's column, by row label."""
     target_deg = (_json(folder, "campaign") or {}).get("target_aor_deg", PHYSICAL_AOR_DEG[rice])
     col = {"physical AOR (target)": f"{target_deg:.2f}°", "status": _status(folder)}
     target, ver = _json(folder, "target") or {}, _json(folder, "verification") or {}
-    fr, rr = VERIFICATION_POINT[rice]
-    nat = target.get("natural", {})
-    col["friction_rr (X5)"] = f"{_num(nat.get('friction_rr'), '.3f') or '—'} (EDEM {fr:g})"
-    col["rolling_rr (X6)"] = f"{_num(nat.get('rolling_rr'), '.4f') or '—'} (EDEM {rr:g})"
+    col.update(_factor_rows(rice, folder, target.get("natural", {})))
     iv, az = ver.get("interval") or {}, ver.get("azimuthal") or {}
     if ver:
         err = ver["rel_error_of_mean_pct"]
@@ -151,9 +172,13 @@ def section(folders: Mapping[str, str | Path]) -> str:
         if rice not in PHYSICAL_AOR_DEG:
             raise InputError(f"{rice}: not one of the paper's rices ({', '.join(PHYSICAL_AOR_DEG)})")
     cols = {r: _column(r, f) for r, f in folders.items()}
-    rows = list(dict.fromkeys(k for c in cols.values() for k in c))
+    keys = list(dict.fromkeys(k for c in cols.values() for k in c))
+    is_factor = [k.split(" (")[0] in FACTOR_BY_KEY for k in keys]
+    first = is_factor.index(True) if any(is_factor) else len(keys)
+    rows = ([k for k, f in zip(keys, is_factor) if not f][:first] + [k for k, f in zip(keys, is_factor) if f]
+            + [k for k, f in zip(keys, is_factor) if not f][first:])
     lines = ["| | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
-    lines += ["| " + row + " | " + " | ".join(c.get(row, "") for c in cols.values()) + " |" for row in rows]
+    lines += ["| " + row + " | " + " | ".join(c.get(row, "—") for c in cols.values()) + " |" for row in rows]
     return "\n".join([*lines, "", _advice(cols, folders)])
 
 
