@@ -15,7 +15,6 @@ import os
 import shutil
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pandas as pd
@@ -449,10 +448,8 @@ def test_ci_campaign_through_the_cli(tmp_path):
 
     results = sorted((tmp_path / "out").glob("*/result.json"))
     mtimes = {p: p.stat().st_mtime_ns for p in results}
-    t0 = time.monotonic()
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=600, stdin=subprocess.DEVNULL)
-    elapsed = time.monotonic() - t0
     assert again.returncode == 0, again.stderr[-2000:]
+    # the rerun runs nothing (no wall-clock bound: the machine may be busy; what matters is the work)
     assert "runs to do" not in again.stderr and "0 run now" in again.stdout
     assert {p: p.stat().st_mtime_ns for p in results} == mtimes
-    assert elapsed < 60, f"second call took {elapsed:.1f} s"

@@ -109,7 +109,7 @@ def test_a_funnel_that_hangs_up_is_measured_as_a_lab_that_does_not_tap_would(tmp
     import numpy as np
 
     from conftest import write_design
-    from ricecal.diagnose.simrun import load_finished_run
+    from ricecal.diagnose.simrun import MEASURED, load_finished_run
     from ricecal.measure.profile import read_dump
 
     path = write_design(tmp_path, fill_mass_g=1.5, seeds=[1], jam={"max_taps": 1},
@@ -123,7 +123,7 @@ def test_a_funnel_that_hangs_up_is_measured_as_a_lab_that_does_not_tap_would(tmp
     (run_dir,) = [p.parent for p in (tmp_path / "out").glob("*/result.json")]
     res = json.loads((run_dir / "result.json").read_text())
     assert res["taps"] >= 1 and (run_dir / "hangup.dump").is_file(), res.get("status")
-    run = load_finished_run(run_dir)
+    run = load_finished_run(run_dir, MEASURED)
     grain_g = res["grain_mass_mg"] * 1e-3
     out_at_tap = run.outflow.mass_g[-1]
     assert out_at_tap < 0.5 * res["n_grains"] * grain_g                 # most of the fill still in the funnel

@@ -77,20 +77,23 @@ def _json(path: Path) -> dict[str, Any]:
 MEASURED = ("ok", "jammed")
 
 
-def load_finished_run(run_dir: str | Path) -> FinishedRun:
-    """Read a run directory whose ``result.json`` says ``ok`` or ``jammed``.
+def load_finished_run(run_dir: str | Path, statuses: Sequence[str] = ("ok",)) -> FinishedRun:
+    """Read a run directory whose ``result.json`` status is one of ``statuses``.
+
+    ``statuses`` is ``("ok",)`` for a settled pile (the paper comparison) or :data:`MEASURED` to
+    take a run whose outlet jammed as a lab's funnel that hung up (diagnose).
 
     Raises
     ------
     ResultError
-        Missing or unreadable files, or a run that failed or timed out.
+        Missing or unreadable files, or a run of another status.
     """
     from ricecal.measure.profile import read_dump  # scipy: import late
 
     d = Path(run_dir)
     result = _json(d / RESULT_NAME)
-    if result.get("status") not in MEASURED:
-        raise ResultError(f"{d}: run status is {result.get('status')!r}, not one of {', '.join(MEASURED)}; "
+    if result.get("status") not in statuses:
+        raise ResultError(f"{d}: run status is {result.get('status')!r}, not {' or '.join(statuses)}; "
                           "it has no pile to measure")
     sp = _json(d / STATEPOINT_NAME).get("statepoint", {})
     rig = RigSpec.from_mapping(sp.get("rig"), source=str(d / STATEPOINT_NAME))
@@ -143,7 +146,7 @@ def observables_from_runs(run_dirs: Sequence[str | Path], *, via: str = "photo",
     **kwargs
         ``radius_units``, ``grid``, ``window`` of :func:`ricecal.diagnose.observables.build_observables`.
     """
-    runs = [load_finished_run(d) for d in run_dirs]
+    runs = [load_finished_run(d, MEASURED) for d in run_dirs]
     curves = [c for c in (r.balance_curve() for r in runs) if c is not None]
     profiles = [pile_profile(r, via, mm_per_px) for r in runs]
     return build_observables(profiles, curves or None, label=label, **kwargs)
