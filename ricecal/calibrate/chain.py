@@ -65,6 +65,7 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 from dataclasses import replace
 from pathlib import Path
 from typing import Callable, Mapping
@@ -330,7 +331,7 @@ class Chain:
                          "first_hash": recs[j].prepared.hash if j in retry else None, "error": r.get("error")})
             if (r.get("status") != "ok" or j in retry) and r:  # r empty: not run yet (ricecal report)
                 self.problems.append({"stage": stage, "point": owner[j], "seed": sps[j].seed,
-                                      "status": r.get("status"), "taps": r.get("taps"), "run_dir": str(rec.run_dir),
+                                      "status": r.get("status"), "taps": r.get("taps"), "run_dir": self._shown(rec.run_dir),
                                       "retried": j in retry, "first_status": first.get("status"),
                                       "error": r.get("error") or ""})
         runs = pd.DataFrame(rows)
@@ -342,6 +343,16 @@ class Chain:
                                f"`ricecal run {self.design.source}` runs them")
         self.sims[stage] = self.sims.get(stage, 0) + len(recs) + len(retry)
         return aggregate(df, runs), runs
+
+    def _shown(self, run_dir: Path) -> str:
+        """A run directory as the report shows it: relative to the design file's folder, as the
+        design's ``output:`` is written (an absolute path would name the machine that ran it)."""
+        if self.design.source:
+            try:
+                return os.path.relpath(Path(run_dir).resolve(), Path(self.design.source).resolve().parent)
+            except ValueError:  # another drive (Windows)
+                pass
+        return str(run_dir)
 
     def _save(self, stage: str, table: pd.DataFrame, runs: pd.DataFrame | None, summary: dict) -> None:
         atomic_write(self.out / f"{stage}.csv", table.to_csv(index=False))
