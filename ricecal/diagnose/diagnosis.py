@@ -309,23 +309,31 @@ def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
                **cb.natural(cb.coded_cal), "n_ok": sg["point"].n_ok}
     steps = [row(setting, probe_res)]
     best = (steps[0]["chi2_fitted"], probe_res, setting, sg["point"].design)
+
+    def simulate(label: str, design: Design, value: float, coded: np.ndarray):
+        """One simulated setting: its row in ``steps``, kept as ``best`` if it fits better; returns
+        the point and its residuals (None: no measurable pile)."""
+        nonlocal best
+        pt = cb.sim.points([(label, _probe_seeds(c.apply(design, value), cb.spec))], cb.keys)[label]
+        setting = {"candidate": c.name, "value": value, "words": c.describe(value), "step": len(steps),
+                   **cb.natural(coded), "n_ok": pt.n_ok}
+        if pt.table is None:
+            steps.append(row(setting, None))
+            return pt, None
+        res = residuals(cb.rec, pt.table, cb.sd, "after", cb.instrument)
+        steps.append(row(setting, res))
+        if steps[-1]["chi2_fitted"] < best[0]:
+            best = (steps[-1]["chi2_fitted"], res, setting, pt.design)
+        return pt, res
+
     for n in range(cb.spec.model_steps):
         value = float(np.clip(b0 + r.theta * step, lo, hi))
         if c.discrete:
             value = float(round(value))
-        label = f"{c.name}-model{n + 1}"
-        pt = cb.sim.points([(label, _probe_seeds(c.apply(at(cb.base_design, cb.factors, r.coded), value),
-                                                 cb.spec))], cb.keys)[label]
-        setting = {"candidate": c.name, "value": value, "words": c.describe(value), "step": n + 1,
-                   **cb.natural(r.coded), "n_ok": pt.n_ok}
-        if pt.table is None:
-            steps.append(row(setting, None))
+        pt, res_n = simulate(f"{c.name}-model{n + 1}", at(cb.base_design, cb.factors, r.coded), value, r.coded)
+        if res_n is None:
             notes.append(f"{c.name} step {n + 1} ({c.describe(value)}) gave no measurable pile ({pt.error})")
             break
-        res_n = residuals(cb.rec, pt.table, cb.sd, "after", cb.instrument)
-        steps.append(row(setting, res_n))
-        if steps[-1]["chi2_fitted"] < best[0]:
-            best = (steps[-1]["chi2_fitted"], res_n, setting, pt.design)
         theta_now = (value - b0) / step
         if c.discrete or abs(theta_now) < 1e-9 or n + 1 == cb.spec.model_steps:
             break
@@ -341,20 +349,11 @@ def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
                   instrument=cb.instrument)
     far = bound_rung(c, cb.point.design, steps, best[1], cb)
     if far is not None:  # the effect at the catalogue's strongest, at the calibrated factors
-        label = f"{c.name}-bound"
-        pt = cb.sim.points([(label, _probe_seeds(c.apply(cb.point.design, far), cb.spec))], cb.keys)[label]
-        setting = {"candidate": c.name, "value": far, "words": c.describe(far), "step": len(steps),
-                   **cb.natural(cb.coded_cal), "n_ok": pt.n_ok}
+        pt, res_b = simulate(f"{c.name}-bound", cb.point.design, far, cb.coded_cal)
         notes.append(f"{c.name}: no simulated setting fitted within noise; simulated at its catalogue bound "
                      f"({c.describe(far)}), where an effect that sets in beyond the probe's reach shows")
-        if pt.table is None:
-            steps.append(row(setting, None))
+        if res_b is None:
             notes.append(f"{c.name} at its bound gave no measurable pile ({pt.error})")
-        else:
-            res_b = residuals(cb.rec, pt.table, cb.sd, "after", cb.instrument)
-            steps.append(row(setting, res_b))
-            if steps[-1]["chi2_fitted"] < best[0]:
-                best = (steps[-1]["chi2_fitted"], res_b, setting, pt.design)
     return best, steps
 
 

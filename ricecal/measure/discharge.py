@@ -256,21 +256,20 @@ def discharge_metrics(curve: DischargeCurve) -> dict[str, float]:
     stalled = flowing & (dm / dt < STALL_SHARE * rate)
     inter = float(dt[stalled].sum() / dt[flowing].sum()) if dt[flowing].sum() > 0 else 0.0
     return {"discharge_start_s": t_start, "discharge_rate_g_s": rate, "discharge_end_s": t_end,
-            "discharge_intermittency": inter, "discharged_mass_g": settled_mass_g(curve, t_end)}
+            "discharge_intermittency": inter, "discharged_mass_g": settled_mass_g(curve, t_end, total)}
 
 
 #: Records after the discharge end from which the settled mass is their median (fewer: the total).
 SETTLED_RECORDS = 6
 
 
-def settled_mass_g(curve: DischargeCurve, t_end_s: float) -> float:
+def settled_mass_g(curve: DischargeCurve, t_end_s: float, total_g: float) -> float:
     """The mass on the balance once the flow has stopped, g, less the first record: the median of
     the later half of the records from the discharge end (``t_end_s``, s) on (a balance's noise does
-    not raise it, as it raises a running maximum); the running maximum's total when the record
-    stops with the flow (fewer than :data:`SETTLED_RECORDS` records after the end). Less than the
-    fill when the funnel hung up."""
+    not raise it, as it raises a running maximum); ``total_g``, the running maximum's total
+    (:func:`discharge_metrics`), when the record stops with the flow (fewer than
+    :data:`SETTLED_RECORDS` records after the end). Less than the fill when the funnel hung up."""
     tail = curve.mass_g[curve.t_s >= t_end_s - 1e-12]
     if len(tail) < SETTLED_RECORDS:
-        m = np.maximum.accumulate(curve.mass_g)
-        return float(m[-1] - m[0])
+        return float(total_g)
     return float(np.median(tail[len(tail) // 2:]) - curve.mass_g[0])
