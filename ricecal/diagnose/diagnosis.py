@@ -357,6 +357,11 @@ def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
     return best, steps
 
 
+def _on(value: float, bound: float) -> bool:
+    """Whether a candidate's setting lies on one of its catalogue bounds (to rounding)."""
+    return abs(value - bound) <= 1e-9 * max(1.0, abs(bound))
+
+
 def bound_rung(c: Candidate, design: Design, steps: Sequence[dict], best_res: pd.DataFrame | None,
                cb: Calibrated) -> float | None:
     """The catalogue bound at which a candidate is simulated once more, or None.
@@ -371,7 +376,7 @@ def bound_rung(c: Candidate, design: Design, steps: Sequence[dict], best_res: pd
     b0, probe = c.base(design), steps[0]["value"]
     lo, hi = c.bounds(design)
     far = hi if probe > b0 else lo
-    if any(abs(s["value"] - far) <= 1e-9 * max(1.0, abs(far)) for s in steps):
+    if any(_on(s["value"], far) for s in steps):
         return None
     if best_res is not None and base_is_clean(best_res, cb.fit_items, len(cb.factors) + 1, cb.spec.alpha)[0]:
         return None
@@ -418,7 +423,7 @@ class Diagnosis:
 def _at_bound(c: Candidate, design: Design, value: float) -> str:
     """Words for a named setting that lies on the catalogue's bound ("" inside it)."""
     lo, hi = c.bounds(design)
-    if c.discrete or not any(abs(value - b) <= 1e-9 * max(1.0, abs(b)) for b in (lo, hi)):
+    if c.discrete or not any(_on(value, b) for b in (lo, hi)):
         return ""
     return (f"; at the catalogue's bound ({c.describe(value)}): the recording may need a stronger effect "
             "than the catalogue allows")
