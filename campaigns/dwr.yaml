@@ -19,6 +19,8 @@
 #   steepest_ascent.steps path points (>= 3; default 6)
 #   steepest_ascent.start / step   natural start and step per factor (Table 6); without step the
 #                         path is derived from the PB effects (base_factor, base_step)
+#   steepest_ascent.extend  steps the path may be continued by while its end is the closest to
+#                         the target (default 6; 0: the paper's fixed path)
 #   ccd.alpha / center / face   axial distance, centre points, circumscribed|inscribed|faced
 #                         (default 0.5, 5, circumscribed: the paper's 13-run Table 8 layout)
 #   choose.closest_to     pick the solution of model = target nearest these natural values
@@ -44,10 +46,15 @@ campaign:
     runs: 20
     generator: cyclic
     alpha: 0.05
-  steepest_ascent:                                           # Table 6
+  # Table 6's start, and 3x its steps: along Table 6 LIGGGHTS' AOR rises at about a third of
+  # EDEM's rate (docs/paper-comparison.md: slope 0.30 for DWR), and the DWR Table 6 path at the
+  # paper's steps reached 32.2-32.8 deg at steps 5-6 (3 seeds each), short of 33.46: at the
+  # paper's steps the path would not bracket the target. The path of rolling_rr leaves Table 3
+  # (0.15) after step 4; the reports say so.
+  steepest_ascent:
     steps: 6
     start: {friction_rr: 0.45, rolling_rr: 0.0}
-    step: {friction_rr: 0.05, rolling_rr: 0.015}
+    step: {friction_rr: 0.15, rolling_rr: 0.045}
   ccd: {alpha: 0.5, center: 5}                               # Table 8 layout
   choose: {closest_to: {friction_rr: 0.55}}                  # the paper's DWR friction_rr
   verification: {replicates: 5}                              # the paper had 3; 5 narrow the interval of the mean

@@ -19,6 +19,8 @@
 #   steepest_ascent.steps path points (>= 3; default 6)
 #   steepest_ascent.start / step   natural start and step per factor (Table 6); without step the
 #                         path is derived from the PB effects (base_factor, base_step)
+#   steepest_ascent.extend  steps the path may be continued by while its end is the closest to
+#                         the target (default 6; 0: the paper's fixed path)
 #   ccd.alpha / center / face   axial distance, centre points, circumscribed|inscribed|faced
 #                         (default 0.5, 5, circumscribed: the paper's 13-run Table 8 layout)
 #   choose.closest_to     pick the solution of model = target nearest these natural values

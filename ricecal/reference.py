@@ -138,6 +138,7 @@ MEANING = {
     "campaign.screening.significant": "The factors that go on, fixed by hand.",
     "campaign.steepest_ascent": "The steepest-ascent path.",
     "campaign.steepest_ascent.steps": "Points on the path.",
+    "campaign.steepest_ascent.extend": "Steps the path may be continued by while its last step is the closest to the target.",
     "campaign.steepest_ascent.start": "Start of a given path (the paper's Table 6).",
     "campaign.steepest_ascent.step": "Step of a given path.",
     "campaign.steepest_ascent.base_factor": "Derived path: the factor whose step is given.",

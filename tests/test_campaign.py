@@ -389,6 +389,33 @@ class TestChainSynthetic:
         assert "Unfinished stage: ccd" in html and "3 of" in html and "Table 6" in html
         assert not (tmp_path / "part" / "verification.csv").exists()
 
+    def test_a_short_path_is_continued_until_it_brackets_the_target(self, tmp_path, monkeypatch):
+        # the synthetic AOR rises 2.58 deg a step from 20.1: the target 33.5 lies near step 6 of a planned 3
+        batch = SyntheticBatch()
+        monkeypatch.setattr(C, "run_batch", batch)
+        path = {"steps": 3, "start": {"friction_rr": 0.45, "rolling_rr": 0.0},
+                "step": {"friction_rr": 0.01, "rolling_rr": 0.03}}
+        design = _design(tmp_path, target_aor_deg=33.5, steepest_ascent=path)
+        assert _run_campaign(design, None, 1, progress=False) == 0
+        out = tmp_path / "out" / "campaign"
+        sa = json.loads((out / "steepest_ascent.json").read_text())
+        assert (sa["planned_steps"], sa["steps"], sa["extended_steps"]) == (3, 7, 4)
+        assert (sa["bracketed"], sa["best_step"], sa["low_step"], sa["high_step"]) == (True, 6, 5, 7)
+        notes = " ".join(sa["notes"])
+        assert "extended by 4 step(s) beyond the planned 3" in notes
+        assert "rolling_rr is outside its screening range 0.001..0.15 at step(s) 1, 7 (0, 0.18)" in notes
+        runs = pd.read_csv(out / "steepest_ascent_runs.csv")
+        assert sorted(runs["point"].unique()) == list(range(1, 8)) and len(runs) == 14   # 2 seeds a step
+        assert len(set(batch.ran)) == len(batch.ran)                # no step was run twice
+        assert sa["ccd_levels"]["rolling_rr"] == pytest.approx([0.12, 0.18])
+        # extend: 0 is the paper's fixed path: not bracketed, the CCD on its last two steps
+        (tmp_path / "fixed").mkdir()
+        design0 = _design(tmp_path / "fixed", target_aor_deg=33.5, steepest_ascent={**path, "extend": 0})
+        assert _run_campaign(design0, None, 1, progress=False) == 0
+        sa0 = json.loads((tmp_path / "fixed" / "out" / "campaign" / "steepest_ascent.json").read_text())
+        assert (sa0["steps"], sa0["bracketed"], sa0["best_step"]) == (3, False, 3)
+        assert "extend 0 is used up" in " ".join(sa0["notes"])
+
     def test_unreachable_target_is_reported_not_a_crash(self, tmp_path, monkeypatch, capsys):
         monkeypatch.setattr(C, "run_batch", SyntheticBatch())
         design = _design(tmp_path, target_aor_deg=80.0)

@@ -40,6 +40,8 @@ design point; the stage response is the mean AOR over them.
         step: {friction_rr: 0.05, rolling_rr: 0.015}  #   range, high end for a negative step)
         base_factor: X6                # derived path (no step given): base factor (largest |effect|)
         base_step: 0.015               #   and its step (default its range / (steps - 1))
+        extend: 6                      # continue the path (2 steps at a time, up to 6) while its end
+                                       #   is the closest to the target (0: the paper's fixed path)
       ccd: {alpha: 0.5, center: 5, face: circumscribed}   # default: the paper's Table 8 layout
       choose: {closest_to: {friction_rr: 0.5}, solve_for: X6}   # default: closest to the centre
       verification: {replicates: 3, seeds: [10007, 10009, 10037]} # primes > 10000 (default these)
@@ -51,6 +53,10 @@ Rules stated in the report: selected factors move along the path; a factor named
 name gets the steepest-ascent step from its PB effect relative to the named base factor
 (step_i = step_b * (e_i / e_b) * (h_i / h_b), h = half range). The CCD -1/+1 levels are the
 path steps either side of the least relative error (:func:`ricecal.calibrate.analysis.steepest_ascent_bracket`).
+When the least error lies at the path's end, the path is continued, two steps at a time, up to
+``extend`` steps and never outside a factor's physical range, so the CCD is not built on a
+path that stops short of the target (Box and Wilson's rule: follow the path while the response
+improves); a path that leaves the screening ranges (Table 3) says so.
 A jammed run is rerun with ``jam_retry.max_taps`` taps; a run that stays jammed, fails or
 times out is excluded from the analysis, listed in the report, and the effect of excluding
 it is stated (PB: refit on the remaining runs, loss of orthogonality, and the effects if the
@@ -176,6 +182,53 @@ def ascent_plan(spec: CampaignSpec, selected: list[str], effects: Mapping[str, f
                 raise ConfigError("campaign.steepest_ascent", f"the path of {k} runs {start[k]:g} -> {end:g}: "
                                   f"{err.problem}; give start/step or base_step", None) from None
     return start, step, [rule] + notes
+
+
+def _path_value(start: Mapping[str, float], step: Mapping[str, float], k: str, i: int) -> float:
+    """Natural value of factor ``k`` at 1-based path step ``i``."""
+    return round(start[k] + (i - 1) * step[k], 12)
+
+
+def extension(start: Mapping[str, float], step: Mapping[str, float], n: int, spec: CampaignSpec) -> int | None:
+    """Length of the path continued by up to two steps, or None if ``campaign.steepest_ascent.extend``
+    is used up or the next step would take a factor outside its physical range."""
+    m = min(n + 2, spec.steps + spec.extend)
+    while m > n and not all(_inside(k, _path_value(start, step, k, m)) for k in step):
+        m -= 1
+    return m if m > n else None
+
+
+def _inside(k: str, v: float) -> bool:
+    try:
+        FACTOR_BY_KEY[k].check(v, "campaign.steepest_ascent")
+    except ConfigError:
+        return False
+    return True
+
+
+def extension_limit(start: Mapping[str, float], step: Mapping[str, float], n: int, spec: CampaignSpec) -> str:
+    """Why the path was not continued further (for the NOT-bracketed note)."""
+    if n >= spec.steps + spec.extend:
+        return (f"the target may lie beyond the path (campaign.steepest_ascent.extend {spec.extend} "
+                "is used up: raise it, or a larger step)")
+    out = [k for k in step if not _inside(k, _path_value(start, step, k, n + 1))]
+    return (f"the target may lie beyond the path, whose next step would take {', '.join(out)} outside "
+            "its physical range")
+
+
+def path_outside(start: Mapping[str, float], step: Mapping[str, float], n: int,
+                 levels: Mapping[str, tuple[float, float]]) -> list[str]:
+    """Notes on the path leaving the screening ranges (Table 3 unless campaign.screening.ranges)."""
+    notes = []
+    for k in step:
+        lo, hi = levels[k]
+        out = [i for i in range(1, n + 1) if not lo - 1e-12 <= _path_value(start, step, k, i) <= hi + 1e-12]
+        if out:
+            vals = ", ".join(f"{_path_value(start, step, k, i):g}" for i in out)
+            notes.append(f"{k} is outside its screening range {lo:g}..{hi:g} at step(s) "
+                         f"{', '.join(map(str, out))} ({vals}): the path widens the range, within the "
+                         "factor's physical range")
+    return notes
 
 
 def ccd_levels(bracket_levels: pd.DataFrame) -> dict[str, tuple[float, float]]:
@@ -403,20 +456,38 @@ class Chain:
         start, step, notes = ascent_plan(spec, selected, effects, screen)
         fs = tuple(f.with_levels(*screen[f.key]) if f.key in screen else f for f in PAPER_FACTORS)
         held = {k: v for k, v in self.base.to_dict().items() if k not in selected}
-        df = steepest_ascent(start, step, spec.steps, fs, base=held)
         syms = [FACTOR_BY_KEY[k].symbol for k in selected]
-        points, runs = self.run_points("steepest_ascent", df, selected, row_seeds(df, syms, self.design.seeds))
-        ok, excluded = self._usable("steepest_ascent", points, 2, "the bracket")
-        br = steepest_ascent_bracket(ok, spec.target, RESPONSE, factors=selected)
+        n, mark = spec.steps, len(self.problems)
+        while True:  # the path, continued two steps at a time while its end is the closest to the target
+            del self.problems[mark:]
+            self.sims.pop("steepest_ascent", None)
+            df = steepest_ascent(start, step, n, fs, base=held)
+            points, runs = self.run_points("steepest_ascent", df, selected, row_seeds(df, syms, self.design.seeds))
+            ok, excluded = self._usable("steepest_ascent", points, 2, "the bracket")
+            br = steepest_ascent_bracket(ok, spec.target, RESPONSE, factors=selected)
+            more = extension(start, step, n, spec)
+            if br.bracketed or br.best_step != n or not more:
+                break
+            n = more
+        ext = n - spec.steps
+        if ext:
+            notes.append(f"extended by {ext} step(s) beyond the planned {spec.steps} "
+                         f"(campaign.steepest_ascent.extend {spec.extend}): the path's end was the closest "
+                         "to the target")
+        notes += path_outside(start, step, n, screen)
         points = points.merge(br.table[["step", "rel_error_pct"]], on="step", how="left")
         if excluded:
             notes.append(f"path steps {excluded} gave no AOR and are left out of the bracket search")
         if not br.bracketed:
-            notes.append(f"NOT bracketed: the least relative error is at the path end (step {br.best_step}); "
-                         "the target may lie beyond the path; the CCD uses the last two steps")
+            where = "start" if br.best_step == 1 else "end"
+            why = ("the target may lie before the path's start" if where == "start" else
+                   extension_limit(start, step, n, spec))
+            notes.append(f"NOT bracketed: the least relative error is at the path {where} (step {br.best_step}); "
+                         f"{why}; the CCD uses the two steps at that end")
         levels = ccd_levels(br.levels)
         self._save("steepest_ascent", points, runs, {
             "stage": "steepest_ascent", "moving": selected, "start": start, "step": step, "held": held,
+            "planned_steps": spec.steps, "steps": n, "extended_steps": ext,
             "best_step": br.best_step, "low_step": br.low_step, "high_step": br.high_step,
             "bracketed": br.bracketed, "ccd_levels": levels, "excluded_runs": excluded, "notes": notes})
         return levels

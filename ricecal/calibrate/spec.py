@@ -36,6 +36,7 @@ class CampaignSpec:
     max_factors: int = 3
     significant: tuple[str, ...] | None = None
     steps: int = 6
+    extend: int = 6
     start: dict = field(default_factory=dict)
     step: dict = field(default_factory=dict)
     base_factor: str | None = None
@@ -254,6 +255,9 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
         note(f"campaign.steepest_ascent.{k}", "factors", default="derived from the PB effects",
              note="{factor: value}, natural units" + ("; the path's first point" if k == "start" else
                                                       "; the change per step"))
+    note("campaign.steepest_ascent.extend", "integer", default=6, lo=0, hi=50,
+         note="steps the path may be continued by (two at a time) while its end is the closest to the target; "
+              "0: the paper's fixed path")
     note("campaign.steepest_ascent.base_step", "number", default="its range / (steps - 1)", lo=1e-12,
          note="with base_factor: the step of that factor, natural units; the others follow the PB effects")
     note("campaign.screening.top_k", "integer", default=None,
@@ -331,9 +335,10 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
         kw["significant"] = tuple(_key(n, "campaign.screening.significant", source) for n in sig)
         if set(kw["significant"]) - set(keys):
             raise ConfigError("campaign.screening.significant", "names a factor that is not screened", source)
-    a = _map(top.get("steepest_ascent"), "campaign.steepest_ascent", {"steps", "start", "step", "base_factor",
-             "base_step"}, source)
+    a = _map(top.get("steepest_ascent"), "campaign.steepest_ascent", {"steps", "extend", "start", "step",
+             "base_factor", "base_step"}, source)
     kw["steps"] = _opt(a, "steps", 6, "campaign.steepest_ascent.steps", source, 3, 50, integer=True)
+    kw["extend"] = _opt(a, "extend", 6, "campaign.steepest_ascent.extend", source, 0, 50, integer=True)
     kw["start"] = _values(a.get("start"), "campaign.steepest_ascent.start", source)
     kw["step"] = _values(a.get("step"), "campaign.steepest_ascent.step", source)
     if set(kw["start"]) - set(kw["step"]) and kw["step"]:
