@@ -333,3 +333,29 @@ def test_analyze_file_ccd_and_tab_separated(tmp_path):
     assert round(r.r_squared, 4) == 0.9675 and r.levels is None
     tsv = _csv(tmp_path, pd.read_csv(T4).to_csv(index=False, sep="\t"))
     assert A.analyze_file(tsv, response="HWR").to_text() == HWR_TEXT
+
+
+# ---------------------------------------------------------------- verification verdict
+@pytest.mark.parametrize("aors,predicted,reached,passed,cause,resolved", [
+    ([33.2, 33.5, 33.8], 33.4, True, True, None, True),        # met, interval inside +-3 % (+-1.00 deg)
+    ([31.0, 34.5, 35.0], 33.4, True, True, None, False),       # met on the mean, interval too wide
+    ([30.0, 34.0, 28.0], 33.4, True, False, "scatter", False),  # 30.67: -8.3 %, the target inside the interval
+    ([31.0, 31.5, 30.5], 33.3, True, False, "model", False),    # 31.00: the interval 29.76..32.24 excludes it
+    ([30.0, 30.5, 31.0], 31.0, False, False, "surface", False),  # the surface never reached the target
+])
+def test_verification_verdict_names_why_the_criterion_is_missed(aors, predicted, reached, passed, cause, resolved):
+    v = A.verification_verdict(aors, 33.46, predicted, reached)
+    assert (v["passed"], v["cause"], v["resolved"]) == (passed, cause, resolved)
+    mean = sum(aors) / 3
+    assert v["error_pct"] == pytest.approx((mean - 33.46) / 33.46 * 100)
+    assert v["over_pct"] == pytest.approx(max(0.0, abs(v["error_pct"]) - 3.0))
+    assert v["sentence"].startswith("met" if passed else f"missed by {v['over_pct']:.2f} percentage points")
+    words = {"scatter": "within the run-to-run scatter", "model": "the quadratic model is off here",
+             "surface": "does not reach the target inside the CCD box", None: "from 33.46 deg"}
+    assert words[cause] in v["sentence"]
+
+
+def test_verification_verdict_runs_to_resolve_follow_the_scatter():
+    # sd 2 deg, tolerance 3 % of 33.46 = 1.0038 deg: (1.96 * 2 / 1.0038)^2 = 15.25 -> 16 runs
+    assert A.verification_verdict([31.46, 33.46, 35.46], 33.46, 33.46)["runs_to_resolve"] == 16
+    assert A.verification_verdict([33.0], 33.46, 33.46)["runs_to_resolve"] is None

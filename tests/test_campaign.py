@@ -287,7 +287,9 @@ class TestChainSynthetic:
         assert "lowest / highest observed AOR" in html and "Table 9" in html
         ver = json.loads((out / "verification.json").read_text())
         assert len(ver["rel_error_pct"]) == 3 and ver["max_rel_error_pct"] < 2.0 and ver["target_reached"]
-        assert "verification: AOR" in capsys.readouterr().out
+        assert ver["verdict"]["passed"] and ver["verdict"]["resolved"] and ver["verdict"]["cause"] is None
+        assert "The 3 % criterion on the mean: met: the mean" in html
+        assert "3 % criterion on the mean: met" in capsys.readouterr().out
         n_first, tables = len(batch.ran), {s: (out / f"{s}.csv").read_text() for s in STAGE_FILES}
         assert _run_campaign(design, None, 1, progress=False) == 0
         assert len(batch.ran) == n_first                                    # nothing run the second time
@@ -425,6 +427,8 @@ class TestChainSynthetic:
         assert tgt["reached"] is False and "does not reach 80" in tgt["notes"][0]
         assert "NOT bracketed" in " ".join(json.loads((out / "steepest_ascent.json").read_text())["notes"])
         assert "Target not reached" in (out / "report.html").read_text()
+        verdict = json.loads((out / "verification.json").read_text())["verdict"]
+        assert not verdict["passed"] and verdict["cause"] == "surface" and verdict["over_pct"] > 5
         assert "target NOT reached" in capsys.readouterr().out
 
     def test_too_few_usable_runs_stops_with_a_report(self, tmp_path, monkeypatch, capsys):

@@ -325,6 +325,77 @@ class SteepestBracket:
         return "\n".join(lines)
 
 
+def verification_verdict(values, target: float, predicted: float, reached: bool = True,
+                         tol_pct: float = 3.0, level: float = 0.95) -> dict:
+    """Whether the verification meets the relative-error criterion, and if not, why and what closes it.
+
+    Parameters
+    ----------
+    values : array_like
+        The verification replicates' AOR, deg (NaN dropped).
+    target : float
+        Physical AOR, deg.
+    predicted : float
+        The response surface's AOR at the verified point, deg.
+    reached : bool
+        Whether the surface reaches the target inside the CCD box (False: the point is the closest
+        approach).
+    tol_pct : float
+        The criterion on the relative error of the mean, % (the paper's 3).
+    level : float
+        Confidence level of the interval of the mean.
+
+    Returns
+    -------
+    dict
+        ``passed``, ``error_pct`` (signed relative error of the mean, %), ``over_pct`` (by how much
+        ``|error_pct|`` exceeds ``tol_pct``, 0 when passed), ``resolved`` (the whole interval lies
+        within the criterion), ``cause`` (None, ``"surface"``, ``"scatter"`` or ``"model"``),
+        ``runs_to_resolve`` (replicates whose interval half-width reaches the criterion at the
+        observed sd) and ``sentence`` (the verdict in words).
+
+    Examples
+    --------
+    >>> v = verification_verdict([31.0, 31.5, 30.5], 33.46, predicted=33.3)
+    >>> v["passed"], v["cause"]
+    (False, 'model')
+    """
+    iv = mean_interval(values, level)
+    m, sd, n = iv["mean"], iv["sd"], iv["n"]
+    tol = tol_pct / 100 * target
+    err = (m - target) / target * 100
+    passed = abs(err) <= tol_pct
+    resolved = bool(np.isfinite(iv["ci_half"]) and target - tol <= iv["ci_low"] and iv["ci_high"] <= target + tol)
+    need = int(np.ceil((stats.norm.ppf(0.5 + level / 2) * sd / tol) ** 2)) if np.isfinite(sd) and sd > 0 else None
+    out = {"passed": bool(passed), "error_pct": float(err), "over_pct": float(max(0.0, abs(err) - tol_pct)),
+           "resolved": resolved, "runs_to_resolve": need, "cause": None}
+    ci = (f"its 95 % interval {iv['ci_low']:.2f}..{iv['ci_high']:.2f} deg, {n} runs"
+          if np.isfinite(iv["ci_half"]) else f"{n} run(s): no interval")
+    if passed:
+        out["sentence"] = (f"met: the mean {m:.2f} deg is {err:+.2f} % from {target:g} deg ({ci}); "
+                           + ("the whole interval lies within the criterion" if resolved else
+                              f"the interval reaches beyond +-{tol_pct:g} %: about {need} runs would resolve it"
+                              if need else "one run cannot resolve it"))
+        return out
+    over = f"missed by {out['over_pct']:.2f} percentage points: the mean {m:.2f} deg is {err:+.2f} % from {target:g} deg ({ci})"
+    if not reached:
+        out["cause"] = "surface"
+        why = (f"the surface does not reach the target inside the CCD box (its closest approach, {predicted:.2f} "
+               "deg, was verified); a CCD box beyond it (a longer steepest-ascent path, or wider ranges) "
+               "would close it")
+    elif np.isfinite(iv["ci_half"]) and iv["ci_low"] <= target <= iv["ci_high"]:
+        out["cause"] = "scatter"
+        why = (f"the target lies inside the interval: the miss is within the run-to-run scatter (sd {sd:.2f} deg); "
+               f"about {need} replicates would resolve the criterion")
+    else:
+        out["cause"] = "model"
+        why = (f"the surface predicted {predicted:.2f} deg at this point but the runs gave {m:.2f} deg: the "
+               "quadratic model is off here by more than the scatter; solving again with the verification "
+               "runs in the fit, or a CCD centred on this point, would close it")
+    out["sentence"] = f"{over}; {why}"
+    return out
+
+
 def steepest_ascent_bracket(df: pd.DataFrame, target: float, response: str, factors=None,
                             step_column: str = "step", source=None) -> SteepestBracket:
     """Step of least relative error (Eq. 6) and its neighbours as the CCD -1/+1 levels.

@@ -80,7 +80,7 @@ import numpy as np
 import pandas as pd
 
 from ricecal.calibrate.analysis import (analyze_pb, fit_ccd, mean_interval, relative_error, solve_target,
-                                       steepest_ascent_bracket)
+                                       steepest_ascent_bracket, verification_verdict)
 from ricecal.calibrate.spec import (SECOND_RESPONSES, CampaignSpec, check_engine_limits,
                             parse_campaign)
 from ricecal.model.design import Design, with_runs
@@ -562,6 +562,7 @@ class Chain:
                 "front": mean_interval(runs.loc[runs["status"] == "ok", "aor_front_deg"]),
                 "azimuthal": mean_interval(runs.loc[runs["status"] == "ok", "aor_azimuthal_deg"]),
                 "excluded_runs": excluded,
+                "verdict": verification_verdict(ok[RESPONSE], spec.target, chosen["predicted"], chosen["reached"]),
                 "notes": [f"replicates {excluded} gave no AOR"] if excluded else []}
         self._save("verification", points, runs, summ)
         return summ
@@ -592,7 +593,8 @@ def _run_chain(chain: Chain, spec: CampaignSpec, say: Callable[[str], None]) -> 
     v = chain.verification(chosen)
     say(f"verification: AOR {', '.join(f'{x:.2f}' for x in v['aor_deg'])} deg vs {spec.target:g} deg; "
           f"relative error {', '.join(f'{x:.2f}' for x in v['rel_error_pct'])} % "
-          f"(mean {v['mean_rel_error_pct']:.2f} %, max {v['max_rel_error_pct']:.2f} %)")
+          f"(mean {v['mean_rel_error_pct']:.2f} %, max {v['max_rel_error_pct']:.2f} %)"
+          f"\n  3 % criterion on the mean: {v['verdict']['sentence']}")
 
 
 def _run_adaptive(chain: Chain, spec: CampaignSpec, say: Callable[[str], None]) -> None:

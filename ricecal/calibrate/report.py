@@ -92,6 +92,7 @@ The model predicted {{ s5.pred }}&deg; at this point. Mean {{ s5.mean }}&deg;, 9
 {{ s5.ci }} ({{ s5.n }} runs, Student t); front photograph {{ s5.front }}&deg;, azimuthal mean {{ s5.az }}&deg;.
 {% if s5.needed %}Resolving the {{ s5.tol }} % criterion (&plusmn;{{ s5.tol_deg }}&deg;) at 95 % with this scatter
 (sd {{ s5.sd }}&deg; a run) takes about {{ s5.needed }} runs.{% endif %}</p>
+{% if s5.verdict %}<p><b>The 3 % criterion on the mean: {{ s5.verdict }}.</b></p>{% endif %}
 {% for n in s5.notes %}<p class="note">{{ n }}</p>{% endfor %}
 {% if s5.fig %}<img src="{{ s5.fig }}" alt="verification">{% endif %}{% endif %}
 [[ADAPTIVE]]
@@ -334,6 +335,7 @@ def write_report(out: Path, design, spec, stages: dict[str, dict], problems: lis
                      "mean_err": f"{s['mean_rel_error_pct']:.2f}", "max_err": f"{s['max_rel_error_pct']:.2f}",
                      "err_mean": f"{s['rel_error_of_mean_pct']:.2f}", "pred": f"{s['predicted_aor_deg']:.2f}",
                      "notes": s["notes"], **verification_spread(s, spec.target),
+                     "verdict": (s.get("verdict") or {}).get("sentence"),
                      "fig": verification_png(t, spec.target, design.sample.label, out / "verification.png")}
     a = stages.get("adaptive")
     if a and "history" in a:

@@ -156,13 +156,17 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
 def _advice(cols: Mapping[str, dict], folders: Mapping[str, Path]) -> str:
     done = {r: _json(folders[r], "verification") for r in cols}
     good = [r for r, v in done.items() if v and abs(v["rel_error_of_mean_pct"]) < CRITERION_PCT]
+    missed = " ".join(f"{r}: the 3 % criterion on the mean was {v['verdict']['sentence']}."
+                      for r, v in done.items() if v and r not in good and v.get("verdict"))
+    missed = (" " + missed) if missed else ""
     if good:
         return (f"For {' and '.join(good)}, take ricecal's friction_rr and rolling_rr above with the other "
                 "factors at the paper's Table 3 means and the cdt rolling model (`ricecal export "
                 "campaigns/<rice>.yaml --from-campaign` writes them as a LIGGGHTS include file); not the "
-                "paper's EDEM values, which give other angles in LIGGGHTS.")
-    return ("No rice is verified at 40 g yet: do not take the paper's EDEM values into LIGGGHTS (they give "
-            "other angles there: [docs/paper-comparison.md](docs/paper-comparison.md)); calibrate your rice with ricecal's chain.")
+                "paper's EDEM values, which give other angles in LIGGGHTS." + missed)
+    return ("No rice has met the 3 % criterion at 40 g yet: do not take the paper's EDEM values into LIGGGHTS (they give "
+            "other angles there: [docs/paper-comparison.md](docs/paper-comparison.md)); calibrate your rice with "
+            "ricecal's chain." + missed)
 
 
 def section(folders: Mapping[str, str | Path]) -> str:
