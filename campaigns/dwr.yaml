@@ -27,6 +27,7 @@
 #                         (default: nearest the design centre); choose.solve_for: the factor solved for
 #   verification.replicates / seeds   replicates at the chosen point, other seeds (primes > 10000)
 #   jam_retry.max_taps    rerun a jammed run with this many taps (false: no retry); retry_failed
+#   retry_unstable        run a blow-up once more at half its time step (default true)
 # Factors that a stage does not vary are held at the design's `factors:` (Table 3 means here).
 name: dwr
 output: ../runs/dwr
@@ -59,6 +60,10 @@ campaign:
   choose: {closest_to: {friction_rr: 0.55}}                  # the paper's DWR friction_rr
   verification: {replicates: 5}                              # the paper had 3; 5 narrow the interval of the mean
   jam_retry: {max_taps: 10}
+  # PB run 17 blew up at dt 0.25 before campaigns retried blow-ups at half the step; retrying it
+  # now would move the steepest-ascent path the campaign has run (its friction_rs step follows the
+  # PB effects). It stays excluded, with the bounds table on its influence.
+  retry_unstable: false
   # After the chain, the adaptive search on the same target, for one report with both
   # (strategies.csv). DWR has no recorded discharge curve, so there is no second response: the
   # search aims at the point of the AOR curve that `choose.closest_to` names, as the chain does.

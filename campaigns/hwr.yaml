@@ -27,6 +27,7 @@
 #                         (default: nearest the design centre); choose.solve_for: the factor solved for
 #   verification.replicates / seeds   replicates at the chosen point, other seeds (primes > 10000)
 #   jam_retry.max_taps    rerun a jammed run with this many taps (false: no retry); retry_failed
+#   retry_unstable        run a blow-up once more at half its time step (default true)
 # Factors that a stage does not vary are held at the design's `factors:` (Table 3 means here).
 name: hwr
 output: ../runs/hwr

@@ -126,6 +126,7 @@ MEANING = {
     "campaign.response": "Which AOR is calibrated: front photograph or azimuthal mean.",
     "campaign.strategy": "chain (the paper's), adaptive, or both side by side.",
     "campaign.retry_failed": "Rerun runs recorded as failed or timeout.",
+    "campaign.retry_unstable": "Run a run that blew up once more at half its time step.",
     "campaign.screening": "Plackett-Burman screening.",
     "campaign.screening.runs": "PB run count (a multiple of 4, at least factors + 2).",
     "campaign.screening.generator": "cyclic (Plackett & Burman 1946, the paper's Table 4) or pyDOE3.",

@@ -228,8 +228,9 @@ class SyntheticBatch:
     many new runs (an interrupted campaign).
     """
 
-    def __init__(self, jam=None, stop_after=None, response=_synthetic_aor):
+    def __init__(self, jam=None, stop_after=None, response=_synthetic_aor, blowup=None):
         self.jam, self.stop_after, self.response, self.ran = jam, stop_after, response, []
+        self.blowup = blowup
 
     def __call__(self, preps, store, engine, workers, timeout_s=None, window=(0.2, 0.8), retry_failed=False,
                  progress=True, on_done=None):
@@ -249,6 +250,8 @@ class SyntheticBatch:
                                                     "liggghts_version": "synthetic (no LIGGGHTS)"}
             if self.jam and self.jam(sp):
                 res.update(status="jammed", taps=sp.jam.max_taps, error="synthetic jam")
+            elif self.blowup and self.blowup(sp):
+                res.update(status="failed", error="synthetic blow-up: grains left the simulation box")
             else:
                 a = self.response(sp.factors, sp.seed)
                 res.update(status="ok", aor_deg=a, aor_left_deg=a, aor_right_deg=a)
@@ -283,7 +286,7 @@ class TestChainSynthetic:
         jammed = runs[runs["point"] == 6]
         assert jammed["jam_retry"].all() and (jammed["taps"] == 10).all() and (jammed["status"] == "jammed").all()
         html = (out / "report.html").read_text()
-        assert "jammed first, still jammed: excluded from the screening analysis" in html
+        assert "jammed first, jammed again after the retry with 10 taps: excluded from the screening analysis" in html
         assert "lowest / highest observed AOR" in html and "Table 9" in html
         ver = json.loads((out / "verification.json").read_text())
         assert len(ver["rel_error_pct"]) == 3 and ver["max_rel_error_pct"] < 2.0 and ver["target_reached"]
@@ -417,6 +420,32 @@ class TestChainSynthetic:
         sa0 = json.loads((tmp_path / "fixed" / "out" / "campaign" / "steepest_ascent.json").read_text())
         assert (sa0["steps"], sa0["bracketed"], sa0["best_step"]) == (3, False, 3)
         assert "extend 0 is used up" in " ".join(sa0["notes"])
+
+    def test_a_blown_up_run_is_run_again_at_half_the_step(self, tmp_path, monkeypatch):
+        # PB run 6 of the 12-run design (friction_rr, rolling_rr and density high) blows up at the design's
+        # dt_fraction 0.25 and runs at 0.125
+        blow = (lambda sp: sp.factors.friction_rr > 0.9 and sp.factors.rolling_rr > 0.1
+                and sp.factors.density_kg_m3 > 1500 and sp.simulation.dt_fraction > 0.2)
+        batch = SyntheticBatch(blowup=blow)
+        monkeypatch.setattr(C, "run_batch", batch)
+        design = _design(tmp_path)
+        assert _run_campaign(design, None, 1, progress=False) == 0
+        out = tmp_path / "out" / "campaign"
+        scr = json.loads((out / "screening.json").read_text())
+        assert scr["excluded_runs"] == []                            # the retry gave an AOR: nothing excluded
+        runs = pd.read_csv(out / "screening_runs.csv")
+        again = runs[runs["dt_retry"]]
+        assert sorted(again["point"].unique()) == [6] and (again["status"] == "ok").all()
+        assert (again["dt_fraction"] == 0.125).all() and (again["first_status"] == "failed").all()
+        assert (runs.loc[~runs["dt_retry"], "dt_fraction"] == 0.25).all()
+        assert set(again["first_hash"]).isdisjoint(again["statepoint_hash"])   # the retry is its own run
+        html = (out / "report.html").read_text()
+        assert "blew up first; ok after the retry at time step 0.125 t_R: used" in html
+        # retry_unstable: false keeps the blow-up and excludes the point, as before
+        (tmp_path / "off").mkdir()
+        off = _design(tmp_path / "off", retry_unstable=False)
+        assert _run_campaign(off, None, 1, progress=False) == 0
+        assert json.loads((tmp_path / "off" / "out" / "campaign" / "screening.json").read_text())["excluded_runs"] == [6]
 
     def test_unreachable_target_is_reported_not_a_crash(self, tmp_path, monkeypatch, capsys):
         monkeypatch.setattr(C, "run_batch", SyntheticBatch())

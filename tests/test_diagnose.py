@@ -334,7 +334,8 @@ def test_diagnosis_runs_at_a_stable_step_and_retries_a_failed_run_at_half_of_it(
     from dataclasses import replace
 
     from conftest import CAMPAIGNS
-    from ricecal.diagnose.diagnosis import smaller_step, stable_step
+    from ricecal.diagnose.diagnosis import stable_step
+    from ricecal.sim.statepoint import smaller_step
     from ricecal.sim.statepoint import statepoints
 
     d = load_design(CAMPAIGNS / "diagnose" / "design.yaml")          # dt_fraction 0.5, restitution 0.4

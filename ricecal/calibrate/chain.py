@@ -47,6 +47,7 @@ design point; the stage response is the mean AOR over them.
       verification: {replicates: 3, seeds: [10007, 10009, 10037]} # primes > 10000 (default these)
       jam_retry: {max_taps: 10}        # rerun a jammed run with more taps (false: no retry)
       retry_failed: false              # rerun runs recorded as failed/timeout
+      retry_unstable: true             # run a blow-up once more at half its time step (default)
 
 Rules stated in the report: selected factors move along the path; a factor named in
 ``step`` but not selected is held at its base value; a selected factor the path does not
@@ -57,7 +58,8 @@ When the least error lies at the path's end, the path is continued, two steps at
 ``extend`` steps and never outside a factor's physical range, so the CCD is not built on a
 path that stops short of the target (Box and Wilson's rule: follow the path while the response
 improves); a path that leaves the screening ranges (Table 3) says so.
-A jammed run is rerun with ``jam_retry.max_taps`` taps; a run that stays jammed, fails or
+A jammed run is rerun with ``jam_retry.max_taps`` taps, a run that blew up (status failed) once at
+half its time step (``retry_unstable``; the retry is its own state point); a run that stays jammed, fails or
 times out is excluded from the analysis, listed in the report, and the effect of excluding
 it is stated (PB: refit on the remaining runs, loss of orthogonality, and the effects if the
 run had given the lowest/highest observed AOR). If the response surface does not reach the
@@ -89,7 +91,7 @@ from ricecal.errors import ConfigError, InputError, RicecalError
 from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL, Factors
 from ricecal.sim.launcher import Liggghts
 from ricecal.sim.runner import RunRecord, prepare_all, run_batch
-from ricecal.sim.statepoint import statepoints
+from ricecal.sim.statepoint import smaller_step, statepoints
 from ricecal.fileio import atomic_write, jsonable, write_json
 from ricecal.sim.store import RunStore
 
@@ -367,6 +369,10 @@ class Chain:
         if jammed and self.spec.jam_retry_taps and self.spec.jam_retry_taps > self.design.jam.max_taps:
             rs = [replace(sps[j], jam=replace(sps[j].jam, max_taps=self.spec.jam_retry_taps)) for j in jammed]
             retry = dict(zip(jammed, self._batch(rs)))
+        # a blow-up (status failed) is run once more at a smaller time step (its own state point), not dropped
+        failed = [j for j, r in enumerate(recs) if (r.result or {}).get("status") == "failed"]
+        if failed and self.spec.retry_unstable:
+            retry.update(zip(failed, self._batch([smaller_step(sps[j]) for j in failed])))
         rows = []
         for j, rec in enumerate(recs):
             first = rec.result or {}
@@ -379,13 +385,16 @@ class Chain:
                          "aor_right_deg": r.get("aor_right_deg"), "taps": r.get("taps"),
                          "discharged_fraction": r.get("discharged_fraction"), "wall_time_s": r.get("wall_time_s"),
                          **{k: r.get(k) for k in OBSERVABLES},
-                         "jam_retry": j in retry,
+                         "jam_retry": j in retry and first.get("status") == "jammed",
+                         "dt_retry": j in retry and first.get("status") == "failed",
+                         "dt_fraction": rec.prepared.statepoint.simulation.dt_fraction,
                          "first_status": first.get("status") if j in retry else None,
                          "first_hash": recs[j].prepared.hash if j in retry else None, "error": r.get("error")})
             if (r.get("status") != "ok" or j in retry) and r:  # r empty: not run yet (ricecal report)
                 self.problems.append({"stage": stage, "point": owner[j], "seed": sps[j].seed,
                                       "status": r.get("status"), "taps": r.get("taps"), "run_dir": self._shown(rec.run_dir),
                                       "retried": j in retry, "first_status": first.get("status"),
+                                      "dt_fraction": rec.prepared.statepoint.simulation.dt_fraction,
                                       "error": r.get("error") or ""})
         runs = pd.DataFrame(rows)
         if self.stored_only and runs["status"].isna().any():  # ricecal report: the stage is not finished

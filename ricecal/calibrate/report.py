@@ -210,11 +210,14 @@ def _problems(problems: list[dict]) -> Markup | None:
         return None
     rows = []
     for p in problems:
+        first = {"jammed": "jammed first", "failed": "blew up first"}.get(p.get("first_status"), "")
+        how = (f"the retry with {p['taps']} taps" if p.get("first_status") == "jammed"
+               else f"the retry at time step {p.get('dt_fraction')} t_R")
         if p["status"] == "ok":
-            action = f"jammed first; ok after the retry with {p['taps']} taps: used"
+            action = f"{first}; ok after {how}: used"
         else:
-            action = ("jammed first, still " if p["retried"] else "") + f"{p['status']}: excluded from the " \
-                     f"{p['stage']} analysis (the point's mean uses its other seeds, if any)"
+            action = (f"{first}, {p['status']} again after {how}: " if p["retried"] else f"{p['status']}: ") + \
+                     f"excluded from the {p['stage']} analysis (the point's mean uses its other seeds, if any)"
         rows.append({"stage": p["stage"], "point": p["point"], "seed": p["seed"], "status": p["status"],
                      "taps": p["taps"], "what the analysis did": action, "error": p["error"],
                      "run directory": p["run_dir"]})

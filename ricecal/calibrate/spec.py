@@ -50,6 +50,7 @@ class CampaignSpec:
     ver_seeds: tuple[int, ...] | None = None
     jam_retry_taps: int | None = 10
     retry_failed: bool = False
+    retry_unstable: bool = True
     strategy: str = "chain"
     adaptive: "AdaptiveSpec | None" = None
     response: str = "aor_deg"
@@ -241,7 +242,7 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     which the adaptive budget check needs.
     """
     top = _map(raw, "campaign", {"target_aor_deg", "screening", "steepest_ascent", "ccd", "choose",
-                                 "verification", "jam_retry", "retry_failed", "strategy", "adaptive", "response"},
+                                 "verification", "jam_retry", "retry_failed", "retry_unstable", "strategy", "adaptive", "response"},
                source)
     note("campaign.target_aor_deg", "number", default=REQUIRED, lo=1.0, hi=89.0)
     note("campaign.screening.ranges", "factors", default="Table 3",
@@ -274,6 +275,8 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
          note="one per replicate")
     note("campaign.jam_retry", "mapping", default="{max_taps: 10}", note="false: no retry")
     note("campaign.retry_failed", "boolean", default=False)
+    note("campaign.retry_unstable", "boolean", default=True,
+         note="a run that blew up is run once more at half its time step (its own state point)")
     note("campaign.response", "choice", default="aor_deg", choices=AOR_RESPONSES)
     note("campaign.strategy", "choice", default="chain", choices=STRATEGIES)
     if "target_aor_deg" not in top:
@@ -385,6 +388,10 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     if not isinstance(rf, bool):
         raise ConfigError("campaign.retry_failed", f"must be true or false, got {rf!r}", source)
     kw["retry_failed"] = rf
+    ru = top.get("retry_unstable", True)
+    if not isinstance(ru, bool):
+        raise ConfigError("campaign.retry_unstable", f"must be true or false, got {ru!r}", source)
+    kw["retry_unstable"] = ru
     kw["response"] = top.get("response", "aor_deg")
     if kw["response"] not in AOR_RESPONSES:
         raise ConfigError("campaign.response", f"must be one of {', '.join(AOR_RESPONSES)}, got {kw['response']!r}",

@@ -58,6 +58,7 @@ from ricecal.diagnose.spec import DIAG_KEYS, PROFILE, DiagnoseSpec, parse_diagno
 from ricecal.errors import ConfigError, RicecalError, RunError
 from ricecal.model.factors import FACTOR_BY_KEY, Factors
 from ricecal.measure.recording import Recording
+from ricecal.sim.statepoint import smaller_step
 
 log = logging.getLogger(__name__)
 
@@ -164,16 +165,6 @@ class Simulator:
             raise RunError(f"{len(busy)} run(s) are being run by another process (e.g. {busy[0].run_dir}); "
                            "rerun diagnose when they have finished")
         return recs
-
-
-#: A failed diagnose run is retried once at this share of its time step.
-RETRY_DT_SHARE = 0.5
-
-
-def smaller_step(sp):
-    """The state point ``sp`` at :data:`RETRY_DT_SHARE` of its ``dt_fraction`` (a numeric one)."""
-    sim = sp.simulation
-    return replace(sp, simulation=replace(sim, dt_fraction=float(f"{float(sim.dt_fraction) * RETRY_DT_SHARE:.6g}")))
 
 
 def stable_step(design: Design, notes: list[str]) -> Design:

@@ -182,3 +182,13 @@ def identity(sp_dict: dict[str, Any], fingerprints: dict[str, str]) -> tuple[dic
 
 __all__ = ["StatePoint", "statepoints", "identity", "canonical_json", "sha256_bytes", "Factors",
            "ContactSpec", "SimSpec", "JamSpec", "SampleSpec", "RigSpec"]
+
+
+#: A run that failed (a blow-up) is retried once at this share of its time step (diagnose, campaigns).
+RETRY_DT_SHARE = 0.5
+
+
+def smaller_step(sp: StatePoint) -> StatePoint:
+    """The state point ``sp`` at :data:`RETRY_DT_SHARE` of its (numeric) ``dt_fraction``: its own identity."""
+    sim = sp.simulation
+    return replace(sp, simulation=replace(sim, dt_fraction=float(f"{float(sim.dt_fraction) * RETRY_DT_SHARE:.6g}")))
