@@ -418,10 +418,11 @@ def test_the_proof_index_lists_the_synthetic_and_the_independent_cases(tmp_path)
 
 def test_a_candidate_no_setting_of_which_fits_is_simulated_once_at_its_bound():
     """A probe a tenth of the way up cohesion's range cannot see the arch that hangs a funnel up
-    at 50 kJ/m^3: a candidate none of whose settings fits within noise is simulated at its bound."""
+    near the water-bridge limit: a candidate none of whose settings fits within noise is simulated at its bound."""
     from types import SimpleNamespace
 
     from conftest import CAMPAIGNS
+    from ricecal.diagnose.candidates import water_bridge_cohesion
     from ricecal.diagnose.diagnosis import _at_bound, bound_rung
 
     d = load_design(CAMPAIGNS / "diagnose" / "design.yaml")
@@ -430,14 +431,39 @@ def test_a_candidate_no_setting_of_which_fits_is_simulated_once_at_its_bound():
     poor = residuals(rec, _table([26.0, 24.0, 48.0, 19.0, 0.3]), pd.Series(1.0, index=rec.index))
     clean = residuals(rec, rec, pd.Series(1.0, index=rec.index))
     coh, plate, finer = CATALOGUE["cohesion"], CATALOGUE["plate_friction"], CATALOGUE["finer_clump"]
+    top = coh.bounds(d)[1]
+    assert top == water_bridge_cohesion(d) == 99_600.0
     steps = [{"value": v} for v in (5000.0, 10400.0, 8660.0)]
-    assert bound_rung(coh, d, steps, poor, cb) == 50_000.0                  # the side the probe points to
+    assert bound_rung(coh, d, steps, poor, cb) == top                       # the side the probe points to
     assert bound_rung(coh, d, steps, clean, cb) is None                     # a setting fits: no rung
-    assert bound_rung(coh, d, steps + [{"value": 50_000.0}], poor, cb) is None   # already there
+    assert bound_rung(coh, d, steps + [{"value": top}], poor, cb) is None   # already there
     assert bound_rung(plate, d, [{"value": 0.15}], poor, cb) == pytest.approx(0.05)  # below the base
     assert bound_rung(finer, d, [{"value": 1.0}], poor, cb) is None         # discrete: nothing beyond
-    assert "at the catalogue's bound (cohesion energy density 5e+04 J/m^3)" in _at_bound(coh, d, 50_000.0)
+    assert "at the catalogue's bound (cohesion energy density 9.96e+04 J/m^3)" in _at_bound(coh, d, top)
     assert _at_bound(coh, d, 20_000.0) == ""
+
+
+def test_cohesion_tops_out_where_sjkr_pulls_as_hard_as_a_water_bridge():
+    """k = 2 gamma / delta, delta the Hertz overlap of the clump's largest spheres under one grain's
+    weight: k scales as E*^(2/3) and weight^(-2/3); for the bench HWR ~100 kJ/m^3."""
+    from dataclasses import replace as rep
+
+    from conftest import CAMPAIGNS
+    from ricecal.diagnose.candidates import WATER_SURFACE_TENSION_N_M, water_bridge_cohesion
+    from ricecal.model.factors import youngs_modulus
+    from ricecal.model.grain import grain_mixture
+
+    d = load_design(CAMPAIGNS / "diagnose" / "design.yaml")
+    f, clump = d.factors, grain_mixture(d.sample.grain, d.sample.spheres_per_grain)[0].clump
+    r = max(clump.radii_mm) * 1e-3
+    e_star = youngs_modulus(f.shear_modulus_mpa * 1e6, f.poisson_ratio) / (2 * (1 - f.poisson_ratio ** 2))
+    delta = (3 * clump.mass_kg(f.density_kg_m3) * 9.81 / (4 * e_star * (r / 2) ** 0.5)) ** (2 / 3)
+    assert water_bridge_cohesion(d) == pytest.approx(2 * WATER_SURFACE_TENSION_N_M / delta, rel=2e-3)
+    assert 8e4 < water_bridge_cohesion(d) < 1.2e5
+    stiff = rep(d, factors=rep(f, shear_modulus_mpa=8 * f.shear_modulus_mpa))
+    light = rep(d, factors=rep(f, density_kg_m3=f.density_kg_m3 / 8))
+    assert water_bridge_cohesion(stiff) / water_bridge_cohesion(d) == pytest.approx(4.0, rel=3e-3)
+    assert water_bridge_cohesion(light) / water_bridge_cohesion(d) == pytest.approx(4.0, rel=3e-3)   # 1/8 the weight
 
 
 def test_a_run_that_jammed_is_read_up_to_its_first_tap(tmp_path):

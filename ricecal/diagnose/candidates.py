@@ -15,6 +15,10 @@ name                      parameter (unit)                        deck option
 ``broken_grains``         mass fraction of broken grains (-)      ``sample.broken_fraction``
 ``finer_clump``           share of the way to the finer clump     ``sample.spheres_per_grain``
 ========================  ======================================  =====================
+
+Cohesion ranges from none to the pull of the strongest water bridge at the contacts of a resting
+pile (:func:`water_bridge_cohesion`, from the design's grain, density and stiffness): surface
+moisture cannot hold grains harder than that.
 """
 
 from __future__ import annotations
@@ -22,8 +26,18 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Callable
 
+import math
+from functools import lru_cache
+
 from ricecal.model.design import Design
 from ricecal.errors import ConfigError
+from ricecal.model.factors import youngs_modulus
+from ricecal.model.grain import grain_mixture
+
+#: Surface tension of water at 20 C, N/m: the strongest liquid bridge surface moisture can form.
+WATER_SURFACE_TENSION_N_M = 0.0728
+#: Standard gravity, m/s^2.
+G_M_S2 = 9.81
 
 
 @dataclass(frozen=True)
@@ -75,6 +89,34 @@ class Candidate:
         if self.name == "finer_clump":
             return f"{self.parameter} {value:.2f}"
         return f"{self.parameter} {value:.3g}{(' ' + self.unit) if self.unit else ''}"
+
+
+@lru_cache(maxsize=32)
+def _largest_sphere_and_volume(grain, spheres: int) -> tuple[float, float]:
+    """The mean grain's clump: its largest sphere radius, mm, and its volume, mm^3."""
+    clump = grain_mixture(grain, spheres)[0].clump
+    return max(clump.radii_mm), clump.volume_mm3
+
+
+def water_bridge_cohesion(d: Design) -> float:
+    """The cohesion energy density at which sjkr's pull equals the strongest water bridge, J/m^3.
+
+    A liquid bridge between two spheres of radius r pulls at most 2 pi r gamma (zero contact angle,
+    gamma the surface tension of water). LIGGGHTS' sjkr pulls with k times the area of the circle
+    where the spheres overlap, pi r delta for an overlap delta << r. Between the clump's largest
+    spheres pressed by one grain's weight (Hertz: delta = (3 m g / (4 E* sqrt(r / 2)))^(2/3),
+    E* = E / (2 (1 - nu^2))), the two are equal at k = 2 gamma / delta. A stronger k pulls harder
+    than any film of water can at the contacts that hold a pile and a funnel's arch together; it
+    is the top of the cohesion candidate's range (~90 kJ/m^3 for the bench rig's HWR at the
+    Table 3 means and the lab's kernel mass).
+    """
+    f = d.factors
+    r_mm, volume_mm3 = _largest_sphere_and_volume(d.sample.grain, d.sample.spheres_per_grain)
+    r = r_mm * 1e-3
+    weight = f.density_kg_m3 * volume_mm3 * 1e-9 * G_M_S2
+    e_star = youngs_modulus(f.shear_modulus_mpa * 1e6, f.poisson_ratio) / (2.0 * (1.0 - f.poisson_ratio ** 2))
+    delta = (3.0 * weight / (4.0 * e_star * math.sqrt(r / 2.0))) ** (2.0 / 3.0)
+    return float(f"{2.0 * WATER_SURFACE_TENSION_N_M / delta:.3g}")
 
 
 def _cohesion(d: Design, v: float) -> Design:
@@ -130,7 +172,8 @@ CATALOGUE: dict[str, Candidate] = {c.name: c for c in (
     Candidate("cohesion", "cohesion energy density", "J/m^3",
               "surface moisture left by water-mist polishing forms liquid bridges between grains and to the "
               "steel (LIGGGHTS sjkr: a force energy density x contact area)",
-              base=lambda d: 0.0, bounds=lambda d: (0.0, 50_000.0), probe=lambda d: 5000.0, setter=_cohesion),
+              base=lambda d: 0.0, bounds=lambda d: (0.0, water_bridge_cohesion(d)), probe=lambda d: 5000.0,
+              setter=_cohesion),
     Candidate("plate_friction", "rice-plate friction", "",
               "the plate's finish is not the funnel's steel (polished, dusty, a film of bran): the pile's foot "
               "slides and spreads differently",
