@@ -57,7 +57,11 @@ campaign:
     start: {friction_rr: 0.45, rolling_rr: 0.0}
     step: {friction_rr: 0.15, rolling_rr: 0.045}
   ccd: {alpha: 0.5, center: 5}                               # Table 8 layout
-  choose: {closest_to: {friction_rr: 0.55}}                  # the paper's DWR friction_rr
+  # The paper held friction_rr at its DWR value and solved for rolling_rr. LIGGGHTS' screening
+  # moved rolling_rr and friction_rs instead (friction_rr is held at 0.7), so the chain keeps
+  # friction_rs nearest its Table 3 mean, the steel value the paper used throughout, and solves
+  # for rolling_rr (set before the CCD ran).
+  choose: {closest_to: {friction_rs: 0.45}, solve_for: X6}
   verification: {replicates: 5}                              # the paper had 3; 5 narrow the interval of the mean
   jam_retry: {max_taps: 10}
   # PB run 17 blew up at dt 0.25 before campaigns retried blow-ups at half the step; retrying it
@@ -66,10 +70,13 @@ campaign:
   retry_unstable: false
   # After the chain, the adaptive search on the same target, for one report with both
   # (strategies.csv). DWR has no recorded discharge curve, so there is no second response: the
-  # search aims at the point of the AOR curve that `choose.closest_to` names, as the chain does.
+  # search aims at the point of the AOR curve that `choose.closest_to` names (friction_rs 0.45),
+  # as the chain does. It searches the two factors the screening picked, over the box the
+  # steepest-ascent path spans (steps 1-6), so it is charged the screening's runs too.
   strategy: both
   adaptive:
-    factors: {friction_rr: null, rolling_rr: null}           # Table 3 box
+    factors: {rolling_rr: [0.0, 0.225], friction_rs: [0.35, 0.586]}
+    after_screening: true
     budget: 15                                               # simulations, verification included
     noise_sd: {aor_deg: 1.3}   # one 40 g run's front-AOR seed scatter: pooled sd over the Table 6
                                # path, 3 seeds a step (docs/paper-comparison/runs.csv)

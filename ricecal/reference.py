@@ -164,6 +164,7 @@ MEANING = {
     "campaign.adaptive.second_response.tolerance_pct": "Its tolerance.",
     "campaign.adaptive.tolerance_pct": "AOR tolerance (the paper's criterion: 3 %).",
     "campaign.adaptive.budget": "Simulations in all, verification and retries included.",
+    "campaign.adaptive.after_screening": "The factors come from this campaign's screening, whose runs count for the adaptive search too.",
     "campaign.adaptive.initial": "Latin-hypercube start points.",
     "campaign.adaptive.seed": "Seed of the start design.",
     "campaign.adaptive.noise_sd": "Fixed seed scatter of the responses (instead of fitting it).",

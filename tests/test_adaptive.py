@@ -128,6 +128,15 @@ def test_compare_strategies_rows():
     assert t["mean_second"].iloc[0] == pytest.approx(10.5)
     assert t["second_error_pct"].iloc[0] == pytest.approx(12.5)
     assert t["point"].iloc[0] == "friction_rr 0.6, rolling_rr 0.02"
+    # factors picked from the screening: the adaptive search is charged the screening's 8 runs too
+    after = parse_campaign({"target_aor_deg": 32.38, "strategy": "both",
+                            "adaptive": {**ADAPTIVE, "after_screening": True}}, "c.yaml").adaptive
+    t2 = compare_strategies(stages, {"screening": 8, "steepest_ascent": 3, "ccd": 9, "verification": 2}, 32.38, after)
+    assert list(t2["strategy"]) == ["chain (paper)", "adaptive (after the screening)"]
+    assert list(t2["simulations"]) == [22, 20]
+    with pytest.raises(ConfigError, match="campaign.adaptive.after_screening"):
+        parse_campaign({"target_aor_deg": 32.38, "strategy": "both",
+                        "adaptive": {**ADAPTIVE, "after_screening": "yes"}}, "c.yaml")
 
 
 def test_without_a_second_response_the_search_aims_at_the_chains_point_of_the_curve():

@@ -43,6 +43,8 @@ shared with the chain):
       seed: 0                      # start design and surrogate fits
       noise_sd: {aor_deg: 2.1, discharge_rate_g_s: 1.6}   # optional: one run's seed scatter
                                    # (from replicates); fixes the surrogates' noise term
+      after_screening: false       # true: the factors were picked from this campaign's PB screening,
+                                   # whose runs the comparison then counts for the adaptive search too
 """
 
 from __future__ import annotations
@@ -458,7 +460,9 @@ def compare_strategies(stages: dict, sims: dict[str, int], target: float, spec: 
     a = stages.get("adaptive")
     if a and a.get("verification") and a["verification"].get("n_ok"):
         av = a["verification"]
-        row = {"strategy": "adaptive", "simulations": a["simulations"],
+        screened = sims.get("screening", 0) if spec is not None and spec.after_screening else 0
+        row = {"strategy": "adaptive" + (" (after the screening)" if screened else ""),
+               "simulations": a["simulations"] + screened,
                "point": ", ".join(f"{k} {x:.4g}" for k, x in av["point"].items()),
                "mean_aor_deg": av["mean_aor_deg"], "aor_error_of_mean_pct": av["rel_error_of_mean_pct"],
                "max_replicate_error_pct": av["max_rel_error_pct"], **spread(av)}

@@ -18,6 +18,9 @@ from ricecal.errors import ConfigError, InputError
 from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL, Factors
 from ricecal.model.keys import REQUIRED, note, note_section
 
+#: A factor named by key (rolling_rr) or by the paper's symbol (X6).
+KEYS_AND_SYMBOLS = (*FACTOR_BY_KEY, *FACTOR_BY_SYMBOL)
+
 #: Smallest Young's modulus LIGGGHTS 3.8 accepts in SI units without ``soft_particles yes``, Pa.
 MIN_YOUNGS_PA = 5e6
 
@@ -93,6 +96,9 @@ class AdaptiveSpec:
     noise_sd_aor, noise_sd_second : float or None
         Known seed scatter (sd of one run) of the AOR (deg) and of the second response;
         ``None``: the surrogates fit it.
+    after_screening : bool
+        The searched factors were chosen from this campaign's Plackett-Burman screening: the
+        comparison with the chain counts the screening's runs for both strategies.
     """
 
     factors: tuple
@@ -105,6 +111,7 @@ class AdaptiveSpec:
     seed: int = 0
     noise_sd_aor: float | None = None
     noise_sd_second: float | None = None
+    after_screening: bool = False
 
 
 def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> AdaptiveSpec:
@@ -118,7 +125,9 @@ def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> Adaptiv
          note="{aor_deg: sd, <second_response.key>: sd}: one run's seed scatter of each response")
     note("campaign.adaptive.initial", "integer", default="2 x (number of factors) + 2", lo=3, hi=100)
     a = _map(raw, "campaign.adaptive", {"factors", "second_response", "tolerance_pct", "budget", "initial",
-                                        "seed", "noise_sd"}, source)
+                                        "seed", "noise_sd", "after_screening"}, source)
+    note("campaign.adaptive.after_screening", "boolean", default=False,
+         note="the factors come from this campaign's screening: its runs count for the adaptive search too")
     fs = factor_ranges(a.get("factors", {"friction_rr": None, "rolling_rr": None}), "campaign.adaptive.factors",
                        source)
     if not 1 <= len(fs) <= 4:
@@ -150,6 +159,10 @@ def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> Adaptiv
                                  else _num(ns[sr["key"]], f"campaign.adaptive.noise_sd.{sr['key']}", source, 1e-9))
     kw["initial"] = _num(a.get("initial", 2 * len(fs) + 2), "campaign.adaptive.initial", source, 3, 100, True)
     kw["budget"] = _opt(a, "budget", 15, "campaign.adaptive.budget", source, 3, 1000, True)
+    kw["after_screening"] = a.get("after_screening", False)
+    if not isinstance(kw["after_screening"], bool):
+        raise ConfigError("campaign.adaptive.after_screening", f"must be true or false, got "
+                          f"{kw['after_screening']!r}", source)
     need = kw["initial"] * n_seeds + n_replicates
     if kw["budget"] < need:
         raise ConfigError("campaign.adaptive.budget", f"{kw['budget']} simulations cannot hold the start "
@@ -264,12 +277,12 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     note("campaign.screening.top_k", "integer", default=None,
          note="from 2 to the number of screened factors: keep the k largest |effect| instead of p < alpha")
     note("campaign.steepest_ascent.base_factor", "choice", default="the factor with the largest |effect|",
-         choices=tuple(FACTOR_BY_KEY))
+         choices=KEYS_AND_SYMBOLS)
     note("campaign.ccd.alpha", "number", default=0.5, lo=0.01, hi=10.0, note="coded units")
     note("campaign.ccd.face", "choice", default="circumscribed", choices=("circumscribed", "inscribed", "faced"))
     note("campaign.choose.closest_to", "factors", default="the design centre",
          note="{factor: value}: pick the solution of model = target nearest these values")
-    note("campaign.choose.solve_for", "choice", default="chosen by the solver", choices=tuple(FACTOR_BY_KEY),
+    note("campaign.choose.solve_for", "choice", default="chosen by the solver", choices=KEYS_AND_SYMBOLS,
          note="the factor solved for along the target curve")
     note("campaign.verification.seeds", "list", item="integer", default="primes > 10000",
          note="one per replicate")
