@@ -61,7 +61,7 @@ campaign:
   # moved rolling_rr and friction_rs instead (friction_rr is held at 0.7), so the chain keeps
   # friction_rs nearest its Table 3 mean, the steel value the paper used throughout, and solves
   # for rolling_rr (set before the CCD ran).
-  choose: {closest_to: {friction_rs: 0.45}, solve_for: X6}
+  choose: {closest_to: {friction_rs: 0.45}, solve_for: rolling_rr}
   verification: {replicates: 5}                              # the paper had 3; 5 narrow the interval of the mean
   jam_retry: {max_taps: 10}
   # PB run 17 blew up at dt 0.25 before campaigns retried blow-ups at half the step; retrying it

@@ -52,6 +52,10 @@ campaign:
     start: {friction_rr: 0.45, rolling_rr: 0.0}
     step: {friction_rr: 0.05, rolling_rr: 0.015}
   ccd: {alpha: 0.5, center: 5}                               # Table 8 layout
-  choose: {closest_to: {friction_rr: 0.5}}                   # the paper's HWR friction_rr
+  # The paper held friction_rr at its HWR value and solved for rolling_rr; where LIGGGHTS'
+  # screening picks friction_rs instead, the rule keeps friction_rs nearest its Table 3 mean (the
+  # steel value the paper used throughout). A rule naming a factor the CCD does not vary is
+  # ignored and the report says so.
+  choose: {closest_to: {friction_rr: 0.5, friction_rs: 0.45}, solve_for: rolling_rr}
   verification: {replicates: 5}                              # the paper had 3; 5 narrow the interval of the mean
   jam_retry: {max_taps: 10}
