@@ -478,3 +478,15 @@ def test_a_run_that_jammed_is_read_up_to_its_first_tap(tmp_path):
     c = DischargeCurve(np.arange(0.0, 1.0, 0.1), np.minimum(np.arange(0.0, 1.0, 0.1) * 10.0, 3.0))
     cut = until(c, 0.305)
     assert cut.t_s[-1] == pytest.approx(0.3) and cut.mass_g[-1] == pytest.approx(3.0)
+
+
+def test_a_bound_that_overshoots_is_bracketed_on_the_worst_observable():
+    from ricecal.diagnose.diagnosis import bracket_value
+
+    rec = _table([30.0, 20.0, 40.0, 15.0, 4.9])
+    sd = pd.Series(1.0, index=rec.index)
+    short = residuals(rec, _table([30.5, 20.0, 40.0, 15.0, 0.9]), sd)    # worst item: z -4 at 10 kJ/m^3
+    over = residuals(rec, _table([31.0, 20.0, 40.0, 15.0, 6.9]), sd)     # z +2 at 100 kJ/m^3
+    item, v = bracket_value(10_000.0, short, 100_000.0, over, ITEMS)
+    assert item == ITEMS[4] and v == pytest.approx(70_000.0)             # 10k + 90k * 4 / 6
+    assert bracket_value(10_000.0, short, 100_000.0, short, ITEMS) is None   # same sign: no bracket

@@ -340,12 +340,41 @@ def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
                   instrument=cb.instrument)
     far = bound_rung(c, cb.point.design, steps, best[1], cb)
     if far is not None:  # the effect at the catalogue's strongest, at the calibrated factors
+        below = best
         pt, res_b = simulate(f"{c.name}-bound", cb.point.design, far, cb.coded_cal)
         notes.append(f"{c.name}: no simulated setting fitted within noise; simulated at its catalogue bound "
                      f"({c.describe(far)}), where an effect that sets in beyond the probe's reach shows")
         if res_b is None:
             notes.append(f"{c.name} at its bound gave no measurable pile ({pt.error})")
+        elif not base_is_clean(res_b, cb.fit_items, len(cb.factors) + 1, cb.spec.alpha)[0]:
+            v = bracket_value(below[2]["value"], below[1], far, res_b, cb.fit_items)
+            if v is not None:  # the bound overshoots what the best setting below it fell short of
+                item, v_star = v
+                simulate(f"{c.name}-bracket", cb.point.design, v_star, cb.coded_cal)
+                notes.append(f"{c.name}: {item} changes sign between {c.describe(below[2]['value'])} and the "
+                             f"bound; simulated where it crosses zero by linear interpolation "
+                             f"({c.describe(v_star)})")
     return best, steps
+
+
+def bracket_value(va: float, res_a: pd.DataFrame, vb: float, res_b: pd.DataFrame,
+                  items: Sequence[str]) -> tuple[str, float] | None:
+    """Where the fitted observable that misses most at setting ``va`` crosses zero between ``va``
+    and ``vb`` (regula falsi on its z), or None if it has the same sign at both.
+
+    A threshold effect (the funnel's arch under cohesion) can fall short at one setting and overshoot
+    at the next; the setting between them where the worst observable agrees is simulated once.
+    """
+    za = res_a.loc[[i for i in items if i in res_a.index], "z"].dropna()
+    if za.empty:
+        return None
+    worst = str(za.abs().idxmax())
+    if worst not in res_b.index or not np.isfinite(res_b.at[worst, "z"]):
+        return None
+    a, b = float(za[worst]), float(res_b.at[worst, "z"])
+    if a * b >= 0:
+        return None
+    return worst, float(f"{va + (vb - va) * a / (a - b):.4g}")
 
 
 def _on(value: float, bound: float) -> bool:
