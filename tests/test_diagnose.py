@@ -490,3 +490,15 @@ def test_a_bound_that_overshoots_is_bracketed_on_the_worst_observable():
     item, v = bracket_value(10_000.0, short, 100_000.0, over, ITEMS)
     assert item == ITEMS[4] and v == pytest.approx(70_000.0)             # 10k + 90k * 4 / 6
     assert bracket_value(10_000.0, short, 100_000.0, short, ITEMS) is None   # same sign: no bracket
+
+
+def test_settings_the_fitted_observables_cannot_tell_from_the_best_are_its_equals():
+    from ricecal.diagnose.diagnosis import equally_good
+
+    rec = _table([30.0, 20.0, 40.0, 15.0, 4.9])
+    sd = pd.Series(1.0, index=rec.index)
+    best = (0.0, residuals(rec, _table([30.5, 20.0, 40.0, 15.0, 4.9]), sd), {"value": 1.0}, None)
+    near = (0.0, residuals(rec, _table([31.0, 20.0, 40.0, 15.0, 4.9]), sd), {"value": 2.0}, None)   # z 1 vs 0.5
+    far = (0.0, residuals(rec, _table([36.0, 20.0, 40.0, 15.0, 4.9]), sd), {"value": 3.0}, None)    # z 6
+    got = equally_good([best, near, far], best, ITEMS, 6.0)
+    assert [t[2]["value"] for t in got] == [2.0]             # a gap of 0.75 is noise; 35.75 is not

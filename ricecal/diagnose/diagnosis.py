@@ -277,7 +277,9 @@ def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
     """Simulate a candidate's settings: its probe (already run), the linear refit, then refits after a
     secant (Broyden) update of its signature from what the last run gave (``model_steps`` in all;
     fewer when a step already fits within noise, which no further step could be told to beat), and
-    last, if none fits within noise, the candidate at its catalogue bound (:func:`bound_rung`).
+    last, if none fits within noise, the candidate at its catalogue bound (:func:`bound_rung`),
+    then, if the bound overshoots what the best setting below it fell short of, the setting where
+    the worst observable crosses zero (:func:`bracket_value`).
 
     Returns
     -------
@@ -285,6 +287,8 @@ def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
         Fitted chi2, residuals, setting and design of the best simulated setting.
     steps : list of dict
         One row per simulated setting (step 0 = the probe).
+    tried : list of tuple
+        Every simulated setting with a pile, as ``best`` (:func:`equally_good` picks among them).
     """
     r: Refit = sg["refit"]
     sig, step, b0 = sg["signature"].copy(), sg["probe"] - sg["base"], sg["base"]
@@ -300,6 +304,7 @@ def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
                **cb.natural(cb.coded_cal), "n_ok": sg["point"].n_ok}
     steps = [row(setting, probe_res)]
     best = (steps[0]["chi2_fitted"], probe_res, setting, sg["point"].design)
+    tried = [best]  # every simulated setting with a pile: (fitted chi2, residuals, setting, design)
 
     def simulate(label: str, design: Design, value: float, coded: np.ndarray):
         """One simulated setting: its row in ``steps``, kept as ``best`` if it fits better; returns
@@ -313,8 +318,9 @@ def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
             return pt, None
         res = residuals(cb.rec, pt.table, cb.sd, "after", cb.instrument)
         steps.append(row(setting, res))
+        tried.append((steps[-1]["chi2_fitted"], res, setting, pt.design))
         if steps[-1]["chi2_fitted"] < best[0]:
-            best = (steps[-1]["chi2_fitted"], res, setting, pt.design)
+            best = tried[-1]
         return pt, res
 
     for n in range(cb.spec.model_steps):
@@ -354,7 +360,15 @@ def model_candidate(c: Candidate, sg: dict, cb: Calibrated, notes: list[str]):
                 notes.append(f"{c.name}: {item} changes sign between {c.describe(below[2]['value'])} and the "
                              f"bound; simulated where it crosses zero by linear interpolation "
                              f"({c.describe(v_star)})")
-    return best, steps
+    return best, steps, tried
+
+
+def equally_good(tried: Sequence[tuple], best: tuple, items: Sequence[str], margin: float) -> list[tuple]:
+    """The other simulated settings of one candidate that the fitted observables do not tell from its
+    best (:func:`told_apart` on :func:`chi2_gap`), best fitted chi2 first: the candidate's
+    parameter is known only to within this set."""
+    out = [t for t in tried if t is not best and not told_apart(*chi2_gap(best[1], t[1], items), margin)]
+    return sorted(out, key=lambda t: t[0])
 
 
 def bracket_value(va: float, res_a: pd.DataFrame, vb: float, res_b: pd.DataFrame,
@@ -653,9 +667,9 @@ def decide(cb: Calibrated, ranking: pd.DataFrame, signatures: dict[str, dict], c
         if chosen is None:
             verdict = Verdict("unexplained", None, f"not explained by the catalogue: {why}")
     if chosen is not None:  # 3. model it: every contender's probe, refitted setting and secant-updated refit
-        modelled, queue = {}, contenders(ranking, spec)
+        modelled, tried, queue = {}, {}, contenders(ranking, spec)
         for name in queue:  # in the linear refit's order, until the simulated fits are told apart
-            best, st = model_candidate(CATALOGUE[name], signatures[name], cb, notes)
+            best, st, tried[name] = model_candidate(CATALOGUE[name], signatures[name], cb, notes)
             steps += st
             if best is not None:
                 modelled[name] = best
@@ -674,6 +688,20 @@ def decide(cb: Calibrated, ranking: pd.DataFrame, signatures: dict[str, dict], c
             chosen = order[0]
             _, after, after_setting, after_design = modelled[chosen]
         verdict = confirm(chosen, why, cb.base, after, cb.fit_items, cb.held_items, n_k, spec)
+        if verdict.kind == "unexplained" and modelled:
+            # the best fitted setting may be one of several the fitted observables cannot tell apart;
+            # the candidate is confirmed if the held-out misfit falls at any of them
+            for alt in equally_good(tried[chosen], modelled[chosen], cb.fit_items, spec.bic_margin):
+                v_alt = confirm(chosen, why, cb.base, alt[1], cb.fit_items, cb.held_items, n_k, spec)
+                if v_alt.kind == "named":
+                    g, g_sd = chi2_gap(modelled[chosen][1], alt[1], cb.fit_items)
+                    verdict = replace(v_alt, text=f"{v_alt.text}; at {alt[2]['words']}, which the fitted "
+                                      f"observables do not tell from the best fitted setting, "
+                                      f"{modelled[chosen][2]['words']} ({_gap_words(g, g_sd)}; "
+                                      f"{RIVAL_SD:g} SD would be needed)")
+                    modelled[chosen] = alt
+                    _, after, after_setting, after_design = alt
+                    break
         gaps = {n: chi2_gap(modelled[chosen][1], modelled[n][1], cb.fit_items) for n in order[1:]} if modelled else {}
         rivals = [n for n, (g, g_sd) in gaps.items() if not told_apart(g, g_sd, spec.bic_margin)]
         if verdict.kind == "named" and rivals:
