@@ -106,11 +106,16 @@ def _factor_rows(rice: str, folder: Path, calibrated: Mapping[str, float]) -> di
     return rows
 
 
+def _finished(stage: dict | None) -> dict:
+    """A stage's JSON if the stage finished, else {} (a stopped stage lists only its runs so far)."""
+    return stage if stage and not stage.get("stopped") else {}
+
+
 def _column(rice: str, folder: Path) -> dict[str, str]:
     """The rows of one rice's column, by row label."""
     target_deg = (_json(folder, "campaign") or {}).get("target_aor_deg", PHYSICAL_AOR_DEG[rice])
     col = {"physical AOR (target)": f"{target_deg:.2f}°", "status": _status(folder)}
-    target, ver = _json(folder, "target") or {}, _json(folder, "verification") or {}
+    target, ver = _json(folder, "target") or {}, _finished(_json(folder, "verification"))
     col.update(_factor_rows(rice, folder, target.get("natural", {})))
     iv, az = ver.get("interval") or {}, ver.get("azimuthal") or {}
     if ver:
@@ -154,7 +159,7 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
 
 
 def _advice(cols: Mapping[str, dict], folders: Mapping[str, Path]) -> str:
-    done = {r: _json(folders[r], "verification") for r in cols}
+    done = {r: _finished(_json(folders[r], "verification")) for r in cols}
     good = [r for r, v in done.items() if v and abs(v["rel_error_of_mean_pct"]) < CRITERION_PCT]
     missed = " ".join(f"{r}: the 3 % criterion on the mean was {v['verdict']['sentence']}."
                       for r, v in done.items() if v and r not in good and v.get("verdict"))
