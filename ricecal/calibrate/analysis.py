@@ -325,6 +325,12 @@ class SteepestBracket:
         return "\n".join(lines)
 
 
+def replicates_to_resolve(sd: float, tol: float, z: float = 1.96) -> int | None:
+    """Replicates whose interval half-width ``z sd / sqrt(n)`` falls to ``tol`` (same unit as ``sd``),
+    or None when the sd is unknown (fewer than 2 runs) or zero."""
+    return int(np.ceil((z * sd / tol) ** 2)) if np.isfinite(sd) and sd > 0 else None
+
+
 def verification_verdict(values, target: float, predicted: float, reached: bool = True,
                          tol_pct: float = 3.0, level: float = 0.95) -> dict:
     """Whether the verification meets the relative-error criterion, and if not, why and what closes it.
@@ -366,7 +372,7 @@ def verification_verdict(values, target: float, predicted: float, reached: bool 
     err = (m - target) / target * 100
     passed = abs(err) <= tol_pct
     resolved = bool(np.isfinite(iv["ci_half"]) and target - tol <= iv["ci_low"] and iv["ci_high"] <= target + tol)
-    need = int(np.ceil((stats.norm.ppf(0.5 + level / 2) * sd / tol) ** 2)) if np.isfinite(sd) and sd > 0 else None
+    need = replicates_to_resolve(sd, tol, float(stats.norm.ppf(0.5 + level / 2)))
     out = {"passed": bool(passed), "error_pct": float(err), "over_pct": float(max(0.0, abs(err) - tol_pct)),
            "resolved": resolved, "runs_to_resolve": need, "cause": None}
     ci = (f"its 95 % interval {iv['ci_low']:.2f}..{iv['ci_high']:.2f} deg, {n} runs"

@@ -22,7 +22,7 @@ import pandas as pd
 from markupsafe import Markup, escape
 from scipy import stats
 
-from ricecal.calibrate.analysis import format_p
+from ricecal.calibrate.analysis import format_p, replicates_to_resolve
 from ricecal.calibrate.doe import PAPER_FACTORS
 from ricecal.calibrate.spec import AOR_RESPONSES
 from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL
@@ -236,7 +236,7 @@ def verification_spread(s: dict, target: float, tol_pct: float = 3.0) -> dict:
     f = lambda d: f"{d['mean']:.2f}" if d and np.isfinite(d.get("mean", np.nan)) else "n/a"  # noqa: E731
     tol = tol_pct / 100 * target
     sd = ci.get("sd", np.nan)
-    needed = int(np.ceil((1.96 * sd / tol) ** 2)) if np.isfinite(sd) and sd > 0 else None
+    needed = replicates_to_resolve(sd, tol)
     return {"mean": f(ci), "ci": _fmt_ci(ci), "n": ci.get("n", 0), "front": f(s.get("front")),
             "az": f(s.get("azimuthal")), "needed": needed, "tol": f"{tol_pct:g}", "tol_deg": f"{tol:.2f}",
             "sd": f"{sd:.2f}" if np.isfinite(sd) else "n/a"}

@@ -114,6 +114,14 @@ class AdaptiveSpec:
     after_screening: bool = False
 
 
+def _flag(mapping: dict, key: str, default: bool, where: str, source) -> bool:
+    """``mapping[key]`` as a YAML boolean (``default`` if absent), or a ConfigError naming ``where``."""
+    v = mapping.get(key, default)
+    if not isinstance(v, bool):
+        raise ConfigError(where, f"must be true or false, got {v!r}", source)
+    return v
+
+
 def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> AdaptiveSpec:
     """Validate ``campaign.adaptive``; errors name ``campaign.adaptive.<key>``."""
     note("campaign.adaptive.factors", "factors", default="{friction_rr: null, rolling_rr: null}",
@@ -159,10 +167,7 @@ def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> Adaptiv
                                  else _num(ns[sr["key"]], f"campaign.adaptive.noise_sd.{sr['key']}", source, 1e-9))
     kw["initial"] = _num(a.get("initial", 2 * len(fs) + 2), "campaign.adaptive.initial", source, 3, 100, True)
     kw["budget"] = _opt(a, "budget", 15, "campaign.adaptive.budget", source, 3, 1000, True)
-    kw["after_screening"] = a.get("after_screening", False)
-    if not isinstance(kw["after_screening"], bool):
-        raise ConfigError("campaign.adaptive.after_screening", f"must be true or false, got "
-                          f"{kw['after_screening']!r}", source)
+    kw["after_screening"] = _flag(a, "after_screening", False, "campaign.adaptive.after_screening", source)
     need = kw["initial"] * n_seeds + n_replicates
     if kw["budget"] < need:
         raise ConfigError("campaign.adaptive.budget", f"{kw['budget']} simulations cannot hold the start "
@@ -397,14 +402,8 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     else:
         jr = _map(jr, "campaign.jam_retry", {"max_taps"}, source)
         kw["jam_retry_taps"] = _opt(jr, "max_taps", 10, "campaign.jam_retry.max_taps", source, 1, 100, True)
-    rf = top.get("retry_failed", False)
-    if not isinstance(rf, bool):
-        raise ConfigError("campaign.retry_failed", f"must be true or false, got {rf!r}", source)
-    kw["retry_failed"] = rf
-    ru = top.get("retry_unstable", True)
-    if not isinstance(ru, bool):
-        raise ConfigError("campaign.retry_unstable", f"must be true or false, got {ru!r}", source)
-    kw["retry_unstable"] = ru
+    kw["retry_failed"] = _flag(top, "retry_failed", False, "campaign.retry_failed", source)
+    kw["retry_unstable"] = _flag(top, "retry_unstable", True, "campaign.retry_unstable", source)
     kw["response"] = top.get("response", "aor_deg")
     if kw["response"] not in AOR_RESPONSES:
         raise ConfigError("campaign.response", f"must be one of {', '.join(AOR_RESPONSES)}, got {kw['response']!r}",

@@ -23,21 +23,19 @@ moisture cannot hold grains harder than that.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-from typing import Callable
-
 import math
+from dataclasses import dataclass, replace
 from functools import lru_cache
+from typing import Callable
 
 from ricecal.model.design import Design
 from ricecal.errors import ConfigError
-from ricecal.model.factors import youngs_modulus
+from ricecal.measure.discharge import G_M_S2
 from ricecal.model.grain import grain_mixture
+from ricecal.sim.stability import ContactMaterials
 
 #: Surface tension of water at 20 C, N/m: the strongest liquid bridge surface moisture can form.
 WATER_SURFACE_TENSION_N_M = 0.0728
-#: Standard gravity, m/s^2.
-G_M_S2 = 9.81
 
 
 @dataclass(frozen=True)
@@ -107,14 +105,14 @@ def water_bridge_cohesion(d: Design) -> float:
     spheres pressed by one grain's weight (Hertz: delta = (3 m g / (4 E* sqrt(r / 2)))^(2/3),
     E* = E / (2 (1 - nu^2))), the two are equal at k = 2 gamma / delta. A stronger k pulls harder
     than any film of water can at the contacts that hold a pile and a funnel's arch together; it
-    is the top of the cohesion candidate's range (~90 kJ/m^3 for the bench rig's HWR at the
+    is the top of the cohesion candidate's range (~100 kJ/m^3 for the bench rig's HWR at the
     Table 3 means and the lab's kernel mass).
     """
     f = d.factors
     r_mm, volume_mm3 = _largest_sphere_and_volume(d.sample.grain, d.sample.spheres_per_grain)
     r = r_mm * 1e-3
     weight = f.density_kg_m3 * volume_mm3 * 1e-9 * G_M_S2
-    e_star = youngs_modulus(f.shear_modulus_mpa * 1e6, f.poisson_ratio) / (2.0 * (1.0 - f.poisson_ratio ** 2))
+    e_star = ContactMaterials.from_factors(f).effective(wall=False)[0]  # Y* of a rice-rice contact
     delta = (3.0 * weight / (4.0 * e_star * math.sqrt(r / 2.0))) ** (2.0 / 3.0)
     return float(f"{2.0 * WATER_SURFACE_TENSION_N_M / delta:.3g}")
 

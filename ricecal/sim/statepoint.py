@@ -180,10 +180,6 @@ def identity(sp_dict: dict[str, Any], fingerprints: dict[str, str]) -> tuple[dic
     return doc, sha256_bytes(canonical_json(doc).encode("utf-8"))[:HASH_LENGTH]
 
 
-__all__ = ["StatePoint", "statepoints", "identity", "canonical_json", "sha256_bytes", "Factors",
-           "ContactSpec", "SimSpec", "JamSpec", "SampleSpec", "RigSpec"]
-
-
 #: A run that failed (a blow-up) is retried once at this share of its time step (diagnose, campaigns).
 RETRY_DT_SHARE = 0.5
 
@@ -192,3 +188,7 @@ def smaller_step(sp: StatePoint) -> StatePoint:
     """The state point ``sp`` at :data:`RETRY_DT_SHARE` of its (numeric) ``dt_fraction``: its own identity."""
     sim = sp.simulation
     return replace(sp, simulation=replace(sim, dt_fraction=float(f"{float(sim.dt_fraction) * RETRY_DT_SHARE:.6g}")))
+
+
+__all__ = ["StatePoint", "statepoints", "identity", "smaller_step", "canonical_json", "sha256_bytes", "Factors",
+           "ContactSpec", "SimSpec", "JamSpec", "SampleSpec", "RigSpec"]
