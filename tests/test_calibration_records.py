@@ -9,6 +9,8 @@ No simulation runs (``ricecal report`` runs nothing).
 
 from __future__ import annotations
 
+import json
+import re
 from pathlib import Path
 
 import pandas as pd
@@ -28,13 +30,14 @@ def test_there_are_committed_records():
 
 
 @pytest.mark.parametrize("folder", RECORDS, ids=[p.name for p in RECORDS])
-def test_committed_records_regenerate_the_committed_tables(folder, tmp_path):
+def test_committed_records_regenerate_the_committed_tables(folder, tmp_path, monkeypatch):
     src = ROOT / "campaigns" / f"{folder.name}.yaml"
     doc = yaml.safe_load(src.read_text())
-    doc["output"] = str(tmp_path / "store")
-    design_path = tmp_path / src.name
+    monkeypatch.chdir(tmp_path)   # the checkout's layout, as the committed report names it: campaigns/<rice>.yaml
+    design_path = tmp_path / "campaigns" / src.name
+    design_path.parent.mkdir()
     design_path.write_text(yaml.safe_dump(doc, sort_keys=False))
-    design = load_design(design_path)
+    design = load_design(design_path.relative_to(tmp_path))
     restored = restore_runs(folder / "runs", RunStore(design.output_dir))
     assert len(restored) == len(list((folder / "runs").iterdir()))
     run_campaign(design, None, 1, progress=False, stored_only=True, out=tmp_path / "report")
@@ -43,9 +46,35 @@ def test_committed_records_regenerate_the_committed_tables(folder, tmp_path):
     for table in tables:
         want, got = pd.read_csv(table), pd.read_csv(tmp_path / "report" / table.name)
         pd.testing.assert_frame_equal(got, want, check_exact=False, rtol=1e-9, obj=str(table.relative_to(ROOT)))
+    for summary in sorted(folder.glob("*.json")):
+        _assert_close(json.loads((tmp_path / "report" / summary.name).read_text()), json.loads(summary.read_text()),
+                      str(summary.relative_to(ROOT)))
+    # the report's words and layout; its numbers are the tables' above (printed, so compared there)
+    html = [_skeleton((d / "report.html").read_text()) for d in (folder, tmp_path / "report")]
+    assert html[1] == html[0], f"{folder.name}/report.html differs from what its runs give: `make calibration-records`"
     runs = pd.read_csv(folder / "runs.csv")
     done = runs[runs["status"] != "not run yet"]
     assert set(done["statepoint_hash"]) <= {p.name for p in (folder / "runs").iterdir()}
+
+
+def _skeleton(html: str) -> str:
+    return re.sub(r"[-+]?\d+(\.\d+)?(e[-+]?\d+)?", "#", html)
+
+
+def _assert_close(got, want, where: str) -> None:
+    """JSON values equal, numbers to a relative 1e-9 (another numpy or statsmodels version)."""
+    if isinstance(want, dict):
+        assert isinstance(got, dict) and got.keys() == want.keys(), f"{where}: keys {sorted(got)} != {sorted(want)}"
+        for k in want:
+            _assert_close(got[k], want[k], f"{where}.{k}")
+    elif isinstance(want, list):
+        assert isinstance(got, list) and len(got) == len(want), f"{where}: {got!r} != {want!r}"
+        for i, (g, w) in enumerate(zip(got, want)):
+            _assert_close(g, w, f"{where}[{i}]")
+    elif isinstance(want, float) and not isinstance(got, bool) and isinstance(got, (int, float)):
+        assert got == pytest.approx(want, rel=1e-9, abs=1e-12, nan_ok=True), f"{where}: {got} != {want}"
+    else:
+        assert got == want, f"{where}: {got!r} != {want!r}"
 
 
 def test_the_readme_states_what_the_committed_records_hold():

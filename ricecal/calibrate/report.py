@@ -11,7 +11,6 @@ retried is listed with what the analysis did about it.
 
 from __future__ import annotations
 
-import datetime as _dt
 import logging
 from pathlib import Path
 from typing import Any
@@ -22,6 +21,7 @@ import pandas as pd
 from markupsafe import Markup, escape
 from scipy import stats
 
+from ricecal import __version__
 from ricecal.calibrate.analysis import format_p, replicates_to_resolve
 from ricecal.calibrate.doe import PAPER_FACTORS
 from ricecal.calibrate.spec import AOR_RESPONSES
@@ -48,7 +48,8 @@ img{max-width:100%;border:1px solid #ddd;margin:.5em 0} code{background:#f3f3f3;
 Target AOR <b>{{ target }}&deg;</b> (<code>campaign.target_aor_deg</code>, the measured AOR to match); simulated
 response: <code>{{ response }}</code>, {{ response_text }} (<code>campaign.response</code>). Seeds per design point: {{ seeds }} (response = mean AOR over
 them). Held factors (not varied by a stage): the design's <code>factors:</code>, Table 3 means unless overridden.<br>
-Runs: {{ counts.run_now }} run in this call, {{ counts.reused }} reused from the run store. Generated {{ now }}.</p>
+Runs: {{ counts.run_now }} run in this call, {{ counts.reused }} reused from the run store. Written by ricecal {{ version }} from the runs alone: the same runs give
+the same file.</p>
 {% if stopped %}<p class="stop"><b>The campaign stopped:</b> {{ stopped }}</p>{% endif %}
 {% if partial %}<h2>Unfinished stage: {{ partial.stage }}</h2>
 <p>{{ partial.done }} of {{ partial.total }} runs are in the run store; the stage's analysis follows when all are.</p>
@@ -260,7 +261,7 @@ def write_report(out: Path, design, spec, stages: dict[str, dict], problems: lis
         "rig": ", ".join(f"{k} {v:g}" for k, v in design.rig.as_dict().items() if isinstance(v, (int, float))),
         "target": f"{spec.target:g}", "seeds": list(design.seeds), "response": spec.response,
         "response_text": AOR_RESPONSES[spec.response], "counts": counts, "stopped": stopped,
-        "now": _dt.datetime.now().isoformat(timespec="seconds"), "problems": _problems(problems)}
+        "version": __version__, "problems": _problems(problems)}
     for name, st in stages.items():
         r = st.get("runs")
         if st.get("stopped") and st.get("not_run") and r is not None:
