@@ -86,7 +86,8 @@ from ricecal.calibrate.analysis import (analyze_pb, fit_ccd, mean_interval, rela
 from ricecal.calibrate.spec import (SECOND_RESPONSES, CampaignSpec, check_engine_limits,
                             parse_campaign)
 from ricecal.model.design import Design, with_runs
-from ricecal.calibrate.doe import PAPER_FACTORS, central_composite, plackett_burman, steepest_ascent, verification_design
+from ricecal.calibrate.doe import (PAPER_FACTORS, central_composite, path_value, plackett_burman, steepest_ascent,
+                                  verification_design)
 from ricecal.errors import ConfigError, InputError, RicecalError
 from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL, Factors
 from ricecal.sim.launcher import Liggghts
@@ -176,10 +177,10 @@ def ascent_plan(spec: CampaignSpec, selected: list[str], effects: Mapping[str, f
             notes.append(f"{k}: step {step[k]:.4g} derived from its effect relative to {base}")
     start = {k: spec.start.get(k, levels[k][0] if step[k] >= 0 else levels[k][1]) for k in selected}
     for k in selected:
-        end = start[k] + (spec.steps - 1) * step[k]
+        end = _path_value(start, step, k, spec.steps)
         for v in (start[k], end):
             try:
-                FACTOR_BY_KEY[k].check(round(v, 12), "campaign.steepest_ascent")
+                FACTOR_BY_KEY[k].check(v, "campaign.steepest_ascent")
             except ConfigError as err:
                 raise ConfigError("campaign.steepest_ascent", f"the path of {k} runs {start[k]:g} -> {end:g}: "
                                   f"{err.problem}; give start/step or base_step", None) from None
@@ -187,8 +188,8 @@ def ascent_plan(spec: CampaignSpec, selected: list[str], effects: Mapping[str, f
 
 
 def _path_value(start: Mapping[str, float], step: Mapping[str, float], k: str, i: int) -> float:
-    """Natural value of factor ``k`` at 1-based path step ``i``."""
-    return round(start[k] + (i - 1) * step[k], 12)
+    """Natural value of factor ``k`` at 1-based path step ``i`` (:func:`~ricecal.calibrate.doe.path_value`)."""
+    return float(path_value(start[k], step[k], i))
 
 
 def extension(start: Mapping[str, float], step: Mapping[str, float], n: int, spec: CampaignSpec) -> int | None:

@@ -37,7 +37,7 @@ logger = logging.getLogger(__name__)
 
 __all__ = [
     "Factor", "PAPER_FACTORS", "PAPER_CCD_LEVELS", "as_factors", "factor_table",
-    "plackett_burman", "paper_pb20", "steepest_ascent", "steepest_path_from_effects",
+    "plackett_burman", "paper_pb20", "path_value", "steepest_ascent", "steepest_path_from_effects",
     "central_composite", "paper_ccd", "verification_design",
 ]
 
@@ -296,6 +296,12 @@ def _named(values: Mapping, fs: Sequence[Factor], what: str) -> dict[str, float]
     return out
 
 
+def path_value(start: float, step: float, i):
+    """Natural value at 1-based path step(s) ``i`` of a path from ``start`` in equal ``step``\ s
+    (rounded to 12 decimals, so that steps of 0.05 land on 0.45, 0.5, ... exactly)."""
+    return np.round(start + (np.asarray(i) - 1) * step, 12)
+
+
 def steepest_ascent(start: Mapping, step: Mapping, n_steps: int, factors=None,
                     base: Mapping | None = None) -> pd.DataFrame:
     """Steepest-ascent path: equal natural steps from a start point.
@@ -327,12 +333,12 @@ def steepest_ascent(start: Mapping, step: Mapping, n_steps: int, factors=None,
     if int(n_steps) != n_steps or n_steps < 1:
         raise InputError(f"steepest_ascent: n_steps={n_steps} must be a positive integer")
     held = _named(base or {}, fs, "base")
-    i = np.arange(int(n_steps))
+    i = np.arange(1, int(n_steps) + 1)
     coded = np.empty((len(i), len(fs)))
     for j, f in enumerate(fs):
-        nat = s0[f.key] + i * ds[f.key] if f.key in s0 else np.full(len(i), held.get(f.key, f.center))
-        coded[:, j] = f.to_coded(np.round(nat, 12))
-    return _frame(coded, fs, {"step": i + 1})
+        nat = path_value(s0[f.key], ds[f.key], i) if f.key in s0 else np.full(len(i), held.get(f.key, f.center))
+        coded[:, j] = f.to_coded(nat)
+    return _frame(coded, fs, {"step": i})
 
 
 def steepest_path_from_effects(effects, n_steps: int, base_factor: str | None = None,

@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 from ricecal.sim.deck import TEMPLATE_DIR, TEMPLATE_NAME
-from ricecal.calibrate.doe import PAPER_FACTORS, Factor, central_composite, plackett_burman, verification_design
+from ricecal.calibrate.doe import (PAPER_FACTORS, Factor, central_composite, path_value, plackett_burman,
+                                  verification_design)
 from ricecal.errors import ConfigError, InputError
 from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL, Factors
 from ricecal.model.keys import REQUIRED, note, note_section
@@ -365,12 +366,12 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     if set(kw["start"]) - set(kw["step"]) and kw["step"]:
         raise ConfigError("campaign.steepest_ascent.start", "names a factor that step does not", source)
     for k, d in kw["step"].items():
-        for i in (0, kw["steps"] - 1):
-            v = kw["start"].get(k, _level(kw["screen"], k, d)) + i * d
+        for i in (1, kw["steps"]):
+            v = float(path_value(kw["start"].get(k, _level(kw["screen"], k, d)), d, i))
             try:
-                FACTOR_BY_KEY[k].check(round(v, 12), f"campaign.steepest_ascent.step.{k}")
+                FACTOR_BY_KEY[k].check(v, f"campaign.steepest_ascent.step.{k}")
             except ConfigError as err:
-                raise ConfigError(err.key, f"the path reaches {v:g} at step {i + 1}: {err.problem}", source) from None
+                raise ConfigError(err.key, f"the path reaches {v:g} at step {i}: {err.problem}", source) from None
     if "base_factor" in a:
         kw["base_factor"] = _key(a["base_factor"], "campaign.steepest_ascent.base_factor", source)
     if "base_step" in a:
