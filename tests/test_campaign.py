@@ -362,6 +362,12 @@ class TestChainSynthetic:
         assert rows["adaptive: simulations, error of the mean"].startswith(
             f"chain (paper) {int(cmp_['simulations'][0])} / ")
         assert "For HWR, take ricecal's friction_rr" in md
+        # a run two stages share (a CCD point on a path step) is one run and its core time once
+        rows_csv = pd.read_csv(out / "runs.csv")
+        ran = rows_csv.drop_duplicates("statepoint_hash")
+        assert len(ran) < len(rows_csv), "the synthetic chain should reuse a path step in its CCD"
+        assert rows["runs, core-hours"] == f"{len(ran)}, {ran['wall_time_s'].sum() / 3600:.1f}"
+        assert sum(json.loads((out / "campaign.json").read_text())["runs"].values()) == len(ran)
 
     def test_report_from_the_store_regenerates_the_tables_and_stops_where_runs_are_missing(self, tmp_path,
                                                                                             monkeypatch):

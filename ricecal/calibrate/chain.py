@@ -327,9 +327,20 @@ class Chain:
         self.out = Path(out) if out is not None else design.output_dir / "campaign"
         self.base = design.factors
         self.stages: dict[str, dict] = {}
-        self.problems: list[dict] = []
-        self.counts = {"run_now": 0, "reused": 0}
+        self._problems: dict[str, list[dict]] = {}  # per stage: its last pass's jammed, failed, retried runs
+        self._seen: dict[str, bool] = {}             # hash -> reused from the store (first time seen)
         self.sims: dict[str, int] = {}  # simulations per stage, jam retries included
+
+    @property
+    def problems(self) -> list[dict]:
+        """Jammed, failed and retried runs of every stage, in stage order."""
+        return [p for stage in self._problems.values() for p in stage]
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Distinct runs made in this call and reused from the store (a path rerun counts once)."""
+        reused = sum(self._seen.values())
+        return {"run_now": len(self._seen) - reused, "reused": reused}
 
     def _batch(self, sps) -> list:
         preps = prepare_all(sps, self.design.output_dir, getattr(self.engine, "processors", None))
@@ -345,7 +356,7 @@ class Chain:
                                "rerun this campaign when they have finished")
         for r in recs:
             if r.result is not None or not self.stored_only:
-                self.counts["reused" if r.skipped else "run_now"] += 1
+                self._seen.setdefault(r.prepared.hash, bool(r.skipped))
         by = {r.prepared.hash: r for r in recs}
         return [by[p.hash] for p in preps]
 
@@ -355,7 +366,10 @@ class Chain:
                 for p in preps]
 
     def run_points(self, stage: str, df: pd.DataFrame, keys: list[str], seeds: list[tuple[int, ...]]):
-        """Run every design row x its seeds (one batch, then one batch of jam retries)."""
+        """Run every design row x its seeds (one batch, then one batch of jam retries).
+
+        Sets the stage's simulation count and problem list (a second call for the same stage, as a
+        continued path makes, replaces them: the path's last pass holds all of its runs)."""
         sps, owner = [], []
         for i, row_seeds_ in enumerate(seeds):
             f = Factors.from_mapping({k: float(f"{df[k].iloc[i]:.12g}") for k in keys}, f"campaign.{stage}", self.base)
@@ -374,7 +388,7 @@ class Chain:
         failed = [j for j, r in enumerate(recs) if (r.result or {}).get("status") == "failed"]
         if failed and self.spec.retry_unstable:
             retry.update(zip(failed, self._batch([smaller_step(sps[j]) for j in failed])))
-        rows = []
+        rows, problems = [], []
         for j, rec in enumerate(recs):
             first = rec.result or {}
             rec = retry.get(j, rec)
@@ -392,11 +406,12 @@ class Chain:
                          "first_status": first.get("status") if j in retry else None,
                          "first_hash": recs[j].prepared.hash if j in retry else None, "error": r.get("error")})
             if (r.get("status") != "ok" or j in retry) and r:  # r empty: not run yet (ricecal report)
-                self.problems.append({"stage": stage, "point": owner[j], "seed": sps[j].seed,
-                                      "status": r.get("status"), "taps": r.get("taps"), "run_dir": self._shown(rec.run_dir),
-                                      "retried": j in retry, "first_status": first.get("status"),
-                                      "dt_fraction": rec.prepared.statepoint.simulation.dt_fraction,
-                                      "error": r.get("error") or ""})
+                problems.append({"stage": stage, "point": owner[j], "seed": sps[j].seed,
+                                 "status": r.get("status"), "taps": r.get("taps"), "run_dir": self._shown(rec.run_dir),
+                                 "retried": j in retry, "first_status": first.get("status"),
+                                 "dt_fraction": rec.prepared.statepoint.simulation.dt_fraction,
+                                 "error": r.get("error") or ""})
+        self._problems[stage] = problems
         runs = pd.DataFrame(rows)
         if self.stored_only and runs["status"].isna().any():  # ricecal report: the stage is not finished
             n = int(runs["status"].isna().sum())
@@ -404,7 +419,7 @@ class Chain:
             self._save(stage, aggregate(df, runs), runs, {"stage": stage, "stopped": True, "not_run": n})
             raise CampaignStop(f"{stage}: {n} of {len(runs)} runs are not in the store yet; "
                                f"`ricecal run {self.design.source}` runs them")
-        self.sims[stage] = self.sims.get(stage, 0) + len(recs) + len(retry)
+        self.sims[stage] = len(recs) + len(retry)
         return aggregate(df, runs), runs
 
     def _shown(self, run_dir: Path) -> str:
@@ -467,10 +482,8 @@ class Chain:
         fs = tuple(f.with_levels(*screen[f.key]) if f.key in screen else f for f in PAPER_FACTORS)
         held = {k: v for k, v in self.base.to_dict().items() if k not in selected}
         syms = [FACTOR_BY_KEY[k].symbol for k in selected]
-        n, mark = spec.steps, len(self.problems)
+        n = spec.steps
         while True:  # the path, continued two steps at a time while its end is the closest to the target
-            del self.problems[mark:]
-            self.sims.pop("steepest_ascent", None)
             df = steepest_ascent(start, step, n, fs, base=held)
             points, runs = self.run_points("steepest_ascent", df, selected, row_seeds(df, syms, self.design.seeds))
             ok, excluded = self._usable("steepest_ascent", points, 2, "the bracket")

@@ -152,6 +152,8 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
         col["adaptive: simulations, error of the mean"] = ", ".join(
             f"{r.strategy} {int(r.simulations)} / {r.aor_error_of_mean_pct:+.2f} %" for r in strat.itertuples())
     runs = _ran(folder)
+    if runs is not None:  # a CCD point on a path step is one run in two stages' rows
+        runs = runs.drop_duplicates("statepoint_hash")
     n, hours = (0, 0.0) if runs is None else (len(runs), float(pd.to_numeric(runs["wall_time_s"],
                                                                             errors="coerce").sum()) / 3600)
     col["runs, core-hours"] = f"{n}, {hours:.1f}"
