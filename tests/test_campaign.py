@@ -260,6 +260,11 @@ class SyntheticBatch:
         return out
 
 
+def _hashes(runs: pd.DataFrame) -> set[str]:
+    """The distinct simulations behind rows of a runs table: each row's run and a retried run's first try."""
+    return set(runs["statepoint_hash"]) | set(runs["first_hash"].dropna())
+
+
 def _design(tmp_path, **campaign):
     camp = {"target_aor_deg": 25.0, "screening": {"runs": 12, "ranges": {"X3": [2.1, 3.75]}}, "steepest_ascent": {"steps": 5},
             "ccd": {"alpha": 0.5, "center": 3}, "verification": {"replicates": 3}} | campaign
@@ -330,6 +335,12 @@ class TestChainSynthetic:
         ad = json.loads((out / "adaptive.json").read_text())
         assert ad["second_response"] is None and ad["reference"]["closest_to"] == {"friction_rr": 0.6}
         assert ad["simulations"] <= 24 and ad["verification"]["n_ok"] == 3
+        rows_csv = pd.read_csv(out / "runs.csv")
+        searched = rows_csv[rows_csv["stage"].str.startswith("adaptive")]
+        assert len(ad["history"]) > 1 and ad["simulations"] == len(_hashes(searched))  # every batch counted
+        chain_rows = rows_csv[~rows_csv["stage"].str.startswith("adaptive")]
+        chain_sims = pd.read_csv(out / "strategies.csv")["simulations"].iloc[0]
+        assert chain_sims == len(_hashes(chain_rows)) < len(chain_rows)   # a shared run counts once
         point = ad["verification"]["point"]
         # the truth: 12 + 18 f + 80 r = 25 at f = 0.6 gives r = 0.02875
         assert point["friction_rr"] == pytest.approx(0.6, abs=0.03)
@@ -502,11 +513,11 @@ def test_ci_campaign_through_the_cli(tmp_path):
     assert ad["simulations"] <= ad["budget"] == 10
     assert ad["history"] and ad["history"][-1]["decision"].startswith("verify")
     arun = pd.read_csv(out / "adaptive_runs.csv")
-    assert len(arun) == ad["simulations"] - int(arun["jam_retry"].sum())
+    assert ad["simulations"] == len(_hashes(arun))
     assert arun.loc[arun["status"] == "ok", "discharge_rate_g_s"].gt(0).all()
     cmp_ = pd.read_csv(out / "strategies.csv")
     assert list(cmp_["strategy"]) == ["chain (paper)", "adaptive"]
-    assert cmp_["simulations"].iloc[0] == len(runs) + int(runs["jam_retry"].sum()) and cmp_["simulations"].iloc[1] == ad["simulations"]
+    assert cmp_["simulations"].iloc[0] == len(_hashes(runs)) and cmp_["simulations"].iloc[1] == ad["simulations"]
     assert np.isfinite(cmp_[["aor_error_of_mean_pct", "second_error_pct"]].to_numpy(float)).all()
     html = (out / "report.html").read_text()
     assert "Chain against adaptive" in html and "Adaptive verification" in html and (out / "adaptive.png").is_file()

@@ -329,7 +329,8 @@ class Chain:
         self.stages: dict[str, dict] = {}
         self._problems: dict[str, list[dict]] = {}  # per stage: its last pass's jammed, failed, retried runs
         self._seen: dict[str, bool] = {}             # hash -> reused from the store (first time seen)
-        self.sims: dict[str, int] = {}  # simulations per stage, jam retries included
+        self.sims: dict[str, int] = {}  # simulations a stage added to its strategy, jam and dt retries included
+        self._charged: dict[str, set[str]] = {}  # strategy -> hashes it has been charged for
 
     @property
     def problems(self) -> list[dict]:
@@ -368,8 +369,9 @@ class Chain:
     def run_points(self, stage: str, df: pd.DataFrame, keys: list[str], seeds: list[tuple[int, ...]]):
         """Run every design row x its seeds (one batch, then one batch of jam retries).
 
-        Sets the stage's simulation count and problem list (a second call for the same stage, as a
-        continued path makes, replaces them: the path's last pass holds all of its runs)."""
+        Adds to the stage's problem list (the adaptive search runs its stage in several batches; a
+        continued path first forgets its previous pass, :meth:`_forget`) and charges the stage the
+        runs new to its strategy (:meth:`_charge`)."""
         sps, owner = [], []
         for i, row_seeds_ in enumerate(seeds):
             f = Factors.from_mapping({k: float(f"{df[k].iloc[i]:.12g}") for k in keys}, f"campaign.{stage}", self.base)
@@ -411,7 +413,7 @@ class Chain:
                                  "retried": j in retry, "first_status": first.get("status"),
                                  "dt_fraction": rec.prepared.statepoint.simulation.dt_fraction,
                                  "error": r.get("error") or ""})
-        self._problems[stage] = problems
+        self._problems.setdefault(stage, []).extend(problems)
         runs = pd.DataFrame(rows)
         if self.stored_only and runs["status"].isna().any():  # ricecal report: the stage is not finished
             n = int(runs["status"].isna().sum())
@@ -419,8 +421,24 @@ class Chain:
             self._save(stage, aggregate(df, runs), runs, {"stage": stage, "stopped": True, "not_run": n})
             raise CampaignStop(f"{stage}: {n} of {len(runs)} runs are not in the store yet; "
                                f"`ricecal run {self.design.source}` runs them")
-        self.sims[stage] = len(recs) + len(retry)
+        self._charge(stage, [r.prepared.hash for r in recs] + [r.prepared.hash for r in retry.values()])
         return aggregate(df, runs), runs
+
+    def _charge(self, stage: str, hashes: list[str]) -> None:
+        """Count the runs a stage adds to its strategy (the chain's stages, or the adaptive search's).
+
+        A run counts once a strategy: a CCD point on a path step, or a continued path's earlier
+        steps, cost nothing more. The adaptive search has its own count, so that it is charged a run
+        it shares with the chain as a search run alone would be."""
+        strategy = "adaptive" if stage.startswith("adaptive") else "chain"
+        charged = self._charged.setdefault(strategy, set())
+        new = set(hashes) - charged
+        charged |= new
+        self.sims[stage] = self.sims.get(stage, 0) + len(new)
+
+    def _forget(self, stage: str) -> None:
+        """Drop a stage's problem list (before a pass that runs all of it again)."""
+        self._problems.pop(stage, None)
 
     def _shown(self, run_dir: Path) -> str:
         """A run directory as the report shows it: relative to the design file's folder, as the
@@ -484,6 +502,7 @@ class Chain:
         syms = [FACTOR_BY_KEY[k].symbol for k in selected]
         n = spec.steps
         while True:  # the path, continued two steps at a time while its end is the closest to the target
+            self._forget("steepest_ascent")  # each pass reruns (reuses) the steps before it
             df = steepest_ascent(start, step, n, fs, base=held)
             points, runs = self.run_points("steepest_ascent", df, selected, row_seeds(df, syms, self.design.seeds))
             ok, excluded = self._usable("steepest_ascent", points, 2, "the bracket")
