@@ -231,14 +231,14 @@ def verification_spread(s: dict, target: float, tol_pct: float = 3.0) -> dict:
     ``needed`` is the replicate count whose 95 % half-interval ``1.96 sd / sqrt(n)`` falls to
     ``tol_pct`` of the target at the observed run-to-run sd (empty with fewer than 2 runs).
     """
-    from ricecal.calibrate.report_adaptive import _fmt_ci
+    from ricecal.calibrate.report_adaptive import format_interval
 
     ci = s.get("interval") or {}
     f = lambda d: f"{d['mean']:.2f}" if d and np.isfinite(d.get("mean", np.nan)) else "n/a"  # noqa: E731
     tol = tol_pct / 100 * target
     sd = ci.get("sd", np.nan)
     needed = replicates_to_resolve(sd, tol)
-    return {"mean": f(ci), "ci": _fmt_ci(ci), "n": ci.get("n", 0), "front": f(s.get("front")),
+    return {"mean": f(ci), "ci": format_interval(ci), "n": ci.get("n", 0), "front": f(s.get("front")),
             "az": f(s.get("azimuthal")), "needed": needed, "tol": f"{tol_pct:g}", "tol_deg": f"{tol:.2f}",
             "sd": f"{sd:.2f}" if np.isfinite(sd) else "n/a"}
 

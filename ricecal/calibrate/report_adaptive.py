@@ -41,7 +41,7 @@ choice agrees with the second measurement{% endif %}.</p>{% endif %}
 """
 
 
-def _fmt_ci(ci: dict | None) -> Markup:
+def format_interval(ci: dict | None) -> Markup:
     """``low..high° (±half)`` of a :func:`ricecal.calibrate.analysis.mean_interval` result, as HTML."""
     if not ci or not np.isfinite(ci.get("ci_low", np.nan)):
         return Markup("n/a (fewer than 2 runs)")
@@ -150,7 +150,7 @@ def adaptive_context(stage: dict, spec, out: Path, html: Callable[[pd.DataFrame,
         ctx.update(ver=html(vt, "Adaptive verification runs (verification seeds)"), success=v["success"],
                    aors=", ".join(f"{x:.2f}" for x in v["aor_deg"]), mean_aor=f"{v['mean_aor_deg']:.2f}",
                    err=f"{v['rel_error_of_mean_pct']:.2f}", max_err=f"{v['max_rel_error_pct']:.2f}",
-                   ci=_fmt_ci(v.get("interval")),
+                   ci=format_interval(v.get("interval")),
                    az=f"{(v.get('azimuthal') or {}).get('mean', float('nan')):.2f}")
         if two:
             ctx.update(sec_mean=f"{v['mean_second']:.3g}", sec_err=f"{v['second_rel_error_pct']:.2f}")
