@@ -20,7 +20,8 @@ help:
 	@echo "make campaign-hwr / campaign-dwr    the paper's calibration chain at 40 g (~10-16 h on 2 cores)"
 	@echo "make calibration-records   archive both campaigns' finished runs and their reports into"
 	@echo "                      docs/calibration/<rice>/ (runs nothing; commit them as a campaign goes;"
-	@echo "                      a run that finishes meanwhile is archived and reported too)"
+	@echo "                      a run that finishes meanwhile is archived and reported too; a verified"
+	@echo "                      campaign also gets its material/, ricecal export of the records)"
 	@echo "make paper-campaign   the paper's Table 6 and verification settings and the modelling variants at 40 g"
 	@echo "                      (campaigns/paper/*.yaml: 70 runs of 7-67 min each on one core; 20.6 core-hours measured)"
 	@echo "make paper-compare    paper-campaign, then the table and plot against the paper (docs/paper-comparison/)"
@@ -75,6 +76,9 @@ calibration-records:
 	  while ricecal archive campaigns/$$c.yaml docs/calibration/$$c/runs | grep -qv '^0 run record'; do \
 	    ricecal report campaigns/$$c.yaml --out docs/calibration/$$c || exit 1; \
 	  done; \
+	  if grep -q '"rel_error_of_mean_pct"' docs/calibration/$$c/verification.json 2>/dev/null; then \
+	    ricecal export campaigns/$$c.yaml --from-campaign docs/calibration/$$c \
+	      --out docs/calibration/$$c/material >/dev/null || exit 1; fi; \
 	done; \
 	ricecal calibrated-readme README.md --records docs/calibration
 

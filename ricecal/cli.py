@@ -397,8 +397,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     e = sub.add_parser("export", help="the calibrated material as a LIGGGHTS include file, its clump file and a JSON")
     e.add_argument("design", metavar="DESIGN.yaml", help="the design (its factors), or a campaign with --from-campaign")
-    e.add_argument("--from-campaign", action="store_true",
-                   help="take the factors of the finished campaign's verification (<output>/campaign/verification.json)")
+    e.add_argument("--from-campaign", nargs="?", const=True, default=False, metavar="RECORDS",
+                   help="take the factors of the finished campaign's verification: from the run store "
+                        "(<output>/campaign/verification.json), or from a records folder holding its "
+                        "verification.json (e.g. docs/calibration/dwr)")
     e.add_argument("--out", default="material", help="folder for the files (default: ./material)")
     e.set_defaults(func=_cmd_export)
 

@@ -57,6 +57,22 @@ def test_committed_records_regenerate_the_committed_tables(folder, tmp_path, mon
     assert set(done["statepoint_hash"]) <= {p.name for p in (folder / "runs").iterdir()}
 
 
+@pytest.mark.parametrize("folder", RECORDS, ids=[p.name for p in RECORDS])
+def test_a_verified_campaign_commits_its_material_as_export_writes_it(folder, tmp_path):
+    """Once the verification finished, material/ holds `ricecal export --from-campaign` of the records."""
+    from ricecal.calibrate.export import export_material
+
+    ver = json.loads((folder / "verification.json").read_text()) if (folder / "verification.json").is_file() else {}
+    if "rel_error_of_mean_pct" not in ver:
+        assert not (folder / "material").exists(), "material/ of an unverified campaign"
+        return
+    ex = export_material(load_design(ROOT / "campaigns" / f"{folder.name}.yaml"), tmp_path, from_campaign=folder)
+    for path in (ex.include, ex.clump, ex.json):
+        committed = folder / "material" / path.name
+        assert committed.is_file(), f"{committed.relative_to(ROOT)} missing: `make calibration-records`"
+        assert committed.read_text() == path.read_text(), f"{committed.relative_to(ROOT)} is not what the records give"
+
+
 def _skeleton(html: str) -> str:
     return re.sub(r"[-+]?\d+(\.\d+)?(e[-+]?\d+)?", "#", html)
 

@@ -60,6 +60,25 @@ def test_export_from_a_campaign_takes_the_verified_point(tmp_path):
     assert "equal 0.61" in ex.include.read_text() and "relative error of the mean 0.37 %" in ex.doc["provenance"]
 
 
+def test_export_from_committed_records_needs_a_finished_verification(tmp_path):
+    """A fresh checkout has no run store: the committed records folder gives the verified point."""
+    design = load_design(write_design(tmp_path))
+    records = tmp_path / "records"
+    records.mkdir()
+    (records / "verification.json").write_text(json.dumps({"stage": "verification", "stopped": True, "not_run": 3}))
+    with pytest.raises(InputError, match=r"not finished \(3 of its runs not made yet\); run `ricecal run"):
+        export_material(design, tmp_path / "m", from_campaign=records)
+    (records / "verification.json").write_text(json.dumps({
+        "point": {"friction_rr": 0.58, "rolling_rr": 0.07}, "aor_deg": [33.0, 34.1, 33.2], "mean_aor_deg": 33.43,
+        "rel_error_of_mean_pct": 0.09, "seeds": [10007, 10009, 10037],
+        "verdict": {"passed": True, "sentence": "met: the mean 33.43 deg is -0.09 % from 33.46 deg"}}))
+    ex = export_material(design, tmp_path / "m", from_campaign=records)
+    assert "variable rice_rolling_rr      equal 0.07" in ex.include.read_text()
+    assert ex.doc["provenance"].endswith("3 % criterion on the mean: met: the mean 33.43 deg is -0.09 % from 33.46 deg.")
+    again = export_material(design, tmp_path / "m2", from_campaign=records)
+    assert again.include.read_text() == ex.include.read_text()        # no date: the same records, the same file
+
+
 @pytest.mark.liggghts
 @needs_liggghts
 def test_the_exported_material_runs_in_a_deck_of_its_own(tmp_path):

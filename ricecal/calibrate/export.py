@@ -12,7 +12,6 @@ point), it writes into a folder:
 
 from __future__ import annotations
 
-import datetime as _dt
 import json
 import logging
 from dataclasses import dataclass, replace
@@ -46,29 +45,44 @@ class Export:
     doc: dict[str, Any]
 
 
-def calibrated_factors(design: Design) -> tuple[Factors, str]:
+def calibrated_factors(design: Design, records: str | Path | None = None) -> tuple[Factors, str]:
     """The factors of a finished campaign's verification, and a line saying where they came from.
+
+    Parameters
+    ----------
+    design : Design
+        The campaign's design.
+    records : str or Path, optional
+        A folder holding the campaign's ``verification.json`` (e.g. the committed
+        ``docs/calibration/<rice>/``); default the design's own ``<output>/campaign/``.
 
     Raises
     ------
     InputError
-        If the design's campaign has no verification yet.
+        If the campaign has no finished verification yet.
     """
-    path = design.output_dir / VERIFICATION_JSON
+    path = Path(records) / VERIFICATION_JSON.name if records else design.output_dir / VERIFICATION_JSON
+    how = (f"`ricecal run {design.source}` to the end" if not records else
+           f"`ricecal run {design.source}` to the end and `ricecal report {design.source} --out {records}`")
     try:
         ver = json.loads(path.read_text())
     except (OSError, ValueError):
-        raise InputError(f"{path}: no verification of this design's campaign yet; run `ricecal run "
-                         f"{design.source}` to the end, or export the design's own factors without "
-                         "--from-campaign") from None
+        raise InputError(f"{path}: no verification of this design's campaign yet; run {how}, or export the "
+                         "design's own factors without --from-campaign") from None
+    if ver.get("stopped") or "point" not in ver:
+        left = f" ({ver['not_run']} of its runs not made yet)" if ver.get("not_run") else ""
+        raise InputError(f"{path}: the verification is not finished{left}; run {how}")
     f = Factors.from_mapping({k: v for k, v in ver["point"].items() if k in {i.key for i in FACTOR_TABLE}})
     aor = ", ".join(f"{a:.2f}" for a in ver.get("aor_deg", []))
     line = (f"Calibrated by ricecal's campaign: verification AOR {aor} deg (mean {ver.get('mean_aor_deg', 0):.2f}, "
             f"relative error of the mean {ver.get('rel_error_of_mean_pct', 0):.2f} %) at seeds {ver.get('seeds')}.")
+    verdict = (ver.get("verdict") or {}).get("sentence")
+    if verdict:
+        line += f" 3 % criterion on the mean: {verdict}."
     return f, line
 
 
-def export_material(design: Design, out_dir: str | Path, *, from_campaign: bool = False,
+def export_material(design: Design, out_dir: str | Path, *, from_campaign: bool | str | Path = False,
                     name: str | None = None) -> Export:
     """Write the include file, clump file and JSON of the design's material into ``out_dir``.
 
@@ -78,15 +92,16 @@ def export_material(design: Design, out_dir: str | Path, *, from_campaign: bool 
         A single-grain design (a mixture of clump templates is not exported).
     out_dir : str or Path
         Folder for the files (made if missing).
-    from_campaign : bool
-        Take the factors of the campaign's verification (``<output>/campaign/verification.json``)
-        instead of the design's ``factors:``.
+    from_campaign : bool or str or Path
+        Take the factors of the campaign's verification instead of the design's ``factors:``:
+        ``True`` from the run store (``<output>/campaign/verification.json``), a folder from its
+        ``verification.json`` (the committed records, ``docs/calibration/<rice>/``).
     name : str, optional
         File stem (default ``<sample label>-<design name>``).
     """
     sp = statepoints(design)[0]
     if from_campaign:
-        factors, provenance = calibrated_factors(design)
+        factors, provenance = calibrated_factors(design, None if from_campaign is True else from_campaign)
         sp = replace(sp, factors=factors)
     else:
         provenance = "The factors of the design's `factors:` section (others at the Table 3 means)."
@@ -109,7 +124,7 @@ def export_material(design: Design, out_dir: str | Path, *, from_campaign: bool 
                                              "rs": c.cohesion_energy_density_rs}
     seeds = liggghts_seeds(sp.seed)
     ctx = {
-        "label": design.sample.label, "ricecal_version": __version__, "date": _dt.date.today().isoformat(),
+        "label": design.sample.label, "ricecal_version": __version__,
         "source": Path(design.source).name if design.source else design.name, "provenance": provenance,
         "include_name": include.name, "clump_name": clump.name, "rolling_model": c.rolling_friction,
         "cohesion": cohesion, "f": fac,
