@@ -99,6 +99,7 @@ class Liggghts:
     def __init__(self, site: SiteSettings):
         self.command = tuple(site.liggghts)
         self.source = site.source
+        self.command_from = site.liggghts_from
         self.ranks = site.ranks
         self.mpirun = tuple(site.mpirun)
 
@@ -124,7 +125,7 @@ class Liggghts:
         # the program started (e.g. mpirun) and the LIGGGHTS binary it runs must both resolve
         if any(shutil.which(word) is None for word in {self.command[0], self.command[-1]}):
             raise EngineNotFoundError(
-                f"LIGGGHTS command {' '.join(self.command)!r} (from {self.source}) not found: install it with "
+                f"LIGGGHTS command {' '.join(self.command)!r} (from {self.command_from}) not found: install it with "
                 "'apt-get install liggghts' (or 'make setup'), or set RICECAL_LIGGGHTS to the command that runs it")
         if self.ranks > 1 and shutil.which(self.mpirun[0]) is None:
             raise EngineNotFoundError(

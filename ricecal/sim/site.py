@@ -59,7 +59,10 @@ class SiteSettings:
     mpirun : tuple of str
         The MPI launcher used when ``ranks`` > 1.
     source : str
-        Where the settings came from, for messages.
+        Where the settings came from, for messages (the site file, or "defaults").
+    liggghts_from : str
+        Where the LIGGGHTS command came from, for messages (the site key, the environment
+        variable ``RICECAL_LIGGGHTS``, or "defaults").
     """
 
     liggghts: tuple[str, ...] = ("liggghts",)
@@ -69,6 +72,7 @@ class SiteSettings:
     timeout_s: float | None = None
     source: str = "defaults"
     ranks: int = 1
+    liggghts_from: str = "defaults"
     mpirun: tuple[str, ...] = ("mpirun",)
 
 
@@ -85,7 +89,11 @@ def _site_file() -> Path | None:
 
 def _command(value: Any, key: str, source: str) -> tuple[str, ...]:
     if isinstance(value, str):
-        parts = shlex.split(value)
+        try:
+            parts = shlex.split(value)
+        except ValueError as err:  # an unbalanced quote
+            raise ConfigError(key, f"cannot be split into words ({err}): check its quotes, e.g. "
+                              "RICECAL_LIGGGHTS='mpirun -np 2 liggghts'", source) from None
     elif isinstance(value, list) and all(isinstance(v, str) for v in value):
         parts = list(value)
     else:
@@ -125,6 +133,7 @@ def load_site() -> SiteSettings:
     kw: dict[str, Any] = {"source": source}
     if "liggghts" in data:
         kw["liggghts"] = _command(data["liggghts"], "liggghts", source)
+        kw["liggghts_from"] = f"site key liggghts in {source}"
     if "workers" in data:
         kw["workers"] = _workers(data["workers"], "workers", source)
     if "ranks" in data:
@@ -145,6 +154,7 @@ def load_site() -> SiteSettings:
     env = os.environ
     if env.get("RICECAL_LIGGGHTS"):
         kw["liggghts"] = _command(env["RICECAL_LIGGGHTS"], "RICECAL_LIGGGHTS", "environment")
+        kw["liggghts_from"] = "environment variable RICECAL_LIGGGHTS"
     if env.get("RICECAL_WORKERS"):
         kw["workers"] = _workers(env["RICECAL_WORKERS"], "RICECAL_WORKERS", "environment")
     if env.get("RICECAL_RANKS"):

@@ -411,8 +411,7 @@
   command: [run, '{here}/small_rig.yaml']
   env: {RICECAL_LIGGGHTS: liggghts "}
   exit: 2
-  expect: RICECAL_LIGGGHTS
-  xfail: 'ricecal/site.py passes shlex''s ValueError through: the line says ''No closing quotation'' but not which setting'
+  expect: 'RICECAL_LIGGGHTS: cannot be split into words (No closing quotation): check its quotes'
 
 - name: env-site-missing
   file: small_rig.yaml
@@ -447,7 +446,7 @@
   command: [run, '{here}/small_rig.yaml', --no-progress]
   env: {RICECAL_LIGGGHTS: /nonexistent/liggghts}
   exit: 3
-  expect: /nonexistent/liggghts
+  expect: "'/nonexistent/liggghts' (from environment variable RICECAL_LIGGGHTS) not found"
 
 - name: liggghts-missing-behind-mpirun
   file: small_rig.yaml
