@@ -502,3 +502,17 @@ def test_settings_the_fitted_observables_cannot_tell_from_the_best_are_its_equal
     far = (0.0, residuals(rec, _table([36.0, 20.0, 40.0, 15.0, 4.9]), sd), {"value": 3.0}, None)    # z 6
     got = equally_good([best, near, far], best, ITEMS, 6.0)
     assert [t[2]["value"] for t in got] == [2.0]             # a gap of 0.75 is noise; 35.75 is not
+
+
+def test_a_candidate_is_judged_where_its_equals_best_meet_the_held_out_observables():
+    from ricecal.diagnose.diagnosis import representative
+
+    rec = _table([30.0, 20.0, 40.0, 15.0, 4.9])
+    sd = pd.Series(1.0, index=rec.index)
+    fit, held = ITEMS[:3], ITEMS[3:]
+    best = (0.25, residuals(rec, _table([30.5, 20.0, 40.0, 21.0, 4.9]), sd), {"value": 1.0}, None)  # held z 6
+    near = (1.0, residuals(rec, _table([31.0, 20.0, 40.0, 15.5, 4.9]), sd), {"value": 2.0}, None)  # held z 0.5
+    far = (36.0, residuals(rec, _table([36.0, 20.0, 40.0, 15.0, 4.9]), sd), {"value": 3.0}, None)  # fitted z 6
+    assert representative([best, near, far], best, fit, held, 6.0) is near
+    assert representative([best, near, far], best, fit, [], 6.0) is best     # nothing held out: the best fit
+    assert representative([best, far], best, fit, held, 6.0) is best         # far is told apart: not an equal

@@ -371,6 +371,27 @@ def equally_good(tried: Sequence[tuple], best: tuple, items: Sequence[str], marg
     return sorted(out, key=lambda t: t[0])
 
 
+def representative(tried: Sequence[tuple], best: tuple, fit_items: Sequence[str], held_items: Sequence[str],
+                   margin: float) -> tuple:
+    """The setting a candidate is judged at: of its best fitted setting and those the fitted
+    observables do not tell from it (:func:`equally_good`), the one whose held-out misfit is least.
+
+    The fitted observables know the candidate's parameter only to within that set; the held-out
+    ones (the flank profile) choose inside it, so that a rival, a check recording and the report
+    meet the candidate where all of the recording agrees, not at an arbitrary member of the set
+    (a slippery plate fitted as well with no rolling friction, where its profile missed by 8x).
+    Without held-out observables, or on a tie, the best fitted setting.
+    """
+    if not held_items:
+        return best
+
+    def held(t: tuple) -> float:
+        v = chi2(t[1], held_items)[0] if t[1] is not None else math.nan
+        return v if np.isfinite(v) else math.inf
+
+    return min([best, *equally_good(tried, best, fit_items, margin)], key=lambda t: (held(t), t[0]))
+
+
 def bracket_value(va: float, res_a: pd.DataFrame, vb: float, res_b: pd.DataFrame,
                   items: Sequence[str]) -> tuple[str, float] | None:
     """Where the fitted observable that misses most at setting ``va`` crosses zero between ``va``
@@ -672,7 +693,13 @@ def decide(cb: Calibrated, ranking: pd.DataFrame, signatures: dict[str, dict], c
             best, st, tried[name] = model_candidate(CATALOGUE[name], signatures[name], cb, notes)
             steps += st
             if best is not None:
-                modelled[name] = best
+                modelled[name] = representative(tried[name], best, cb.fit_items, cb.held_items, spec.bic_margin)
+                if modelled[name] is not best:
+                    rep = modelled[name]
+                    notes.append(f"{name}: judged at {rep[2]['words']} (fitted chi2 {rep[0]:.1f}, held-out "
+                                 f"{chi2(rep[1], cb.held_items)[0]:.1f}), which the fitted observables do not tell "
+                                 f"from its best fitted setting, {best[2]['words']} (fitted {best[0]:.1f}, held-out "
+                                 f"{chi2(best[1], cb.held_items)[0]:.1f})")
             apart, _ = separated({n: m[1] for n, m in modelled.items()}, {n: m[0] for n, m in modelled.items()},
                                  cb.fit_items, spec.bic_margin)
             if apart or len(modelled) >= MAX_MODELLED:

@@ -172,7 +172,8 @@ def markdown(dx: Diagnosis, figures: dict[str, Path | None]) -> str:
                   "order until the best two are told apart: step 0 is the probe itself (at the calibrated factors), "
                   "step 1 the linear refit, step 2 the refit after a secant update of the signature from step 1, "
                   "and a last step at the candidate's catalogue bound (at the calibrated factors) when none of "
-                  "these fits within noise. The best fitted chi2 is kept:", "",
+                  "these fits within noise. A candidate is judged at the setting, of its best fitted one and "
+                  "those the fitted observables do not tell from it, whose held-out chi2 is least:", "",
                   _md_table(st[[c for c in cols if c in st.columns]].rename(columns={"words": "setting"})), ""]
     if dx.after is not None:
         lines += [f"Recalibrated: {dx.after_setting['words']}, "
