@@ -26,7 +26,10 @@ NOT_NAMED = {"none", "ambiguous", "unconfirmed", "unexplained"}
 #: case folder -> (candidate that models the concealed physics, or None; verdicts that pass)
 CASES = {
     "null": (None, {"none"}),
-    "plate": ("plate_friction", {"named"}),                   # rice-plate friction 0.15
+    # rice-plate friction 0.15: named with the rules of 2026-12-12; since the base box widens to
+    # friction_rr 0.15, a rough funnel there fits as well (0.7 SD) and the 7.5 g check does not
+    # separate them (0.5 SD): a tie, not a wrong name
+    "plate": ("plate_friction", {"named", "ambiguous"}),
     "moist": ("cohesion", {"named"}),                         # sjkr 40 kJ/m^3
     "cohesion": ("cohesion", {"named"} | NOT_NAMED),          # sjkr 20 kJ/m^3: near the rig's noise
     "wall": ("wall_friction", {"named"} | NOT_NAMED),         # funnel and gate 0.9: ties with cohesion
