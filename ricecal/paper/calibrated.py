@@ -123,7 +123,11 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
         col["verification AOR, front (mean of L and R)"] = (
             f"{ver['mean_aor_deg']:.2f}° [{_num(iv.get('ci_low'), '.2f')}, {_num(iv.get('ci_high'), '.2f')}] "
             f"(95 %, {iv.get('n', len(ver.get('aor_deg', [])))} seeds)")
-        col["error of the mean vs physical"] = f"{err:+.2f} % ({'within' if abs(err) < CRITERION_PCT else 'outside'} 3 %)"
+        v = ver.get("verdict") or {}
+        unresolved = (f"; its 95 % interval reaches beyond ±3 %: ~{v['runs_to_resolve']} runs would resolve it"
+                      if v.get("resolved") is False and v.get("runs_to_resolve") else "")
+        col["error of the mean vs physical"] = (f"{err:+.2f} % ({'within' if abs(err) < CRITERION_PCT else 'outside'}"
+                                                f" 3 %{unresolved})")
         col["verification AOR, azimuthal mean"] = f"{_num(az.get('mean'), '.2f')}°"
     else:
         col["verification AOR, front (mean of L and R)"] = "—"
@@ -160,6 +164,10 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
     return col
 
 
+#: Where the README links a rice's records (the folder name is the rice's campaign file's stem).
+RECORDS_LINK = "docs/calibration"
+
+
 def _advice(cols: Mapping[str, dict], folders: Mapping[str, Path]) -> str:
     done = {r: _finished(_json(folders[r], "verification")) for r in cols}
     good = [r for r, v in done.items() if v and abs(v["rel_error_of_mean_pct"]) < CRITERION_PCT]
@@ -167,10 +175,21 @@ def _advice(cols: Mapping[str, dict], folders: Mapping[str, Path]) -> str:
                       for r, v in done.items() if v and r not in good and v.get("verdict"))
     missed = (" " + missed) if missed else ""
     if good:
-        return (f"For {' and '.join(good)}, take ricecal's friction_rr and rolling_rr above with the other "
-                "factors at the paper's Table 3 means and the cdt rolling model (`ricecal export "
-                "campaigns/<rice>.yaml --from-campaign` writes them as a LIGGGHTS include file); not the "
-                "paper's EDEM values, which give other angles in LIGGGHTS." + missed)
+        take = []
+        for r in good:
+            moved = list((_json(folders[r], "target") or {}).get("natural", {})) or ["friction_rr", "rolling_rr"]
+            held = {k: x for k, x in (done[r].get("point") or {}).items() if k not in moved}
+            also = f" (friction_rr held at {held['friction_rr']:g})" if "friction_rr" in held else ""
+            folder = f"{RECORDS_LINK}/{folders[r].name}"
+            take.append(f"For {r}, take ricecal's {' and '.join(moved)} above{also} with the other factors at the "
+                        f"paper's Table 3 means and the cdt rolling model: the LIGGGHTS include file in "
+                        f"[{folder}/material/]({folder}/material/) (`ricecal export campaigns/{folders[r].name}.yaml "
+                        f"--from-campaign {folder}`), not the paper's EDEM values, which give other angles in "
+                        "LIGGGHTS.")
+        unresolved = [r for r in good if (done[r].get("verdict") or {}).get("resolved") is False]
+        caveat = (f" The {' and '.join(unresolved)} mean is within 3 % but its 95 % interval is not yet: more "
+                  "verification seeds would settle it." if unresolved else "")
+        return " ".join(take) + caveat + missed
     return ("No rice has met the 3 % criterion at 40 g yet: do not take the paper's EDEM values into LIGGGHTS (they give "
             "other angles there: [docs/paper-comparison.md](docs/paper-comparison.md)); calibrate your rice with "
             "ricecal's chain." + missed)
