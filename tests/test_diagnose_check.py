@@ -72,9 +72,14 @@ def test_a_name_is_withdrawn_when_the_check_recording_is_not_predicted_better(tm
     assert "7.5 g" in v.text
     v = judge(named, [_check(rec, 80.0, 95.0)])
     assert v.kind == "unconfirmed" and v.candidate is None and "does not predict the check recording chk" in v.text
-    none = Verdict("none", None, "no missing physics detected")
-    v = judge(none, [_check(rec, 12.0, math.nan)])
-    assert v.kind == "none" and v.text.endswith("chi2 12.0 on 1")
+    none = Verdict("none", None, "no missing physics detected: the calibrated base model matches every fitted "
+                   "observable within noise")
+    v = judge(none, [_check(rec, 1.5, math.nan)])                  # p 0.22: the check agrees
+    assert v.kind == "none" and v.text.endswith("chi2 1.5 on 1")
+    v = judge(none, [_check(rec, 12.0, math.nan)])                 # p 5e-4: the check is not predicted
+    assert v.kind == "unexplained" and v.candidate is None
+    assert "but not the check recording(s) chk (chi2 12.0 on 1, p 0.00053)" in v.text
+    assert judge(none, [_check(rec, 12.0, math.nan)], alpha=1e-4).kind == "none"
     assert judge(named, []) is named
 
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass, replace
 from typing import Sequence
 
 import pandas as pd
+from scipy.stats import chi2 as chi2_dist
 
 from ricecal.diagnose.attribution import Verdict, chi2, item_table, pooled_sd, residuals
 from ricecal.model.design import Design
@@ -146,17 +147,30 @@ def run_checks(checks: Sequence[CheckRecording], base: Design, after: Design | N
     return out
 
 
-def judge(verdict: Verdict, checks: Sequence[Check]) -> Verdict:
-    """A named candidate must predict every check recording better than the base model does.
+def judge(verdict: Verdict, checks: Sequence[Check], alpha: float = 0.01) -> Verdict:
+    """A named candidate must predict every check recording better than the base model does, and
+    "no missing physics" must hold on every check recording too.
 
-    Otherwise the name is withdrawn ("unconfirmed"): it absorbed the fitted recording's misfit
-    without being the physics. Other verdicts get the check numbers appended.
+    A name that does not is withdrawn ("unconfirmed"): it absorbed the fitted recording's misfit
+    without being the physics. A base model that matches the diagnosed recording but misses a check
+    recording (its chi2 p < ``alpha``, the level of the base model's own test) has not shown that
+    nothing is missing: the verdict becomes "unexplained" (something the diagnosed recording alone
+    cannot show). Other verdicts get the check numbers appended.
     """
     if not checks:
         return verdict
     txt = "; ".join(f"check {c.name} ({c.rig_words}): chi2 {c.chi2_base:.1f}"
                     + (f" -> {c.chi2_after:.1f}" if math.isfinite(c.chi2_after) else "") + f" on {c.n}"
                     for c in checks)
+    if verdict.kind == "none":
+        missed = [(c, float(chi2_dist.sf(c.chi2_base, c.n))) for c in checks
+                  if math.isfinite(c.chi2_base) and c.n > 0 and chi2_dist.sf(c.chi2_base, c.n) < alpha]
+        if missed:
+            return Verdict("unexplained", None, "not explained: the base model matches the diagnosed recording "
+                           f"({verdict.text.split(': ', 1)[-1]}), but not the check recording(s) "
+                           + ", ".join(f"{c.name} (chi2 {c.chi2_base:.1f} on {c.n}, p {pv:.2g})" for c, pv in missed)
+                           + ": physics that the diagnosed recording alone cannot show is missing; none of the "
+                           "catalogue was simulated, as the diagnosed recording gave nothing to fit")
     if verdict.kind != "named":
         return replace(verdict, text=f"{verdict.text}; {txt}")
     worse = [c for c in checks if not (math.isfinite(c.chi2_after) and math.isfinite(c.chi2_base)

@@ -757,7 +757,7 @@ def decide(cb: Calibrated, ranking: pd.DataFrame, signatures: dict[str, dict], c
     checked = run_checks(checks, cb.point.design, after_design if verdict.kind == "named" else None,
                          cb.sim.like, cb.instrument) if checks else []
     notes += [n for c in checked for n in c.notes]
-    return Outcome(judge(verdict, checked), after, after_setting, steps, checked)
+    return Outcome(judge(verdict, checked, spec.alpha), after, after_setting, steps, checked)
 
 
 def run_diagnosis(recording: Recording, design: Design, engine, workers: int, timeout_s: float | None = None,
