@@ -37,7 +37,7 @@ logger = logging.getLogger(__name__)
 
 __all__ = [
     "Factor", "PAPER_FACTORS", "PAPER_CCD_LEVELS", "as_factors", "factor_table",
-    "plackett_burman", "paper_pb20", "path_value", "steepest_ascent", "steepest_path_from_effects",
+    "plackett_burman", "paper_pb20", "design_frame", "path_value", "steepest_ascent", "steepest_path_from_effects",
     "central_composite", "paper_ccd", "verification_design",
 ]
 
@@ -199,7 +199,9 @@ def factor_table(factors=None) -> pd.DataFrame:
                          for f in fs])
 
 
-def _frame(coded: np.ndarray, factors: Sequence[Factor], front: dict | None = None) -> pd.DataFrame:
+def design_frame(coded: np.ndarray, factors: Sequence[Factor], front: dict | None = None) -> pd.DataFrame:
+    """A design table from coded rows: ``run`` (1-based), the ``front`` columns, then each
+    factor's coded column (its symbol) and natural column (its key)."""
     coded = np.asarray(coded, dtype=float).reshape(-1, len(factors))
     coded = np.round(coded, 12) + 0.0  # clean -0.0 and float noise
     data = {"run": np.arange(1, coded.shape[0] + 1)}
@@ -275,7 +277,7 @@ def plackett_burman(factors=None, n_runs: int | None = None, generator: str = "p
     else:
         raise InputError(f"plackett_burman: generator {generator!r} must be 'pyDOE3' or 'cyclic'")
     logger.info("Plackett-Burman design: %d runs, %d factors (%s)", coded.shape[0], k, gen)
-    return _frame(coded, fs)
+    return design_frame(coded, fs)
 
 
 def paper_pb20() -> pd.DataFrame:
@@ -338,7 +340,7 @@ def steepest_ascent(start: Mapping, step: Mapping, n_steps: int, factors=None,
     for j, f in enumerate(fs):
         nat = path_value(s0[f.key], ds[f.key], i) if f.key in s0 else np.full(len(i), held.get(f.key, f.center))
         coded[:, j] = f.to_coded(nat)
-    return _frame(coded, fs, {"step": i})
+    return design_frame(coded, fs, {"step": i})
 
 
 def steepest_path_from_effects(effects, n_steps: int, base_factor: str | None = None,
@@ -487,7 +489,7 @@ def central_composite(factors_lowhigh, alpha="orthogonal", face: str = "circumsc
     coded = np.vstack(blocks)
     nz = (np.abs(coded) > 1e-12).sum(axis=1)
     ptype = np.where(nz == 0, "center", np.where(nz == 1, "axial", "factorial"))
-    df = _frame(coded, fs, {"point_type": ptype})
+    df = design_frame(coded, fs, {"point_type": ptype})
     df.attrs["alpha"] = a
     logger.info("CCD: %d factors, alpha=%.4g, face=%s, %d runs", k, a, face, len(df))
     return df
@@ -552,7 +554,7 @@ def verification_design(point: Mapping, n_replicates: int = 3, seeds: Sequence[i
     p = _named(point, fs, "point")
     row = [f.to_coded(p.get(f.key, f.center)) for f in fs]
     coded = np.tile(np.array(row, dtype=float), (n, 1))
-    return _frame(coded, fs, {"replicate": np.arange(1, n + 1), "seed": [int(s) for s in seeds]})
+    return design_frame(coded, fs, {"replicate": np.arange(1, n + 1), "seed": [int(s) for s in seeds]})
 
 
 def latin_hypercube(factors_lowhigh, n_runs: int, seed: int = 0) -> pd.DataFrame:
@@ -582,4 +584,4 @@ def latin_hypercube(factors_lowhigh, n_runs: int, seed: int = 0) -> pd.DataFrame
     if int(n_runs) != n_runs or n_runs < 2:
         raise InputError(f"latin_hypercube: n_runs={n_runs} must be an integer >= 2")
     u = qmc.LatinHypercube(d=len(fs), scramble=False, optimization="random-cd", seed=seed).random(int(n_runs))
-    return _frame(2.0 * u - 1.0, fs)
+    return design_frame(2.0 * u - 1.0, fs)
