@@ -57,7 +57,7 @@ import pandas as pd
 
 from ricecal.calibrate.spec import SECOND_RESPONSES, AdaptiveSpec
 from ricecal.calibrate.analysis import mean_interval
-from ricecal.calibrate.doe import _frame, latin_hypercube, verification_design
+from ricecal.calibrate.doe import design_frame, latin_hypercube, verification_design
 from ricecal.errors import InputError
 from ricecal.calibrate.surrogate import fit_gp
 
@@ -263,7 +263,7 @@ def reference_point(factors, closest_to: dict) -> tuple[np.ndarray, np.ndarray, 
 
 
 def _coded_frame(coded: np.ndarray, factors, first_run: int, **front) -> pd.DataFrame:
-    df = _frame(np.atleast_2d(coded), factors, None)
+    df = design_frame(np.atleast_2d(coded), factors, None)
     df["run"] = np.arange(first_run, first_run + len(df))
     for k, v in front.items():
         df[k] = v
@@ -302,7 +302,7 @@ class AdaptiveSearch:
 
     # ------------------------------------------------------------ bookkeeping
     def _run(self, df: pd.DataFrame, stage: str, seeds) -> pd.DataFrame:
-        points, runs = self.chain.run_points(stage, df, self.keys, seeds)
+        points, runs = self.chain.run_points(stage, df, self.keys, seeds, strategy="adaptive")
         runs = runs.assign(stage=stage)
         self.points.append(points.assign(stage=stage))
         self.runs.append(runs)

@@ -116,7 +116,7 @@ class Chain:
         self.out = Path(out) if out is not None else design.output_dir / "campaign"
         self.base = design.factors
         self.stages: dict[str, dict] = {}
-        self._problems: dict[str, list[dict]] = {}  # per stage: its last pass's jammed, failed, retried runs
+        self._problems: dict[str, list[dict]] = {}  # per stage: its jammed, failed, retried runs
         self._seen: dict[str, bool] = {}             # hash -> reused from the store (first time seen)
         self.sims: dict[str, int] = {}  # simulations a stage added to its strategy, jam and dt retries included
         self._charged: dict[str, set[str]] = {}  # strategy -> hashes it has been charged for
@@ -155,12 +155,13 @@ class Chain:
         return [RunRecord(p, self.store.run_dir(p.hash), self.store.load_result(p.hash), skipped=True)
                 for p in preps]
 
-    def run_points(self, stage: str, df: pd.DataFrame, keys: list[str], seeds: list[tuple[int, ...]]):
+    def run_points(self, stage: str, df: pd.DataFrame, keys: list[str], seeds: list[tuple[int, ...]],
+                   strategy: str = "chain"):
         """Run every design row x its seeds (one batch, then one batch of jam retries).
 
         Adds to the stage's problem list (the adaptive search runs its stage in several batches; a
         continued path first forgets its previous pass, :meth:`_forget`) and charges the stage the
-        runs new to its strategy (:meth:`_charge`)."""
+        runs new to ``strategy`` (:meth:`_charge`: "chain", or "adaptive" for the adaptive search)."""
         sps, owner = [], []
         for i, row_seeds_ in enumerate(seeds):
             f = Factors.from_mapping({k: float(f"{df[k].iloc[i]:.12g}") for k in keys}, f"campaign.{stage}", self.base)
@@ -210,16 +211,15 @@ class Chain:
             self._save(stage, aggregate(df, runs), runs, {"stage": stage, "stopped": True, "not_run": n})
             raise CampaignStop(f"{stage}: {n} of {len(runs)} runs are not in the store yet; "
                                f"`ricecal run {self.design.source}` runs them")
-        self._charge(stage, [r.prepared.hash for r in recs] + [r.prepared.hash for r in retry.values()])
+        self._charge(stage, strategy, [r.prepared.hash for r in recs] + [r.prepared.hash for r in retry.values()])
         return aggregate(df, runs), runs
 
-    def _charge(self, stage: str, hashes: list[str]) -> None:
-        """Count the runs a stage adds to its strategy (the chain's stages, or the adaptive search's).
+    def _charge(self, stage: str, strategy: str, hashes: list[str]) -> None:
+        """Count the runs a stage adds to its strategy (the chain, or the adaptive search).
 
         A run counts once a strategy: a CCD point on a path step, or a continued path's earlier
         steps, cost nothing more. The adaptive search has its own count, so that it is charged a run
         it shares with the chain as a search run alone would be."""
-        strategy = "adaptive" if stage.startswith("adaptive") else "chain"
         charged = self._charged.setdefault(strategy, set())
         new = set(hashes) - charged
         charged |= new

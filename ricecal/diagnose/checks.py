@@ -163,8 +163,8 @@ def judge(verdict: Verdict, checks: Sequence[Check], alpha: float = 0.01) -> Ver
                     + (f" -> {c.chi2_after:.1f}" if math.isfinite(c.chi2_after) else "") + f" on {c.n}"
                     for c in checks)
     if verdict.kind == "none":
-        missed = [(c, float(chi2_dist.sf(c.chi2_base, c.n))) for c in checks
-                  if math.isfinite(c.chi2_base) and c.n > 0 and chi2_dist.sf(c.chi2_base, c.n) < alpha]
+        p_base = [(c, float(chi2_dist.sf(c.chi2_base, c.n))) for c in checks if math.isfinite(c.chi2_base) and c.n > 0]
+        missed = [(c, pv) for c, pv in p_base if pv < alpha]
         if missed:
             return Verdict("unexplained", None, "not explained: the base model matches the diagnosed recording "
                            f"({verdict.text.split(': ', 1)[-1]}), but not the check recording(s) "

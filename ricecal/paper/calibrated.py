@@ -83,15 +83,19 @@ def _significant(effects: pd.DataFrame, p_col: str, alpha: float = 0.05) -> str:
     return ", ".join(sig) or "none"
 
 
+#: The factors the paper calibrated (X5, X6; its Table 6 path and verification point).
+PAPER_CALIBRATED = ("friction_rr", "rolling_rr")
+
+
 def _factor_rows(rice: str, folder: Path, calibrated: Mapping[str, float]) -> dict[str, str]:
     """A row per factor the paper calibrated (X5, X6) or the chain moves: ricecal's value (or the one
     it holds) and the paper's EDEM value (its calibrated X5, X6; a Table 3 mean for the others)."""
-    edem = dict(zip(("friction_rr", "rolling_rr"), VERIFICATION_POINT[rice]))
+    edem = dict(zip(PAPER_CALIBRATED, VERIFICATION_POINT[rice]))
     screening = _json(folder, "screening") or {}
     moving = list(calibrated) or list(screening.get("selected", []))
     held = {**screening.get("held", {}), **(_json(folder, "steepest_ascent") or {}).get("held", {})}
     rows = {}
-    for key in dict.fromkeys(["friction_rr", "rolling_rr", *moving]):
+    for key in dict.fromkeys([*PAPER_CALIBRATED, *moving]):
         f = FACTOR_BY_KEY[key]
         if key in calibrated:
             mine = f"{calibrated[key]:.4g}"
@@ -177,9 +181,10 @@ def _advice(cols: Mapping[str, dict], folders: Mapping[str, Path]) -> str:
     if good:
         take = []
         for r in good:
-            moved = list((_json(folders[r], "target") or {}).get("natural", {})) or ["friction_rr", "rolling_rr"]
-            held = {k: x for k, x in (done[r].get("point") or {}).items() if k not in moved}
-            also = f" (friction_rr held at {held['friction_rr']:g})" if "friction_rr" in held else ""
+            moved = list((_json(folders[r], "target") or {}).get("natural", {})) or list(PAPER_CALIBRATED)
+            point = done[r].get("point") or {}
+            held = [f"{k} held at {point[k]:g}" for k in PAPER_CALIBRATED if k not in moved and k in point]
+            also = f" ({', '.join(held)})" if held else ""
             folder = f"{RECORDS_LINK}/{folders[r].name}"
             take.append(f"For {r}, take ricecal's {' and '.join(moved)} above{also} with the other factors at the "
                         f"paper's Table 3 means and the cdt rolling model: the LIGGGHTS include file in "
