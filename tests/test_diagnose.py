@@ -313,21 +313,26 @@ def test_contenders_are_every_significant_candidate_in_the_linear_refits_order()
     assert name is None and "likelihood-ratio p-value is 0.05" in why
 
 
-def test_a_calibration_on_the_box_edge_widens_the_box_within_physical_limits():
+def test_a_calibration_on_the_box_edge_widens_the_box_within_the_table3_range_for_rice():
     from ricecal.diagnose.diagnosis import widen
     from ricecal.diagnose.spec import parse_diagnose
 
     f = parse_diagnose({"factors": {"friction_rr": [0.45, 0.75], "rolling_rr": [0.02, 0.08]}}, "d.yaml", 3).factors
     assert widen(f, np.array([0.3, -0.5])) == f                               # inside: unchanged
     hi = widen(f, np.array([1.0, 0.2]))
-    assert (hi[0].low, hi[0].high) == (0.45, 1.05) and hi[1] == f[1]          # one box width beyond the high end
+    assert (hi[0].low, hi[0].high) == (0.45, 0.95) and hi[1] == f[1]          # a box width beyond, clipped at 0.95
+    assert widen(f, np.array([-1.0, 0.0])) == f                               # 0.45 is Table 3's low end already
     lo = widen(f, np.array([0.0, -1.0]))
-    assert (lo[1].low, lo[1].high) == (0.0, 0.08)                             # clipped at rolling friction 0
-    assert widen(lo, np.array([0.0, -1.0]))[1] == lo[1]                       # at the physical limit: cannot widen
+    assert (lo[1].low, lo[1].high) == (0.001, 0.08)                           # clipped at Table 3's 0.001
+    assert widen(lo, np.array([0.0, -1.0]))[1] == lo[1]                       # at the Table 3 limit: cannot widen
+    wide = parse_diagnose({"factors": {"friction_rr": [0.3, 1.2]}}, "d.yaml", 3).factors
+    assert widen(wide, np.array([1.0])) == wide                               # a box beyond Table 3 is not narrowed
+    f = parse_diagnose({"factors": {"friction_rr": [0.55, 0.75], "rolling_rr": [0.02, 0.08]}}, "d.yaml", 3).factors
+    hi = widen(f, np.array([1.0, 0.2]))
     # the coded points of the old box, re-expressed in the new one, keep their natural values
     x_old = np.array([[-1.0, 1.0], [1.0, -1.0]])
     x_new = np.array([[w.to_coded(o.to_natural(c)) for o, w, c in zip(f, hi, row)] for row in x_old])
-    np.testing.assert_allclose([hi[0].to_natural(c) for c in x_new[:, 0]], [0.45, 0.75])
+    np.testing.assert_allclose([hi[0].to_natural(c) for c in x_new[:, 0]], [0.55, 0.75])
 
 
 def test_diagnosis_runs_at_a_stable_step_and_retries_a_failed_run_at_half_of_it():
@@ -392,7 +397,7 @@ def test_a_factor_that_reaches_the_edge_only_after_another_was_widened_is_widene
     cb = calibrate(Plane(), spec, design, design, spec.factors, ("aor_deg", "discharge_rate_g_s"),
                    _table(plane(0.9, 0.09), sd=0.2), ITEMS, [], notes)
     fr, rr = cb.factors
-    assert (fr.low, fr.high) == (0.45, 1.05) and (rr.low, rr.high) == (0.02, 0.14)
+    assert (fr.low, fr.high) == (0.45, 0.95) and (rr.low, rr.high) == (0.02, 0.14)   # 0.95: Table 3's end
     assert sum("not yet widened" in n for n in notes) == 1 and not cb.edge
     assert cb.point.design.factors.friction_rr == pytest.approx(0.9, abs=1e-6)
     assert cb.point.design.factors.rolling_rr == pytest.approx(0.09, abs=1e-6)
@@ -516,3 +521,61 @@ def test_a_candidate_is_judged_where_its_equals_best_meet_the_held_out_observabl
     assert representative([best, near, far], best, fit, held, 6.0) is near
     assert representative([best, near, far], best, fit, [], 6.0) is best     # nothing held out: the best fit
     assert representative([best, far], best, fit, held, 6.0) is best         # far is told apart: not an equal
+
+
+def test_a_probe_change_is_weighed_against_the_simulations_own_scatter():
+    from ricecal.diagnose.attribution import signature_chi2
+
+    point = _table([30.0, 20.0, 40.0, 15.0, 0.1], sd=1.0, n=3)
+    assert signature_chi2(point, point, pd.Series(1.0, index=ITEMS), ITEMS) == (0.0, 5, 1.0)
+    se = math.sqrt(1 / 3 + 1 / 2)                      # one repeat's sd 1, 3 and 2 seeds
+    probe = _table([30.0 + 3 * se, 20.0, 40.0, 15.0, 0.1], sd=1.0, n=2)
+    c2, m, p = signature_chi2(probe, point, pd.Series(1.0, index=ITEMS), ITEMS)
+    assert (c2, m) == (pytest.approx(9.0), 5) and p == pytest.approx(0.109, abs=1e-3)
+    assert signature_chi2(probe, point, pd.Series(1.0, index=ITEMS), ITEMS[1:])[:2] == (0.0, 4)
+
+
+def test_a_probe_within_the_scatter_is_simulated_farther_up_its_range():
+    """Cohesion's default probe (5 kJ/m^3) leaves a pile within noise; the ladder goes 4x as far
+    (20 kJ/m^3), where the change is clear, and stops; a probe with a clear change is kept; a
+    discrete candidate has no farther probe; a farther probe with no pile ends the ladder. Every
+    probe simulated is returned (attribute() ranks a candidate by the one whose refit fits best)."""
+    from types import SimpleNamespace
+
+    from conftest import CAMPAIGNS
+    from ricecal.diagnose.diagnosis import Point, probe_ladder
+
+    d = load_design(CAMPAIGNS / "diagnose" / "design.yaml")
+    point = _table([30.0, 20.0, 40.0, 15.0, 0.1], sd=1.0, n=3)
+    asked = []
+
+    def response(design):             # AOR rises 1 deg per kJ/m^3 beyond 10 kJ/m^3 (a threshold effect)
+        k = design.contact.cohesion_energy_density_rr if design.contact.cohesion else 0.0
+        if k > 50_000:
+            return None                 # an arch: no pile
+        return _table([30.0 + max(0.0, k - 10_000) / 1000, 20.0, 40.0, 15.0, 0.1], sd=1.0, n=2)
+
+    def points(named, keys, min_ok=2):
+        asked.extend(n for n, _ in named)
+        return {n: Point(n, des, response(des), 2, (), (), "no pile") for n, des in named}
+
+    cb = SimpleNamespace(point=SimpleNamespace(design=d, table=point), spec=parse_diagnose({}, "d.yaml", 3),
+                         sd=pd.Series(1.0, index=ITEMS), fit_items=ITEMS, keys=ITEMS, sim=SimpleNamespace(points=points))
+    coh, plate, finer = CATALOGUE["cohesion"], CATALOGUE["plate_friction"], CATALOGUE["finer_clump"]
+    clear = _table([25.0, 20.0, 40.0, 15.0, 0.1], sd=1.0, n=2)
+    notes: list[str] = []
+    out = probe_ladder(cb, [coh, plate, finer], {"cohesion": (5000.0, Point("p", d, response(coh.apply(d, 5000.0)), 2, (), ())),
+                                                 "plate_friction": (0.15, Point("p", d, clear, 2, (), ())),
+                                                 "finer_clump": (1.0, Point("p", d, point, 2, (), ()))}, notes)
+    assert asked == ["cohesion-far1"]
+    assert [v for v, _ in out["cohesion"]] == [5000.0, 20_000.0]
+    assert out["cohesion"][-1][1].table.loc["aor_deg", "mean"] == 40.0
+    assert [v for v, _ in out["plate_friction"]] == [0.15] and [v for v, _ in out["finer_clump"]] == [1.0]
+    assert "probed 4 times as far from the base value, at cohesion energy density 2e+04 J/m^3" in notes[0]
+
+    asked.clear()
+    notes.clear()
+    weak = _table([30.2, 20.0, 40.0, 15.0, 0.1], sd=1.0, n=2)      # still within noise at 20 kJ/m^3 ...
+    out = probe_ladder(cb, [coh], {"cohesion": (20_000.0, Point("p", d, weak, 2, (), ()))}, notes)
+    assert asked == ["cohesion-far1"] and [v for v, _ in out["cohesion"]] == [20_000.0]   # 80 kJ/m^3 arches
+    assert "gave no measurable pile (no pile); no farther probe" in notes[-1]

@@ -299,7 +299,7 @@ def _named(values: Mapping, fs: Sequence[Factor], what: str) -> dict[str, float]
 
 
 def path_value(start: float, step: float, i):
-    """Natural value at 1-based path step(s) ``i`` of a path from ``start`` in equal ``step``\ s
+    """Natural value at 1-based path step(s) ``i`` of a path from ``start`` by equal steps of ``step``
     (rounded to 12 decimals, so that steps of 0.05 land on 0.45, 0.5, ... exactly)."""
     return np.round(start + (np.asarray(i) - 1) * step, 12)
 

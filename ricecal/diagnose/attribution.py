@@ -267,6 +267,55 @@ def signature(probe: pd.DataFrame, base: pd.DataFrame) -> pd.Series:
     return pd.Series({i: probe.loc[i, "mean"] - base.loc[i, "mean"] for i in items}, dtype=float)
 
 
+def signature_chi2(probe: pd.DataFrame, point: pd.DataFrame, sd: pd.Series,
+                   items: Sequence[str]) -> tuple[float, int, float]:
+    """Is a probe's change from the calibrated point above the simulations' own scatter?
+
+    Both are simulations, so no camera term enters: z_i = (probe_i - point_i) / SE_i with
+    :func:`combined_se` (pooled one-repeat scatter, floored by resolution), summed in squares over
+    ``items`` and tested against chi-square(m).
+
+    Returns
+    -------
+    (chi2, m, p) : (float, int, float)
+        The sum of z^2, the items counted, and its upper-tail p-value (small: a real change).
+    """
+    c2, m = 0.0, 0
+    for i in items:
+        if i not in probe.index or i not in point.index:
+            continue
+        se = combined_se(probe.loc[i], point.loc[i], sd.get(i, math.nan))
+        d = probe.loc[i, "mean"] - point.loc[i, "mean"]
+        if se > 0 and np.isfinite(d):
+            c2, m = c2 + (d / se) ** 2, m + 1
+    return c2, m, (float(stats.chi2.sf(c2, m)) if m else math.nan)
+
+
+#: A probe whose change is within the scatter is repeated this many times as far from the base value.
+PROBE_LADDER = 4.0
+#: At most this many farther probes a candidate.
+MAX_PROBE_RUNGS = 2
+
+
+def farther_probe(base: float, probe: float, bounds: tuple[float, float], factor: float = PROBE_LADDER) -> float | None:
+    """The next probe on the ladder: ``factor`` times as far from ``base``, clipped to ``bounds``.
+
+    None when ``probe`` already lies on the bound it moves towards.
+
+    >>> farther_probe(0.0, 5000.0, (0.0, 100000.0))
+    20000.0
+    >>> farther_probe(0.0, 50000.0, (0.0, 100000.0))
+    100000.0
+    >>> farther_probe(0.0, 100000.0, (0.0, 100000.0)) is None
+    True
+    >>> farther_probe(0.45, 0.15, (0.05, 1.0))
+    0.05
+    """
+    lo, hi = bounds
+    v = min(hi, max(lo, base + factor * (probe - base)))
+    return None if abs(v - probe) <= 1e-12 * max(1.0, abs(probe)) else float(v)
+
+
 @dataclass(frozen=True)
 class Verdict:
     """What diagnose concludes."""

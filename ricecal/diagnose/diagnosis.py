@@ -15,7 +15,9 @@
    z^2. "No missing physics detected" when chi2 is within its chi-square(m - k) range at
    ``alpha`` and no |z| passes the Bonferroni bound.
 3. **Attribution.** Each candidate (:mod:`ricecal.diagnose.candidates`) is simulated at its probe
-   value around the calibrated point; its signature is the observables' change. Base and
+   value around the calibrated point; its signature is the observables' change. A probe whose
+   change lies within the simulations' scatter is simulated farther up its range
+   (:func:`probe_ladder`), so that a threshold effect such as cohesion is not lost. Base and
    base + candidate are refitted linearly (bounded least squares on the coded factors and
    the candidate's parameter); ranked by BIC (chi2 + p ln m), with the likelihood-ratio
    p-value and the share of the base misfit explained. The best one goes on when it is
@@ -50,6 +52,7 @@ import pandas as pd
 from ricecal.diagnose.attribution import (MAX_MODELLED, RIVAL_SD, LinearModel, Refit, Verdict, base_is_clean,
                                           calibration_points, chi2, chi2_gap, confirm, contenders, fit_linear,
                                           item_table, pooled_sd, rank, refit, residuals, screen, separated, signature,
+                                          signature_chi2, farther_probe, MAX_PROBE_RUNGS, PROBE_LADDER,
                                           solve_calibration, told_apart, words)
 from ricecal.diagnose.candidates import CATALOGUE, Candidate
 from ricecal.diagnose.instrument import instrument_sd
@@ -506,17 +509,21 @@ def widen(factors: tuple, coded: np.ndarray) -> tuple:
     """The factors whose coded point lies on the box's edge, widened by the box's width beyond it.
 
     A factor at its high end (coded >= 0.999) gets ``high + (high - low)``, at its low end
-    ``low - (high - low)``, each clipped to the factor's physical limits (an open lower limit
-    stays 1e-6 of the range inside); the others are unchanged.
+    ``low - (high - low)``, each clipped to the factor's range for rice in the paper's Table 3
+    (:data:`~ricecal.model.factors.FACTORS` ``low``..``high``, e.g. rice-rice friction 0.45..0.95):
+    a base model that reaches a recording only with a value no rice has been measured at stands in
+    for physics it lacks (a sliding friction of 1.05 absorbed 40 kJ/m^3 of cohesion; one of 0.15, a
+    slippery plate), and the attribution, not the base, should find that. A box already beyond the
+    Table 3 range is not narrowed; the others are unchanged.
     """
     out = []
     for f, c in zip(factors, np.asarray(coded, float)):
         info, width = FACTOR_BY_KEY[f.key], f.high - f.low
         lo, hi = f.low, f.high
         if c >= 0.999:
-            hi = min(info.max_value, f.high + width)
+            hi = max(f.high, min(info.high, f.high + width))
         elif c <= -0.999:
-            lo = max(info.min_value + (1e-6 * width if info.open_min else 0.0), f.low - width)
+            lo = min(f.low, max(info.low, f.low - width))
         out.append(f if (lo, hi) == (f.low, f.high) else f.with_levels(float(f"{lo:.6g}"), float(f"{hi:.6g}")))
     return tuple(out)
 
@@ -559,7 +566,7 @@ def calibrate(sim: Simulator, spec: DiagnoseSpec, design: Design, base_design: D
         notes.append(("the base calibration stopped at the edge of diagnose.factors; the box was widened by its own "
                       "width beyond that edge" if calp is None else
                       "the point reached the edge in a factor not yet widened; widened that factor too")
-                     + " (within the factors' physical limits) to "
+                     + " (within the factors' Table 3 range for rice) to "
                      + ", ".join(f"{f.key} {f.low:.4g}..{f.high:.4g}" for f in factors)
                      + ", the linear model re-expressed in it, and the point solved again")
         calp = simulated(coded_cal)
@@ -589,7 +596,7 @@ def calibrate(sim: Simulator, spec: DiagnoseSpec, design: Design, base_design: D
         notes.append(f"the base calibration stopped at the edge of {'the widened ' if factors != box else ''}"
                      f"diagnose.factors: {', '.join(edge)}; the base model cannot meet the recorded responses "
                      "inside it (a sign of missing physics"
-                     + (f"; {', '.join(stuck)} cannot widen beyond its physical limit" if stuck else "") + ")")
+                     + (f"; {', '.join(stuck)} cannot widen beyond its Table 3 range for rice" if stuck else "") + ")")
     sd = pooled_sd([rec, calp.table] + [t for t in tables[:len(cal)] if t is not None])
     cam = instrument_sd(spec.instrument)
     base = residuals(rec, calp.table, sd, "base", cam)
@@ -626,6 +633,7 @@ def attribute(cb: Calibrated, notes: list[str]) -> tuple[dict[str, dict], list[R
     refits: list[Refit] = []
     cands = [(CATALOGUE[n], _probe_value(CATALOGUE[n], cal_design, probe)) for n, probe in spec.candidates]
     probes = cb.sim.points([(c.name, _probe_seeds(c.apply(cal_design, v), spec)) for c, v in cands], cb.keys)
+    measured: dict[str, tuple[float, Point]] = {}
     for c, v in cands:
         pt = probes[c.name]
         if pt.table is None and not c.discrete:  # the probe jammed, failed or lay flat: half-way, once
@@ -640,16 +648,83 @@ def attribute(cb: Calibrated, notes: list[str]) -> tuple[dict[str, dict], list[R
             notes.append(f"{c.name}: its probe ({c.describe(v)}) gave no measurable pile ({pt.error}); "
                          "not ranked")
             continue
-        sig = signature(pt.table, cb.point.table)
+        measured[c.name] = (v, pt)
+    rungs = probe_ladder(cb, [c for c, _ in cands if c.name in measured], measured, notes)
+    for c, _ in cands:
+        if c.name not in rungs:
+            continue
         b0, lo, hi = c.base(cal_design), *c.bounds(cal_design)
-        step = v - b0
-        tb = tuple(sorted(((lo - b0) / step, (hi - b0) / step)))
-        r = refit(c.name, cb.point.table, cb.rec, cb.sd, cb.model, cb.coded_cal, cb.fit_items, sig, tb,
-                  fixed_theta=1.0 if c.discrete else None, instrument=cb.instrument)
+        best = None
+        for v, pt in rungs[c.name]:  # each simulated probe linearises the candidate; the best refit speaks for it
+            sig = signature(pt.table, cb.point.table)
+            step = v - b0
+            tb = tuple(sorted(((lo - b0) / step, (hi - b0) / step)))
+            r = refit(c.name, cb.point.table, cb.rec, cb.sd, cb.model, cb.coded_cal, cb.fit_items, sig, tb,
+                      fixed_theta=1.0 if c.discrete else None, instrument=cb.instrument)
+            if best is None or r.chi2 < best[0].chi2 - 1e-9:
+                best = (r, v, pt, sig, step, tb)
+        r, v, pt, sig, step, tb = best
+        if len(rungs[c.name]) > 1:
+            notes.append(f"{c.name}: ranked by its probe at {c.describe(v)}, whose linear refit fits best "
+                         f"(chi2 {r.chi2:.1f}) of the {len(rungs[c.name])} probes simulated")
         refits.append(r)
         signatures[c.name] = {"probe": v, "base": b0, "status": "ok", "signature": sig, "refit": r, "point": pt,
                               "value": b0 + r.theta * step, "theta_bounds": tb}
     return signatures, refits
+
+
+def probe_ladder(cb: Calibrated, cands: Sequence[Candidate], measured: dict[str, tuple[float, Point]],
+                 notes: list[str]) -> dict[str, list[tuple[float, Point]]]:
+    """Probes whose change lies within the simulations' scatter, simulated farther up their range.
+
+    A probe chosen a small way up a parameter's range (cohesion's 5 kJ/m^3 is a twentieth of the
+    water-bridge range) can leave no change a linear refit could use, and its candidate is then
+    never simulated, however well it would fit. While a continuous candidate's last probe changes
+    the fitted observables within noise (:func:`~ricecal.diagnose.attribution.signature_chi2`
+    p >= ``diagnose.alpha``), it is simulated again at
+    :data:`~ricecal.diagnose.attribution.PROBE_LADDER` times its distance from the base value
+    (clipped to the catalogue's bound), at most
+    :data:`~ricecal.diagnose.attribution.MAX_PROBE_RUNGS` times; the candidates' rungs are
+    simulated together. A rung that gives no measurable pile ends the ladder.
+
+    Returns
+    -------
+    dict
+        By candidate name: every simulated probe, nearest first, as (value, point).
+    """
+    design, spec = cb.point.design, cb.spec
+    out = {name: [vp] for name, vp in measured.items()}
+    for rung in range(1, MAX_PROBE_RUNGS + 1):
+        todo = []
+        for c in cands:
+            if c.discrete or c.name not in out:
+                continue
+            v, pt = out[c.name][-1]
+            c2, m, p = signature_chi2(pt.table, cb.point.table, cb.sd, cb.fit_items)
+            if not (m and p >= spec.alpha):
+                continue
+            far = farther_probe(c.base(design), v, c.bounds(design))
+            if far is None:
+                notes.append(f"{c.name}: its probe at its bound ({c.describe(v)}) changes the fitted observables "
+                             f"within the simulations' scatter (chi2 {c2:.1f} on {m}, p {p:.2f})")
+                continue
+            notes.append(f"{c.name}: its probe ({c.describe(v)}) changed the fitted observables within the "
+                         f"simulations' scatter (chi2 {c2:.1f} on {m}, p {p:.2f}); probed {PROBE_LADDER:g} times "
+                         f"as far from the base value, at {c.describe(far)}")
+            todo.append((c, far))
+        if not todo:
+            break
+        pts = cb.sim.points([(f"{c.name}-far{rung}", _probe_seeds(c.apply(design, far), spec)) for c, far in todo],
+                            cb.keys)
+        for c, far in todo:
+            pt = pts[f"{c.name}-far{rung}"]
+            if pt.table is None:
+                notes.append(f"{c.name}: the farther probe ({c.describe(far)}) gave no measurable pile ({pt.error}); "
+                             "no farther probe")
+                cands = [x for x in cands if x.name != c.name]
+                continue
+            out[c.name].append((far, pt))
+    return out
 
 
 @dataclass(frozen=True)
@@ -681,7 +756,7 @@ def decide(cb: Calibrated, ranking: pd.DataFrame, signatures: dict[str, dict], c
                              "judge whether it is plausible before trusting the calibrated values"
                              if cb.widened else
                              f", but at the edge of diagnose.factors ({', '.join(edge)}), which cannot widen beyond "
-                             "the factors' physical limits: judge the calibrated values before trusting them"))
+                             "the factors' Table 3 range for rice: judge the calibrated values before trusting them"))
         chosen = None
     else:
         chosen, why = screen(ranking, spec)

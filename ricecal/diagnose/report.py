@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from ricecal.diagnose.candidates import CATALOGUE
-from ricecal.diagnose.attribution import chi2, words
+from ricecal.diagnose.attribution import MAX_PROBE_RUNGS, PROBE_LADDER, chi2, words
 from ricecal.diagnose.diagnosis import Diagnosis, natural
 from ricecal.figures import plt, save_png
 from ricecal.diagnose.observables_text import WORDS
@@ -155,8 +155,10 @@ def markdown(dx: Diagnosis, figures: dict[str, Path | None]) -> str:
         rk["value"] = [dx.signatures[c]["value"] for c in rk["candidate"]]
         rk["setting"] = [CATALOGUE[c].describe(v) for c, v in zip(rk["candidate"], rk["value"])]
         rk["probe"] = [CATALOGUE[c].describe(dx.signatures[c]["probe"]) for c in rk["candidate"]]
-        lines += ["Each candidate simulated at its probe around the calibrated point; base and base + candidate "
-                  "refitted linearly to the fitted observables; ranked by BIC (chi2 + parameters x ln m).", "",
+        lines += ["Each candidate simulated at its probe around the calibrated point (a probe whose change lies "
+                  f"within the simulations' scatter again at {PROBE_LADDER:g} times its distance from the base value, "
+                  f"at most {MAX_PROBE_RUNGS} times, up to the catalogue's bound; the probe column gives the one whose refit fits best); base and base + "
+                  "candidate refitted linearly to the fitted observables; ranked by BIC (chi2 + parameters x ln m).", "",
                   _md_table(rk[["candidate", "probe", "setting", "chi2", "m", "delta_bic", "p_lr",
                                "share_explained", "p_fit"]]), "", "![candidates](candidates.png)", ""]
         lines += [f"- **{c.name}** — {c.story}." for c in (CATALOGUE[n] for n in rk["candidate"])]
