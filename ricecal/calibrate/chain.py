@@ -196,7 +196,9 @@ class Chain:
                          "dt_retry": j in retry and first.get("status") == "failed",
                          "dt_fraction": rec.prepared.statepoint.simulation.dt_fraction,
                          "first_status": first.get("status") if j in retry else None,
-                         "first_hash": recs[j].prepared.hash if j in retry else None, "error": r.get("error")})
+                         "first_hash": recs[j].prepared.hash if j in retry else None,
+                         "first_wall_time_s": first.get("wall_time_s") if j in retry else None,
+                         "error": r.get("error")})
             if (r.get("status") != "ok" or j in retry) and r:  # r empty: not run yet (ricecal report)
                 problems.append({"stage": stage, "point": owner[j], "seed": sps[j].seed,
                                  "status": r.get("status"), "taps": r.get("taps"), "run_dir": self._shown(rec.run_dir),

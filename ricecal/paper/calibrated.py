@@ -63,6 +63,29 @@ def _ran(folder: Path) -> pd.DataFrame | None:
     return None if runs is None else runs[runs["status"].isin(RAN)]
 
 
+def spent(runs: pd.DataFrame | None) -> tuple[int, float]:
+    """Runs and core-hours behind a campaign's ``runs.csv`` rows that ran.
+
+    A run is one distinct state point (a CCD point on a path step is one run in two stages' rows);
+    a retried run (jam or time-step retry) is two: its first attempt (``first_hash``,
+    ``first_wall_time_s``) and the retry.
+
+    >>> rows = pd.DataFrame({"statepoint_hash": ["a", "a", "b"], "wall_time_s": [3600.0, 3600.0, 1800.0],
+    ...                      "first_hash": [None, None, "b0"], "first_wall_time_s": [None, None, 900.0]})
+    >>> spent(rows)
+    (3, 1.75)
+    """
+    if runs is None or not len(runs):
+        return 0, 0.0
+    runs = runs.drop_duplicates("statepoint_hash")
+    hours = float(pd.to_numeric(runs["wall_time_s"], errors="coerce").sum()) / 3600
+    first = runs[runs["first_hash"].notna()] if "first_hash" in runs else runs.iloc[:0]
+    first = first[~first["first_hash"].isin(runs["statepoint_hash"])].drop_duplicates("first_hash")
+    if "first_wall_time_s" in first:
+        hours += float(pd.to_numeric(first["first_wall_time_s"], errors="coerce").sum()) / 3600
+    return len(runs) + len(first), hours
+
+
 def _status(folder: Path) -> str:
     camp = _json(folder, "campaign") or {}
     if not camp:
@@ -159,11 +182,7 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
     if strat is not None and len(strat) > 1:
         col["adaptive: simulations, error of the mean"] = ", ".join(
             f"{r.strategy} {int(r.simulations)} / {r.aor_error_of_mean_pct:+.2f} %" for r in strat.itertuples())
-    runs = _ran(folder)
-    if runs is not None:  # a CCD point on a path step is one run in two stages' rows
-        runs = runs.drop_duplicates("statepoint_hash")
-    n, hours = (0, 0.0) if runs is None else (len(runs), float(pd.to_numeric(runs["wall_time_s"],
-                                                                            errors="coerce").sum()) / 3600)
+    n, hours = spent(_ran(folder))
     col["runs, core-hours"] = f"{n}, {hours:.1f}"
     return col
 
