@@ -30,7 +30,9 @@ CASES = {
     # friction_rr 0.15, a rough funnel there fits as well (0.7 SD) and the 7.5 g check does not
     # separate them (0.5 SD): a tie, not a wrong name
     "plate": ("plate_friction", {"named", "ambiguous"}),
-    "moist": ("cohesion", {"named"}),                         # sjkr 40 kJ/m^3 (a known failure: KNOWN_WRONG)
+    # sjkr 40 kJ/m^3: named with the rules of 2026-12-12; since the base box widens (within Table 3),
+    # cohesion fits best but a finer clump is within the noise on the recording and its 7.5 g check
+    "moist": ("cohesion", {"named", "ambiguous"}),
     "cohesion": ("cohesion", {"named"} | NOT_NAMED),          # sjkr 20 kJ/m^3: near the rig's noise
     "wall": ("wall_friction", {"named"} | NOT_NAMED),         # funnel and gate 0.9: ties with cohesion
     "drop": (None, NOT_NAMED - {"none"}),                     # outlet 40 mm stated as 20: located, not named
@@ -46,11 +48,7 @@ CASES = {
 
 
 #: cases whose committed report, made by the current rules, names a wrong candidate: why, until mended
-KNOWN_WRONG = {
-    "moist": "the current rules name wall_friction for 40 kJ/m^3 of cohesion: the base box widens friction_rr "
-             "to 1.05, which absorbs most of the cohesion (base chi2 25.8, was 176), and cohesion's probe at "
-             "5 kJ/m^3 leaves no linear signature, so cohesion is never simulated (docs/measurements.md)",
-}
+KNOWN_WRONG: dict[str, str] = {}
 
 
 def test_every_committed_case_has_its_expectation_here():
