@@ -26,10 +26,8 @@ NOT_NAMED = {"none", "ambiguous", "unconfirmed", "unexplained"}
 #: case folder -> (candidate that models the concealed physics, or None; verdicts that pass)
 CASES = {
     "null": (None, {"none"}),
-    # rice-plate friction 0.15: named with the rules of 2026-12-12; since the base box widens to
-    # friction_rr 0.15, a rough funnel there fits as well (0.7 SD) and the 7.5 g check does not
-    # separate them (0.5 SD): a tie, not a wrong name
-    "plate": ("plate_friction", {"named", "ambiguous"}),
+    # rice-plate friction 0.15: named (a tie with a rough funnel while the base box widened friction_rr to 0.15)
+    "plate": ("plate_friction", {"named"}),
     # sjkr 40 kJ/m^3: named with the rules of 2026-12-12; since the base box widens (within Table 3),
     # cohesion fits best but a finer clump is within the noise on the recording and its 7.5 g check
     "moist": ("cohesion", {"named", "ambiguous"}),
