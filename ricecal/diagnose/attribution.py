@@ -271,23 +271,16 @@ def signature_chi2(probe: pd.DataFrame, point: pd.DataFrame, sd: pd.Series,
                    items: Sequence[str]) -> tuple[float, int, float]:
     """Is a probe's change from the calibrated point above the simulations' own scatter?
 
-    Both are simulations, so no camera term enters: z_i = (probe_i - point_i) / SE_i with
-    :func:`combined_se` (pooled one-repeat scatter, floored by resolution), summed in squares over
-    ``items`` and tested against chi-square(m).
+    Both are simulations, so no camera term enters: the :func:`residuals` of the probe against the
+    point (pooled one-repeat scatter, floored by resolution), their :func:`chi2` over ``items``
+    tested against chi-square(m).
 
     Returns
     -------
     (chi2, m, p) : (float, int, float)
         The sum of z^2, the items counted, and its upper-tail p-value (small: a real change).
     """
-    c2, m = 0.0, 0
-    for i in items:
-        if i not in probe.index or i not in point.index:
-            continue
-        se = combined_se(probe.loc[i], point.loc[i], sd.get(i, math.nan))
-        d = probe.loc[i, "mean"] - point.loc[i, "mean"]
-        if se > 0 and np.isfinite(d):
-            c2, m = c2 + (d / se) ** 2, m + 1
+    c2, m = chi2(residuals(point, probe, sd), items)
     return c2, m, (float(stats.chi2.sf(c2, m)) if m else math.nan)
 
 
