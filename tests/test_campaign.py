@@ -342,6 +342,15 @@ class TestChainSynthetic:
         chain_rows = rows_csv[~rows_csv["stage"].str.startswith("adaptive")]
         chain_sims = pd.read_csv(out / "strategies.csv")["simulations"].iloc[0]
         assert chain_sims == len(_hashes(chain_rows)) < len(chain_rows)   # a shared run counts once
+        # a store without the search's last batches: the report stops there but keeps the batches before
+        last = searched[searched["stage"] == "adaptive"].drop_duplicates("statepoint_hash")["statepoint_hash"].iloc[-1]
+        (tmp_path / "out" / last / "result.json").unlink()
+        assert C.run_campaign(design, None, 1, progress=False, stored_only=True, out=tmp_path / "part") == 3
+        part = pd.read_csv(tmp_path / "part" / "runs.csv")
+        kept = part[part["stage"] == "adaptive"]
+        assert (kept["status"] == "not run yet").sum() >= 1
+        assert (kept["status"] == "ok").sum() == (searched[searched["stage"] == "adaptive"]
+                                                  .drop_duplicates("statepoint_hash")["status"] == "ok").sum() - 1
         point = ad["verification"]["point"]
         # the truth: 12 + 18 f + 80 r = 25 at f = 0.6 gives r = 0.02875
         assert point["friction_rr"] == pytest.approx(0.6, abs=0.03)

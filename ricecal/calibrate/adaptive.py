@@ -308,6 +308,20 @@ class AdaptiveSearch:
         self.runs.append(runs)
         return points
 
+    def save_stopped(self) -> None:
+        """On a stop mid-search (a batch not in the store yet: ``ricecal report``), save under
+        "adaptive" every batch that ran and the batch that stopped (which the chain saved alone,
+        so that the earlier batches' runs were missing from ``runs.csv`` and the run counts)."""
+        pending = self.chain.stages.get("adaptive")  # set only by the stop of an "adaptive" batch
+        pts, runs, summary = list(self.points), list(self.runs), {"stage": "adaptive", "stopped": True}
+        if pending is not None:
+            pts.append(pending["table"].assign(stage="adaptive"))
+            runs.append(pending["runs"].assign(stage="adaptive"))
+            summary = {k: v for k, v in pending.items() if k not in ("table", "runs")}
+        if runs:
+            self.chain._save("adaptive", pd.concat(pts, ignore_index=True), pd.concat(runs, ignore_index=True),
+                             summary)
+
     def _data(self) -> tuple[np.ndarray, np.ndarray]:
         runs = pd.concat(self.runs, ignore_index=True)
         pts = pd.concat(self.points, ignore_index=True)

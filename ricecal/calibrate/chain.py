@@ -439,6 +439,9 @@ def _run_adaptive(chain: Chain, spec: CampaignSpec, say: Callable[[str], None]) 
         res = search.run()
     except InputError as err:
         raise CampaignStop(str(err)) from None
+    except CampaignStop:
+        search.save_stopped()
+        raise
     pts, runs = res.pop("points"), res.pop("runs")
     models = res.pop("models")
     ver = res.get("verification") or {}
