@@ -15,8 +15,9 @@ import pytest
 from conftest import DATA
 from ricecal.diagnose.candidates import CATALOGUE
 from ricecal.model.design import load_design
-from ricecal.diagnose.attribution import (LinearModel, base_is_clean, calibration_points, chi2, chi2_gap, confirm, fit_linear,
-                                 item_table, pooled_sd, rank, refit, residuals, screen, signature, solve_calibration, words)
+from ricecal.diagnose.attribution import (LinearModel, base_is_clean, calibration_points, chi2, chi2_gap, combined_se,
+                                         confirm, fit_linear, own_scatter, item_table,
+                                         pooled_sd, rank, refit, residuals, screen, signature, solve_calibration, words)
 from ricecal.diagnose.spec import DiagnoseSpec, parse_diagnose
 from ricecal.errors import ConfigError
 from ricecal.diagnose.observables import build_observables
@@ -579,3 +580,32 @@ def test_a_probe_within_the_scatter_is_simulated_farther_up_its_range():
     out = probe_ladder(cb, [coh], {"cohesion": (20_000.0, Point("p", d, weak, 2, (), ()))}, notes)
     assert asked == ["cohesion-far1"] and [v for v, _ in out["cohesion"]] == [20_000.0]   # 80 kJ/m^3 arches
     assert "gave no measurable pile (no pile); no farther probe" in notes[-1]
+
+
+# ---------------------------------------------------------------- a setting's own scatter
+def _row(mean, sd, n, floor=0.0):
+    return pd.Series({"mean": mean, "sd": sd, "n": n, "floor": floor, "kind": "scalar", "r": math.nan})
+
+
+def test_a_setting_that_scatters_alike_keeps_the_pooled_se():
+    a, b = _row(1.45, 0.03, 3), _row(1.40, 0.02, 2)
+    assert combined_se(a, b, 0.024) == pytest.approx(0.024 * math.sqrt(1 / 3 + 1 / 2))
+
+
+def test_a_hung_up_funnel_counts_with_its_own_scatter():
+    # the independent wet case at 80 kJ/m^3: the seeds let out 0.81 and 1.60 g (sd 0.56) where the
+    # recording's repeats and the free-flowing points pool to 0.024 g
+    rec, sim = _row(1.45, 0.05, 3), _row(1.208, 0.562, 2)
+    se = combined_se(rec, sim, 0.0236)
+    assert se == pytest.approx(math.sqrt(0.0236 ** 2 / 3 + 0.562 ** 2 / 2))
+    assert abs((sim["mean"] - rec["mean"]) / se) < 1.0       # was 11 SE under the pooled scatter
+    z = residuals(pd.DataFrame([rec.rename("discharged_mass_g")]), pd.DataFrame([sim.rename("discharged_mass_g")]),
+                  pd.Series({"discharged_mass_g": 0.0236}))["z"].iloc[0]
+    assert abs(z) < 1.0
+
+
+def test_own_scatter_is_one_sided_and_needs_two_repeats():
+    assert own_scatter(_row(0, 0.001, 3), 0.024) == 0.024      # never trusted to scatter less than the pool
+    assert own_scatter(_row(0, 5.0, 1), 0.024) == 0.024        # one repeat has no scatter of its own
+    assert own_scatter(_row(0, 0.05, 3), 0.0236) == 0.0236     # chi2(2) = 9.0, p 0.011: within chance
+    assert own_scatter(_row(0, 0.08, 3), 0.0236) == 0.08       # chi2(2) = 23, p 1e-5: beyond it

@@ -46,12 +46,7 @@ CASES = {
 
 
 #: cases whose committed report, made by the current rules, names a wrong candidate: why, until mended
-KNOWN_WRONG: dict[str, str] = {
-    "independent-wet": "since the probe ladder, cohesion is linearised at 80 kJ/m^3 and its simulated settings "
-                       "(74.8, 67, the bound 97.3 kJ/m^3) miss the held-out profile (212 against the base's 141); "
-                       "the rules before it reached 94.1 kJ/m^3 by bracketing below the bound (held-out 80.3) and "
-                       "named cohesion: 'not explained', no wrong name (docs/measurements.md)",
-}
+KNOWN_WRONG: dict[str, str] = {}
 
 
 def test_every_committed_case_has_its_expectation_here():

@@ -59,13 +59,51 @@ def pooled_sd(tables: Sequence[pd.DataFrame]) -> pd.Series:
     return pd.Series({k: math.sqrt(num[k] / den[k]) for k in num if den[k] > 0}, dtype=float)
 
 
+#: A group's own scatter replaces the pooled one when it exceeds it beyond this chance
+#: (:func:`own_scatter`).
+SCATTER_ALPHA = 1e-3
+
+
+def own_scatter(row: pd.Series, sd_one: float, alpha: float = SCATTER_ALPHA) -> float:
+    """One repeat's scatter of one group (a row of an item table): the pooled ``sd_one``, or the
+    group's own sample sd where that exceeds it beyond chance.
+
+    The pooled scatter assumes every setting scatters alike. A threshold effect breaks that: under
+    cohesion the funnel arches over its outlet in one seed and not the next, so the mass it lets
+    out scatters by grams where the recording and the free-flowing calibration points agree to a
+    few hundredths of a gram, and a residual inside that setting's own scatter would read as tens
+    of SE. A group's own sd is used when ``(n - 1) s^2 / sd_one^2`` lies beyond the upper
+    ``alpha`` tail of chi-square(n - 1) (one-sided: a group is never trusted to scatter less than
+    the pool).
+
+    >>> row = pd.Series({"sd": 0.56, "n": 2})
+    >>> own_scatter(row, 0.024)
+    0.56
+    >>> own_scatter(pd.Series({"sd": 0.03, "n": 2}), 0.024)
+    0.024
+    """
+    s, n = float(row.get("sd", math.nan)), int(row.get("n", 0))
+    if not np.isfinite(sd_one):
+        return sd_one
+    if n < 2 or not np.isfinite(s) or s <= sd_one:
+        return sd_one
+    if sd_one <= 0:
+        return s
+    return s if stats.chi2.sf((n - 1) * s ** 2 / sd_one ** 2, n - 1) < alpha else sd_one
+
+
 def combined_se(a: pd.Series, b: pd.Series, sd_one: float) -> float:
     """SE of the difference of two item means (rows ``a``, ``b`` of item tables).
 
-    ``sd_one`` is one repeat's pooled scatter (NaN: unknown, then only the floor counts):
-    max(sd sqrt(1/n_a + 1/n_b), sqrt(floor_a^2 / n_a + floor_b^2 / n_b)).
+    ``sd_one`` is one repeat's pooled scatter (NaN: unknown, then only the floor counts); each
+    group's scatter is :func:`own_scatter` (the pooled one unless its own exceeds it beyond chance):
+    max(sqrt(s_a^2 / n_a + s_b^2 / n_b), sqrt(floor_a^2 / n_a + floor_b^2 / n_b)).
     """
-    se_pool = sd_one * math.sqrt(1.0 / a["n"] + 1.0 / b["n"]) if np.isfinite(sd_one) else 0.0
+    if np.isfinite(sd_one):
+        s_a, s_b = own_scatter(a, sd_one), own_scatter(b, sd_one)
+        se_pool = math.sqrt(s_a ** 2 / a["n"] + s_b ** 2 / b["n"])
+    else:
+        se_pool = 0.0
     return max(se_pool, math.sqrt(a["floor"] ** 2 / a["n"] + b["floor"] ** 2 / b["n"]))
 
 

@@ -11,7 +11,9 @@
    folded flank profile on r / base radius) is compared: z = (simulated - recorded) / SE,
    with the scatter of one repeat pooled over the recording and every simulated point so
    far (3 repeats alone give a poor SD), SE = sd sqrt(1/n_rec + 1/n_sim), never under the
-   measurement resolution. The fitted set is every scalar not held out; ``chi2`` its sum of
+   measurement resolution; a group whose own scatter exceeds the pooled one beyond chance (a
+   funnel that arches in one seed and not the next) counts with its own
+   (:func:`~ricecal.diagnose.attribution.own_scatter`). The fitted set is every scalar not held out; ``chi2`` its sum of
    z^2. "No missing physics detected" when chi2 is within its chi-square(m - k) range at
    ``alpha`` and no |z| passes the Bonferroni bound.
 3. **Attribution.** Each candidate (:mod:`ricecal.diagnose.candidates`) is simulated at its probe

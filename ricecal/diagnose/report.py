@@ -142,7 +142,9 @@ def markdown(dx: Diagnosis, figures: dict[str, Path | None]) -> str:
               f"{dx.located[0].upper() + dx.located[1:]}.", "",
               f"Fitted observables: chi2 {chi2(dx.base, dx.fit_items)[0]:.1f} on {chi2(dx.base, dx.fit_items)[1]} "
               f"(p {dx.p_base:.3g}; Bonferroni |z| bound {dx.z_bound:.2f}). SE: one repeat's scatter pooled over the "
-              "recording and every simulated point, sqrt(1/n_rec + 1/n_sim), floored by the measurement resolution"
+              "recording and every simulated point, sqrt(1/n_rec + 1/n_sim) (a setting whose own scatter exceeds it beyond "
+              "chance, p < 0.001, with its own: a funnel that hangs up in one seed and not the next), floored by the "
+              "measurement resolution"
               + (", and in quadrature how far a photo and a silhouette of one pile differ (diagnose.instrument; "
                  "it does not shrink with repeats)" if dx.spec.instrument == "measured" else "") + ".", "",
               "![residuals](residuals.png)", "", "![profile](profile.png)", ""]
