@@ -582,6 +582,40 @@ def test_a_probe_within_the_scatter_is_simulated_farther_up_its_range():
     assert "gave no measurable pile (no pile); no farther probe" in notes[-1]
 
 
+def test_a_probe_far_up_its_range_does_not_climb():
+    """A probe within the scatter that lies more than a quarter of the way to its bound (rice-plate
+    friction 0.15 from 0.45, the bound 0.05) is not probed again: 4x as far would pass the bound; it
+    is said once, while cohesion climbs two rungs (5 -> 20 -> 80 kJ/m^3)."""
+    from types import SimpleNamespace
+
+    from conftest import CAMPAIGNS
+    from ricecal.diagnose.diagnosis import Point, probe_ladder
+
+    d = load_design(CAMPAIGNS / "diagnose" / "design.yaml")
+    point = _table([30.0, 20.0, 40.0, 15.0, 0.1], sd=1.0, n=3)
+    asked = []
+
+    def response(design):             # cohesion sets in beyond 30 kJ/m^3
+        k = design.contact.cohesion_energy_density_rr if design.contact.cohesion else 0.0
+        return _table([30.0 + max(0.0, k - 30_000) / 1000, 20.0, 40.0, 15.0, 0.1], sd=1.0, n=2)
+
+    def points(named, keys, min_ok=2):
+        asked.extend(n for n, _ in named)
+        return {n: Point(n, des, response(des), 2, (), (), "") for n, des in named}
+
+    cb = SimpleNamespace(point=SimpleNamespace(design=d, table=point), spec=parse_diagnose({}, "d.yaml", 3),
+                         sd=pd.Series(1.0, index=ITEMS), fit_items=ITEMS, keys=ITEMS, sim=SimpleNamespace(points=points))
+    coh, plate = CATALOGUE["cohesion"], CATALOGUE["plate_friction"]
+    notes: list[str] = []
+    out = probe_ladder(cb, [coh, plate], {"cohesion": (5000.0, Point("p", d, point, 2, (), ())),
+                                          "plate_friction": (0.15, Point("p", d, point, 2, (), ()))}, notes)
+    assert asked == ["cohesion-far1", "cohesion-far2"]
+    assert [v for v, _ in out["cohesion"]] == [5000.0, 20_000.0, 80_000.0]
+    assert [v for v, _ in out["plate_friction"]] == [0.15]
+    said = [n for n in notes if n.startswith("plate_friction")]
+    assert len(said) == 1 and "of the way to its bound: no farther probe" in said[0]
+
+
 # ---------------------------------------------------------------- a setting's own scatter
 def _row(mean, sd, n, floor=0.0):
     return pd.Series({"mean": mean, "sd": sd, "n": n, "floor": floor, "kind": "scalar", "r": math.nan})

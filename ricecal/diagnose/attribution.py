@@ -329,22 +329,30 @@ MAX_PROBE_RUNGS = 2
 
 
 def farther_probe(base: float, probe: float, bounds: tuple[float, float], factor: float = PROBE_LADDER) -> float | None:
-    """The next probe on the ladder: ``factor`` times as far from ``base``, clipped to ``bounds``.
+    """The next probe on the ladder: ``factor`` times as far from ``base``, or None if that lies
+    beyond ``bounds``.
 
-    None when ``probe`` already lies on the bound it moves towards.
+    A probe already more than ``1 / factor`` of the way to its bound has seen enough of the range
+    for the linear refit, which reaches the bound at most ``factor`` times the probe's change (a
+    candidate none of whose settings fits within noise is simulated at its bound when it is
+    modelled, :func:`ricecal.diagnose.diagnosis.bound_rung`); only a probe a small way up its range
+    (cohesion's 5 kJ/m^3 of about 100) climbs.
 
     >>> farther_probe(0.0, 5000.0, (0.0, 100000.0))
     20000.0
-    >>> farther_probe(0.0, 50000.0, (0.0, 100000.0))
-    100000.0
-    >>> farther_probe(0.0, 100000.0, (0.0, 100000.0)) is None
+    >>> farther_probe(0.0, 20000.0, (0.0, 97300.0))
+    80000.0
+    >>> farther_probe(0.0, 50000.0, (0.0, 100000.0)) is None
     True
-    >>> farther_probe(0.45, 0.15, (0.05, 1.0))
+    >>> farther_probe(0.45, 0.35, (0.05, 1.0))
     0.05
+    >>> farther_probe(0.45, 0.15, (0.05, 1.0)) is None
+    True
     """
     lo, hi = bounds
-    v = min(hi, max(lo, base + factor * (probe - base)))
-    return None if abs(v - probe) <= 1e-12 * max(1.0, abs(probe)) else float(v)
+    v = base + factor * (probe - base)
+    tol = 1e-12 * max(1.0, abs(lo), abs(hi))
+    return float(f"{min(hi, max(lo, v)):.12g}") if lo - tol <= v <= hi + tol else None
 
 
 @dataclass(frozen=True)

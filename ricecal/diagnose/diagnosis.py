@@ -685,7 +685,7 @@ def probe_ladder(cb: Calibrated, cands: Sequence[Candidate], measured: dict[str,
     the fitted observables within noise (:func:`~ricecal.diagnose.attribution.signature_chi2`
     p >= ``diagnose.alpha``), it is simulated again at
     :data:`~ricecal.diagnose.attribution.PROBE_LADDER` times its distance from the base value
-    (clipped to the catalogue's bound), at most
+    when that lies inside the catalogue's bounds (:func:`~ricecal.diagnose.attribution.farther_probe`), at most
     :data:`~ricecal.diagnose.attribution.MAX_PROBE_RUNGS` times; the candidates' rungs are
     simulated together. A rung that gives no measurable pile ends the ladder.
 
@@ -696,24 +696,25 @@ def probe_ladder(cb: Calibrated, cands: Sequence[Candidate], measured: dict[str,
     """
     design, spec = cb.point.design, cb.spec
     out = {name: [vp] for name, vp in measured.items()}
+    climbing = [c for c in cands if not c.discrete and c.name in out]
     for rung in range(1, MAX_PROBE_RUNGS + 1):
         todo = []
-        for c in cands:
-            if c.discrete or c.name not in out:
-                continue
+        for c in climbing:
             v, pt = out[c.name][-1]
             c2, m, p = signature_chi2(pt.table, cb.point.table, cb.sd, cb.fit_items)
             if not (m and p >= spec.alpha):
                 continue
             far = farther_probe(c.base(design), v, c.bounds(design))
             if far is None:
-                notes.append(f"{c.name}: its probe at its bound ({c.describe(v)}) changes the fitted observables "
-                             f"within the simulations' scatter (chi2 {c2:.1f} on {m}, p {p:.2f})")
+                notes.append(f"{c.name}: its probe ({c.describe(v)}) changes the fitted observables within the "
+                             f"simulations' scatter (chi2 {c2:.1f} on {m}, p {p:.2f}), but lies more than "
+                             f"1/{PROBE_LADDER:g} of the way to its bound: no farther probe")
                 continue
             notes.append(f"{c.name}: its probe ({c.describe(v)}) changed the fitted observables within the "
                          f"simulations' scatter (chi2 {c2:.1f} on {m}, p {p:.2f}); probed {PROBE_LADDER:g} times "
                          f"as far from the base value, at {c.describe(far)}")
             todo.append((c, far))
+        climbing = [c for c, _ in todo]  # a candidate that did not climb this rung never climbs again
         if not todo:
             break
         pts = cb.sim.points([(f"{c.name}-far{rung}", _probe_seeds(c.apply(design, far), spec)) for c, far in todo],
@@ -723,7 +724,7 @@ def probe_ladder(cb: Calibrated, cands: Sequence[Candidate], measured: dict[str,
             if pt.table is None:
                 notes.append(f"{c.name}: the farther probe ({c.describe(far)}) gave no measurable pile ({pt.error}); "
                              "no farther probe")
-                cands = [x for x in cands if x.name != c.name]
+                climbing.remove(c)
                 continue
             out[c.name].append((far, pt))
     return out

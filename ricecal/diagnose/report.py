@@ -159,7 +159,7 @@ def markdown(dx: Diagnosis, figures: dict[str, Path | None]) -> str:
         rk["probe"] = [CATALOGUE[c].describe(dx.signatures[c]["probe"]) for c in rk["candidate"]]
         lines += ["Each candidate simulated at its probe around the calibrated point (a probe whose change lies "
                   f"within the simulations' scatter again at {PROBE_LADDER:g} times its distance from the base value, "
-                  f"at most {MAX_PROBE_RUNGS} times, up to the catalogue's bound; the probe column gives the one whose refit fits best); base and base + "
+                  f"at most {MAX_PROBE_RUNGS} times, while that lies inside the catalogue's bounds; the probe column gives the one whose refit fits best); base and base + "
                   "candidate refitted linearly to the fitted observables; ranked by BIC (chi2 + parameters x ln m).", "",
                   _md_table(rk[["candidate", "probe", "setting", "chi2", "m", "delta_bic", "p_lr",
                                "share_explained", "p_fit"]]), "", "![candidates](candidates.png)", ""]
