@@ -69,6 +69,10 @@ def test_the_concealed_slippery_plate_is_named(diagnosed):
     assert stdout.startswith("missing physics: plate_friction")
     assert dx["ranking"][0]["candidate"] == "plate_friction"
     assert dx["after"]["value"] < 0.45                      # a plate more slippery than the funnel's steel
+    box = dx["box"]                                         # the box calibrated in, and its edge
+    assert set(box) == {"friction_rr", "rolling_rr"} and all(lo < hi for lo, hi in box.values())
+    assert set(dx["edge"]) == {k for k, v in dx["calibrated"].items()
+                               if min(abs(v - box[k][0]), abs(v - box[k][1])) <= 1e-3 * (box[k][1] - box[k][0])}
 
 
 def test_the_fit_improves_on_fitted_and_held_out_observables(diagnosed):

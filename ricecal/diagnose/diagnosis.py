@@ -13,9 +13,9 @@
    far (3 repeats alone give a poor SD), SE = sd sqrt(1/n_rec + 1/n_sim), never under the
    measurement resolution; a group whose own scatter exceeds the pooled one beyond chance (a
    funnel that arches in one seed and not the next) counts with its own
-   (:func:`~ricecal.diagnose.attribution.own_scatter`). The fitted set is every scalar not held out; ``chi2`` its sum of
-   z^2. "No missing physics detected" when chi2 is within its chi-square(m - k) range at
-   ``alpha`` and no |z| passes the Bonferroni bound.
+   (:func:`~ricecal.diagnose.attribution.own_scatter`). The fitted set is every scalar not
+   held out; ``chi2`` its sum of z^2. "No missing physics detected" when chi2 is within its
+   chi-square(m - k) range at ``alpha`` and no |z| passes the Bonferroni bound.
 3. **Attribution.** Each candidate (:mod:`ricecal.diagnose.candidates`) is simulated at its probe
    value around the calibrated point; its signature is the observables' change. A probe whose
    change lies within the simulations' scatter is simulated farther up its range
@@ -685,7 +685,8 @@ def probe_ladder(cb: Calibrated, cands: Sequence[Candidate], measured: dict[str,
     the fitted observables within noise (:func:`~ricecal.diagnose.attribution.signature_chi2`
     p >= ``diagnose.alpha``), it is simulated again at
     :data:`~ricecal.diagnose.attribution.PROBE_LADDER` times its distance from the base value
-    when that lies inside the catalogue's bounds (:func:`~ricecal.diagnose.attribution.farther_probe`), at most
+    when that lies inside the catalogue's bounds
+    (:func:`~ricecal.diagnose.attribution.farther_probe`), at most
     :data:`~ricecal.diagnose.attribution.MAX_PROBE_RUNGS` times; the candidates' rungs are
     simulated together. A rung that gives no measurable pile ends the ladder.
 

@@ -236,6 +236,8 @@ def write_diagnosis(dx: Diagnosis) -> Path:
         "verdict": dx.verdict.kind, "candidate": dx.verdict.candidate, "text": dx.verdict.text,
         "located": dx.located, "p_base": dx.p_base, "z_bound": dx.z_bound,
         "calibrated": natural(dx.factors, dx.coded_cal),
+        "box": {f.key: [f.low, f.high] for f in dx.factors},
+        "edge": [f.key for f, c in zip(dx.factors, dx.coded_cal) if abs(c) >= 0.999],
         "after": dx.after_setting, "model_steps": dx.steps, "fit": fit_table(dx).to_dict("records"),
         "ranking": dx.ranking.to_dict("records"), "simulations": dx.counts, "wall_time_s": dx.wall_time_s,
         "notes": dx.notes, "checks": check_table(dx).to_dict("records")}))
