@@ -26,7 +26,7 @@ from conftest import write_design
 RICECAL = shutil.which("ricecal") or "ricecal"
 REFERENCE_SEEDS = [1, 2]
 #: result.json fields that depend on the machine, not on the state point
-TIMING_KEYS = {"wall_time_s"}
+TIMING_KEYS = {"wall_time_s", "cpu_time_s"}
 
 
 def ricecal(*args: str, env: dict | None = None, timeout: float = 600, cwd: Path | None = None

@@ -252,7 +252,7 @@ class SyntheticBatch:
                 res.update(status="jammed", taps=sp.jam.max_taps, error="synthetic jam")
             elif self.blowup and self.blowup(sp):
                 res.update(status="failed", error="synthetic blow-up: grains left the simulation box",
-                           wall_time_s=120.0)
+                           wall_time_s=120.0, cpu_time_s=60.0)     # a run that shared its core
             else:
                 a = self.response(sp.factors, sp.seed)
                 res.update(status="ok", aor_deg=a, aor_left_deg=a, aor_right_deg=a)
@@ -467,10 +467,11 @@ class TestChainSynthetic:
         assert (runs.loc[~runs["dt_retry"], "dt_fraction"] == 0.25).all()
         assert set(again["first_hash"]).isdisjoint(again["statepoint_hash"])   # the retry is its own run
         assert (again["first_wall_time_s"] == 120.0).all()                      # the first attempt's time is kept
+        assert (again["first_cpu_time_s"] == 60.0).all()
         from ricecal.paper.calibrated import spent
-        n, hours = spent(runs)                                                  # ... and charged with it
+        n, hours = spent(runs)                                                  # ... and charged with it,
         assert n == runs["statepoint_hash"].nunique() + again["first_hash"].nunique()
-        assert hours == pytest.approx(120.0 * again["first_hash"].nunique() / 3600)
+        assert hours == pytest.approx(60.0 * again["first_hash"].nunique() / 3600)   # its CPU time, not its wall
         html = (out / "report.html").read_text()
         assert "blew up first; ok after the retry at time step 0.125 t_R: used" in html
         # retry_unstable: false keeps the blow-up and excludes the point, as before

@@ -191,6 +191,7 @@ class Chain:
                          "aor_front_deg": r.get("aor_deg"), "aor_left_deg": r.get("aor_left_deg"),
                          "aor_right_deg": r.get("aor_right_deg"), "taps": r.get("taps"),
                          "discharged_fraction": r.get("discharged_fraction"), "wall_time_s": r.get("wall_time_s"),
+                         "cpu_time_s": r.get("cpu_time_s"),
                          **{k: r.get(k) for k in OBSERVABLES},
                          "jam_retry": j in retry and first.get("status") == "jammed",
                          "dt_retry": j in retry and first.get("status") == "failed",
@@ -198,6 +199,7 @@ class Chain:
                          "first_status": first.get("status") if j in retry else None,
                          "first_hash": recs[j].prepared.hash if j in retry else None,
                          "first_wall_time_s": first.get("wall_time_s") if j in retry else None,
+                         "first_cpu_time_s": first.get("cpu_time_s") if j in retry else None,
                          "error": r.get("error")})
             if (r.get("status") != "ok" or j in retry) and r:  # r empty: not run yet (ricecal report)
                 problems.append({"stage": stage, "point": owner[j], "seed": sps[j].seed,

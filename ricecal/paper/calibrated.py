@@ -17,6 +17,7 @@ import math
 from pathlib import Path
 from typing import Mapping
 
+import numpy as np
 import pandas as pd
 
 from ricecal.errors import InputError
@@ -63,27 +64,38 @@ def _ran(folder: Path) -> pd.DataFrame | None:
     return None if runs is None else runs[runs["status"].isin(RAN)]
 
 
+def _core_seconds(rows: pd.DataFrame, cpu: str, wall: str) -> float:
+    """Per row, the CPU time where recorded, else the wall time; summed, s."""
+    w = pd.to_numeric(rows[wall], errors="coerce") if wall in rows else pd.Series(np.nan, index=rows.index)
+    c = pd.to_numeric(rows[cpu], errors="coerce") if cpu in rows else pd.Series(np.nan, index=rows.index)
+    return float(c.where(c.notna(), w).sum())
+
+
 def spent(runs: pd.DataFrame | None) -> tuple[int, float]:
     """Runs and core-hours behind a campaign's ``runs.csv`` rows that ran.
 
     A run is one distinct state point (a CCD point on a path step is one run in two stages' rows);
     a retried run (jam or time-step retry) is two: its first attempt (``first_hash``,
-    ``first_wall_time_s``) and the retry.
+    ``first_wall_time_s``) and the retry. A run's core-hours are its CPU time (``cpu_time_s``,
+    the LIGGGHTS process and its MPI ranks), or its wall time where the CPU time was not recorded
+    (runs made before ricecal measured it; their wall time is longer when they shared the cores).
 
     >>> rows = pd.DataFrame({"statepoint_hash": ["a", "a", "b"], "wall_time_s": [3600.0, 3600.0, 1800.0],
     ...                      "first_hash": [None, None, "b0"], "first_wall_time_s": [None, None, 900.0]})
     >>> spent(rows)
     (3, 1.75)
+    >>> spent(rows.assign(cpu_time_s=[1800.0, 1800.0, None]))
+    (3, 1.25)
     """
     if runs is None or not len(runs):
         return 0, 0.0
     runs = runs.drop_duplicates("statepoint_hash")
-    hours = float(pd.to_numeric(runs["wall_time_s"], errors="coerce").sum()) / 3600
+    seconds = _core_seconds(runs, "cpu_time_s", "wall_time_s")
     first = runs[runs["first_hash"].notna()] if "first_hash" in runs else runs.iloc[:0]
     first = first[~first["first_hash"].isin(runs["statepoint_hash"])].drop_duplicates("first_hash")
-    if "first_wall_time_s" in first:
-        hours += float(pd.to_numeric(first["first_wall_time_s"], errors="coerce").sum()) / 3600
-    return len(runs) + len(first), hours
+    if len(first):
+        seconds += _core_seconds(first, "first_cpu_time_s", "first_wall_time_s")
+    return len(runs) + len(first), seconds / 3600
 
 
 def _status(folder: Path) -> str:

@@ -15,6 +15,7 @@ import re
 import shutil
 import signal
 import subprocess
+import threading
 import time
 from dataclasses import dataclass
 from functools import lru_cache
@@ -53,12 +54,17 @@ class LaunchResult:
         True if it was killed at the time limit.
     screen_tail : str
         Last lines of its screen output (errors land there, also on MPI_ABORT).
+    cpu_time_s : float or None
+        CPU time (user + system) of the process and every process it waited for (MPI ranks), s:
+        the core-seconds the run cost, which its wall time overstates when runs share cores.
+        None where not measured.
     """
 
     returncode: int | None
     wall_time_s: float
     timed_out: bool
     screen_tail: str
+    cpu_time_s: float | None = None
 
     @property
     def ok(self) -> bool:
@@ -167,25 +173,44 @@ class Liggghts:
         with open(workdir / SCREEN_NAME, "wb") as screen:
             proc = subprocess.Popen(cmd, cwd=workdir, stdout=screen, stderr=subprocess.STDOUT,
                                     stdin=subprocess.DEVNULL, preexec_fn=_die_with_parent, env=self._env(ranks))
-            timed_out = False
+            killed = threading.Event()
+
+            def kill():
+                killed.set()
+                try:
+                    os.killpg(proc.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+
+            timer = threading.Timer(timeout_s, kill) if timeout_s is not None else None
+            if timer is not None:
+                timer.daemon = True
+                timer.start()
             try:
-                proc.wait(timeout=timeout_s)
-            except subprocess.TimeoutExpired:
-                timed_out = True
-                try:
-                    os.killpg(proc.pid, signal.SIGKILL)
-                except ProcessLookupError:
-                    pass
-                proc.wait()
+                returncode, cpu = _wait_with_usage(proc)
             except BaseException:
-                try:
-                    os.killpg(proc.pid, signal.SIGKILL)
-                except ProcessLookupError:
-                    pass
+                kill()
                 proc.wait()
                 raise
+            finally:
+                if timer is not None:
+                    timer.cancel()
         wall = time.monotonic() - t0
-        return LaunchResult(None if timed_out else proc.returncode, wall, timed_out, tail(workdir / SCREEN_NAME))
+        timed_out = killed.is_set() and returncode == -signal.SIGKILL  # not a run that ended as the timer fired
+        return LaunchResult(None if timed_out else returncode, wall, timed_out, tail(workdir / SCREEN_NAME), cpu)
+
+
+def _wait_with_usage(proc: subprocess.Popen) -> tuple[int, float]:
+    """Reap ``proc``: its exit code (negative: the signal) and the CPU time, s, of it and of every
+    process it waited for (``wait4``'s resource usage; mpirun waits for its ranks)."""
+    while True:
+        try:
+            _, status, usage = os.wait4(proc.pid, 0)
+            break
+        except InterruptedError:  # pragma: no cover - retried by Python since PEP 475
+            continue
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    return proc.returncode, usage.ru_utime + usage.ru_stime
 
 
 @lru_cache(maxsize=4)
