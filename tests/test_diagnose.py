@@ -536,19 +536,35 @@ def test_a_probe_change_is_weighed_against_the_simulations_own_scatter():
     assert signature_chi2(probe, point, pd.Series(1.0, index=ITEMS), ITEMS[1:])[:2] == (0.0, 4)
 
 
+def _ladder_rig(response, error):
+    """What probe_ladder needs of a calibration, with a simulator that answers ``response(design)``
+    (an item table, or None: no pile, ``error``) and records the points it was asked for.
+
+    Returns (cb, design, the calibrated point's table, the names asked)."""
+    from types import SimpleNamespace
+
+    from conftest import CAMPAIGNS
+    from ricecal.diagnose.diagnosis import Point
+
+    d = load_design(CAMPAIGNS / "diagnose" / "design.yaml")
+    point = _table([30.0, 20.0, 40.0, 15.0, 0.1], sd=1.0, n=3)
+    asked = []
+
+    def points(named, keys, min_ok=2):
+        asked.extend(n for n, _ in named)
+        return {n: Point(n, des, response(des), 2, (), (), error) for n, des in named}
+
+    cb = SimpleNamespace(point=SimpleNamespace(design=d, table=point), spec=parse_diagnose({}, "d.yaml", 3),
+                         sd=pd.Series(1.0, index=ITEMS), fit_items=ITEMS, keys=ITEMS, sim=SimpleNamespace(points=points))
+    return cb, d, point, asked
+
+
 def test_a_probe_within_the_scatter_is_simulated_farther_up_its_range():
     """Cohesion's default probe (5 kJ/m^3) leaves a pile within noise; the ladder goes 4x as far
     (20 kJ/m^3), where the change is clear, and stops; a probe with a clear change is kept; a
     discrete candidate has no farther probe; a farther probe with no pile ends the ladder. Every
     probe simulated is returned (attribute() ranks a candidate by the one whose refit fits best)."""
-    from types import SimpleNamespace
-
-    from conftest import CAMPAIGNS
     from ricecal.diagnose.diagnosis import Point, probe_ladder
-
-    d = load_design(CAMPAIGNS / "diagnose" / "design.yaml")
-    point = _table([30.0, 20.0, 40.0, 15.0, 0.1], sd=1.0, n=3)
-    asked = []
 
     def response(design):             # AOR rises 1 deg per kJ/m^3 beyond 10 kJ/m^3 (a threshold effect)
         k = design.contact.cohesion_energy_density_rr if design.contact.cohesion else 0.0
@@ -556,12 +572,7 @@ def test_a_probe_within_the_scatter_is_simulated_farther_up_its_range():
             return None                 # an arch: no pile
         return _table([30.0 + max(0.0, k - 10_000) / 1000, 20.0, 40.0, 15.0, 0.1], sd=1.0, n=2)
 
-    def points(named, keys, min_ok=2):
-        asked.extend(n for n, _ in named)
-        return {n: Point(n, des, response(des), 2, (), (), "no pile") for n, des in named}
-
-    cb = SimpleNamespace(point=SimpleNamespace(design=d, table=point), spec=parse_diagnose({}, "d.yaml", 3),
-                         sd=pd.Series(1.0, index=ITEMS), fit_items=ITEMS, keys=ITEMS, sim=SimpleNamespace(points=points))
+    cb, d, point, asked = _ladder_rig(response, "no pile")
     coh, plate, finer = CATALOGUE["cohesion"], CATALOGUE["plate_friction"], CATALOGUE["finer_clump"]
     clear = _table([25.0, 20.0, 40.0, 15.0, 0.1], sd=1.0, n=2)
     notes: list[str] = []
@@ -586,25 +597,13 @@ def test_a_probe_far_up_its_range_does_not_climb():
     """A probe within the scatter that lies more than a quarter of the way to its bound (rice-plate
     friction 0.15 from 0.45, the bound 0.05) is not probed again: 4x as far would pass the bound; it
     is said once, while cohesion climbs two rungs (5 -> 20 -> 80 kJ/m^3)."""
-    from types import SimpleNamespace
-
-    from conftest import CAMPAIGNS
     from ricecal.diagnose.diagnosis import Point, probe_ladder
-
-    d = load_design(CAMPAIGNS / "diagnose" / "design.yaml")
-    point = _table([30.0, 20.0, 40.0, 15.0, 0.1], sd=1.0, n=3)
-    asked = []
 
     def response(design):             # cohesion sets in beyond 30 kJ/m^3
         k = design.contact.cohesion_energy_density_rr if design.contact.cohesion else 0.0
         return _table([30.0 + max(0.0, k - 30_000) / 1000, 20.0, 40.0, 15.0, 0.1], sd=1.0, n=2)
 
-    def points(named, keys, min_ok=2):
-        asked.extend(n for n, _ in named)
-        return {n: Point(n, des, response(des), 2, (), (), "") for n, des in named}
-
-    cb = SimpleNamespace(point=SimpleNamespace(design=d, table=point), spec=parse_diagnose({}, "d.yaml", 3),
-                         sd=pd.Series(1.0, index=ITEMS), fit_items=ITEMS, keys=ITEMS, sim=SimpleNamespace(points=points))
+    cb, d, point, asked = _ladder_rig(response, "")
     coh, plate = CATALOGUE["cohesion"], CATALOGUE["plate_friction"]
     notes: list[str] = []
     out = probe_ladder(cb, [coh, plate], {"cohesion": (5000.0, Point("p", d, point, 2, (), ())),

@@ -66,6 +66,11 @@ class LaunchResult:
     screen_tail: str
     cpu_time_s: float | None = None
 
+    def times(self) -> dict[str, float]:
+        """The run's cost for a record: ``wall_time_s`` and, where measured, ``cpu_time_s`` (s, to 1 ms)."""
+        return {"wall_time_s": round(self.wall_time_s, 3),
+                **({"cpu_time_s": round(self.cpu_time_s, 3)} if self.cpu_time_s is not None else {})}
+
     @property
     def ok(self) -> bool:
         """True if the process exited 0 within the time limit."""
@@ -203,12 +208,7 @@ class Liggghts:
 def _wait_with_usage(proc: subprocess.Popen) -> tuple[int, float]:
     """Reap ``proc``: its exit code (negative: the signal) and the CPU time, s, of it and of every
     process it waited for (``wait4``'s resource usage; mpirun waits for its ranks)."""
-    while True:
-        try:
-            _, status, usage = os.wait4(proc.pid, 0)
-            break
-        except InterruptedError:  # pragma: no cover - retried by Python since PEP 475
-            continue
+    _, status, usage = os.wait4(proc.pid, 0)  # an interrupted wait is retried by Python (PEP 475)
     proc.returncode = os.waitstatus_to_exitcode(status)
     return proc.returncode, usage.ru_utime + usage.ru_stime
 

@@ -160,8 +160,7 @@ def build_result(run_dir: Path, prep: PreparedRun, launch: LaunchResult, version
     res.update({
         "statepoint_hash": prep.hash,
         "liggghts_version": version,
-        "wall_time_s": round(launch.wall_time_s, 3),
-        **({"cpu_time_s": round(launch.cpu_time_s, 3)} if launch.cpu_time_s is not None else {}),
+        **launch.times(),
         "n_grains": d.n_clumps,
         "n_spheres": d.n_clumps * d.n_spheres_per_grain,
         "n_spheres_per_grain": d.n_spheres_per_grain,

@@ -129,9 +129,7 @@ def ensure_fill(store: RunStore, fill: PreparedRun, engine: Liggghts, timeout_s:
         launch = engine.run(d, DECK_NAME, timeout_s if timeout_s else default_timeout(fill), serial=True)
         if stop is not None and stop.is_set() and not launch.ok:
             raise _Interrupted(fill.hash)
-        doc: dict[str, Any] = {"statepoint_hash": fill.hash, "wall_time_s": round(launch.wall_time_s, 3),
-                               **({"cpu_time_s": round(launch.cpu_time_s, 3)} if launch.cpu_time_s is not None else {}),
-                               "liggghts_version": engine.version()}
+        doc: dict[str, Any] = {"statepoint_hash": fill.hash, **launch.times(), "liggghts_version": engine.version()}
         try:
             status = json.loads((d / FILL_STATUS).read_text())
         except (OSError, ValueError):
