@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ricecal.calibrate.adaptive import (MIN_DISTANCE, candidates, compare_strategies, propose, propose_on_curve,
+from ricecal.calibrate.adaptive import (MIN_DISTANCE, adaptive_verdict, candidates, compare_strategies, propose, propose_on_curve,
                                         reference_point)
 from ricecal.calibrate.analysis import mean_interval
 from ricecal.calibrate.spec import parse_campaign
@@ -128,6 +128,10 @@ def test_compare_strategies_rows():
     assert t["mean_second"].iloc[0] == pytest.approx(10.5)
     assert t["second_error_pct"].iloc[0] == pytest.approx(12.5)
     assert t["point"].iloc[0] == "friction_rr 0.6, rolling_rr 0.02"
+    assert list(t["verdict"]) == ["", ""]                    # stages without a verdict leave the cell empty
+    stages["verification"]["verdict"] = {"passed": False, "over_pct": 1.26, "cause": "scatter"}
+    stages["adaptive"]["verification"]["verdict"] = {"passed": True, "over_pct": 0.0, "cause": None}
+    assert list(compare_strategies(stages, {}, 32.38, spec)["verdict"]) == ["missed by 1.26 points (scatter)", "met"]
     # factors picked from the screening: the adaptive search is charged the screening's 8 runs too
     after = parse_campaign({"target_aor_deg": 32.38, "strategy": "both",
                             "adaptive": {**ADAPTIVE, "after_screening": True}}, "c.yaml").adaptive
@@ -137,6 +141,24 @@ def test_compare_strategies_rows():
     with pytest.raises(ConfigError, match="campaign.adaptive.after_screening"):
         parse_campaign({"target_aor_deg": 32.38, "strategy": "both",
                         "adaptive": {**ADAPTIVE, "after_screening": "yes"}}, "c.yaml")
+
+
+@pytest.mark.parametrize("aor,predicted,noise,cause,words", [
+    ([33.2, 33.6, 33.5], 33.46, 1.3, None, "met: the mean 33.43 deg"),
+    # the DWR campaign's first two adaptive verification runs and a third: the surrogate was off
+    ([36.3, 37.0, 36.6], 33.46, 1.3, "model", "one run's seed scatter (sd 1.3 deg"),
+    ([36.3, 37.0, 36.6], 33.46, 0.5, "model", "continuing the search with these verification runs"),
+    ([29.5, 37.5, 37.5], 33.46, 1.3, "scatter", "within the run-to-run scatter"),
+    ([30.0, 30.4, 30.2], 31.0, 1.3, "surface", "does not reach the target inside the searched box"),
+])
+def test_adaptive_verdict_says_why_the_surrogates_point_missed(aor, predicted, noise, cause, words):
+    v = adaptive_verdict(aor, 33.46, 3.0, predicted, 0.9, noise)
+    assert v["cause"] == cause and v["passed"] == (cause is None)
+    assert words in v["sentence"]
+    assert ("seed scatter (sd" in v["sentence"]) == (cause == "model" and noise > 1.0038)
+    if cause == "model":
+        assert v["sentence"].startswith(f"missed by {v['over_pct']:.2f} percentage points")
+        assert "the surrogate (latent sd 0.90 deg) predicted 33.46 deg" in v["sentence"]
 
 
 def test_without_a_second_response_the_search_aims_at_the_chains_point_of_the_curve():

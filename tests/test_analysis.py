@@ -350,7 +350,7 @@ def test_verification_verdict_names_why_the_criterion_is_missed(aors, predicted,
     assert v["error_pct"] == pytest.approx((mean - 33.46) / 33.46 * 100)
     assert v["over_pct"] == pytest.approx(max(0.0, abs(v["error_pct"]) - 3.0))
     assert v["sentence"].startswith("met" if passed else f"missed by {v['over_pct']:.2f} percentage points")
-    words = {"scatter": "within the run-to-run scatter", "model": "the quadratic model is off here",
+    words = {"scatter": "within the run-to-run scatter", "model": "the quadratic model predicted 33.30 deg",
              "surface": "does not reach the target inside the CCD box", None: "from 33.46 deg"}
     assert words[cause] in v["sentence"]
 

@@ -363,7 +363,9 @@ class TestChainSynthetic:
         cmp_ = pd.read_csv(out / "strategies.csv")
         assert list(cmp_["strategy"]) == ["chain (paper)", "adaptive"] and "second_error_pct" not in cmp_
         assert cmp_[["aor_ci95_low_deg", "aor_ci95_high_deg"]].notna().all().all()
+        assert list(cmp_["verdict"]) == ["met", "met"]
         html = (out / "report.html").read_text()
+        assert html.count("The 3 % criterion on the mean: met: the mean") == 2   # the chain's and the search's
         assert "the chain&#39;s rule names" in html or "the chain's rule names" in html
         assert "closest to friction_rr = 0.6" in html and (out / "adaptive.png").stat().st_size > 1000
         assert html.count("95 % interval of the mean") == 2 and "takes about" in html
@@ -382,6 +384,9 @@ class TestChainSynthetic:
         assert rows["error of the mean vs physical"].endswith("(within 3 %)")
         assert rows["adaptive: simulations, error of the mean"].startswith(
             f"chain (paper) {int(cmp_['simulations'][0])} / ")
+        signed = (cmp_["mean_aor_deg"][1] - 25.0) / 25.0 * 100
+        assert rows["adaptive: simulations, error of the mean"].endswith(
+            f"adaptive {int(cmp_['simulations'][1])} / {signed:+.2f} % (met)")
         assert "For HWR, take ricecal's friction_rr" in md
         # a run two stages share (a CCD point on a path step) is one run and its core time once
         rows_csv = pd.read_csv(out / "runs.csv")

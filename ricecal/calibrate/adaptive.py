@@ -56,7 +56,7 @@ import numpy as np
 import pandas as pd
 
 from ricecal.calibrate.spec import SECOND_RESPONSES, AdaptiveSpec
-from ricecal.calibrate.analysis import mean_interval
+from ricecal.calibrate.analysis import mean_interval, verification_verdict
 from ricecal.calibrate.doe import design_frame, latin_hypercube, verification_design
 from ricecal.errors import InputError
 from ricecal.calibrate.surrogate import fit_gp
@@ -411,6 +411,8 @@ class AdaptiveSearch:
                        azimuthal=mean_interval(ok["aor_azimuthal_deg"].astype(float).to_numpy()))
             res["max_rel_error_pct"] = float(max(res["rel_error_pct"]))
             res["success"] = bool(res["rel_error_of_mean_pct"] < self.spec.tol_pct)
+            res["verdict"] = adaptive_verdict(aor.to_numpy(), self.target, self.spec.tol_pct, prop.best_pred[0],
+                                              prop.best_sd[0], self.spec.noise_sd_aor)
             if self.two:
                 sec = np.asarray(res["second"])
                 res.update(mean_second=float(sec.mean()),
@@ -435,7 +437,60 @@ class AdaptiveSearch:
                 "runs": pd.concat(self.runs, ignore_index=True), "models": fits}
 
 
+def adaptive_verdict(aor, target: float, tol_pct: float, predicted: float, latent_sd: float,
+                     noise_sd: float | None) -> dict:
+    """The 3 % criterion on the adaptive verification, in the surrogate's words.
+
+    :func:`~ricecal.calibrate.analysis.verification_verdict`, with a miss of cause ``"model"``
+    explained by the search's own data: its points are single runs, so when one run's seed
+    scatter exceeds the tolerance the surrogate places its answer from runs that each can miss
+    it by more.
+
+    Parameters
+    ----------
+    aor : array_like
+        The verification runs' front AOR, deg.
+    target : float
+        Physical AOR, deg.
+    tol_pct : float
+        ``campaign.adaptive.tolerance_pct``, % of ``target``.
+    predicted, latent_sd : float
+        The surrogate's AOR at the verified point and its latent sd there, deg.
+    noise_sd : float or None
+        One run's AOR seed scatter, deg (``campaign.adaptive.noise_sd``; None: fitted).
+
+    Returns
+    -------
+    dict
+        As :func:`~ricecal.calibrate.analysis.verification_verdict`.
+
+    Examples
+    --------
+    >>> v = adaptive_verdict([36.3, 37.0, 36.6], 33.46, 3.0, 33.46, 0.9, 1.3)
+    >>> v["cause"], "one run's seed scatter (sd 1.3 deg" in v["sentence"]
+    ('model', True)
+    """
+    tol = target * tol_pct / 100.0
+    single = (f"each search point is one run, and one run's seed scatter (sd {noise_sd:g} deg, "
+              f"campaign.adaptive.noise_sd) is larger than the tolerance (+-{tol:.2f} deg), so the surrogate "
+              "places its answer from runs that each can miss it by more than that; "
+              if noise_sd is not None and noise_sd > tol else "")
+    remedy = (single + "continuing the search with these verification runs in its data (a larger "
+              "campaign.adaptive.budget), or the chain's replicated CCD around this point, would close it")
+    return verification_verdict(aor, target, float(predicted), reached=abs(float(predicted) - target) <= tol,
+                                tol_pct=tol_pct, model=f"the surrogate (latent sd {float(latent_sd):.2f} deg)",
+                                box="the searched box", model_remedy=remedy,
+                                surface_remedy="a wider searched box (campaign.adaptive.factors) would close it")
+
+
 CHAIN_STAGES = ("screening", "steepest_ascent", "ccd", "verification")
+
+
+def _verdict_cell(verdict: dict | None) -> str:
+    """``met`` or ``missed by 6.12 points (model)``: the 3 % criterion on the mean, for a table cell."""
+    if not verdict:
+        return ""
+    return "met" if verdict["passed"] else f"missed by {verdict['over_pct']:.2f} points ({verdict['cause']})"
 
 
 def compare_strategies(stages: dict, sims: dict[str, int], target: float, spec: AdaptiveSpec | None) -> pd.DataFrame:
@@ -470,7 +525,7 @@ def compare_strategies(stages: dict, sims: dict[str, int], target: float, spec: 
             r = v["runs"]
             val = pd.to_numeric(r.loc[r["status"] == "ok", sec], errors="coerce").mean()
             row.update(mean_second=val, second_error_pct=abs(val - spec.second_target) / spec.second_target * 100)
-        rows.append(row)
+        rows.append({**row, "verdict": _verdict_cell(v.get("verdict"))})
     a = stages.get("adaptive")
     if a and a.get("verification") and a["verification"].get("n_ok"):
         av = a["verification"]
@@ -482,7 +537,7 @@ def compare_strategies(stages: dict, sims: dict[str, int], target: float, spec: 
                "max_replicate_error_pct": av["max_rel_error_pct"], **spread(av)}
         if "mean_second" in av:
             row.update(mean_second=av["mean_second"], second_error_pct=av["second_rel_error_pct"])
-        rows.append(row)
+        rows.append({**row, "verdict": _verdict_cell(av.get("verdict"))})
     out = pd.DataFrame(rows)
     if len(out):
         out.insert(4, "target_aor_deg", target)

@@ -332,7 +332,8 @@ def replicates_to_resolve(sd: float, tol: float, z: float = 1.96) -> int | None:
 
 
 def verification_verdict(values, target: float, predicted: float, reached: bool = True,
-                         tol_pct: float = 3.0, level: float = 0.95) -> dict:
+                         tol_pct: float = 3.0, level: float = 0.95, model: str = "the quadratic model",
+                         box: str = "the CCD box", model_remedy: str | None = None, surface_remedy: str | None = None) -> dict:
     """Whether the verification meets the relative-error criterion, and if not, why and what closes it.
 
     Parameters
@@ -350,6 +351,14 @@ def verification_verdict(values, target: float, predicted: float, reached: bool 
         The criterion on the relative error of the mean, % (the paper's 3).
     level : float
         Confidence level of the interval of the mean.
+    model : str
+        What predicted ``predicted``, for the sentence (the chain's quadratic surface; the
+        adaptive search's surrogate).
+    box : str
+        Where ``model`` was fitted, for the sentence.
+    model_remedy, surface_remedy : str, optional
+        What would close a miss of cause ``"model"`` or ``"surface"`` (default: the chain's, a
+        refit with the verification runs or a CCD centred on the point; a CCD box beyond it).
 
     Returns
     -------
@@ -386,18 +395,18 @@ def verification_verdict(values, target: float, predicted: float, reached: bool 
     over = f"missed by {out['over_pct']:.2f} percentage points: the mean {m:.2f} deg is {err:+.2f} % from {target:g} deg ({ci})"
     if not reached:
         out["cause"] = "surface"
-        why = (f"the surface does not reach the target inside the CCD box (its closest approach, {predicted:.2f} "
-               "deg, was verified); a CCD box beyond it (a longer steepest-ascent path, or wider ranges) "
-               "would close it")
+        why = (f"{model} does not reach the target inside {box} (its closest approach, {predicted:.2f} "
+               "deg, was verified); " + (surface_remedy or "a CCD box beyond it (a longer steepest-ascent path, "
+                                         "or wider ranges) would close it"))
     elif np.isfinite(iv["ci_half"]) and iv["ci_low"] <= target <= iv["ci_high"]:
         out["cause"] = "scatter"
         why = (f"the target lies inside the interval: the miss is within the run-to-run scatter (sd {sd:.2f} deg); "
                f"about {need} replicates would resolve the criterion")
     else:
         out["cause"] = "model"
-        why = (f"the surface predicted {predicted:.2f} deg at this point but the runs gave {m:.2f} deg: the "
-               "quadratic model is off here by more than the scatter; solving again with the verification "
-               "runs in the fit, or a CCD centred on this point, would close it")
+        why = (f"{model} predicted {predicted:.2f} deg at this point but the runs gave {m:.2f} deg: it is off "
+               "here by more than the scatter; " + (model_remedy or "solving again with the verification runs in "
+                                                   "the fit, or a CCD centred on this point, would close it"))
     out["sentence"] = f"{over}; {why}"
     return out
 

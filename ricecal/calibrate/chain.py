@@ -458,7 +458,8 @@ def _run_adaptive(chain: Chain, spec: CampaignSpec, say: Callable[[str], None]) 
         say(f"adaptive: {res['simulations']} simulations; verified "
             + ", ".join(f"{k} = {v:.4g}" for k, v in ver["point"].items())
             + f": AOR {ver['mean_aor_deg']:.2f} deg (error of the mean {ver['rel_error_of_mean_pct']:.2f} %)"
-            + sec + _notes(res["notes"]))
+            + sec + (f"\n  3 % criterion on the mean: {ver['verdict']['sentence']}" if ver.get("verdict") else "")
+            + _notes(res["notes"]))
     else:
         say(f"adaptive: {res['simulations']} simulations; no verified point" + _notes(res["notes"]))
 

@@ -32,7 +32,8 @@ point was already simulated (rules: <code>ricecal.calibrate.adaptive</code>).</p
 AOR {{ ad.aors }}&deg; (mean {{ ad.mean_aor }}&deg;, 95 % interval of the mean {{ ad.ci }}; error of the mean
 {{ ad.err }} %, max replicate {{ ad.max_err }} %; azimuthal mean {{ ad.az }}&deg;){% if ad.second %};
 {{ ad.second }} {{ ad.sec_mean }} {{ ad.unit }} (error {{ ad.sec_err }} %){% endif %}.
-{{ 'Within tolerance.' if ad.success else 'NOT within tolerance.' }}</p>{% endif %}
+{{ 'Within tolerance.' if ad.success else 'NOT within tolerance.' }}{% if ad.verdict %}
+The 3 % criterion on the mean: {{ ad.verdict }}.{% endif %}</p>{% endif %}
 {% if ad.fig %}<img src="{{ ad.fig }}" alt="adaptive surrogate map">{% endif %}{% endif %}
 {% if cmp %}<h2>Chain against adaptive, same campaign</h2>{{ cmp }}
 <p>Simulations count every run, jam retries and verification included. The chain's answer lies on its AOR
@@ -151,7 +152,8 @@ def adaptive_context(stage: dict, spec, out: Path, html: Callable[[pd.DataFrame,
                    aors=", ".join(f"{x:.2f}" for x in v["aor_deg"]), mean_aor=f"{v['mean_aor_deg']:.2f}",
                    err=f"{v['rel_error_of_mean_pct']:.2f}", max_err=f"{v['max_rel_error_pct']:.2f}",
                    ci=format_interval(v.get("interval")),
-                   az=f"{(v.get('azimuthal') or {}).get('mean', float('nan')):.2f}")
+                   az=f"{(v.get('azimuthal') or {}).get('mean', float('nan')):.2f}",
+                   verdict=(v.get("verdict") or {}).get("sentence"))
         if two:
             ctx.update(sec_mean=f"{v['mean_second']:.3g}", sec_err=f"{v['second_rel_error_pct']:.2f}")
     if a.get("models"):

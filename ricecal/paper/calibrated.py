@@ -192,8 +192,7 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
         col["CCD: R², lack-of-fit p"] = f"— (paper: {paper_r2:.3f}, {paper_lof:.3f})"
     strat = _csv(folder, "strategies.csv")
     if strat is not None and len(strat) > 1:
-        col["adaptive: simulations, error of the mean"] = ", ".join(
-            f"{r.strategy} {int(r.simulations)} / {r.aor_error_of_mean_pct:+.2f} %" for r in strat.itertuples())
+        col["adaptive: simulations, error of the mean"] = ", ".join(_strategy_cell(r) for r in strat.itertuples())
     n, hours = spent(_ran(folder))
     col["runs, core-hours"] = f"{n}, {hours:.1f}"
     return col
@@ -229,6 +228,14 @@ def _advice(cols: Mapping[str, dict], folders: Mapping[str, Path]) -> str:
     return ("No rice has met the 3 % criterion at 40 g yet: do not take the paper's EDEM values into LIGGGHTS (they give "
             "other angles there: [docs/paper-comparison.md](docs/paper-comparison.md)); calibrate your rice with "
             "ricecal's chain." + missed)
+
+
+def _strategy_cell(r) -> str:
+    """``adaptive 35 / +9.50 % (missed by 6.50 points (model))``: a strategies.csv row, signed error."""
+    signed = (r.mean_aor_deg - r.target_aor_deg) / r.target_aor_deg * 100
+    verdict = getattr(r, "verdict", "")
+    return f"{r.strategy} {int(r.simulations)} / {signed:+.2f} %" + (f" ({verdict})" if isinstance(verdict, str)
+                                                                       and verdict else "")
 
 
 def section(folders: Mapping[str, str | Path]) -> str:
