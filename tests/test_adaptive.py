@@ -149,13 +149,16 @@ def test_compare_strategies_rows():
     ([36.3, 37.0, 36.6], 33.46, 1.3, "model", "one run's seed scatter (sd 1.3 deg"),
     ([36.3, 37.0, 36.6], 33.46, 0.5, "model", "continuing the search with these verification runs"),
     ([29.5, 37.5, 37.5], 33.46, 1.3, "scatter", "within the run-to-run scatter"),
+    # sd 1.68 against the 1.0 assumed (chi-square p 0.02): the search's single runs weighed too much
+    ([35.0, 38.5, 36.0, 39.0, 37.5], 33.46, 1.0, "model", "more than the 1 deg the surrogate assumed"),
     ([30.0, 30.4, 30.2], 31.0, 1.3, "surface", "does not reach the target inside the searched box"),
 ])
 def test_adaptive_verdict_says_why_the_surrogates_point_missed(aor, predicted, noise, cause, words):
     v = adaptive_verdict(aor, 33.46, 3.0, predicted, 0.9, noise)
     assert v["cause"] == cause and v["passed"] == (cause is None)
     assert words in v["sentence"]
-    assert ("seed scatter (sd" in v["sentence"]) == (cause == "model" and noise > 1.0038)
+    excess = "the surrogate assumed" in v["sentence"]
+    assert ("seed scatter (sd" in v["sentence"]) == (cause == "model" and noise > 1.0038 and not excess)
     if cause == "model":
         assert v["sentence"].startswith(f"missed by {v['over_pct']:.2f} percentage points")
         assert "the surrogate (latent sd 0.90 deg) predicted 33.46 deg" in v["sentence"]

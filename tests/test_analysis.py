@@ -356,6 +356,9 @@ def test_verification_verdict_names_why_the_criterion_is_missed(aors, predicted,
 
 
 def test_verification_verdict_runs_to_resolve_follow_the_scatter():
-    # sd 2 deg, tolerance 3 % of 33.46 = 1.0038 deg: (1.96 * 2 / 1.0038)^2 = 15.25 -> 16 runs
-    assert A.verification_verdict([31.46, 33.46, 35.46], 33.46, 33.46)["runs_to_resolve"] == 16
+    # sd 2 deg, tolerance 3 % of 33.46 = 1.0038 deg: t(0.975, 17) 2 / sqrt(18) = 0.994, t(0.975, 16) 2 / sqrt(17)
+    # = 1.028 -> 18 runs (the normal quantile's (1.96 * 2 / 1.0038)^2 = 15.25 would say 16)
+    assert A.verification_verdict([31.46, 33.46, 35.46], 33.46, 33.46)["runs_to_resolve"] == 18
+    # a tight pair: the t interval of 2 or 3 runs is wide, so it takes more than the pair
+    assert A.replicates_to_resolve(0.49, 1.0038) == 4
     assert A.verification_verdict([33.0], 33.46, 33.46)["runs_to_resolve"] is None

@@ -54,6 +54,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 from ricecal.calibrate.spec import SECOND_RESPONSES, AdaptiveSpec
 from ricecal.calibrate.analysis import mean_interval, verification_verdict
@@ -471,16 +472,32 @@ def adaptive_verdict(aor, target: float, tol_pct: float, predicted: float, laten
     ('model', True)
     """
     tol = target * tol_pct / 100.0
+    aor = np.asarray(aor, float)
+    aor = aor[np.isfinite(aor)]
+    scatter = ""
+    if noise_sd is not None and noise_sd > 0 and len(aor) >= 3:
+        sd = float(np.std(aor, ddof=1))
+        p = float(stats.chi2.sf((len(aor) - 1) * sd ** 2 / noise_sd ** 2, len(aor) - 1))
+        if p < SCATTER_ALPHA:
+            scatter = (f"the verification runs scatter by sd {sd:.2f} deg, more than the {noise_sd:g} deg the "
+                       f"surrogate assumed (campaign.adaptive.noise_sd; chi-square p = {p:.2g}): one run scatters "
+                       "more at this point than where that sd was measured, so the single runs the search placed "
+                       "its answer by weighed more than they should; ")
     single = (f"each search point is one run, and one run's seed scatter (sd {noise_sd:g} deg, "
               f"campaign.adaptive.noise_sd) is larger than the tolerance (+-{tol:.2f} deg), so the surrogate "
               "places its answer from runs that each can miss it by more than that; "
-              if noise_sd is not None and noise_sd > tol else "")
-    remedy = (single + "continuing the search with these verification runs in its data (a larger "
+              if not scatter and noise_sd is not None and noise_sd > tol else "")
+    remedy = (scatter + single + "continuing the search with these verification runs in its data (a larger "
               "campaign.adaptive.budget), or the chain's replicated CCD around this point, would close it")
     return verification_verdict(aor, target, float(predicted), reached=abs(float(predicted) - target) <= tol,
                                 tol_pct=tol_pct, model=f"the surrogate (latent sd {float(latent_sd):.2f} deg)",
                                 box="the searched box", model_remedy=remedy,
                                 surface_remedy="a wider searched box (campaign.adaptive.factors) would close it")
+
+
+#: p below which :func:`adaptive_verdict` says the verification runs scatter more than
+#: ``campaign.adaptive.noise_sd`` (one-sided chi-square test of their variance).
+SCATTER_ALPHA = 0.05
 
 
 CHAIN_STAGES = ("screening", "steepest_ascent", "ccd", "verification")

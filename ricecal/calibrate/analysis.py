@@ -325,10 +325,33 @@ class SteepestBracket:
         return "\n".join(lines)
 
 
-def replicates_to_resolve(sd: float, tol: float, z: float = 1.96) -> int | None:
-    """Replicates whose interval half-width ``z sd / sqrt(n)`` falls to ``tol`` (same unit as ``sd``),
-    or None when the sd is unknown (fewer than 2 runs) or zero."""
-    return int(np.ceil((z * sd / tol) ** 2)) if np.isfinite(sd) and sd > 0 else None
+def replicates_to_resolve(sd: float, tol: float, level: float = 0.95) -> int | None:
+    """Replicates whose Student-t interval of the mean narrows to ``tol`` at this sd.
+
+    The smallest ``n >= 2`` with ``t(0.5 + level/2, n - 1) sd / sqrt(n) <= tol`` (the interval
+    :func:`mean_interval` gives), or None when the sd is unknown (fewer than 2 runs) or zero.
+
+    Parameters
+    ----------
+    sd : float
+        Run-to-run sd, deg (or any unit).
+    tol : float
+        Half-width wanted, same unit as ``sd``.
+    level : float
+        Confidence level of the interval.
+
+    Examples
+    --------
+    >>> replicates_to_resolve(2.0, 1.0038)   # the normal quantile alone would say 16
+    18
+    """
+    if not (np.isfinite(sd) and sd > 0 and tol > 0):
+        return None
+    q = 0.5 + level / 2
+    n = max(2, int(np.ceil((stats.norm.ppf(q) * sd / tol) ** 2)))
+    while stats.t.ppf(q, n - 1) * sd / np.sqrt(n) > tol:
+        n += 1
+    return n
 
 
 def verification_verdict(values, target: float, predicted: float, reached: bool = True,
@@ -381,7 +404,7 @@ def verification_verdict(values, target: float, predicted: float, reached: bool 
     err = (m - target) / target * 100
     passed = abs(err) <= tol_pct
     resolved = bool(np.isfinite(iv["ci_half"]) and target - tol <= iv["ci_low"] and iv["ci_high"] <= target + tol)
-    need = replicates_to_resolve(sd, tol, float(stats.norm.ppf(0.5 + level / 2)))
+    need = replicates_to_resolve(sd, tol, level)
     out = {"passed": bool(passed), "error_pct": float(err), "over_pct": float(max(0.0, abs(err) - tol_pct)),
            "resolved": resolved, "runs_to_resolve": need, "cause": None}
     ci = (f"its 95 % interval {iv['ci_low']:.2f}..{iv['ci_high']:.2f} deg, {n} runs"

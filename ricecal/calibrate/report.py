@@ -228,7 +228,7 @@ def _problems(problems: list[dict]) -> Markup | None:
 def verification_spread(s: dict, target: float, tol_pct: float = 3.0) -> dict:
     """The verification's mean, 95 % interval, front and azimuthal means, and the runs needed.
 
-    ``needed`` is the replicate count whose 95 % half-interval ``1.96 sd / sqrt(n)`` falls to
+    ``needed`` is the replicate count whose 95 % interval of the mean (Student t) narrows to
     ``tol_pct`` of the target at the observed run-to-run sd (empty with fewer than 2 runs).
     """
     from ricecal.calibrate.report_adaptive import format_interval
