@@ -100,3 +100,13 @@ def test_the_readme_states_what_the_committed_records_hold():
     folders = {rice: ROOT / "docs" / "calibration" / rice.lower() for rice in ("HWR", "DWR")}
     assert readme_block(ROOT / "README.md") == section(folders), \
         "README.md is behind docs/calibration/: run `ricecal calibrated-readme README.md`"
+
+
+def test_the_readme_caveat_follows_how_far_the_mean_lies_from_the_edge():
+    from ricecal.paper.calibrated import _unresolved
+
+    assert _unresolved("DWR", {"resolved": True}) == ""
+    near = _unresolved("HWR", {"resolved": False, "runs_to_resolve": 11, "edge_margin_deg": 1.6})
+    assert "more verification seeds (about 11) would settle it" in near
+    far = _unresolved("DWR", {"resolved": False, "runs_to_resolve": 2946, "edge_margin_deg": 0.06})
+    assert "0.06° inside the criterion's edge" in far and "no practical number of seeds" in far

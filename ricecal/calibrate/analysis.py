@@ -354,6 +354,11 @@ def replicates_to_resolve(sd: float, tol: float, level: float = 0.95) -> int | N
     return n
 
 
+#: Above this many replicates :func:`verification_verdict` says replicates alone would hardly
+#: settle the criterion (the mean lies too close to its edge).
+SETTLE_MAX_RUNS = 100
+
+
 def verification_verdict(values, target: float, predicted: float, reached: bool = True,
                          tol_pct: float = 3.0, level: float = 0.95, model: str = "the quadratic model",
                          box: str = "the CCD box", model_remedy: str | None = None, surface_remedy: str | None = None) -> dict:
@@ -389,8 +394,10 @@ def verification_verdict(values, target: float, predicted: float, reached: bool 
         ``passed``, ``error_pct`` (signed relative error of the mean, %), ``over_pct`` (by how much
         ``|error_pct|`` exceeds ``tol_pct``, 0 when passed), ``resolved`` (the whole interval lies
         within the criterion), ``cause`` (None, ``"surface"``, ``"scatter"`` or ``"model"``),
-        ``runs_to_resolve`` (replicates whose interval half-width reaches the criterion at the
-        observed sd) and ``sentence`` (the verdict in words).
+        ``edge_margin_deg`` (how far the mean lies from the criterion's edge, deg),
+        ``runs_to_resolve`` (replicates whose interval, at the observed sd and mean, would lie on
+        one side of that edge: it grows without bound as the mean nears the edge) and
+        ``sentence`` (the verdict in words).
 
     Examples
     --------
@@ -404,16 +411,23 @@ def verification_verdict(values, target: float, predicted: float, reached: bool 
     err = (m - target) / target * 100
     passed = abs(err) <= tol_pct
     resolved = bool(np.isfinite(iv["ci_half"]) and target - tol <= iv["ci_low"] and iv["ci_high"] <= target + tol)
-    need = replicates_to_resolve(sd, tol, level)
+    margin = abs(abs(m - target) - tol)
+    need = replicates_to_resolve(sd, margin, level)
     out = {"passed": bool(passed), "error_pct": float(err), "over_pct": float(max(0.0, abs(err) - tol_pct)),
-           "resolved": resolved, "runs_to_resolve": need, "cause": None}
+           "resolved": resolved, "edge_margin_deg": float(margin), "runs_to_resolve": need, "cause": None}
+    if need is None:
+        settle = "one run cannot resolve it"
+    elif need > SETTLE_MAX_RUNS:
+        settle = (f"the mean lies {margin:.2f} deg from the criterion's edge, so replicates alone would hardly "
+                  f"settle which side it is on (about {need} runs at this scatter)")
+    else:
+        settle = f"the mean lies {margin:.2f} deg from the criterion's edge: about {need} runs would settle it"
     ci = (f"its 95 % interval {iv['ci_low']:.2f}..{iv['ci_high']:.2f} deg, {n} runs"
           if np.isfinite(iv["ci_half"]) else f"{n} run(s): no interval")
     if passed:
         out["sentence"] = (f"met: the mean {m:.2f} deg is {err:+.2f} % from {target:g} deg ({ci}); "
                            + ("the whole interval lies within the criterion" if resolved else
-                              f"the interval reaches beyond +-{tol_pct:g} %: about {need} runs would resolve it"
-                              if need else "one run cannot resolve it"))
+                              f"the interval reaches beyond +-{tol_pct:g} %; {settle}" if need else settle))
         return out
     over = f"missed by {out['over_pct']:.2f} percentage points: the mean {m:.2f} deg is {err:+.2f} % from {target:g} deg ({ci})"
     if not reached:
@@ -424,7 +438,7 @@ def verification_verdict(values, target: float, predicted: float, reached: bool 
     elif np.isfinite(iv["ci_half"]) and iv["ci_low"] <= target <= iv["ci_high"]:
         out["cause"] = "scatter"
         why = (f"the target lies inside the interval: the miss is within the run-to-run scatter (sd {sd:.2f} deg); "
-               f"about {need} replicates would resolve the criterion")
+               + settle)
     else:
         out["cause"] = "model"
         why = (f"{model} predicted {predicted:.2f} deg at this point but the runs gave {m:.2f} deg: it is off "

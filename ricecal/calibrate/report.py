@@ -91,8 +91,8 @@ by the rule <b>{{ s4.rule }}</b>{% else %}<b>Target not reached</b> inside the C
 {{ s5.errs }} % (mean {{ s5.mean_err }} %, max {{ s5.max_err }} %; error of the mean AOR {{ s5.err_mean }} %).</b>
 The model predicted {{ s5.pred }}&deg; at this point. Mean {{ s5.mean }}&deg;, 95 % interval of the mean
 {{ s5.ci }} ({{ s5.n }} runs, Student t); front photograph {{ s5.front }}&deg;, azimuthal mean {{ s5.az }}&deg;.
-{% if s5.needed %}Resolving the {{ s5.tol }} % criterion (&plusmn;{{ s5.tol_deg }}&deg;) at 95 % with this scatter
-(sd {{ s5.sd }}&deg; a run) takes about {{ s5.needed }} runs.{% endif %}</p>
+{% if s5.needed %}An interval of the mean as narrow as the {{ s5.tol }} % criterion (&plusmn;{{ s5.tol_deg }}&deg;, 95 %)
+takes about {{ s5.needed }} runs at this scatter (sd {{ s5.sd }}&deg; a run).{% endif %}</p>
 {% if s5.verdict %}<p><b>The 3 % criterion on the mean: {{ s5.verdict }}.</b></p>{% endif %}
 {% for n in s5.notes %}<p class="note">{{ n }}</p>{% endfor %}
 {% if s5.fig %}<img src="{{ s5.fig }}" alt="verification">{% endif %}{% endif %}

@@ -20,6 +20,7 @@ from typing import Mapping
 import numpy as np
 import pandas as pd
 
+from ricecal.calibrate.analysis import SETTLE_MAX_RUNS
 from ricecal.errors import InputError
 from ricecal.fileio import atomic_write
 from ricecal.model.factors import FACTOR_BY_KEY
@@ -158,13 +159,17 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
     col.update(_factor_rows(rice, folder, target.get("natural", {})))
     iv, az = ver.get("interval") or {}, ver.get("azimuthal") or {}
     if ver:
-        err = ver["rel_error_of_mean_pct"]
+        v = ver.get("verdict") or {}
+        err = v.get("error_pct", (ver["mean_aor_deg"] - target_deg) / target_deg * 100)   # signed
         col["verification AOR, front (mean of L and R)"] = (
             f"{ver['mean_aor_deg']:.2f}° [{_num(iv.get('ci_low'), '.2f')}, {_num(iv.get('ci_high'), '.2f')}] "
             f"(95 %, {iv.get('n', len(ver.get('aor_deg', [])))} seeds)")
-        v = ver.get("verdict") or {}
-        unresolved = (f"; its 95 % interval reaches beyond ±3 %: ~{v['runs_to_resolve']} runs would resolve it"
-                      if v.get("resolved") is False and v.get("runs_to_resolve") else "")
+        unresolved = ""
+        if v.get("resolved") is False and v.get("runs_to_resolve"):
+            unresolved = "; its 95 % interval reaches beyond ±3 %"
+            if "edge_margin_deg" in v:
+                unresolved += f", the mean {v['edge_margin_deg']:.2f}° from the edge"
+            unresolved += f": ~{v['runs_to_resolve']} runs would settle it"
         col["error of the mean vs physical"] = (f"{err:+.2f} % ({'within' if abs(err) < CRITERION_PCT else 'outside'}"
                                                 f" 3 %{unresolved})")
         col["verification AOR, azimuthal mean"] = f"{_num(az.get('mean'), '.2f')}°"
@@ -221,13 +226,24 @@ def _advice(cols: Mapping[str, dict], folders: Mapping[str, Path]) -> str:
                         f"[{folder}/material/]({folder}/material/) (`ricecal export campaigns/{folders[r].name}.yaml "
                         f"--from-campaign {folder}`), not the paper's EDEM values, which give other angles in "
                         "LIGGGHTS.")
-        unresolved = [r for r in good if (done[r].get("verdict") or {}).get("resolved") is False]
-        caveat = (f" The {' and '.join(unresolved)} mean is within 3 % but its 95 % interval is not yet: more "
-                  "verification seeds would settle it." if unresolved else "")
+        caveat = "".join(_unresolved(r, done[r].get("verdict") or {}) for r in good)
         return " ".join(take) + caveat + missed
     return ("No rice has met the 3 % criterion at 40 g yet: do not take the paper's EDEM values into LIGGGHTS (they give "
             "other angles there: [docs/paper-comparison.md](docs/paper-comparison.md)); calibrate your rice with "
             "ricecal's chain." + missed)
+
+
+def _unresolved(rice: str, verdict: dict) -> str:
+    """The README's caveat for a rice whose mean meets the criterion but whose interval does not."""
+    if verdict.get("resolved") is not False:
+        return ""
+    need = verdict.get("runs_to_resolve")
+    if need and need > SETTLE_MAX_RUNS:
+        return (f" The {rice} mean is within 3 %, {verdict['edge_margin_deg']:.2f}° inside the criterion's edge, and its "
+                f"95 % interval reaches beyond it: no practical number of seeds (about {need} at this scatter) would "
+                "settle which side the true mean is on. The paper's criterion, the mean of its runs within 3 %, is met.")
+    return (f" The {rice} mean is within 3 % but its 95 % interval is not yet: more verification seeds"
+            + (f" (about {need})" if need else "") + " would settle it.")
 
 
 def _strategy_cell(r) -> str:
