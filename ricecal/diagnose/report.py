@@ -116,6 +116,7 @@ def _md_table(df: pd.DataFrame, floatfmt: str = "{:.3g}") -> str:
 def markdown(dx: Diagnosis, figures: dict[str, Path | None]) -> str:
     """The report text."""
     rec = dx.recording
+    base_chi2, base_dof = chi2(dx.base, dx.fit_items)
     lines = [f"# Diagnosis of {rec.folder.name}", "",
              f"**Verdict: {dx.verdict.text}.**", "",
              f"Recording `{rec.folder.name}`: {len(rec.photos)} photos, {len(rec.discharge)} discharge curves; "
@@ -140,7 +141,7 @@ def markdown(dx: Diagnosis, figures: dict[str, Path | None]) -> str:
               + f" (simulated with seeds {', '.join(map(str, dx.design.seeds))}).", "",
               "## 2. Where the residuals lie", "",
               f"{dx.located[0].upper() + dx.located[1:]}.", "",
-              f"Fitted observables: chi2 {chi2(dx.base, dx.fit_items)[0]:.1f} on {chi2(dx.base, dx.fit_items)[1]} "
+              f"Fitted observables: chi2 {base_chi2:.1f} on {base_dof} "
               f"(p {dx.p_base:.3g}; Bonferroni |z| bound {dx.z_bound:.2f}). SE: one repeat's scatter pooled over the "
               "recording and every simulated point, sqrt(1/n_rec + 1/n_sim) (a setting whose own scatter exceeds it beyond "
               "chance, p < 0.001, with its own: a funnel that hangs up in one seed and not the next), floored by the "
