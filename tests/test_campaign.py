@@ -364,6 +364,7 @@ class TestChainSynthetic:
         assert list(cmp_["strategy"]) == ["chain (paper)", "adaptive"] and "second_error_pct" not in cmp_
         assert cmp_[["aor_ci95_low_deg", "aor_ci95_high_deg"]].notna().all().all()
         assert list(cmp_["verdict"]) == ["met", "met"]
+        assert not (out / "adaptive_verification.csv").exists()   # a finished search reports it in adaptive.json
         html = (out / "report.html").read_text()
         assert html.count("The 3 % criterion on the mean: met: the mean") == 2   # the chain's and the search's
         assert "the chain&#39;s rule names" in html or "the chain's rule names" in html
@@ -551,3 +552,15 @@ def test_ci_campaign_through_the_cli(tmp_path):
     # the rerun runs nothing (no wall-clock bound: the machine may be busy; what matters is the work)
     assert "runs to do" not in again.stderr and "0 run now" in again.stdout
     assert {p: p.stat().st_mtime_ns for p in results} == mtimes
+
+
+def test_a_report_removes_the_tables_of_stages_it_no_longer_has(tmp_path):
+    for name in ("adaptive_verification.csv", "adaptive_verification.json", "adaptive_verification_runs.csv",
+                 "ccd.csv", "ccd_anova.csv", "strategies.csv", "beside-paper.md", "notes.csv"):
+        (tmp_path / name).write_text("x")
+    removed = C.remove_stale_stage_files(tmp_path, {"screening", "steepest_ascent", "adaptive"}, with_comparison=False)
+    assert sorted(f.name for f in removed) == ["adaptive_verification.csv", "adaptive_verification.json",
+                                               "adaptive_verification_runs.csv", "ccd.csv", "ccd_anova.csv",
+                                               "strategies.csv"]
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["beside-paper.md", "notes.csv"]   # not a stage's: kept
+    assert C.remove_stale_stage_files(tmp_path, set()) == []

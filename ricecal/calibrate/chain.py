@@ -464,6 +464,50 @@ def _run_adaptive(chain: Chain, spec: CampaignSpec, say: Callable[[str], None]) 
         say(f"adaptive: {res['simulations']} simulations; no verified point" + _notes(res["notes"]))
 
 
+#: Files a stage writes besides ``<stage>.csv``, ``<stage>.json`` and ``<stage>_runs.csv``.
+STAGE_EXTRAS = {"screening": ("screening_effects.csv",), "ccd": ("ccd_anova.csv",)}
+
+
+def remove_stale_stage_files(out: Path, present, with_comparison: bool = True) -> list[Path]:
+    """Delete the tables of stages a report does not have, left in ``out`` by an earlier report.
+
+    A report written into a folder that holds an older one (``ricecal report --out``, the
+    committed records) would otherwise keep the tables of a stage that has since been replaced,
+    e.g. the adaptive verification's own tables saved while its runs were still going, which the
+    finished search reports inside ``adaptive.json``. Only the file names stages write are
+    touched.
+
+    Parameters
+    ----------
+    out : Path
+        The report folder.
+    present : collection of str
+        The stages this report has.
+    with_comparison : bool
+        Whether this report wrote ``strategies.csv``.
+
+    Returns
+    -------
+    list of Path
+        The files removed.
+    """
+    from ricecal.calibrate.adaptive import AdaptiveSearch
+
+    names = []
+    for stage in (*STAGES, *AdaptiveSearch.STAGES):
+        if stage not in present:
+            names += [f"{stage}.csv", f"{stage}.json", f"{stage}_runs.csv", *STAGE_EXTRAS.get(stage, ())]
+    if not with_comparison:
+        names.append("strategies.csv")
+    removed = []
+    for name in names:
+        f = Path(out) / name
+        if f.is_file():
+            f.unlink()
+            removed.append(f)
+    return removed
+
+
 def run_campaign(design: Design, engine: Liggghts, workers: int, timeout_s: float | None = None,
                  progress: bool = True, say: Callable[[str], None] = log.info,
                  warn: Callable[[str], None] = log.warning, stored_only: bool = False,
@@ -505,6 +549,8 @@ def run_campaign(design: Design, engine: Liggghts, workers: int, timeout_s: floa
     summary["comparison"] = comparison
     if len(comparison):
         atomic_write(chain.out / "strategies.csv", comparison.to_csv(index=False))
+    for gone in remove_stale_stage_files(chain.out, chain.stages, with_comparison=bool(len(comparison))):
+        log.info("removed %s: its stage is not in this report", gone)
     write_json(chain.out / "campaign.json", jsonable(summary))
     runs = [st["runs"] if "stage" in st["runs"] else st["runs"].assign(stage=name)
             for name, st in chain.stages.items() if st.get("runs") is not None]
