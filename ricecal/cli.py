@@ -200,6 +200,21 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_adaptive(args: argparse.Namespace) -> int:
+    from ricecal.calibrate.replication import compare_replication, replication_text
+    from ricecal.fileio import atomic_write
+
+    if args.realisations < 1 or not args.noise_sd > 0 or args.budget < 12:
+        raise InputError("--realisations must be >= 1, --noise-sd > 0 (deg) and --budget >= 12 (6 starts, "
+                         "1 search run, 5 verification runs)")
+    table = compare_replication(args.realisations, args.noise_sd, budget=args.budget)
+    print(replication_text(table, args.noise_sd))
+    if args.out:
+        atomic_write(args.out, table.to_csv(index=False))
+        print(f"searches: {args.out}")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     import tempfile
     from pathlib import Path
@@ -394,6 +409,15 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("design", metavar="DESIGN.yaml", help="a one-run design, e.g. campaigns/bench.yaml")
     b.add_argument("--out", default=None, help="folder for the bench runs (default: a temporary folder)")
     b.set_defaults(func=_cmd_bench)
+
+    ba = sub.add_parser("bench-adaptive", help="the adaptive search with and without running a point again, on a "
+                        "DWR-like response with seed scatter above the tolerance (no LIGGGHTS; ~5 s a search)")
+    ba.add_argument("--realisations", type=int, default=40, help="paired noise realisations (default 40)")
+    ba.add_argument("--noise-sd", type=float, default=1.6, help="one run's seed scatter, deg (default 1.6)")
+    ba.add_argument("--budget", type=int, default=15, help="simulations per search, 5 verification runs included "
+                    "(default 15, the DWR campaign's)")
+    ba.add_argument("--out", default=None, metavar="CSV", help="write one row per search here")
+    ba.set_defaults(func=_cmd_bench_adaptive)
 
     e = sub.add_parser("export", help="the calibrated material as a LIGGGHTS include file, its clump file and a JSON")
     e.add_argument("design", metavar="DESIGN.yaml", help="the design (its factors), or a campaign with --from-campaign")

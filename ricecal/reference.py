@@ -165,6 +165,7 @@ MEANING = {
     "campaign.adaptive.tolerance_pct": "AOR tolerance (the paper's criterion: 3 %).",
     "campaign.adaptive.budget": "Simulations in all, verification and retries included.",
     "campaign.adaptive.after_screening": "The factors come from this campaign's screening, whose runs count for the adaptive search too.",
+    "campaign.adaptive.replicate": "When the surrogate's best point was simulated already: run it again with a new seed (up to 3 runs near it) instead of exploring; auto does so when one run's seed scatter exceeds the tolerance. Off by default: ricecal bench-adaptive measured no gain.",
     "campaign.adaptive.initial": "Latin-hypercube start points.",
     "campaign.adaptive.seed": "Seed of the start design.",
     "campaign.adaptive.noise_sd": "Fixed seed scatter of the responses (instead of fitting it).",
@@ -262,7 +263,7 @@ def _range(info: KeyInfo) -> str:
         elif math.isfinite(hi):
             parts.append(f"≤ {_num(hi)}")
     if info.choices:
-        parts.append(" \\| ".join(f"`{c}`" for c in info.choices))
+        parts.append(" \\| ".join(f"`{str(c).lower() if isinstance(c, bool) else c}`" for c in info.choices))
     if info.note:
         parts.append(info.note)
     return "; ".join(parts)

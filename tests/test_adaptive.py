@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ricecal.calibrate.adaptive import (MIN_DISTANCE, adaptive_verdict, candidates, compare_strategies, propose, propose_on_curve,
+from ricecal.calibrate.adaptive import (MAX_REPLICATES, MIN_DISTANCE, adaptive_verdict, candidates, compare_strategies, propose, propose_on_curve,
                                         reference_point)
 from ricecal.calibrate.analysis import mean_interval
 from ricecal.calibrate.spec import parse_campaign
@@ -252,3 +252,73 @@ def test_known_noise_is_used_not_fitted():
         parse_campaign({"target_aor_deg": 30, "strategy": "adaptive",
                         "adaptive": {**ADAPTIVE, "noise_sd": {"pile_height_mm": 1}}}, "c.yaml")
     assert err.value.key == "campaign.adaptive.noise_sd.pile_height_mm"
+
+
+# The DWR campaign's adaptive search at 40 g (docs/calibration/dwr/adaptive.csv): coded rolling_rr
+# (0..0.225), coded friction_rs (0.35..0.586), front AOR. Runs 1-8 are what the search had when it
+# explored (iteration 3): its best point then lay at run 3, whose 32.15 deg was a lopsided pile.
+DWR_SEARCH = np.array([
+    (0.166666666667, -0.833333333333, 31.814274),   # run 1 start
+    (-0.166666666667, 0.833333333333, 35.075575),   # run 2 start
+    (0.833333333333, -0.166666666667, 32.149496),   # run 3 start
+    (0.500000000000, 0.500000000000, 36.089549),    # run 4 start
+    (-0.833333333333, 0.166666666667, 29.877256),   # run 5 start
+    (-0.500000000000, -0.500000000000, 29.507269),  # run 6 start
+    (0.684387758530, 0.115172130496, 36.356243),    # run 7 exploit
+    (0.440452673538, -0.152540082063, 36.445082),   # run 8 exploit
+])
+
+
+@pytest.mark.parametrize("replicate,kind", [(False, "explore"), (True, "replicate"), ("auto", "replicate")])
+def test_a_best_point_on_a_single_run_is_run_again_when_one_run_scatters_more_than_the_tolerance(replicate, kind):
+    x, y = DWR_SEARCH[:, :2], DWR_SEARCH[:, 2]
+    ref, w = np.array([0.0, -0.152542]), np.array([1e-6, 1.0])     # choose.closest_to friction_rs 0.45
+    cands = candidates(2, 0)
+    prop, fits = propose_on_curve(x, y, 33.46, 1.0038, cands, ref, w, noise_sd=1.3, replicate=replicate)
+    assert np.linalg.norm(prop.best - x[2]) < MIN_DISTANCE             # the answer sits on run 3
+    assert prop.kind == kind
+    if kind == "replicate":
+        np.testing.assert_allclose(prop.next, prop.best)
+    else:                                                              # the committed search's decision
+        assert prop.next[0] == pytest.approx(-0.121389, abs=1e-6)
+    # auto follows the scatter: one run's sd under the tolerance explores
+    low, _ = propose_on_curve(x, y, 33.46, 1.0038, cands, ref, w, noise_sd=0.8, replicate="auto")
+    assert low.kind != "replicate"
+    # the replicate the committed search did not make: had run 3's point given 37.0 deg again, the
+    # answer moves off it, to the low crossing (coded rolling_rr ~0, natural ~0.11)
+    again, _ = propose_on_curve(np.vstack([x, x[2:3]]), np.append(y, 37.0), 33.46, 1.0038, cands, ref, w,
+                                noise_sd=1.3, replicate=True)
+    assert again.kind == "exploit" and abs(again.best[0]) < 0.1
+
+
+def test_a_point_is_replicated_up_to_max_replicates_runs_then_the_search_explores():
+    from ricecal.calibrate.adaptive import _next_when_simulated
+
+    best = np.array([0.5, 0.5])
+    for n_near, kind in ((1, "replicate"), (MAX_REPLICATES - 1, "replicate"), (MAX_REPLICATES, "explore")):
+        x = np.vstack([np.tile(best + 0.01, (n_near, 1)), [[-0.9, -0.9]]])
+        nxt, got = _next_when_simulated(best, x, True, lambda: np.zeros(2))
+        assert got == kind and (np.allclose(nxt, best) if kind == "replicate" else np.allclose(nxt, 0))
+    assert _next_when_simulated(best, best[None, :], False, lambda: np.zeros(2))[1] == "explore"
+
+
+def test_the_replication_benchmark_pairs_both_rules_on_one_noise_realisation():
+    from ricecal.calibrate.replication import compare_replication, dwr_like_aor, one_search, replication_text
+
+    assert float(dwr_like_aor(0.0324, 0.45)) == pytest.approx(33.46, abs=0.01)
+    # no scatter: both rules find the truth's crossing at friction_rs 0.45 (rolling_rr 0.0324)
+    exact = one_search(True, 0, noise_sd=1e-3)
+    assert exact.simulations <= 15 and exact.friction_rs == pytest.approx(0.45, abs=0.005)
+    assert exact.rolling_rr == pytest.approx(0.0324, abs=0.004) and abs(exact.error_pct) < 0.5
+    t = compare_replication(1, first=3)
+    assert list(t["replicate"]) == [False, True] and set(t["realisation"]) == {3}
+    assert (t["simulations"] == 15).all() and t.loc[0, "replicates_run"] == 0
+    text = replication_text(t)
+    assert "paired:" in text and "would meet the criterion in 84%" in text     # 1.6 / sqrt(5) = 0.72 deg
+
+
+def test_bench_adaptive_refuses_a_bad_count(capsys):
+    from ricecal.cli import main
+
+    assert main(["bench-adaptive", "--realisations", "0"]) == 2
+    assert "--realisations" in capsys.readouterr().err

@@ -327,6 +327,27 @@ class TestChainSynthetic:
         got = pd.read_csv(tmp_path / "out" / "campaign" / "verification.csv")
         assert got["aor_deg"].tolist() == pytest.approx(ref["aor_deg"].tolist())
 
+    def test_the_adaptive_search_runs_a_point_again_with_new_seeds(self, tmp_path, monkeypatch):
+        def noisy(f, seed):                               # one run scatters by sd ~1.7 deg: 2.3 x the tolerance
+            u = int(hashlib.sha256(f"n{seed}".encode()).hexdigest()[:8], 16) / 2 ** 32 - 0.5
+            return _synthetic_aor(f, seed) + 6.0 * u
+
+        monkeypatch.setattr(C, "run_batch", SyntheticBatch(response=noisy))
+        design = _design(tmp_path, strategy="adaptive", choose={"closest_to": {"friction_rr": 0.6}},
+                         adaptive={"budget": 30, "noise_sd": {"aor_deg": 1.7}, "replicate": "auto"})
+        _run_campaign(design, None, 1, progress=False)
+        out = tmp_path / "out" / "campaign"
+        pts = pd.read_csv(out / "adaptive.csv")
+        runs = pd.read_csv(out / "adaptive_runs.csv")
+        again = pts[pts["kind"] == "replicate"]
+        assert len(again), "a best point on a single run should have been run again"
+        coded = pts.set_index("run")[["X5", "X6"]]
+        for run in again["run"]:
+            near = pts["run"][np.linalg.norm(coded.to_numpy() - coded.loc[run].to_numpy(), axis=1) < 0.1]
+            seeds = runs.loc[runs["point"].isin(near), "seed"].tolist()
+            assert len(seeds) == len(set(seeds)), f"run {run}: a replicate reused a seed {seeds}"
+            assert set(runs.loc[runs["point"] == run, "seed"]).isdisjoint(design.seeds)
+
     def test_both_strategies_without_a_second_response_aim_at_the_same_point(self, tmp_path, monkeypatch, capsys):
         monkeypatch.setattr(C, "run_batch", SyntheticBatch())
         design = _design(tmp_path, target_aor_deg=25.0, strategy="both", choose={"closest_to": {"friction_rr": 0.6}},

@@ -12,7 +12,10 @@ two targets meet in one point, and spends simulations only where they help:
    point was already simulated (closer than :data:`MIN_DISTANCE` coded units), the next
    point is the unsimulated candidate whose optimistic misfit (each mean moved 2 latent sd
    towards its target) is least, farthest from the simulated ones: exploration where the
-   level sets may still cross;
+   level sets may still cross; with ``replicate`` on (``auto``: when one run's seed scatter
+   exceeds the tolerance) the best point is first run again with a new seed, up to
+   :data:`MAX_REPLICATES` runs near it (off by default: on a response with seed scatter above
+   the tolerance it met the criterion no more often, :mod:`ricecal.calibrate.replication`);
 4. it stops searching when the surrogate is confident (``J <= 1``, both latent sd under half
    the tolerance at its best point, and the runs already made there within tolerance) or
    when only the verification budget is left,
@@ -45,6 +48,8 @@ shared with the chain):
                                    # (from replicates); fixes the surrogates' noise term
       after_screening: false       # true: the factors were picked from this campaign's PB screening,
                                    # whose runs the comparison then counts for the adaptive search too
+      replicate: false             # false | true | auto: a best point already simulated is run again
+                                   # with a new seed instead of exploring (auto: one run's scatter > tolerance)
 """
 
 from __future__ import annotations
@@ -74,6 +79,9 @@ N_CANDIDATES = 4096
 CONFIDENT_SD = 0.5
 #: Latent sd a proposal's optimistic misfit allows towards each target.
 OPTIMISM_SD = 2.0
+#: With replication on, the runs a best point may have near it (closer than MIN_DISTANCE)
+#: before the search explores instead of running it once more.
+MAX_REPLICATES = 3
 
 
 @dataclass(frozen=True)
@@ -118,7 +126,8 @@ def candidates(k: int, seed: int = 0, n: int = N_CANDIDATES) -> np.ndarray:
 
 def propose(x: np.ndarray, y: np.ndarray, targets: tuple[float, float], tols: tuple[float, float],
             cands: np.ndarray, names: tuple[str, str] = (RESPONSE, "second"), seed: int = 0,
-            noise_sd: tuple[float | None, float | None] = (None, None)) -> tuple[Proposal, list]:
+            noise_sd: tuple[float | None, float | None] = (None, None),
+            replicate: bool | str = False) -> tuple[Proposal, list]:
     """Fit one surrogate per response and choose the next point (rules in the module docstring).
 
     Parameters
@@ -134,6 +143,8 @@ def propose(x: np.ndarray, y: np.ndarray, targets: tuple[float, float], tols: tu
     noise_sd : (float or None, float or None)
         Known seed scatter of one run of each response (``campaign.adaptive.noise_sd``);
         ``None``: fitted.
+    replicate : bool or "auto"
+        Run an already simulated best point again instead of exploring (:func:`replicates`).
 
     Returns
     -------
@@ -153,10 +164,41 @@ def propose(x: np.ndarray, y: np.ndarray, targets: tuple[float, float], tols: tu
         nxt, kind = cands[i], "exploit"
     else:
         opt = ((np.clip(np.abs(mu - t) - OPTIMISM_SD * sd, 0.0, None) / s) ** 2).sum(1)
-        nxt, kind = _explore(cands, dist, opt, -dist), "explore"  # ties: farthest from the runs made
+        nxt, kind = _next_when_simulated(cands[i], x, replicates(replicate, fits, s),
+                                         lambda: _explore(cands, dist, opt, -dist))  # ties: farthest from the runs
     prop = Proposal(cands[i].copy(), tuple(map(float, mu[i])), tuple(map(float, sd[i])), float(j[i]),
                     nxt.copy(), kind, confident)
     return prop, fits
+
+
+def replicates(replicate, fits, tols) -> bool:
+    """Whether a best point already simulated is run again (a new seed) rather than explored.
+
+    ``replicate`` is ``campaign.adaptive.replicate``: True, False, or ``"auto"``: when one run's
+    seed scatter (the surrogates' noise sd, known or fitted) exceeds the tolerance of any
+    response. Such single runs can each miss the answer by more than the tolerance, and a
+    surrogate fitted to one run a point takes part of their scatter for structure; a second
+    seed where the surrogate places its answer tests that answer where exploring would not.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace as F
+    >>> replicates("auto", [F(noise_sd=1.3)], [1.0]), replicates("auto", [F(noise_sd=0.7)], [1.0])
+    (True, False)
+    """
+    if replicate == "auto":
+        return any(f.noise_sd > t for f, t in zip(fits, np.atleast_1d(tols)))
+    return bool(replicate)
+
+
+def _next_when_simulated(best, x, replicate: bool, explore):
+    """``(next, kind)`` when the best point lies within MIN_DISTANCE of a run: ``best`` again
+    (``"replicate"``) while it has fewer than MAX_REPLICATES runs near it and replication is on,
+    else ``explore()`` (``"explore"``)."""
+    near = int((np.sqrt(((x - best) ** 2).sum(1)) < MIN_DISTANCE).sum())
+    if replicate and near < MAX_REPLICATES:
+        return np.asarray(best, float), "replicate"
+    return explore(), "explore"
 
 
 def _distance_to_runs(points: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -186,7 +228,7 @@ def _explore(cands: np.ndarray, dist: np.ndarray, optimistic: np.ndarray, tie: n
 
 def propose_on_curve(x: np.ndarray, y: np.ndarray, target: float, tol: float, cands: np.ndarray,
                      ref: np.ndarray, weight: np.ndarray, name: str = RESPONSE, seed: int = 0,
-                     noise_sd: float | None = None) -> tuple[Proposal, list]:
+                     noise_sd: float | None = None, replicate: bool | str = False) -> tuple[Proposal, list]:
     """One response: the point of the surrogate's target curve nearest a reference point.
 
     Parameters
@@ -204,6 +246,8 @@ def propose_on_curve(x: np.ndarray, y: np.ndarray, target: float, tol: float, ca
         (``campaign.choose.closest_to``: weight 1 on the named factors, ~0 on the others).
     noise_sd : float or None
         Known seed scatter of one run; ``None``: fitted.
+    replicate : bool or "auto"
+        Run an already simulated ``best`` again instead of exploring (:func:`replicates`).
 
     Returns
     -------
@@ -211,8 +255,10 @@ def propose_on_curve(x: np.ndarray, y: np.ndarray, target: float, tol: float, ca
         ``best`` is the nearest candidate with ``|mu - target| <= tol / 4``, polished onto the
         curve ``mu = target``; when no candidate reaches the target it is the candidate of least
         ``|mu - target|`` (the target lies outside the box). ``next`` is ``best`` unless that was
-        simulated, else the unsimulated candidate that could lie on the curve (mean within
-        :data:`OPTIMISM_SD` latent sd of the target) nearest the reference.
+        simulated, else (``kind`` ``"replicate"``) ``best`` again when replication is on and it
+        has fewer than :data:`MAX_REPLICATES` runs near it, else the unsimulated candidate that
+        could lie on the curve (mean within :data:`OPTIMISM_SD` latent sd of the target) nearest
+        the reference.
     """
     from scipy import optimize
 
@@ -241,7 +287,8 @@ def propose_on_curve(x: np.ndarray, y: np.ndarray, target: float, tol: float, ca
         nxt, kind = best, "exploit"
     else:
         opt = np.clip(np.abs(mu - target) - OPTIMISM_SD * sd, 0.0, None) / tol
-        nxt, kind = _explore(cands, _distance_to_runs(cands, x), opt, d_ref), "explore"  # ties: nearest the reference
+        nxt, kind = _next_when_simulated(best, x, replicates(replicate, [fit], [tol]),
+                                         lambda: _explore(cands, _distance_to_runs(cands, x), opt, d_ref))
     prop = Proposal(np.asarray(best, float).copy(), (m_b,), (s_b,), float(j), np.asarray(nxt, float).copy(),
                     kind, confident)
     return prop, [fit]
@@ -335,12 +382,26 @@ class AdaptiveSearch:
         spec = self.spec
         if self.two:
             return propose(x, y, self.targets, self.tols, cands, (RESPONSE, spec.second), spec.seed,
-                           (spec.noise_sd_aor, spec.noise_sd_second))
+                           (spec.noise_sd_aor, spec.noise_sd_second), spec.replicate)
         return propose_on_curve(x, y[:, 0], self.target, self.tols[0], cands, self.ref, self.weight, RESPONSE,
-                                spec.seed, spec.noise_sd_aor)
+                                spec.seed, spec.noise_sd_aor, spec.replicate)
 
     def _seeds(self, n: int) -> list[tuple[int, ...]]:
         return [tuple(self.chain.design.seeds)] * n
+
+    def _replicate_seeds(self, point: np.ndarray) -> list[tuple[int, ...]]:
+        """Seeds for one more run at ``point``: the lowest above the design's that no run near it
+        (closer than MIN_DISTANCE) has used, so that a replicate is another realisation."""
+        pts = pd.concat(self.points, ignore_index=True)
+        runs = pd.concat(self.runs, ignore_index=True)
+        near = pts.loc[np.sqrt(((pts[self.syms].to_numpy(float) - point) ** 2).sum(1)) < MIN_DISTANCE, "run"]
+        used = set(runs.loc[runs["point"].isin(near), "seed"].astype(int))
+        seeds, s = [], max(self.chain.design.seeds)
+        while len(seeds) < len(self.chain.design.seeds):
+            s += 1
+            if s not in used:
+                seeds.append(s)
+        return [tuple(seeds)]
 
     # ------------------------------------------------------------ the search
     def run(self) -> dict:
@@ -385,7 +446,7 @@ class AdaptiveSearch:
             df = _coded_frame(prop.next, self.factors, next_run, iteration=it, kind=prop.kind,
                               pred_aor_deg=float(prop.best_pred[0]) if prop.kind == "exploit" else np.nan)
             next_run += 1
-            self._run(df, "adaptive", self._seeds(1))
+            self._run(df, "adaptive", self._replicate_seeds(prop.next) if prop.kind == "replicate" else self._seeds(1))
         return self._summary(verified, fits)
 
     def _natural(self, coded) -> dict[str, float]:

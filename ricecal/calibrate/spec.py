@@ -100,6 +100,10 @@ class AdaptiveSpec:
     after_screening : bool
         The searched factors were chosen from this campaign's Plackett-Burman screening: the
         comparison with the chain counts the screening's runs for both strategies.
+    replicate : bool or "auto"
+        Run an already simulated best point again with a new seed instead of exploring
+        (:func:`ricecal.calibrate.adaptive.replicates`; ``"auto"``: when one run's seed scatter
+        exceeds the tolerance). Off by default: ``ricecal bench-adaptive`` measured no gain.
     """
 
     factors: tuple
@@ -113,6 +117,7 @@ class AdaptiveSpec:
     noise_sd_aor: float | None = None
     noise_sd_second: float | None = None
     after_screening: bool = False
+    replicate: bool | str = False
 
 
 def _flag(mapping: dict, key: str, default: bool, where: str, source) -> bool:
@@ -134,7 +139,10 @@ def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> Adaptiv
          note="{aor_deg: sd, <second_response.key>: sd}: one run's seed scatter of each response")
     note("campaign.adaptive.initial", "integer", default="2 x (number of factors) + 2", lo=3, hi=100)
     a = _map(raw, "campaign.adaptive", {"factors", "second_response", "tolerance_pct", "budget", "initial",
-                                        "seed", "noise_sd", "after_screening"}, source)
+                                        "seed", "noise_sd", "after_screening", "replicate"}, source)
+    note("campaign.adaptive.replicate", "choice", default=False, choices=("auto", True, False),
+         note="run the surrogate's best point again with a new seed when it was simulated already, instead "
+              "of exploring; auto: when one run's seed scatter (noise_sd, or as fitted) exceeds the tolerance")
     note("campaign.adaptive.after_screening", "boolean", default=False,
          note="the factors come from this campaign's screening: its runs count for the adaptive search too")
     fs = factor_ranges(a.get("factors", {"friction_rr": None, "rolling_rr": None}), "campaign.adaptive.factors",
@@ -169,6 +177,10 @@ def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> Adaptiv
     kw["initial"] = _num(a.get("initial", 2 * len(fs) + 2), "campaign.adaptive.initial", source, 3, 100, True)
     kw["budget"] = _opt(a, "budget", 15, "campaign.adaptive.budget", source, 3, 1000, True)
     kw["after_screening"] = _flag(a, "after_screening", False, "campaign.adaptive.after_screening", source)
+    kw["replicate"] = a.get("replicate", False)
+    if not (kw["replicate"] == "auto" or isinstance(kw["replicate"], bool)):
+        raise ConfigError("campaign.adaptive.replicate", f"must be auto, true or false, got {kw['replicate']!r}",
+                          source)
     need = kw["initial"] * n_seeds + n_replicates
     if kw["budget"] < need:
         raise ConfigError("campaign.adaptive.budget", f"{kw['budget']} simulations cannot hold the start "

@@ -1,0 +1,153 @@
+"""Does running a point again help the adaptive search when one run scatters more than the tolerance?
+
+A benchmark of :func:`ricecal.calibrate.adaptive.propose_on_curve` with replication off
+(explore when the best point was simulated) and on (run it again with a new seed), paired on
+the same noise, against a known response that behaves as the 40 g DWR funnel test did: the
+AOR rises with rolling friction and saturates (~37° beyond rolling_rr 0.1), rises with
+friction_rs, and one run's front AOR scatters by ~1.6° between seeds against a tolerance of
+3 % (1.00°). The search runs as ``campaigns/dwr.yaml``'s: 6 Latin-hypercube starts, a budget of
+15 simulations with 5 verification seeds, the answer nearest friction_rs 0.45 on the curve.
+No LIGGGHTS run: the response is a formula, so hundreds of searches take a minute or two.
+
+``ricecal bench-adaptive`` prints :func:`replication_text` of :func:`compare_replication`.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from ricecal.calibrate.adaptive import candidates, propose_on_curve
+from ricecal.calibrate.doe import PAPER_FACTORS, latin_hypercube
+
+log = logging.getLogger(__name__)
+
+#: The searched box of ``campaigns/dwr.yaml``: natural low and high of rolling_rr and friction_rs.
+BOX = {"rolling_rr": (0.0, 0.225), "friction_rs": (0.35, 0.586)}
+TARGET_DEG = 33.46
+TOL_PCT = 3.0
+
+
+def dwr_like_aor(rolling_rr, friction_rs):
+    """A front AOR (deg) shaped as the 40 g DWR runs measured it, without the seed scatter.
+
+    ``26 + 40 (friction_rs - 0.35) + 9 tanh(rolling_rr / 0.08)``: 26° at the box's low corner
+    (the chain's 25.6°), saturating at 35-39° beyond rolling_rr ~0.15 (the path's 36.5-36.9°).
+    At friction_rs 0.45 the target 33.46° lies at rolling_rr 0.0324.
+
+    >>> round(float(dwr_like_aor(0.0324, 0.45)), 2)
+    33.46
+    """
+    return 26.0 + 40.0 * (np.asarray(friction_rs) - 0.35) + 9.0 * np.tanh(np.asarray(rolling_rr) / 0.08)
+
+
+@dataclass(frozen=True)
+class SearchOutcome:
+    """One search: simulations, the verified point (natural) and its verification mean (deg)."""
+
+    replicate: bool
+    realisation: int
+    simulations: int
+    replicates_run: int
+    rolling_rr: float
+    friction_rs: float
+    verified_mean_deg: float
+
+    @property
+    def error_pct(self) -> float:
+        """Signed relative error of the verification mean, %."""
+        return (self.verified_mean_deg - TARGET_DEG) / TARGET_DEG * 100
+
+
+def _natural(coded: np.ndarray) -> tuple[float, float]:
+    (lo_r, hi_r), (lo_s, hi_s) = BOX["rolling_rr"], BOX["friction_rs"]
+    return (lo_r + (coded[0] + 1) / 2 * (hi_r - lo_r), lo_s + (coded[1] + 1) / 2 * (hi_s - lo_s))
+
+
+def one_search(replicate: bool, realisation: int, noise_sd: float = 1.6, budget: int = 15,
+               initial: int = 6, n_verify: int = 5) -> SearchOutcome:
+    """Run one adaptive search on :func:`dwr_like_aor` plus Gaussian seed scatter.
+
+    Parameters
+    ----------
+    replicate : bool
+        ``campaign.adaptive.replicate``.
+    realisation : int
+        Seed of the scatter; the same realisation gives both rules the same run-to-run noise
+        sequence (draws are taken in the order runs are made).
+    noise_sd : float
+        One run's seed scatter, deg (also given to the surrogate as ``noise_sd``).
+    budget, initial, n_verify : int
+        Simulations in all, Latin-hypercube starts, verification runs.
+    """
+    rng = np.random.default_rng(realisation)
+    factors = [f.with_levels(*BOX[f.key]) for k in BOX for f in PAPER_FACTORS if f.key == k]
+    x = latin_hypercube(factors, initial, 0)[[f.symbol for f in factors]].to_numpy(float)
+
+    def measure(pts: np.ndarray) -> np.ndarray:
+        nat = np.array([_natural(p) for p in np.atleast_2d(pts)])
+        return dwr_like_aor(nat[:, 0], nat[:, 1]) + rng.normal(0.0, noise_sd, len(nat))
+
+    y = measure(x)
+    tol = TOL_PCT / 100 * TARGET_DEG
+    ref, w = np.array([0.0, (0.45 - 0.468) / 0.118]), np.array([1e-6, 1.0])
+    cands = candidates(2, 0)
+    again = 0
+    while True:
+        prop, _ = propose_on_curve(x, y, TARGET_DEG, tol, cands, ref, w, noise_sd=noise_sd, replicate=replicate)
+        if prop.confident or budget - len(y) < 1 + n_verify:
+            break
+        again += prop.kind == "replicate"
+        x, y = np.vstack([x, prop.next]), np.append(y, measure(prop.next))
+    ver = measure(np.tile(prop.best, (n_verify, 1)))
+    r, s = _natural(prop.best)
+    return SearchOutcome(bool(replicate), realisation, len(y) + n_verify, again, r, s, float(ver.mean()))
+
+
+def compare_replication(realisations: int = 40, noise_sd: float = 1.6, first: int = 0,
+                        budget: int = 15) -> pd.DataFrame:
+    """Both rules on the same ``realisations`` noise sequences: one row per search.
+
+    ``budget``: simulations per search, its 5 verification runs included (the DWR campaign's 15).
+
+    Returns
+    -------
+    DataFrame
+        ``replicate``, ``realisation``, ``simulations``, ``replicates_run``, the verified
+        ``rolling_rr`` and ``friction_rs``, ``verified_mean_deg``, ``error_pct`` and ``met``
+        (``|error_pct| <= 3``).
+    """
+    rows = []
+    for i in range(first, first + realisations):
+        for rep in (False, True):
+            o = one_search(rep, i, noise_sd, budget)
+            rows.append({**o.__dict__, "error_pct": o.error_pct, "met": abs(o.error_pct) <= TOL_PCT})
+        log.info("realisation %d of %d done", i - first + 1, realisations)
+    return pd.DataFrame(rows)
+
+
+def replication_text(table: pd.DataFrame, noise_sd: float = 1.6, n_verify: int = 5) -> str:
+    """Per rule: searches, met, mean |error|, the verified rolling_rr; paired wins; and the
+    ceiling: how often the true answer itself would meet the criterion with ``n_verify`` runs."""
+    from scipy import stats
+
+    tol = TOL_PCT / 100 * TARGET_DEG
+    ceiling = 2 * stats.norm.cdf(tol / (noise_sd / np.sqrt(n_verify))) - 1
+    lines = [f"adaptive search on a DWR-like response (target {TARGET_DEG} deg, tolerance {TOL_PCT:g} % = "
+             f"{tol:.2f} deg, one run's scatter sd {noise_sd:g} deg), {table['realisation'].nunique()} paired noise "
+             f"realisations; the true answer verified with {n_verify} runs would meet the criterion in "
+             f"{ceiling:.0%}"]
+    for rep, g in table.groupby("replicate"):
+        lines.append(f"  replicate {str(rep).lower():5s}: met {int(g['met'].sum())} of {len(g)} "
+                     f"({g['met'].mean():.0%}); mean |error| {g['error_pct'].abs().mean():.2f} %, "
+                     f"median {g['error_pct'].abs().median():.2f} %; verified rolling_rr "
+                     f"{g['rolling_rr'].median():.3f} (median; truth 0.032); replicates run "
+                     f"{g['replicates_run'].mean():.1f} a search; simulations {g['simulations'].mean():.1f}")
+    p = table.pivot(index="realisation", columns="replicate", values="error_pct").abs()
+    lines.append(f"  paired: replication closer to the target in {int((p[True] < p[False]).sum())}, "
+                 f"farther in {int((p[True] > p[False]).sum())}, equal in {int((p[True] == p[False]).sum())} "
+                 f"of {len(p)} realisations")
+    return "\n".join(lines)
