@@ -64,6 +64,7 @@ from scipy import stats
 from ricecal.calibrate.spec import SECOND_RESPONSES, AdaptiveSpec
 from ricecal.calibrate.analysis import mean_interval, verification_verdict
 from ricecal.calibrate.doe import design_frame, latin_hypercube, verification_design
+from ricecal.calibrate.plan import REPLICATE_SEED_OFFSET
 from ricecal.errors import InputError
 from ricecal.calibrate.surrogate import fit_gp
 
@@ -390,18 +391,17 @@ class AdaptiveSearch:
         return [tuple(self.chain.design.seeds)] * n
 
     def _replicate_seeds(self, point: np.ndarray) -> list[tuple[int, ...]]:
-        """Seeds for one more run at ``point``: the lowest above the design's that no run near it
+        """Seeds for one more run at ``point``: the design's plus ``j * REPLICATE_SEED_OFFSET``
+        (as the chain seeds a repeated design point) for the least ``j >= 1`` that no run near it
         (closer than MIN_DISTANCE) has used, so that a replicate is another realisation."""
         pts = pd.concat(self.points, ignore_index=True)
         runs = pd.concat(self.runs, ignore_index=True)
         near = pts.loc[np.sqrt(((pts[self.syms].to_numpy(float) - point) ** 2).sum(1)) < MIN_DISTANCE, "run"]
         used = set(runs.loc[runs["point"].isin(near), "seed"].astype(int))
-        seeds, s = [], max(self.chain.design.seeds)
-        while len(seeds) < len(self.chain.design.seeds):
-            s += 1
-            if s not in used:
-                seeds.append(s)
-        return [tuple(seeds)]
+        j = 1
+        while any(s + j * REPLICATE_SEED_OFFSET in used for s in self.chain.design.seeds):
+            j += 1
+        return [tuple(s + j * REPLICATE_SEED_OFFSET for s in self.chain.design.seeds)]
 
     # ------------------------------------------------------------ the search
     def run(self) -> dict:
