@@ -562,6 +562,7 @@ def test_ci_campaign_through_the_cli(tmp_path):
     assert list(cmp_["strategy"]) == ["chain (paper)", "adaptive"]
     assert cmp_["simulations"].iloc[0] == len(_hashes(runs)) and cmp_["simulations"].iloc[1] == ad["simulations"]
     assert np.isfinite(cmp_[["aor_error_of_mean_pct", "second_error_pct"]].to_numpy(float)).all()
+    assert cmp_["verdict"].str.match(r"^(met|missed by [0-9.]+ points \((scatter|model|surface)\))$").all()
     html = (out / "report.html").read_text()
     assert "Chain against adaptive" in html and "Adaptive verification" in html and (out / "adaptive.png").is_file()
     assert "adaptive:" in proc.stdout
