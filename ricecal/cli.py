@@ -207,7 +207,7 @@ def _cmd_bench_adaptive(args: argparse.Namespace) -> int:
     if args.realisations < 1 or not args.noise_sd > 0 or args.budget < 12:
         raise InputError("--realisations must be >= 1, --noise-sd > 0 (deg) and --budget >= 12 (6 starts, "
                          "1 search run, 5 verification runs)")
-    table = compare_replication(args.realisations, args.noise_sd, budget=args.budget)
+    table = compare_replication(args.realisations, args.noise_sd, budget=args.budget, progress=not args.no_progress)
     print(replication_text(table, args.noise_sd))
     if args.out:
         atomic_write(args.out, table.to_csv(index=False))
@@ -417,6 +417,7 @@ def build_parser() -> argparse.ArgumentParser:
     ba.add_argument("--budget", type=int, default=15, help="simulations per search, 5 verification runs included "
                     "(default 15, the DWR campaign's)")
     ba.add_argument("--out", default=None, metavar="CSV", help="write one row per search here")
+    ba.add_argument("--no-progress", action="store_true", help="no progress bar")
     ba.set_defaults(func=_cmd_bench_adaptive)
 
     e = sub.add_parser("export", help="the calibrated material as a LIGGGHTS include file, its clump file and a JSON")

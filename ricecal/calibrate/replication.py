@@ -108,10 +108,11 @@ def one_search(replicate: bool, realisation: int, noise_sd: float = 1.6, budget:
 
 
 def compare_replication(realisations: int = 40, noise_sd: float = 1.6, first: int = 0,
-                        budget: int = 15) -> pd.DataFrame:
+                        budget: int = 15, progress: bool = False) -> pd.DataFrame:
     """Both rules on the same ``realisations`` noise sequences: one row per search.
 
-    ``budget``: simulations per search, its 5 verification runs included (the DWR campaign's 15).
+    ``budget``: simulations per search, its 5 verification runs included (the DWR campaign's 15);
+    ``progress``: a progress bar over the realisations (stderr).
 
     Returns
     -------
@@ -120,8 +121,11 @@ def compare_replication(realisations: int = 40, noise_sd: float = 1.6, first: in
         ``rolling_rr`` and ``friction_rs``, ``verified_mean_deg``, ``error_pct`` and ``met``
         (``|error_pct| <= 3``).
     """
+    from tqdm import tqdm
+
     rows = []
-    for i in range(first, first + realisations):
+    for i in tqdm(range(first, first + realisations), disable=not progress, unit="pair",
+                  desc="ricecal bench-adaptive"):
         for rep in (False, True):
             o = one_search(rep, i, noise_sd, budget)
             rows.append({**o.__dict__, "error_pct": o.error_pct, "met": abs(o.error_pct) <= TOL_PCT})
