@@ -411,7 +411,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.set_defaults(func=_cmd_bench)
 
     ba = sub.add_parser("bench-adaptive", help="the adaptive search with and without running a point again, on a "
-                        "DWR-like response with seed scatter above the tolerance (no LIGGGHTS; ~5 s a search)")
+                        "DWR-like response with seed scatter above the tolerance (no LIGGGHTS; 6-10 s a search)")
     ba.add_argument("--realisations", type=int, default=40, help="paired noise realisations (default 40)")
     ba.add_argument("--noise-sd", type=float, default=1.6, help="one run's seed scatter, deg (default 1.6)")
     ba.add_argument("--budget", type=int, default=15, help="simulations per search, 5 verification runs included "

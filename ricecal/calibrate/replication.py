@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from ricecal.calibrate.adaptive import candidates, propose_on_curve
+from ricecal.calibrate.adaptive import candidates, propose_on_curve, reference_point
 from ricecal.calibrate.doe import PAPER_FACTORS, latin_hypercube
 
 log = logging.getLogger(__name__)
@@ -62,11 +62,6 @@ class SearchOutcome:
         return (self.verified_mean_deg - TARGET_DEG) / TARGET_DEG * 100
 
 
-def _natural(coded: np.ndarray) -> tuple[float, float]:
-    (lo_r, hi_r), (lo_s, hi_s) = BOX["rolling_rr"], BOX["friction_rs"]
-    return (lo_r + (coded[0] + 1) / 2 * (hi_r - lo_r), lo_s + (coded[1] + 1) / 2 * (hi_s - lo_s))
-
-
 def one_search(replicate: bool, realisation: int, noise_sd: float = 1.6, budget: int = 15,
                initial: int = 6, n_verify: int = 5) -> SearchOutcome:
     """Run one adaptive search on :func:`dwr_like_aor` plus Gaussian seed scatter.
@@ -87,13 +82,15 @@ def one_search(replicate: bool, realisation: int, noise_sd: float = 1.6, budget:
     factors = [f.with_levels(*BOX[f.key]) for k in BOX for f in PAPER_FACTORS if f.key == k]
     x = latin_hypercube(factors, initial, 0)[[f.symbol for f in factors]].to_numpy(float)
 
+    def natural(pts: np.ndarray) -> list[np.ndarray]:
+        return [f.to_natural(c) for f, c in zip(factors, np.atleast_2d(pts).T)]
+
     def measure(pts: np.ndarray) -> np.ndarray:
-        nat = np.array([_natural(p) for p in np.atleast_2d(pts)])
-        return dwr_like_aor(nat[:, 0], nat[:, 1]) + rng.normal(0.0, noise_sd, len(nat))
+        return dwr_like_aor(*natural(pts)) + rng.normal(0.0, noise_sd, len(np.atleast_2d(pts)))
 
     y = measure(x)
     tol = TOL_PCT / 100 * TARGET_DEG
-    ref, w = np.array([0.0, (0.45 - 0.468) / 0.118]), np.array([1e-6, 1.0])
+    ref, w, _ = reference_point(factors, {"friction_rs": 0.45})       # the DWR campaign's choose.closest_to
     cands = candidates(2, 0)
     again = 0
     while True:
@@ -103,7 +100,7 @@ def one_search(replicate: bool, realisation: int, noise_sd: float = 1.6, budget:
         again += prop.kind == "replicate"
         x, y = np.vstack([x, prop.next]), np.append(y, measure(prop.next))
     ver = measure(np.tile(prop.best, (n_verify, 1)))
-    r, s = _natural(prop.best)
+    r, s = (float(v[0]) for v in natural(prop.best))
     return SearchOutcome(bool(replicate), realisation, len(y) + n_verify, again, r, s, float(ver.mean()))
 
 
