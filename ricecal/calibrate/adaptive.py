@@ -196,7 +196,7 @@ def _next_when_simulated(best, x, replicate: bool, explore):
     """``(next, kind)`` when the best point lies within MIN_DISTANCE of a run: ``best`` again
     (``"replicate"``) while it has fewer than MAX_REPLICATES runs near it and replication is on,
     else ``explore()`` (``"explore"``)."""
-    near = int((np.sqrt(((x - best) ** 2).sum(1)) < MIN_DISTANCE).sum())
+    near = int(_near(x, best).sum())
     if replicate and near < MAX_REPLICATES:
         return np.asarray(best, float), "replicate"
     return explore(), "explore"
@@ -207,13 +207,18 @@ def _distance_to_runs(points: np.ndarray, x: np.ndarray) -> np.ndarray:
     return np.sqrt(((np.atleast_2d(points)[:, None, :] - x[None, :, :]) ** 2).sum(-1)).min(1)
 
 
+def _near(x: np.ndarray, point) -> np.ndarray:
+    """Which rows of ``x`` lie closer than :data:`MIN_DISTANCE` (coded) to ``point``."""
+    return _distance_to_runs(x, np.atleast_2d(np.asarray(point, float))) < MIN_DISTANCE
+
+
 def _confident(x: np.ndarray, y: np.ndarray, best: np.ndarray, misfit: float, sd, targets, tols) -> bool:
     """The stop rule of the module docstring: misfit <= 1, every latent sd under :data:`CONFIDENT_SD`
     of its tolerance at ``best``, and the runs already made there (closer than :data:`MIN_DISTANCE`)
     within tolerance of every target."""
     y2 = np.asarray(y, float).reshape(len(x), -1)
     t, s = np.atleast_1d(np.asarray(targets, float)), np.atleast_1d(np.asarray(tols, float))
-    near = np.sqrt(((x - best) ** 2).sum(1)) < MIN_DISTANCE
+    near = _near(x, best)
     seen_ok = bool(near.any() and np.all(np.abs(y2[near].mean(0) - t) <= s))
     return bool(misfit <= 1.0 and np.all(np.asarray(sd) <= CONFIDENT_SD * s) and seen_ok)
 
@@ -396,7 +401,7 @@ class AdaptiveSearch:
         (closer than MIN_DISTANCE) has used, so that a replicate is another realisation."""
         pts = pd.concat(self.points, ignore_index=True)
         runs = pd.concat(self.runs, ignore_index=True)
-        near = pts.loc[np.sqrt(((pts[self.syms].to_numpy(float) - point) ** 2).sum(1)) < MIN_DISTANCE, "run"]
+        near = pts.loc[_near(pts[self.syms].to_numpy(float), point), "run"]
         used = set(runs.loc[runs["point"].isin(near), "seed"].astype(int))
         j = 1
         while any(s + j * REPLICATE_SEED_OFFSET in used for s in self.chain.design.seeds):
