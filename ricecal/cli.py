@@ -201,14 +201,38 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench_adaptive(args: argparse.Namespace) -> int:
-    from ricecal.calibrate.replication import compare_replication, replication_text
+    from pathlib import Path
+
+    import pandas as pd
+
+    from ricecal.calibrate.replication import Scatter, compare_replication, replicate_residuals, replication_text
     from ricecal.fileio import atomic_write
 
     if args.realisations < 1 or not args.noise_sd > 0 or args.budget < 12:
         raise InputError("--realisations must be >= 1, --noise-sd > 0 (deg) and --budget >= 12 (6 starts, "
                          "1 search run, 5 verification runs)")
-    table = compare_replication(args.realisations, args.noise_sd, budget=args.budget, progress=not args.no_progress)
-    print(replication_text(table, args.noise_sd))
+    pool: tuple[float, ...] = ()
+    if args.scatter == "residuals":
+        if not args.residuals:
+            raise InputError("--scatter residuals needs --residuals RUNS.csv (a campaign's runs.csv, e.g. "
+                             "docs/calibration/dwr/runs.csv)")
+        path = Path(args.residuals)
+        if not path.is_file():
+            raise InputError(f"{path}: no such runs table (--residuals); give a campaign's runs.csv")
+        try:
+            pool = tuple(replicate_residuals(pd.read_csv(path)))
+        except (KeyError, ValueError, pd.errors.ParserError) as err:
+            raise InputError(f"{path}: not a campaign's runs.csv ({err}); it needs status, statepoint_hash, "
+                             "the factor columns and aor_deg") from err
+        if len(pool) < 2:
+            raise InputError(f"{path}: fewer than 2 runs repeat a point with another seed; no residuals to resample "
+                             "(--residuals)")
+    elif args.residuals:
+        raise InputError("--residuals is read only with --scatter residuals")
+    scatter = Scatter(args.scatter, args.noise_sd, pool)
+    table = compare_replication(args.realisations, args.noise_sd, budget=args.budget, progress=not args.no_progress,
+                                scatter=scatter)
+    print(replication_text(table, args.noise_sd, scatter=scatter))
     if args.out:
         atomic_write(args.out, table.to_csv(index=False))
         print(f"searches: {args.out}")
@@ -416,6 +440,11 @@ def build_parser() -> argparse.ArgumentParser:
     ba.add_argument("--noise-sd", type=float, default=1.6, help="one run's seed scatter, deg (default 1.6)")
     ba.add_argument("--budget", type=int, default=15, help="simulations per search, 5 verification runs included "
                     "(default 15, the DWR campaign's)")
+    ba.add_argument("--scatter", choices=("gaussian", "student-t", "residuals"), default="gaussian",
+                    help="shape of one run's scatter, scaled to --noise-sd: gaussian (default), student-t (3 dof, a "
+                    "heavy tail) or residuals (seed-to-seed residuals of a campaign's runs, resampled)")
+    ba.add_argument("--residuals", default=None, metavar="RUNS.csv",
+                    help="with --scatter residuals: the campaign's runs.csv, e.g. docs/calibration/dwr/runs.csv")
     ba.add_argument("--out", default=None, metavar="CSV", help="write one row per search here")
     ba.add_argument("--no-progress", action="store_true", help="no progress bar")
     ba.set_defaults(func=_cmd_bench_adaptive)

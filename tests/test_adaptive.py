@@ -317,6 +317,51 @@ def test_the_replication_benchmark_pairs_both_rules_on_one_noise_realisation():
     assert "paired:" in text and "would meet the criterion in 84%" in text     # 1.6 / sqrt(5) = 0.72 deg
 
 
+def test_the_scatter_shapes_keep_their_sd_and_the_gaussian_draws_as_before():
+    from ricecal.calibrate.replication import Scatter, one_search
+
+    pool = (-3.0, -1.0, 0.0, 0.5, 1.5, 2.0)
+    for shape in ("gaussian", "student-t", "residuals"):
+        d = Scatter(shape, 1.6, pool).draw(np.random.default_rng(1), 200_000)
+        assert d.std() == pytest.approx(1.6, rel=0.03), shape
+    # the residuals are resampled, not smoothed: only the pool's values, scaled to the sd
+    d = Scatter("residuals", 1.6, pool).draw(np.random.default_rng(1), 1000)
+    assert set(np.round(d / 1.6 * np.sqrt(np.mean(np.square(pool))), 9)) <= set(pool)
+    # the Gaussian shape is the earlier benchmark's noise: its committed searches stay reproducible
+    assert Scatter().draw(np.random.default_rng(7), 3).tolist() == np.random.default_rng(7).normal(0, 1.6, 3).tolist()
+    assert one_search(False, 2) == one_search(False, 2, scatter=Scatter())
+    # a heavier tail leaves the mean of 5 runs within the tolerance more often at the same sd
+    g, t = (Scatter(s, 1.6).ceiling(1.0, 5) for s in ("gaussian", "student-t"))
+    assert g == pytest.approx(0.838, abs=0.002) and t > g + 0.02
+    with pytest.raises(ValueError, match="residuals"):
+        Scatter("residuals", 1.6, (1.0,))
+
+
+def test_replicate_residuals_group_by_point_and_grain():
+    from ricecal.calibrate.replication import replicate_residuals
+
+    rows = pd.DataFrame({"statepoint_hash": list("abcdef"), "status": ["ok"] * 5 + ["failed"],
+                         "variety": ["HWR", "HWR", "DWR", "DWR", "DWR", "DWR"],
+                         "friction_rr": [0.5] * 6, "aor_deg": [30.0, 32.0, 33.0, 34.0, 35.0, 99.0]})
+    # HWR pair +-1 x sqrt(2); DWR triple -1, 0, +1 x sqrt(3/2); the failed run is left out
+    assert replicate_residuals(rows).round(4).tolist() == [-1.2247, 0.0, 1.2247, -1.4142, 1.4142]
+
+
+def test_bench_adaptive_with_measured_residuals(tmp_path, capsys):
+    from ricecal.cli import main
+
+    runs = tmp_path / "runs.csv"
+    pd.DataFrame({"statepoint_hash": list("abcd"), "status": ["ok"] * 4, "friction_rr": [0.5, 0.5, 0.7, 0.7],
+                  "aor_deg": [30.0, 32.0, 28.0, 31.0]}).to_csv(runs, index=False)
+    assert main(["bench-adaptive", "--realisations", "1", "--scatter", "residuals", "--residuals", str(runs),
+                 "--no-progress"]) == 0
+    assert "4 measured seed residuals resampled, scaled to sd 1.6 deg" in capsys.readouterr().out
+    assert main(["bench-adaptive", "--scatter", "residuals"]) == 2
+    assert "--residuals" in capsys.readouterr().err
+    assert main(["bench-adaptive", "--scatter", "residuals", "--residuals", str(tmp_path / "none.csv")]) == 2
+    assert "none.csv" in capsys.readouterr().err
+
+
 def test_bench_adaptive_refuses_a_bad_count(capsys):
     from ricecal.cli import main
 

@@ -9,6 +9,11 @@ friction_rs, and one run's front AOR scatters by ~1.6° between seeds against a 
 15 simulations with 5 verification seeds, the answer nearest friction_rs 0.45 on the curve.
 No LIGGGHTS run: the response is a formula, so hundreds of searches take a minute or two.
 
+The seed scatter has a shape (:class:`Scatter`): Gaussian, Student t with 3 degrees of freedom
+(a heavy tail: one run in 50 lies beyond 2.5 sd, against one in 80 for the Gaussian), or the
+residuals measured between seeds at the same factors in a campaign's ``runs.csv``
+(:func:`replicate_residuals`), resampled; each scaled to the same sd.
+
 ``ricecal bench-adaptive`` prints :func:`replication_text` of :func:`compare_replication`.
 """
 
@@ -29,6 +34,12 @@ log = logging.getLogger(__name__)
 BOX = {"rolling_rr": (0.0, 0.225), "friction_rs": (0.35, 0.586)}
 TARGET_DEG = 33.46
 TOL_PCT = 3.0
+#: Shapes of one run's seed scatter (:class:`Scatter`).
+SHAPES = ("gaussian", "student-t", "residuals")
+#: Columns besides the factors that make two rows of a runs table different points.
+GROUP_BY = ("design", "variety", "variant", "dt_fraction")
+#: Degrees of freedom of the ``student-t`` shape.
+T_DOF = 3
 
 
 def dwr_like_aor(rolling_rr, friction_rs):
@@ -42,6 +53,83 @@ def dwr_like_aor(rolling_rr, friction_rs):
     33.46
     """
     return 26.0 + 40.0 * (np.asarray(friction_rs) - 0.35) + 9.0 * np.tanh(np.asarray(rolling_rr) / 0.08)
+
+
+def replicate_residuals(runs: pd.DataFrame, response: str = "aor_deg") -> np.ndarray:
+    """Seed-to-seed residuals of ``response`` in a campaign's ``runs.csv``, deg.
+
+    Rows that ran (``status`` ok) are grouped by their nine factor values (and by ``design``,
+    ``variety``, ``variant`` and ``dt_fraction`` where the table has them: other grain or another
+    time step is another point); in each group of ``n >= 2`` distinct runs (``statepoint_hash``) a run's residual is its deviation from the
+    group mean times ``sqrt(n / (n - 1))``, so that the residuals scatter as one run does about
+    its expectation.
+
+    >>> rows = pd.DataFrame({"statepoint_hash": list("abcdd"), "status": ["ok"] * 5,
+    ...                      "friction_rr": [0.7, 0.7, 0.5, 0.5, 0.5], "aor_deg": [30.0, 32.0, 28.0, 29.0, 29.0]})
+    >>> replicate_residuals(rows).round(3).tolist()
+    [-0.707, 0.707, -1.414, 1.414]
+    """
+    keys = [f.key for f in PAPER_FACTORS if f.key in runs] + [k for k in GROUP_BY if k in runs]
+    ok = runs[runs["status"] == "ok"].drop_duplicates("statepoint_hash")
+    out = []
+    for _, g in ok.groupby(keys):
+        y = pd.to_numeric(g[response], errors="coerce").dropna().to_numpy(float)
+        if len(y) >= 2:
+            out.append((y - y.mean()) * np.sqrt(len(y) / (len(y) - 1)))
+    return np.concatenate(out) if out else np.empty(0)
+
+
+@dataclass(frozen=True)
+class Scatter:
+    """One run's seed scatter: a shape scaled to an sd.
+
+    Attributes
+    ----------
+    shape : str
+        ``gaussian``, ``student-t`` (:data:`T_DOF` degrees of freedom) or ``residuals``
+        (``pool`` resampled).
+    sd : float
+        Standard deviation of one run's scatter, deg.
+    pool : tuple of float
+        For ``residuals``: the measured residuals (deg, :func:`replicate_residuals`); they are
+        scaled to unit root-mean-square, then to ``sd``.
+    """
+
+    shape: str = "gaussian"
+    sd: float = 1.6
+    pool: tuple[float, ...] = ()
+
+    def __post_init__(self):
+        if self.shape not in SHAPES:
+            raise ValueError(f"scatter shape {self.shape!r}: one of {', '.join(SHAPES)}")
+        if self.shape == "residuals" and len(self.pool) < 2:
+            raise ValueError("the residuals scatter needs at least 2 residuals")
+
+    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` runs' scatter, deg."""
+        if self.shape == "gaussian":
+            return rng.normal(0.0, self.sd, n)
+        if self.shape == "student-t":
+            return self.sd * np.sqrt((T_DOF - 2) / T_DOF) * rng.standard_t(T_DOF, n)
+        pool = np.asarray(self.pool, float)
+        return self.sd / np.sqrt(np.mean(pool ** 2)) * rng.choice(pool, n)
+
+    def ceiling(self, tol: float, n_verify: int, draws: int = 200_000) -> float:
+        """How often the mean of ``n_verify`` runs at the true answer lies within ``tol`` deg."""
+        if self.shape == "gaussian":
+            from scipy import stats
+
+            return float(2 * stats.norm.cdf(tol / (self.sd / np.sqrt(n_verify))) - 1)
+        means = self.draw(np.random.default_rng(12345), draws * n_verify).reshape(draws, n_verify).mean(axis=1)
+        return float(np.mean(np.abs(means) <= tol))
+
+    def describe(self) -> str:
+        """The shape in words, for the benchmark's text."""
+        if self.shape == "gaussian":
+            return f"Gaussian, sd {self.sd:g} deg"
+        if self.shape == "student-t":
+            return f"Student t ({T_DOF} dof), sd {self.sd:g} deg"
+        return f"{len(self.pool)} measured seed residuals resampled, scaled to sd {self.sd:g} deg"
 
 
 @dataclass(frozen=True)
@@ -63,8 +151,8 @@ class SearchOutcome:
 
 
 def one_search(replicate: bool, realisation: int, noise_sd: float = 1.6, budget: int = 15,
-               initial: int = 6, n_verify: int = 5) -> SearchOutcome:
-    """Run one adaptive search on :func:`dwr_like_aor` plus Gaussian seed scatter.
+               initial: int = 6, n_verify: int = 5, scatter: Scatter | None = None) -> SearchOutcome:
+    """Run one adaptive search on :func:`dwr_like_aor` plus seed scatter.
 
     Parameters
     ----------
@@ -77,8 +165,11 @@ def one_search(replicate: bool, realisation: int, noise_sd: float = 1.6, budget:
         One run's seed scatter, deg (also given to the surrogate as ``noise_sd``).
     budget, initial, n_verify : int
         Simulations in all, Latin-hypercube starts, verification runs.
+    scatter : Scatter, optional
+        The scatter's shape (default Gaussian); its sd is ``noise_sd``.
     """
     rng = np.random.default_rng(realisation)
+    scatter = Scatter(sd=noise_sd) if scatter is None else Scatter(scatter.shape, noise_sd, scatter.pool)
     factors = [f.with_levels(*BOX[f.key]) for k in BOX for f in PAPER_FACTORS if f.key == k]
     x = latin_hypercube(factors, initial, 0)[[f.symbol for f in factors]].to_numpy(float)
 
@@ -86,7 +177,7 @@ def one_search(replicate: bool, realisation: int, noise_sd: float = 1.6, budget:
         return [f.to_natural(c) for f, c in zip(factors, np.atleast_2d(pts).T)]
 
     def measure(pts: np.ndarray) -> np.ndarray:
-        return dwr_like_aor(*natural(pts)) + rng.normal(0.0, noise_sd, len(np.atleast_2d(pts)))
+        return dwr_like_aor(*natural(pts)) + scatter.draw(rng, len(np.atleast_2d(pts)))
 
     y = measure(x)
     tol = TOL_PCT / 100 * TARGET_DEG
@@ -105,11 +196,12 @@ def one_search(replicate: bool, realisation: int, noise_sd: float = 1.6, budget:
 
 
 def compare_replication(realisations: int = 40, noise_sd: float = 1.6, first: int = 0,
-                        budget: int = 15, progress: bool = False) -> pd.DataFrame:
+                        budget: int = 15, progress: bool = False, scatter: Scatter | None = None) -> pd.DataFrame:
     """Both rules on the same ``realisations`` noise sequences: one row per search.
 
     ``budget``: simulations per search, its 5 verification runs included (the DWR campaign's 15);
-    ``progress``: a progress bar over the realisations (stderr).
+    ``progress``: a progress bar over the realisations (stderr); ``scatter``: the scatter's shape
+    (default Gaussian; its sd is ``noise_sd``).
 
     Returns
     -------
@@ -124,21 +216,21 @@ def compare_replication(realisations: int = 40, noise_sd: float = 1.6, first: in
     for i in tqdm(range(first, first + realisations), disable=not progress, unit="pair",
                   desc="ricecal bench-adaptive"):
         for rep in (False, True):
-            o = one_search(rep, i, noise_sd, budget)
+            o = one_search(rep, i, noise_sd, budget, scatter=scatter)
             rows.append({**o.__dict__, "error_pct": o.error_pct, "met": abs(o.error_pct) <= TOL_PCT})
         log.info("realisation %d of %d done", i - first + 1, realisations)
     return pd.DataFrame(rows)
 
 
-def replication_text(table: pd.DataFrame, noise_sd: float = 1.6, n_verify: int = 5) -> str:
+def replication_text(table: pd.DataFrame, noise_sd: float = 1.6, n_verify: int = 5,
+                     scatter: Scatter | None = None) -> str:
     """Per rule: searches, met, mean |error|, the verified rolling_rr; paired wins; and the
     ceiling: how often the true answer itself would meet the criterion with ``n_verify`` runs."""
-    from scipy import stats
-
     tol = TOL_PCT / 100 * TARGET_DEG
-    ceiling = 2 * stats.norm.cdf(tol / (noise_sd / np.sqrt(n_verify))) - 1
+    scatter = Scatter(sd=noise_sd) if scatter is None else Scatter(scatter.shape, noise_sd, scatter.pool)
+    ceiling = scatter.ceiling(tol, n_verify)
     lines = [f"adaptive search on a DWR-like response (target {TARGET_DEG} deg, tolerance {TOL_PCT:g} % = "
-             f"{tol:.2f} deg, one run's scatter sd {noise_sd:g} deg), {table['realisation'].nunique()} paired noise "
+             f"{tol:.2f} deg, one run's scatter: {scatter.describe()}), {table['realisation'].nunique()} paired noise "
              f"realisations; the true answer verified with {n_verify} runs would meet the criterion in "
              f"{ceiling:.0%}"]
     for rep, g in table.groupby("replicate"):
