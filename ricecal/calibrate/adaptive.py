@@ -477,14 +477,14 @@ class AdaptiveSearch:
                        interval=mean_interval(aor.to_numpy()),
                        azimuthal=mean_interval(ok["aor_azimuthal_deg"].astype(float).to_numpy()))
             res["max_rel_error_pct"] = float(max(res["rel_error_pct"]))
-            res["success"] = bool(res["rel_error_of_mean_pct"] < self.spec.tol_pct)
+            res["success"] = bool(res["rel_error_of_mean_pct"] <= self.spec.tol_pct)
             res["verdict"] = adaptive_verdict(aor.to_numpy(), self.target, self.spec.tol_pct, prop.best_pred[0],
                                               prop.best_sd[0], self.spec.noise_sd_aor)
             if self.two:
                 sec = np.asarray(res["second"])
                 res.update(mean_second=float(sec.mean()),
                            second_rel_error_pct=float(abs(sec.mean() - self.targets[1]) / self.targets[1] * 100))
-                res["success"] = bool(res["success"] and res["second_rel_error_pct"] < self.spec.second_tol_pct)
+                res["success"] = bool(res["success"] and res["second_rel_error_pct"] <= self.spec.second_tol_pct)
         else:
             res["success"] = False
         res["table"] = pts
