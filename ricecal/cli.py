@@ -200,6 +200,17 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_status(args: argparse.Namespace) -> int:
+    from ricecal.calibrate.status import status
+    from ricecal.model.design import load_design
+    from ricecal.sim.site import load_site
+
+    design = load_design(args.design)
+    workers = args.workers or load_site().workers
+    print(status(design).text(workers=workers))
+    return 0
+
+
 def _cmd_bench_adaptive(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -475,6 +486,13 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("design", metavar="DESIGN.yaml")
     rp.add_argument("--out", default=None, help="folder for the report and tables (default: <output>/campaign)")
     rp.set_defaults(func=_cmd_report)
+
+    st = sub.add_parser("status", help="where a design's runs stand: done, running (how far), waiting; for a "
+                        "campaign its stage, the runs still to come and their core-hours (runs nothing)")
+    st.add_argument("design", metavar="DESIGN.yaml", help="a design or a campaign, e.g. campaigns/hwr.yaml")
+    st.add_argument("--workers", "-j", type=int, default=None,
+                    help="runs at once, for the wall-time estimate (default: the site setting)")
+    st.set_defaults(func=_cmd_status)
 
     bf = sub.add_parser("bench-full", help="one full-scale run per design: the default deck against the fast one "
                         "(dt auto, shared fill) side by side, then on MPI ranks; wall and simulated time per stage, "

@@ -495,7 +495,7 @@ class TestChainSynthetic:
         assert set(again["first_hash"]).isdisjoint(again["statepoint_hash"])   # the retry is its own run
         assert (again["first_wall_time_s"] == 120.0).all()                      # the first attempt's time is kept
         assert (again["first_cpu_time_s"] == 60.0).all()
-        from ricecal.paper.calibrated import spent
+        from ricecal.calibrate.status import spent
         n, hours = spent(runs)                                                  # ... and charged with it,
         assert n == runs["statepoint_hash"].nunique() + again["first_hash"].nunique()
         assert hours == pytest.approx(60.0 * again["first_hash"].nunique() / 3600)   # its CPU time, not its wall

@@ -114,6 +114,8 @@ class Chain:
         self.timeout_s, self.progress, self.stored_only = timeout_s, progress, stored_only
         self.store = RunStore(design.output_dir)
         self.out = Path(out) if out is not None else design.output_dir / "campaign"
+        #: Where rendering puts the rig's meshes (``<output>/meshes``); ``ricecal status`` renders elsewhere.
+        self.mesh_root = design.output_dir
         self.base = design.factors
         self.stages: dict[str, dict] = {}
         self._problems: dict[str, list[dict]] = {}  # per stage: its jammed, failed, retried runs
@@ -133,7 +135,7 @@ class Chain:
         return {"run_now": len(self._seen) - reused, "reused": reused}
 
     def _batch(self, sps) -> list:
-        preps = prepare_all(sps, self.design.output_dir, getattr(self.engine, "processors", None))
+        preps = prepare_all(sps, self.mesh_root, getattr(self.engine, "processors", None))
         uniq = list({p.hash: p for p in preps}.values())
         if self.stored_only:
             recs = self._stored(uniq)

@@ -1,0 +1,450 @@
+"""Where a design's runs stand, and what a campaign still has to run (``ricecal status``).
+
+A full-scale campaign runs for many hours, often across several days and machines. Its status
+is read from the run store alone, without starting or changing anything:
+
+- the runs done, the runs being made now (a run directory whose lock another process holds,
+  found in the kernel's lock table, ``/proc/locks``) with how far each has simulated, and the
+  runs waiting;
+- for a campaign, the stage the chain has reached (the chain replayed on the stored runs, as
+  ``ricecal report`` does, with its tables written to a temporary folder), and an estimate of
+  the runs still to come, stage by stage, and their core-hours at the CPU time its runs took so
+  far.
+
+The estimate is a range where the chain decides as it goes: a path continued while its end is
+the closest to the target (``steepest_ascent.extend``), the CCD's size set by how many factors
+the screening picks, CCD points that coincide with path steps (run once).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ricecal.calibrate.spec import CampaignSpec
+from ricecal.model.design import Design
+from ricecal.sim.store import LOCK_NAME, RunStore
+
+log = logging.getLogger(__name__)
+
+#: Order in which the chain's stages finish.
+CHAIN = ("screening", "steepest_ascent", "ccd", "target", "verification")
+STAGE_WORDS = {"screening": "Plackett-Burman screening", "steepest_ascent": "steepest ascent", "ccd": "CCD",
+               "target": "target curve", "verification": "verification", "adaptive": "adaptive search",
+               "adaptive_verification": "adaptive verification"}
+#: Statuses of a run that ran (the others: not run yet).
+RAN = ("ok", "jammed", "failed", "timeout")
+#: Where Linux lists the file locks held (``flock``): pid and inode of each.
+PROC_LOCKS = Path("/proc/locks")
+#: The progress file a running deck appends to: simulated time (s), spheres in the funnel, spheres.
+PROGRESS_FILE = "discharge.txt"
+
+
+def _core_seconds(rows: pd.DataFrame, cpu: str, wall: str) -> float:
+    """Per row, the CPU time where recorded, else the wall time; summed, s."""
+    w = pd.to_numeric(rows[wall], errors="coerce") if wall in rows else pd.Series(np.nan, index=rows.index)
+    c = pd.to_numeric(rows[cpu], errors="coerce") if cpu in rows else pd.Series(np.nan, index=rows.index)
+    return float(c.where(c.notna(), w).sum())
+
+
+def spent(runs: pd.DataFrame | None) -> tuple[int, float]:
+    """Runs and core-hours behind a campaign's ``runs.csv`` rows that ran.
+
+    A run is one distinct state point (a CCD point on a path step is one run in two stages' rows);
+    a retried run (jam or time-step retry) is two: its first attempt (``first_hash``,
+    ``first_wall_time_s``) and the retry. A run's core-hours are its CPU time (``cpu_time_s``,
+    the LIGGGHTS process and its MPI ranks), or its wall time where the CPU time was not recorded
+    (runs made before ricecal measured it; their wall time is longer when they shared the cores).
+
+    >>> rows = pd.DataFrame({"statepoint_hash": ["a", "a", "b"], "wall_time_s": [3600.0, 3600.0, 1800.0],
+    ...                      "first_hash": [None, None, "b0"], "first_wall_time_s": [None, None, 900.0]})
+    >>> spent(rows)
+    (3, 1.75)
+    >>> spent(rows.assign(cpu_time_s=[1800.0, 1800.0, None]))
+    (3, 1.25)
+    """
+    if runs is None or not len(runs):
+        return 0, 0.0
+    runs = runs.drop_duplicates("statepoint_hash")
+    seconds = _core_seconds(runs, "cpu_time_s", "wall_time_s")
+    first = runs[runs["first_hash"].notna()] if "first_hash" in runs else runs.iloc[:0]
+    first = first[~first["first_hash"].isin(runs["statepoint_hash"])].drop_duplicates("first_hash")
+    if len(first):
+        seconds += _core_seconds(first, "first_cpu_time_s", "first_wall_time_s")
+    return len(runs) + len(first), seconds / 3600
+
+
+# ---------------------------------------------------------------- runs being made now
+@dataclass(frozen=True)
+class Running:
+    """A run another process is making now.
+
+    Attributes
+    ----------
+    hash : str
+        The run's state-point hash (its directory name).
+    pid : int
+        The process holding its lock (the ``ricecal run`` worker).
+    elapsed_s : float
+        Wall time since its deck was written, s.
+    sim_time_s : float or None
+        Simulated time reached, s (None before the deck's first progress line).
+    out_fraction : float or None
+        Share of the spheres that have left the funnel.
+    """
+
+    hash: str
+    pid: int
+    elapsed_s: float
+    sim_time_s: float | None = None
+    out_fraction: float | None = None
+
+    def describe(self) -> str:
+        """``<hash> (pid N, 12 min in; simulated 0.94 s, 3 % out of the funnel)``."""
+        what = f"{self.hash} (pid {self.pid}, {self.elapsed_s / 60:.0f} min in"
+        if self.sim_time_s is not None:
+            what += f"; simulated {self.sim_time_s:.2f} s"
+            if self.out_fraction is not None:
+                what += f", {self.out_fraction:.0%} out of the funnel"
+        return what + ")"
+
+
+def held_locks(proc_locks: Path = PROC_LOCKS) -> dict[int, int]:
+    """Inode -> pid of every ``flock`` lock held on this machine (empty where not readable).
+
+    >>> import io, pathlib, tempfile
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "locks"
+    >>> _ = p.write_text("1: FLOCK  ADVISORY  WRITE 7172 fe:00:5357725 0 EOF\\n"
+    ...                  "2: POSIX  ADVISORY  WRITE 99 fe:00:12 0 EOF\\n")
+    >>> held_locks(p)
+    {5357725: 7172}
+    """
+    try:
+        lines = proc_locks.read_text().splitlines()
+    except OSError:
+        return {}
+    held = {}
+    for line in lines:
+        parts = line.split()
+        if len(parts) >= 6 and parts[1] == "FLOCK" and "->" not in parts:  # '->' marks a waiter, not a holder
+            try:
+                held[int(parts[5].rsplit(":", 1)[1])] = int(parts[4])
+            except (IndexError, ValueError):
+                continue
+    return held
+
+
+def _progress(run_dir: Path) -> tuple[float | None, float | None]:
+    """Simulated time (s) and share out of the funnel, from the last line of the deck's progress file."""
+    try:
+        lines = (run_dir / PROGRESS_FILE).read_text().split("\n")
+    except OSError:
+        return None, None
+    for line in reversed(lines):
+        parts = line.split()
+        try:
+            t, in_funnel, total = float(parts[0]), float(parts[1]), float(parts[2])
+        except (IndexError, ValueError):
+            continue
+        return t, (1.0 - in_funnel / total if total > 0 else None)
+    return None, None
+
+
+def running_runs(store: RunStore, hashes=None, proc_locks: Path = PROC_LOCKS) -> list[Running]:
+    """The runs of ``store`` (of ``hashes`` if given) whose lock a live process holds now."""
+    held = held_locks(proc_locks)
+    if not held or not store.root.is_dir():
+        return []
+    names = sorted(hashes) if hashes is not None else sorted(d.name for d in store.root.iterdir() if d.is_dir())
+    out = []
+    for h in names:
+        lock = store.run_dir(h) / LOCK_NAME
+        try:
+            st = lock.stat()
+        except OSError:
+            continue
+        pid = held.get(st.st_ino)
+        if pid is None or pid == os.getpid():
+            continue
+        t, frac = _progress(store.run_dir(h))
+        out.append(Running(h, pid, max(0.0, time.time() - st.st_mtime), t, frac))
+    return out
+
+
+# ---------------------------------------------------------------- the campaign's stage and what is to come
+@dataclass(frozen=True)
+class ToCome:
+    """A stage's runs still to come: at least ``low``, at most ``high``; ``why`` the range."""
+
+    stage: str
+    low: int
+    high: int
+    why: str = ""
+
+    def describe(self) -> str:
+        n = f"{self.low}" if self.low == self.high else f"{self.low} to {self.high}"
+        return f"{STAGE_WORDS.get(self.stage, self.stage)} {n}" + (f" ({self.why})" if self.why else "")
+
+
+@dataclass
+class Status:
+    """Where a design's runs stand (:func:`status`).
+
+    Attributes
+    ----------
+    name : str
+        The design's name.
+    done, runs : int
+        Runs complete, and in the current batch (a campaign's current stage) or the design.
+    running : list of Running
+        Runs of this design being made now by another process.
+    spent_runs : int
+        Runs made so far (a campaign: every stage's, retries included).
+    core_hours : float
+        Their CPU time, h (wall time where not recorded).
+    cpu_per_run_s : list of float
+        CPU time of each run made so far, s (what the estimate scales by).
+    stage : str or None
+        A campaign's current stage; None when its chain has finished, or for a plain design.
+    stages_done : list of str
+        A campaign's finished stages.
+    to_come : list of ToCome
+        A campaign's runs still to come, stage by stage, the current stage's waiting runs first.
+    stopped : str or None
+        Why the replay stopped short of the current stage's runs (e.g. too few usable runs).
+    campaign : bool
+        Whether the design is a calibration campaign.
+    """
+
+    name: str
+    done: int
+    runs: int
+    running: list[Running] = field(default_factory=list)
+    spent_runs: int = 0
+    core_hours: float = 0.0
+    cpu_per_run_s: list[float] = field(default_factory=list)
+    stage: str | None = None
+    stages_done: list[str] = field(default_factory=list)
+    to_come: list[ToCome] = field(default_factory=list)
+    stopped: str | None = None
+    campaign: bool = False
+
+    @property
+    def remaining(self) -> tuple[int, int]:
+        """Runs still to come in all (low, high), those running now included."""
+        if not self.campaign:
+            return (self.runs - self.done,) * 2
+        return sum(t.low for t in self.to_come), sum(t.high for t in self.to_come)
+
+    def remaining_core_hours(self) -> tuple[float, float] | None:
+        """Core-hours of :attr:`remaining` at the mean CPU time a run took so far; None before one ran."""
+        if not self.cpu_per_run_s:
+            return None
+        mean = float(np.mean(self.cpu_per_run_s)) / 3600
+        lo, hi = self.remaining
+        return lo * mean, hi * mean
+
+    def text(self, workers: int = 1) -> str:
+        """The status in a few lines; ``workers``: runs at once, for the wall-time estimate."""
+        wait = self.runs - self.done - len(self.running)
+        if self.campaign and self.stage is None:
+            head = f"{self.name}: chain finished ({', '.join(STAGE_WORDS[s] for s in self.stages_done)})"
+        else:
+            where = f"{STAGE_WORDS.get(self.stage, self.stage)}, " if self.stage else ""
+            head = (f"{self.name}: {where}{self.done} of {_runs(self.runs)} done, {len(self.running)} running, "
+                    f"{max(0, wait)} waiting")
+        lines = [head]
+        if self.campaign and self.stages_done and self.stage is not None:
+            lines.append(f"  done: {', '.join(STAGE_WORDS[s] for s in self.stages_done)}")
+        lines += [f"  running: {r.describe()}" for r in self.running]
+        if self.stopped:
+            lines.append(f"  stopped: {self.stopped}")
+        cpu = self.cpu_per_run_s
+        per = (f" (CPU {min(cpu) / 60:.0f}-{max(cpu) / 60:.0f} min a run, mean {np.mean(cpu) / 60:.0f}, over "
+               f"the {len(cpu)} run{'s' if len(cpu) != 1 else ''} that recorded it)" if cpu else "")
+        lines.append(f"  spent: {_runs(self.spent_runs)}, {self.core_hours:.1f} core-hours{per}")
+        lo, hi = self.remaining
+        if self.campaign and self.to_come:
+            lines.append("  to come: " + ", ".join(t.describe() for t in self.to_come if t.high))
+        if hi:
+            n = f"{lo}" if lo == hi else f"{lo} to {hi}"
+            est = self.remaining_core_hours()
+            if est is None:
+                lines.append(f"  remaining: {n} run{'s' if hi != 1 else ''} (no run has finished yet to time "
+                             "them by)")
+            else:
+                h = (f"{est[0]:.1f}" if lo == hi else f"{est[0]:.1f} to {est[1]:.1f}")
+                w = (f"{est[0] / workers:.1f}" if lo == hi else f"{est[0] / workers:.1f} to {est[1] / workers:.1f}")
+                lines.append(f"  remaining: {n} run{'s' if hi != 1 else ''}, ~{h} core-hours, ~{w} h on {workers} "
+                             f"worker{'s' if workers != 1 else ''}")
+        return "\n".join(lines)
+
+
+def _runs(n: int) -> str:
+    return f"{n} run" if n == 1 else f"{n} runs"
+
+
+def _ccd_size(k: int, spec: CampaignSpec) -> int:
+    """Runs of the CCD on ``k`` factors as the campaign builds it (one seed a point)."""
+    from ricecal.calibrate.doe import central_composite
+
+    levels = {f"X{i + 1}": (0.0, 1.0) for i in range(k)}
+    center = spec.ccd_center if isinstance(spec.ccd_center, (tuple, list)) else (spec.ccd_center, 0)
+    return len(central_composite(levels, spec.ccd_alpha, spec.ccd_face, tuple(center)))
+
+
+#: CCD points that can be path steps already run: the two corners at the bracket's ends (the path
+#: moves every factor at once) and the centre (seed 1) when the bracket spans two steps.
+CCD_ON_PATH = 3
+
+
+def _to_come(spec: CampaignSpec, design: Design, done: dict, current: str | None, waiting: int,
+             adaptive_used: int = 0) -> list[ToCome]:
+    """The runs still to come: the current stage's ``waiting`` ones, then the stages not begun.
+
+    ``done`` maps the finished stages to their records (the screening's ``selected`` sets the
+    CCD's size once it has run); ``adaptive_used``: simulations the adaptive search has made.
+    """
+    seeds = max(1, len(design.seeds))
+    out = []
+    for stage in CHAIN if spec.strategy in ("chain", "both") else ():
+        if stage == current:
+            extra = spec.extend * seeds if stage == "steepest_ascent" else 0
+            out.append(ToCome(stage, waiting, waiting + extra, "more if the path is continued" if extra else ""))
+        elif stage in done:
+            continue
+        elif stage == "screening":
+            out.append(ToCome(stage, spec.pb_runs * seeds, spec.pb_runs * seeds))
+        elif stage == "steepest_ascent":
+            n = spec.steps * seeds
+            out.append(ToCome(stage, n, n + spec.extend * seeds, "more if the path is continued" if spec.extend else ""))
+        elif stage == "ccd":
+            picked = (done.get("screening") or {}).get("selected")
+            ks = ((len(picked),) if picked else (len(spec.significant),) if spec.significant
+                  else (spec.top_k,) if spec.top_k else tuple(range(spec.min_factors, spec.max_factors + 1)))
+            sizes = {k: _ccd_size(k, spec) for k in ks}
+            why = ", ".join(f"{k} factors: {n}" for k, n in sizes.items())
+            out.append(ToCome(stage, max(0, min(sizes.values()) - CCD_ON_PATH), max(sizes.values()),
+                              f"{why}; up to {CCD_ON_PATH} fewer where its points are path steps already run"))
+        elif stage == "verification":
+            out.append(ToCome(stage, spec.replicates, spec.replicates))
+    if spec.strategy in ("adaptive", "both") and spec.adaptive is not None and "adaptive" not in done:
+        high = max(waiting, spec.adaptive.budget - adaptive_used)
+        least = (waiting if current == "adaptive_verification" else waiting + spec.replicates
+                 if adaptive_used or waiting else spec.adaptive.initial + spec.replicates)
+        out.append(ToCome("adaptive", min(high, least), high,
+                          f"a budget of {spec.adaptive.budget} simulations, verification included"))
+    return out
+
+
+def _replay(design: Design, spec: CampaignSpec) -> tuple[object, str | None]:
+    """The chain replayed on the stored runs (``ricecal report``'s path) into a temporary folder."""
+    from ricecal.calibrate.chain import Chain, _run_adaptive, _run_chain
+    from ricecal.calibrate.plan import CampaignStop
+    from ricecal.errors import ConfigError
+
+    with tempfile.TemporaryDirectory(prefix="ricecal-status-") as tmp:
+        chain = Chain(design, spec, None, 1, None, False, stored_only=True, out=Path(tmp) / "report")
+        chain.mesh_root = Path(tmp)
+        stopped = None
+        try:
+            if spec.strategy in ("chain", "both"):
+                _run_chain(chain, spec, log.debug)
+            if spec.strategy in ("adaptive", "both"):
+                _run_adaptive(chain, spec, log.debug)
+        except (CampaignStop, ConfigError) as err:
+            stopped = str(err)
+    return chain, stopped
+
+
+def status(design: Design, proc_locks: Path = PROC_LOCKS) -> Status:
+    """Where ``design``'s runs stand: done, running, waiting; for a campaign, its stage and the runs to come.
+
+    Reads the run store only (``design.output_dir``); runs nothing and writes nothing there (the
+    decks it renders to find the runs' hashes go to a temporary folder).
+    """
+    from ricecal.calibrate.spec import parse_campaign
+
+    store = RunStore(design.output_dir)
+    raw = design.extra.get("campaign")
+    if raw is None:
+        from ricecal.sim.runner import prepare_all
+        from ricecal.sim.statepoint import statepoints
+
+        with tempfile.TemporaryDirectory(prefix="ricecal-status-") as tmp:
+            hashes = list(dict.fromkeys(p.hash for p in prepare_all(statepoints(design), Path(tmp))))
+        results = [store.load_result(h) for h in hashes]
+        made = [r for r in results if r is not None]
+        rows = pd.DataFrame([{"statepoint_hash": r.get("statepoint_hash"), "cpu_time_s": r.get("cpu_time_s"),
+                              "wall_time_s": r.get("wall_time_s")} for r in made])
+        n, hours = spent(rows if len(rows) else None)
+        cpu = _cpu_list(rows)
+        return Status(design.name, len(made), len(hashes), running_runs(store, hashes, proc_locks), n, hours, cpu)
+    spec = parse_campaign(raw, design.source, len(design.seeds))
+    chain, stopped = _replay(design, spec)
+    stages = chain.stages
+    current = next((s for s, st in stages.items() if st.get("stopped")), None)
+    if current is None and stopped is None:
+        finished = [s for s in stages]
+        return _finished(design, stages, finished, proc_locks)
+    runs = (stages.get(current) or {}).get("runs") if current else None
+    if runs is not None and "status" in runs:
+        waiting_rows = runs[runs["status"] == "not run yet"]
+        hashes = list(dict.fromkeys(waiting_rows["statepoint_hash"]))
+        done = int(runs["statepoint_hash"].nunique() - len(hashes))
+        total = int(runs["statepoint_hash"].nunique())
+        not_run_yet = True
+    else:  # stopped before the stage's runs (e.g. too few usable ones), or on a stage without runs of its own
+        hashes, done, total, not_run_yet = [], 0, 0, False
+    stage = current or _next_stage(spec, stages)
+    all_rows = _all_runs(stages)
+    n, hours = spent(all_rows)
+    running = running_runs(store, hashes, proc_locks) if hashes else []
+    done_stages = [s for s, st in stages.items() if not st.get("stopped")]
+    used = sum(chain.sims.get(s, 0) for s in ("adaptive", "adaptive_verification"))
+    to_come = _to_come(spec, design, {s: stages[s] for s in done_stages}, stage, len(hashes), used)
+    return Status(design.name, done, total, running, n, hours, _cpu_list(all_rows), stage, done_stages,
+                  to_come, None if not_run_yet else stopped, campaign=True)
+
+
+def _next_stage(spec: CampaignSpec, stages: dict) -> str | None:
+    order = (CHAIN if spec.strategy in ("chain", "both") else ()) + (
+        ("adaptive",) if spec.strategy in ("adaptive", "both") else ())
+    return next((s for s in order if s not in stages or stages[s].get("stopped")), None)
+
+
+def _all_runs(stages: dict) -> pd.DataFrame | None:
+    frames = [st["runs"] for st in stages.values() if st.get("runs") is not None and len(st["runs"])]
+    if not frames:
+        return None
+    rows = pd.concat(frames, ignore_index=True)
+    return rows[rows["status"].isin(RAN)] if "status" in rows else rows
+
+
+def _cpu_list(rows: pd.DataFrame | None) -> list[float]:
+    """CPU time of each run, s; the wall time only where no run recorded its CPU time (older runs,
+    whose wall time is longer when they shared the cores)."""
+    if rows is None or not len(rows):
+        return []
+    rows = rows.drop_duplicates("statepoint_hash")
+    for col in ("cpu_time_s", "wall_time_s"):
+        if col in rows:
+            t = pd.to_numeric(rows[col], errors="coerce").dropna()
+            if len(t):
+                return [float(x) for x in t]
+    return []
+
+
+def _finished(design: Design, stages: dict, finished: list[str], proc_locks: Path) -> Status:
+    rows = _all_runs(stages)
+    n, hours = spent(rows)
+    total = int(rows["statepoint_hash"].nunique()) if rows is not None else 0
+    return Status(design.name, total, total, [], n, hours, _cpu_list(rows), None,
+                  [s for s in finished if s in STAGE_WORDS], [], None, campaign=True)

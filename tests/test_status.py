@@ -1,0 +1,130 @@
+"""``ricecal status``: where a campaign's runs stand, read from the run store alone.
+
+The stores are the committed 40 g records (docs/calibration/<rice>/runs) restored into a
+temporary folder, whole or in part; a run "being made" is a lock held by a real second process.
+No simulation runs.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+from ricecal.calibrate.status import CHAIN, held_locks, spent, status
+from ricecal.model.design import load_design
+from ricecal.sim.store import LOCK_NAME, RunStore, restore_runs
+
+ROOT = Path(__file__).resolve().parents[1]
+DWR = ROOT / "docs" / "calibration" / "dwr"
+RECORDS = sorted(p.parent for p in (ROOT / "docs" / "calibration").glob("*/runs"))
+
+
+def _design(tmp_path: Path, rice: str):
+    doc = yaml.safe_load((ROOT / "campaigns" / f"{rice}.yaml").read_text())
+    doc["output"] = str(tmp_path / "runs")
+    path = tmp_path / f"{rice}.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return load_design(path)
+
+
+@pytest.mark.parametrize("folder", RECORDS, ids=[p.name for p in RECORDS])
+def test_status_of_the_committed_records_is_what_their_tables_say(folder, tmp_path):
+    import json
+
+    design = _design(tmp_path, folder.name)
+    restore_runs(folder / "runs", RunStore(design.output_dir))
+    before = sorted(p.name for p in design.output_dir.iterdir())
+    st = status(design)
+    assert sorted(p.name for p in design.output_dir.iterdir()) == before, "status wrote into the run store"
+    runs = pd.read_csv(folder / "runs.csv")
+    assert (st.spent_runs, st.core_hours) == pytest.approx(spent(runs[runs["status"] != "not run yet"]), rel=1e-9)
+    camp = json.loads((folder / "campaign.json").read_text())
+    done = [s for s in CHAIN if s in camp["stages_done"] and not json.loads((folder / f"{s}.json").read_text()).get("stopped")]
+    assert [s for s in st.stages_done if s in CHAIN] == done
+    if "verification" in done and st.stage is None:
+        assert st.to_come == [] and st.remaining == (0, 0) and "chain finished" in st.text()
+    else:
+        mine = runs[runs["stage"] == st.stage]
+        waiting = int((mine["status"] == "not run yet").sum())
+        assert (st.done, st.runs) == (len(mine) - waiting, len(mine))
+        assert st.to_come[0].stage == st.stage and st.to_come[0].low == waiting
+        assert f"{st.done} of {st.runs} runs done" in st.text()
+
+
+def test_a_campaign_part_way_through_its_screening(tmp_path):
+    """17 of DWR's 20 PB runs restored: 3 to go, then the whole rest of the chain and the adaptive search."""
+    design = _design(tmp_path, "dwr")
+    screening = pd.read_csv(DWR / "screening_runs.csv")
+    keep = set(screening["statepoint_hash"][:17])
+    part = tmp_path / "part"
+    part.mkdir()
+    for h in keep:
+        (part / h).symlink_to(DWR / "runs" / h)
+    restore_runs(part, RunStore(design.output_dir))
+    st = status(design)
+    assert (st.stage, st.done, st.runs, st.running) == ("screening", 17, 20, [])
+    by = {t.stage: t for t in st.to_come}
+    assert (by["screening"].low, by["screening"].high) == (3, 3)
+    assert (by["steepest_ascent"].low, by["steepest_ascent"].high) == (6, 12)   # 6 steps, extend 6, one seed
+    assert (by["ccd"].low, by["ccd"].high) == (10, 19)   # 2 factors: 13 (3 may be path steps); 3 factors: 19
+    assert (by["verification"].low, by["verification"].high) == (5, 5)
+    assert by["adaptive"].high == 15                     # its budget
+    lo, hi = st.remaining
+    assert lo == 3 + 6 + 10 + 5 + by["adaptive"].low and hi == 3 + 12 + 19 + 5 + 15
+    kept = screening.set_index("statepoint_hash").loc[sorted(keep)]
+    assert kept["cpu_time_s"].isna().all()    # runs made before ricecal measured CPU time: timed by their wall time
+    assert st.remaining_core_hours()[0] == pytest.approx(lo * kept["wall_time_s"].mean() / 3600)
+    text = st.text(workers=2)
+    assert "Plackett-Burman screening, 17 of 20 runs done, 0 running, 3 waiting" in text and "h on 2 workers" in text
+
+
+@pytest.mark.skipif(not Path("/proc/locks").is_file(), reason="the kernel's lock table is Linux's /proc/locks")
+def test_a_run_whose_lock_another_process_holds_is_running(tmp_path):
+    design = _design(tmp_path, "dwr")
+    screening = pd.read_csv(DWR / "screening_runs.csv")
+    first, busy = screening["statepoint_hash"][0], screening["statepoint_hash"][1]
+    part = tmp_path / "part"
+    part.mkdir()
+    (part / first).symlink_to(DWR / "runs" / first)
+    store = RunStore(design.output_dir)
+    restore_runs(part, store)
+    d = store.run_dir(busy)
+    d.mkdir(parents=True)
+    (d / "discharge.txt").write_text("0.9 23697 23697 1.5e-10\n0.92 23670 23697 3.9e-09\n1.5 11848 23697 2e-8\n")
+    holder = subprocess.Popen([sys.executable, "-c", "import fcntl, sys, time\n"
+                               f"f = open({str(d / LOCK_NAME)!r}, 'a+'); fcntl.flock(f, fcntl.LOCK_EX)\n"
+                               "print('locked', flush=True); time.sleep(120)"], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        assert holder.pid in held_locks().values()
+        st = status(design)
+        assert [r.hash for r in st.running] == [busy] and st.running[0].pid == holder.pid
+        assert st.running[0].sim_time_s == pytest.approx(1.5) and st.running[0].out_fraction == pytest.approx(0.5, abs=1e-4)
+        assert "1 running, 18 waiting" in st.text() and "simulated 1.50 s, 50% out of the funnel" in st.text()
+    finally:
+        holder.kill()
+        holder.wait()
+    time.sleep(0.1)
+    assert status(design).running == []      # released: waiting again, not running
+
+
+def test_status_of_a_plain_design_and_the_cli(tmp_path, capsys):
+    from ricecal.cli import main
+
+    doc = yaml.safe_load((ROOT / "campaigns" / "test-small.yaml").read_text())
+    doc["output"] = str(tmp_path / "runs")
+    path = tmp_path / "small.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    st = status(load_design(path))
+    n = len(load_design(path).seeds)
+    assert (st.done, st.runs, st.remaining) == (0, st.runs, (st.runs, st.runs)) and st.runs >= n
+    assert main(["status", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert f"0 of {st.runs} run" in out and "no run has finished yet" in out
+    assert main(["status", str(tmp_path / "missing.yaml")]) == 2
