@@ -256,6 +256,8 @@ class Status:
         wait = self.runs - self.done - len(self.running)
         if self.campaign and self.stage is None:
             head = f"{self.name}: chain finished ({', '.join(STAGE_WORDS[s] for s in self.stages_done)})"
+        elif self.stopped and not self.runs:
+            head = f"{self.name}: stopped at {STAGE_WORDS.get(self.stage, self.stage)}"
         else:
             where = f"{STAGE_WORDS.get(self.stage, self.stage)}, " if self.stage else ""
             head = (f"{self.name}: {where}{self.done} of {_runs(self.runs)} done, {len(self.running)} running, "
@@ -392,8 +394,7 @@ def status(design: Design, proc_locks: Path = PROC_LOCKS) -> Status:
     stages = chain.stages
     current = next((s for s, st in stages.items() if st.get("stopped")), None)
     if current is None and stopped is None:
-        finished = [s for s in stages]
-        return _finished(design, stages, finished, proc_locks)
+        return _finished(design, stages)
     runs = (stages.get(current) or {}).get("runs") if current else None
     if runs is not None and "status" in runs:
         waiting_rows = runs[runs["status"] == "not run yet"]
@@ -442,9 +443,9 @@ def _cpu_list(rows: pd.DataFrame | None) -> list[float]:
     return []
 
 
-def _finished(design: Design, stages: dict, finished: list[str], proc_locks: Path) -> Status:
+def _finished(design: Design, stages: dict) -> Status:
     rows = _all_runs(stages)
     n, hours = spent(rows)
     total = int(rows["statepoint_hash"].nunique()) if rows is not None else 0
     return Status(design.name, total, total, [], n, hours, _cpu_list(rows), None,
-                  [s for s in finished if s in STAGE_WORDS], [], None, campaign=True)
+                  [s for s in stages if s in STAGE_WORDS], [], None, campaign=True)
