@@ -62,11 +62,12 @@ clean:
 # The calibration chain (ricecal.campaign): PB -> steepest ascent -> CCD -> target -> verification.
 # A rerun continues where it stopped. hwr/dwr are full 40 g scale (~10-16 h on 2 cores); quick is
 # small scale (<= 30 min on 2 cores); ci is the small CI rig (<= 10 min on 2 cores).
-campaign-hwr:
-	$(RUN) campaigns/hwr.yaml
-
-campaign-dwr:
-	$(RUN) campaigns/dwr.yaml
+# The committed records (docs/calibration/<rice>/runs) are restored into the run store first, so a
+# fresh clone continues where the records stop instead of running them again (a run already in the
+# store is left as it is).
+campaign-hwr campaign-dwr: campaign-%:
+	@if [ -d docs/calibration/$*/runs ]; then ricecal restore docs/calibration/$*/runs campaigns/$*.yaml; fi
+	$(RUN) campaigns/$*.yaml
 
 calibration-records:
 	for c in hwr dwr; do \
