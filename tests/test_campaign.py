@@ -230,10 +230,11 @@ class SyntheticBatch:
 
     def __init__(self, jam=None, stop_after=None, response=_synthetic_aor, blowup=None):
         self.jam, self.stop_after, self.response, self.ran = jam, stop_after, response, []
-        self.blowup = blowup
+        self.blowup, self.labels = blowup, []
 
     def __call__(self, preps, store, engine, workers, timeout_s=None, window=(0.2, 0.8), retry_failed=False,
-                 progress=True, on_done=None):
+                 progress=True, on_done=None, label="ricecal run"):
+        self.labels.append(label)
         out = []
         for p in preps:
             done = store.load_result(p.hash)
@@ -299,6 +300,9 @@ class TestChainSynthetic:
         assert ver["verdict"]["passed"] and ver["verdict"]["resolved"] and ver["verdict"]["cause"] is None
         assert "The 3 % criterion on the mean: met: the mean" in html
         assert "3 % criterion on the mean: met" in capsys.readouterr().out
+        # each batch's progress bar names its stage, and the jam retries theirs
+        assert batch.labels[:2] == ["ricecal run: Plackett-Burman screening", "ricecal run: Plackett-Burman screening, jam retries"]
+        assert {"ricecal run: steepest ascent", "ricecal run: CCD", "ricecal run: verification"} <= set(batch.labels)
         n_first, tables = len(batch.ran), {s: (out / f"{s}.csv").read_text() for s in STAGE_FILES}
         assert _run_campaign(design, None, 1, progress=False) == 0
         assert len(batch.ran) == n_first                                    # nothing run the second time

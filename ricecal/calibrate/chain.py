@@ -94,14 +94,12 @@ from ricecal.sim.runner import RunRecord, prepare_all, run_batch
 from ricecal.sim.statepoint import smaller_step, statepoints
 from ricecal.fileio import atomic_write, jsonable, write_json
 from ricecal.sim.store import RunStore
-from ricecal.calibrate.plan import (OBSERVABLES, REPLICATE_SEED_OFFSET, RESPONSE, CampaignStop, aggregate,
+from ricecal.calibrate.plan import (OBSERVABLES, REPLICATE_SEED_OFFSET, RESPONSE, STAGE_WORDS, STAGES, CampaignStop,
+                                   aggregate,
                                    ascent_plan, ccd_levels, choose_point, extension, extension_limit,
                                    path_outside, pb_exclusion_effects, row_seeds, select_factors)
 
 log = logging.getLogger(__name__)
-
-#: The stages of the chain, in order (each writes <stage>.csv and <stage>.json).
-STAGES = ("screening", "steepest_ascent", "ccd", "target", "verification")
 
 
 # ---------------------------------------------------------------- the chain (engine)
@@ -134,14 +132,16 @@ class Chain:
         reused = sum(self._seen.values())
         return {"run_now": len(self._seen) - reused, "reused": reused}
 
-    def _batch(self, sps) -> list:
+    def _batch(self, sps, what: str = "") -> list:
+        """Run (or, ``stored_only``, look up) a batch; ``what`` names it on the progress bar."""
         preps = prepare_all(sps, self.mesh_root, getattr(self.engine, "processors", None))
         uniq = list({p.hash: p for p in preps}.values())
         if self.stored_only:
             recs = self._stored(uniq)
         else:
             recs = run_batch(uniq, self.store, self.engine, self.workers, self.timeout_s, self.design.post.window,
-                             self.spec.retry_failed, self.progress)
+                             self.spec.retry_failed, self.progress,
+                             label=f"ricecal run: {what}" if what else "ricecal run")
         busy = [r for r in recs if r.busy]
         if busy:
             raise CampaignStop(f"{len(busy)} run(s) are being run by another process (e.g. {busy[0].run_dir}); "
@@ -172,16 +172,17 @@ class Chain:
                 sps.append(sp)
                 owner.append(int(df["run"].iloc[i]))
         log.info("campaign stage %s: %d design points, %d runs", stage, len(df), len(sps))
-        recs = self._batch(sps)
+        words = STAGE_WORDS.get(stage, stage)
+        recs = self._batch(sps, words)
         jammed = [j for j, r in enumerate(recs) if (r.result or {}).get("status") == "jammed"]
         retry = {}
         if jammed and self.spec.jam_retry_taps and self.spec.jam_retry_taps > self.design.jam.max_taps:
             rs = [replace(sps[j], jam=replace(sps[j].jam, max_taps=self.spec.jam_retry_taps)) for j in jammed]
-            retry = dict(zip(jammed, self._batch(rs)))
+            retry = dict(zip(jammed, self._batch(rs, f"{words}, jam retries")))
         # a blow-up (status failed) is run once more at a smaller time step (its own state point), not dropped
         failed = [j for j, r in enumerate(recs) if (r.result or {}).get("status") == "failed"]
         if failed and self.spec.retry_unstable:
-            retry.update(zip(failed, self._batch([smaller_step(sps[j]) for j in failed])))
+            retry.update(zip(failed, self._batch([smaller_step(sps[j]) for j in failed], f"{words}, time-step retries")))
         rows, problems = [], []
         for j, rec in enumerate(recs):
             first = rec.result or {}

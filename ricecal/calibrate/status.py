@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ricecal.calibrate.plan import STAGE_WORDS, STAGES
 from ricecal.calibrate.spec import CampaignSpec
 from ricecal.model.design import Design
 from ricecal.sim.store import LOCK_NAME, RunStore
@@ -35,10 +36,7 @@ from ricecal.sim.store import LOCK_NAME, RunStore
 log = logging.getLogger(__name__)
 
 #: Order in which the chain's stages finish.
-CHAIN = ("screening", "steepest_ascent", "ccd", "target", "verification")
-STAGE_WORDS = {"screening": "Plackett-Burman screening", "steepest_ascent": "steepest ascent", "ccd": "CCD",
-               "target": "target curve", "verification": "verification", "adaptive": "adaptive search",
-               "adaptive_verification": "adaptive verification"}
+CHAIN = STAGES
 #: Statuses of a run that ran (the others: not run yet).
 RAN = ("ok", "jammed", "failed", "timeout")
 #: Where Linux lists the file locks held (``flock``): pid and inode of each.

@@ -244,13 +244,15 @@ def results_table(records: Sequence[RunRecord]) -> pd.DataFrame:
 def run_batch(preps: Sequence[PreparedRun], store: RunStore, engine: Liggghts, workers: int,
               timeout_s: float | None = None, window: tuple[float, float] = (0.2, 0.8),
               retry_failed: bool = False, progress: bool = True,
-              on_done: Callable[[RunRecord], None] | None = None, executor=None) -> list[RunRecord]:
+              on_done: Callable[[RunRecord], None] | None = None, executor=None,
+              label: str = "ricecal run") -> list[RunRecord]:
     """Run a batch on ``workers`` local threads (each drives one LIGGGHTS process).
 
     Completed runs are returned at once without starting LIGGGHTS. The order of the
     returned records is the order of ``preps``. ``executor`` (from
     :func:`ricecal.sim.executors.make_executor`) sends the runs to a Dask cluster instead;
-    ``None`` or a local executor runs them on local threads.
+    ``None`` or a local executor runs them on local threads. ``label`` names the batch on the
+    progress bar (a campaign names its stage).
     """
     records: dict[int, RunRecord] = {}
     todo = []
@@ -267,7 +269,7 @@ def run_batch(preps: Sequence[PreparedRun], store: RunStore, engine: Liggghts, w
         engine.executable()  # one clear error before any work if LIGGGHTS is missing
         log.info("%d of %d runs to do (%d done), %d worker(s)", len(todo), len(preps),
                  len(preps) - len(todo), workers)
-    bar = tqdm(total=len(todo), disable=not progress or not todo, unit="run", desc="ricecal run",
+    bar = tqdm(total=len(todo), disable=not progress or not todo, unit="run", desc=label,
                dynamic_ncols=True)
     t0 = time.monotonic()
     stop = threading.Event()
