@@ -96,6 +96,9 @@ class Running:
         Simulated time reached, s (None before the deck's first progress line).
     out_fraction : float or None
         Share of the spheres that have left the funnel.
+    stalled_since_s : float or None
+        Simulated time since which no sphere has left the funnel although some are still in it
+        (a hung-up outlet, which the deck taps), s; None while it flows.
     """
 
     hash: str
@@ -103,6 +106,7 @@ class Running:
     elapsed_s: float
     sim_time_s: float | None = None
     out_fraction: float | None = None
+    stalled_since_s: float | None = None
 
     def describe(self) -> str:
         """``<hash> (pid N, 12 min in; simulated 0.94 s, 3 % out of the funnel)``."""
@@ -111,6 +115,8 @@ class Running:
             what += f"; simulated {self.sim_time_s:.2f} s"
             if self.out_fraction is not None:
                 what += f", {self.out_fraction:.0%} out of the funnel"
+            if self.stalled_since_s is not None:
+                what += f", no outflow since {self.stalled_since_s:.2f} s (hung up: the deck taps it)"
         return what + ")"
 
 
@@ -139,20 +145,42 @@ def held_locks(proc_locks: Path = PROC_LOCKS) -> dict[int, int]:
     return held
 
 
-def _progress(run_dir: Path) -> tuple[float | None, float | None]:
-    """Simulated time (s) and share out of the funnel, from the last line of the deck's progress file."""
+#: Progress records without outflow (with grains still in the funnel) that count as a hang-up.
+STALL_RECORDS = 5
+
+
+def _progress(run_dir: Path) -> tuple[float | None, float | None, float | None]:
+    """Simulated time (s), share out of the funnel and the time the outflow stalled (s, else None),
+    from the deck's progress file (``t_s n_funnel_spheres n_spheres ...`` a line).
+
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (d / PROGRESS_FILE).write_text("t_s n_funnel_spheres n_spheres ke\\n" + "".join(
+    ...     f"{0.1 * i:.1f} {max(50, 100 - 10 * i)} 100 0\\n" for i in range(12)))
+    >>> _progress(d)
+    (1.1, 0.5, 0.5)
+    """
     try:
-        lines = (run_dir / PROGRESS_FILE).read_text().split("\n")
+        text = (run_dir / PROGRESS_FILE).read_text()
     except OSError:
-        return None, None
-    for line in reversed(lines):
+        return None, None, None
+    rows = []
+    for line in text.split("\n"):
         parts = line.split()
         try:
-            t, in_funnel, total = float(parts[0]), float(parts[1]), float(parts[2])
+            rows.append((float(parts[0]), float(parts[1]), float(parts[2])))
         except (IndexError, ValueError):
             continue
-        return t, (1.0 - in_funnel / total if total > 0 else None)
-    return None, None
+    if not rows:
+        return None, None, None
+    t, in_funnel, total = rows[-1]
+    frac = 1.0 - in_funnel / total if total > 0 else None
+    stalled = None
+    if frac is not None and 0.0 < frac < 1.0:
+        same = [r for r in rows if r[1] == in_funnel]   # the count only falls once the gate opened
+        if len(same) >= STALL_RECORDS:
+            stalled = same[0][0]
+    return t, frac, stalled
 
 
 def running_runs(store: RunStore, hashes=None, proc_locks: Path = PROC_LOCKS) -> list[Running]:
@@ -171,8 +199,8 @@ def running_runs(store: RunStore, hashes=None, proc_locks: Path = PROC_LOCKS) ->
         pid = held.get(st.st_ino)
         if pid is None or pid == os.getpid():
             continue
-        t, frac = _progress(store.run_dir(h))
-        out.append(Running(h, pid, max(0.0, time.time() - st.st_mtime), t, frac))
+        t, frac, stalled = _progress(store.run_dir(h))
+        out.append(Running(h, pid, max(0.0, time.time() - st.st_mtime), t, frac, stalled))
     return out
 
 
