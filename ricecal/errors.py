@@ -41,6 +41,11 @@ class RunError(RicecalError):
     exit_code = 3
 
 
+class CampaignStop(RunError):
+    """A calibration campaign cannot go on (too few usable runs, runs busy in another process,
+    runs not made yet for a report); the report says why (exit 3)."""
+
+
 class EngineNotFoundError(RunError):
     """The LIGGGHTS executable named by the site settings is not there."""
 

@@ -87,15 +87,14 @@ from ricecal.calibrate.spec import (SECOND_RESPONSES, CampaignSpec, check_engine
 from ricecal.model.design import Design, with_runs
 from ricecal.calibrate.doe import (PAPER_FACTORS, central_composite, plackett_burman, steepest_ascent,
                                   verification_design)
-from ricecal.errors import ConfigError, InputError
+from ricecal.errors import CampaignStop, ConfigError, InputError
 from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL, Factors
 from ricecal.sim.launcher import Liggghts
 from ricecal.sim.runner import RunRecord, prepare_all, run_batch
 from ricecal.sim.statepoint import smaller_step, statepoints
 from ricecal.fileio import atomic_write, jsonable, write_json
 from ricecal.sim.store import RunStore
-from ricecal.calibrate.plan import (OBSERVABLES, REPLICATE_SEED_OFFSET, RESPONSE, STAGE_WORDS, STAGES, CampaignStop,
-                                   aggregate,
+from ricecal.calibrate.plan import (OBSERVABLES, REPLICATE_SEED_OFFSET, RESPONSE, STAGE_WORDS, STAGES, aggregate,
                                    ascent_plan, ccd_levels, choose_point, extension, extension_limit,
                                    path_outside, pb_exclusion_effects, row_seeds, select_factors)
 

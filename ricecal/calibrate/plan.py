@@ -14,7 +14,7 @@ import pandas as pd
 from ricecal.calibrate.analysis import solve_target
 from ricecal.calibrate.doe import PAPER_FACTORS, path_value
 from ricecal.calibrate.spec import CampaignSpec
-from ricecal.errors import ConfigError, InputError, RicecalError
+from ricecal.errors import CampaignStop, ConfigError, InputError
 from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL
 
 RESPONSE = "aor_deg"
@@ -28,12 +28,6 @@ STAGE_WORDS = {"screening": "Plackett-Burman screening", "steepest_ascent": "ste
                "adaptive_verification": "adaptive verification"}
 #: Seed offset of the j-th replicate of an identical design point (e.g. CCD centre points).
 REPLICATE_SEED_OFFSET = 1000
-
-
-class CampaignStop(RicecalError):
-    """The chain cannot go on (too few usable runs, busy runs); the report says why."""
-
-    exit_code = 3
 
 
 def row_seeds(df: pd.DataFrame, cols: list[str], seeds: tuple[int, ...]) -> list[tuple[int, ...]]:

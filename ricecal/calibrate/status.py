@@ -375,8 +375,7 @@ def _to_come(spec: CampaignSpec, design: Design, done: dict, current: str | None
 def _replay(design: Design, spec: CampaignSpec) -> tuple[object, str | None]:
     """The chain replayed on the stored runs (``ricecal report``'s path) into a temporary folder."""
     from ricecal.calibrate.chain import Chain, _run_adaptive, _run_chain
-    from ricecal.calibrate.plan import CampaignStop
-    from ricecal.errors import ConfigError
+    from ricecal.errors import CampaignStop, ConfigError
 
     with tempfile.TemporaryDirectory(prefix="ricecal-status-") as tmp:
         chain = Chain(design, spec, None, 1, None, False, stored_only=True, out=Path(tmp) / "report")
