@@ -80,8 +80,13 @@ def test_a_campaign_part_way_through_its_screening(tmp_path):
     kept = screening.set_index("statepoint_hash").loc[sorted(keep)]
     assert kept["cpu_time_s"].isna().all()    # runs made before ricecal measured CPU time: timed by their wall time
     assert st.remaining_core_hours()[0] == pytest.approx(lo * kept["wall_time_s"].mean() / 3600)
+    # on 2 workers a stage of n runs takes ceil(n / 2) run times: 3 PB runs take 2, not 1.5
+    low_rounds = sum(-(-t.low // 2) for t in st.to_come)
+    assert st.remaining_wall_hours(2)[0] == pytest.approx(low_rounds * kept["wall_time_s"].mean() / 3600)
+    assert st.timed_by == "wall"
     text = st.text(workers=2)
     assert "Plackett-Burman screening, 17 of 20 runs done, 0 running, 3 waiting" in text and "h on 2 workers" in text
+    assert "(wall " in text and "over the 17 runs that recorded it" in text
 
 
 @pytest.mark.skipif(not Path("/proc/locks").is_file(), reason="the kernel's lock table is Linux's /proc/locks")

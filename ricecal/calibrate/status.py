@@ -19,6 +19,7 @@ the screening picks, CCD points that coincide with path steps (run once).
 from __future__ import annotations
 
 import logging
+import math
 import os
 import tempfile
 import time
@@ -236,7 +237,8 @@ class Status:
     core_hours : float
         Their CPU time, h (wall time where not recorded).
     cpu_per_run_s : list of float
-        CPU time of each run made so far, s (what the estimate scales by).
+        CPU time of each run made so far, s (what the estimate scales by; their wall time where no
+        run recorded its CPU time, ``timed_by`` says which).
     stage : str or None
         A campaign's current stage; None when its chain has finished, or for a plain design.
     stages_done : list of str
@@ -247,6 +249,8 @@ class Status:
         Why the replay stopped short of the current stage's runs (e.g. too few usable runs).
     campaign : bool
         Whether the design is a calibration campaign.
+    timed_by : str
+        ``CPU`` or ``wall``: what ``cpu_per_run_s`` holds.
     """
 
     name: str
@@ -261,6 +265,7 @@ class Status:
     to_come: list[ToCome] = field(default_factory=list)
     stopped: str | None = None
     campaign: bool = False
+    timed_by: str = "CPU"
 
     @property
     def remaining(self) -> tuple[int, int]:
@@ -276,6 +281,18 @@ class Status:
         mean = float(np.mean(self.cpu_per_run_s)) / 3600
         lo, hi = self.remaining
         return lo * mean, hi * mean
+
+    def remaining_wall_hours(self, workers: int) -> tuple[float, float] | None:
+        """Wall hours of :attr:`remaining` on ``workers`` runs at once: each stage waits for the one
+        before, so a stage of ``n`` runs takes ``ceil(n / workers)`` mean run times."""
+        if not self.cpu_per_run_s:
+            return None
+        mean = float(np.mean(self.cpu_per_run_s)) / 3600
+        w = max(1, workers)
+        if not self.campaign:
+            return (math.ceil((self.runs - self.done) / w) * mean,) * 2
+        return (sum(math.ceil(t.low / w) for t in self.to_come) * mean,
+                sum(math.ceil(t.high / w) for t in self.to_come) * mean)
 
     def text(self, workers: int = 1) -> str:
         """The status in a few lines; ``workers``: runs at once, for the wall-time estimate."""
@@ -295,7 +312,7 @@ class Status:
         if self.stopped:
             lines.append(f"  stopped: {self.stopped}")
         cpu = self.cpu_per_run_s
-        per = (f" (CPU {min(cpu) / 60:.0f}-{max(cpu) / 60:.0f} min a run, mean {np.mean(cpu) / 60:.0f}, over "
+        per = (f" ({self.timed_by} {min(cpu) / 60:.0f}-{max(cpu) / 60:.0f} min a run, mean {np.mean(cpu) / 60:.0f}, over "
                f"the {len(cpu)} run{'s' if len(cpu) != 1 else ''} that recorded it)" if cpu else "")
         lines.append(f"  spent: {_runs(self.spent_runs)}, {self.core_hours:.1f} core-hours{per}")
         lo, hi = self.remaining
@@ -308,8 +325,9 @@ class Status:
                 lines.append(f"  remaining: {n} run{'s' if hi != 1 else ''} (no run has finished yet to time "
                              "them by)")
             else:
+                wall = self.remaining_wall_hours(workers)
                 h = (f"{est[0]:.1f}" if lo == hi else f"{est[0]:.1f} to {est[1]:.1f}")
-                w = (f"{est[0] / workers:.1f}" if lo == hi else f"{est[0] / workers:.1f} to {est[1] / workers:.1f}")
+                w = (f"{wall[0]:.1f}" if lo == hi else f"{wall[0]:.1f} to {wall[1]:.1f}")
                 lines.append(f"  remaining: {n} run{'s' if hi != 1 else ''}, ~{h} core-hours, ~{w} h on {workers} "
                              f"worker{'s' if workers != 1 else ''}")
         return "\n".join(lines)
@@ -412,8 +430,9 @@ def status(design: Design, proc_locks: Path = PROC_LOCKS) -> Status:
         rows = pd.DataFrame([{"statepoint_hash": r.get("statepoint_hash"), "cpu_time_s": r.get("cpu_time_s"),
                               "wall_time_s": r.get("wall_time_s")} for r in made])
         n, hours = spent(rows if len(rows) else None)
-        cpu = _cpu_list(rows)
-        return Status(design.name, len(made), len(hashes), running_runs(store, hashes, proc_locks), n, hours, cpu)
+        cpu, kind = _cpu_list(rows)
+        return Status(design.name, len(made), len(hashes), running_runs(store, hashes, proc_locks), n, hours, cpu,
+                      timed_by=kind)
     spec = parse_campaign(raw, design.source, len(design.seeds))
     chain, stopped = _replay(design, spec)
     stages = chain.stages
@@ -436,8 +455,9 @@ def status(design: Design, proc_locks: Path = PROC_LOCKS) -> Status:
     done_stages = [s for s, st in stages.items() if not st.get("stopped")]
     used = sum(chain.sims.get(s, 0) for s in ("adaptive", "adaptive_verification"))
     to_come = _to_come(spec, design, {s: stages[s] for s in done_stages}, stage, len(hashes), used)
-    return Status(design.name, done, total, running, n, hours, _cpu_list(all_rows), stage, done_stages,
-                  to_come, None if not_run_yet else stopped, campaign=True)
+    cpu, kind = _cpu_list(all_rows)
+    return Status(design.name, done, total, running, n, hours, cpu, stage, done_stages,
+                  to_come, None if not_run_yet else stopped, campaign=True, timed_by=kind)
 
 
 def _next_stage(spec: CampaignSpec, stages: dict) -> str | None:
@@ -454,23 +474,24 @@ def _all_runs(stages: dict) -> pd.DataFrame | None:
     return rows[rows["status"].isin(RAN)] if "status" in rows else rows
 
 
-def _cpu_list(rows: pd.DataFrame | None) -> list[float]:
-    """CPU time of each run, s; the wall time only where no run recorded its CPU time (older runs,
-    whose wall time is longer when they shared the cores)."""
+def _cpu_list(rows: pd.DataFrame | None) -> tuple[list[float], str]:
+    """CPU time of each run, s, and ``CPU``; the wall time and ``wall`` where no run recorded its
+    CPU time (older runs, whose wall time is longer when they shared the cores)."""
     if rows is None or not len(rows):
-        return []
+        return [], "CPU"
     rows = rows.drop_duplicates("statepoint_hash")
-    for col in ("cpu_time_s", "wall_time_s"):
+    for col, kind in (("cpu_time_s", "CPU"), ("wall_time_s", "wall")):
         if col in rows:
             t = pd.to_numeric(rows[col], errors="coerce").dropna()
             if len(t):
-                return [float(x) for x in t]
-    return []
+                return [float(x) for x in t], kind
+    return [], "CPU"
 
 
 def _finished(design: Design, stages: dict) -> Status:
     rows = _all_runs(stages)
     n, hours = spent(rows)
     total = int(rows["statepoint_hash"].nunique()) if rows is not None else 0
-    return Status(design.name, total, total, [], n, hours, _cpu_list(rows), None,
-                  [s for s in stages if s in STAGE_WORDS], [], None, campaign=True)
+    cpu, kind = _cpu_list(rows)
+    return Status(design.name, total, total, [], n, hours, cpu, None,
+                  [s for s in stages if s in STAGE_WORDS], [], None, campaign=True, timed_by=kind)
