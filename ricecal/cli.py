@@ -212,34 +212,21 @@ def _cmd_status(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench_adaptive(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
-    import pandas as pd
-
-    from ricecal.calibrate.replication import Scatter, compare_replication, replicate_residuals, replication_text
+    from ricecal.calibrate.replication import Scatter, compare_replication, replication_text, residuals_from
     from ricecal.fileio import atomic_write
 
     if args.realisations < 1 or not args.noise_sd > 0 or args.budget < 12:
         raise InputError("--realisations must be >= 1, --noise-sd > 0 (deg) and --budget >= 12 (6 starts, "
                          "1 search run, 5 verification runs)")
-    pool: tuple[float, ...] = ()
     if args.scatter == "residuals":
         if not args.residuals:
             raise InputError("--scatter residuals needs --residuals RUNS.csv (a campaign's runs.csv, e.g. "
                              "docs/calibration/dwr/runs.csv)")
-        path = Path(args.residuals)
-        if not path.is_file():
-            raise InputError(f"{path}: no such runs table (--residuals); give a campaign's runs.csv")
-        try:
-            pool = tuple(replicate_residuals(pd.read_csv(path)))
-        except (KeyError, ValueError, pd.errors.ParserError) as err:
-            raise InputError(f"{path}: not a campaign's runs.csv ({err}); it needs status, statepoint_hash, "
-                             "the factor columns and aor_deg") from err
-        if len(pool) < 2:
-            raise InputError(f"{path}: fewer than 2 runs repeat a point with another seed; no residuals to resample "
-                             "(--residuals)")
+        pool = residuals_from(args.residuals)
     elif args.residuals:
         raise InputError("--residuals is read only with --scatter residuals")
+    else:
+        pool = ()
     scatter = Scatter(args.scatter, args.noise_sd, pool)
     table = compare_replication(args.realisations, args.noise_sd, budget=args.budget, progress=not args.no_progress,
                                 scatter=scatter)

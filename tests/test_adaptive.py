@@ -360,6 +360,10 @@ def test_bench_adaptive_with_measured_residuals(tmp_path, capsys):
     assert "--residuals" in capsys.readouterr().err
     assert main(["bench-adaptive", "--scatter", "residuals", "--residuals", str(tmp_path / "none.csv")]) == 2
     assert "none.csv" in capsys.readouterr().err
+    other = tmp_path / "other.csv"
+    other.write_text("a,b\n1,2\n")
+    assert main(["bench-adaptive", "--scatter", "residuals", "--residuals", str(other)]) == 2
+    assert "other.csv: not a campaign's runs.csv" in capsys.readouterr().err
 
 
 def test_bench_adaptive_refuses_a_bad_count(capsys):

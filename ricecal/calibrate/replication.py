@@ -10,7 +10,7 @@ friction_rs, and one run's front AOR scatters by ~1.6° between seeds against a 
 No LIGGGHTS run: the response is a formula, so hundreds of searches take a minute or two.
 
 The seed scatter has a shape (:class:`Scatter`): Gaussian, Student t with 3 degrees of freedom
-(a heavy tail: one run in 50 lies beyond 2.5 sd, against one in 80 for the Gaussian), or the
+(a heavy tail: one run in 45 lies beyond 2.5 sd, against one in 80 for the Gaussian), or the
 residuals measured between seeds at the same factors in a campaign's ``runs.csv``
 (:func:`replicate_residuals`), resampled; each scaled to the same sd.
 
@@ -27,6 +27,7 @@ import pandas as pd
 
 from ricecal.calibrate.adaptive import candidates, propose_on_curve, reference_point
 from ricecal.calibrate.doe import PAPER_FACTORS, latin_hypercube
+from ricecal.errors import InputError
 
 log = logging.getLogger(__name__)
 
@@ -60,9 +61,9 @@ def replicate_residuals(runs: pd.DataFrame, response: str = "aor_deg") -> np.nda
 
     Rows that ran (``status`` ok) are grouped by their nine factor values (and by ``design``,
     ``variety``, ``variant`` and ``dt_fraction`` where the table has them: other grain or another
-    time step is another point); in each group of ``n >= 2`` distinct runs (``statepoint_hash``) a run's residual is its deviation from the
-    group mean times ``sqrt(n / (n - 1))``, so that the residuals scatter as one run does about
-    its expectation.
+    time step is another point); in each group of ``n >= 2`` distinct runs (``statepoint_hash``)
+    a run's residual is its deviation from the group mean times ``sqrt(n / (n - 1))``, so that
+    the residuals scatter as one run does about its expectation.
 
     >>> rows = pd.DataFrame({"statepoint_hash": list("abcdd"), "status": ["ok"] * 5,
     ...                      "friction_rr": [0.7, 0.7, 0.5, 0.5, 0.5], "aor_deg": [30.0, 32.0, 28.0, 29.0, 29.0]})
@@ -77,6 +78,30 @@ def replicate_residuals(runs: pd.DataFrame, response: str = "aor_deg") -> np.nda
         if len(y) >= 2:
             out.append((y - y.mean()) * np.sqrt(len(y) / (len(y) - 1)))
     return np.concatenate(out) if out else np.empty(0)
+
+
+def residuals_from(path) -> tuple[float, ...]:
+    """:func:`replicate_residuals` of the runs table at ``path`` (a campaign's ``runs.csv``), deg.
+
+    Raises
+    ------
+    InputError
+        The file is missing, is not a runs table, or has fewer than 2 residuals.
+    """
+    from pathlib import Path
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such runs table (--residuals); give a campaign's runs.csv")
+    try:
+        pool = tuple(float(r) for r in replicate_residuals(pd.read_csv(path)))
+    except (KeyError, ValueError, pd.errors.ParserError) as err:
+        raise InputError(f"{path}: not a campaign's runs.csv ({err}); it needs status, statepoint_hash, "
+                         "the factor columns and aor_deg") from err
+    if len(pool) < 2:
+        raise InputError(f"{path}: fewer than 2 runs repeat a point with another seed; no residuals to resample "
+                         "(--residuals)")
+    return pool
 
 
 @dataclass(frozen=True)
