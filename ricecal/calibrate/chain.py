@@ -466,6 +466,26 @@ def _run_adaptive(chain: Chain, spec: CampaignSpec, say: Callable[[str], None]) 
         say(f"adaptive: {res['simulations']} simulations; no verified point" + _notes(res["notes"]))
 
 
+def replay(design: Design, spec: CampaignSpec, out: Path, mesh_root: Path | None = None) -> tuple[Chain, str | None]:
+    """The campaign's stages built from the runs already in the store; runs nothing.
+
+    The stage tables go to ``out`` and the rendered meshes to ``mesh_root`` (default
+    ``<output>/meshes``). Returns the chain (its ``stages``, ``sims``) and why it stopped (the
+    first stage with a run not made yet, or too few usable runs), None when it went to the end.
+    """
+    chain = Chain(design, spec, None, 1, None, False, stored_only=True, out=out)
+    if mesh_root is not None:
+        chain.mesh_root = Path(mesh_root)
+    try:
+        if spec.strategy in ("chain", "both"):
+            _run_chain(chain, spec, log.debug)
+        if spec.strategy in ("adaptive", "both"):
+            _run_adaptive(chain, spec, log.debug)
+    except (CampaignStop, ConfigError) as err:
+        return chain, str(err)
+    return chain, None
+
+
 #: Files a stage writes besides ``<stage>.csv``, ``<stage>.json`` and ``<stage>_runs.csv``.
 STAGE_EXTRAS = {"screening": ("screening_effects.csv",), "ccd": ("ccd_anova.csv",)}
 

@@ -390,23 +390,12 @@ def _to_come(spec: CampaignSpec, design: Design, done: dict, current: str | None
     return out
 
 
-def _replay(design: Design, spec: CampaignSpec) -> tuple[object, str | None]:
-    """The chain replayed on the stored runs (``ricecal report``'s path) into a temporary folder."""
-    from ricecal.calibrate.chain import Chain, _run_adaptive, _run_chain
-    from ricecal.errors import CampaignStop, ConfigError
+def _replay(design: Design, spec: CampaignSpec):
+    """The chain replayed on the stored runs (as ``ricecal report``) into a temporary folder."""
+    from ricecal.calibrate.chain import replay
 
     with tempfile.TemporaryDirectory(prefix="ricecal-status-") as tmp:
-        chain = Chain(design, spec, None, 1, None, False, stored_only=True, out=Path(tmp) / "report")
-        chain.mesh_root = Path(tmp)
-        stopped = None
-        try:
-            if spec.strategy in ("chain", "both"):
-                _run_chain(chain, spec, log.debug)
-            if spec.strategy in ("adaptive", "both"):
-                _run_adaptive(chain, spec, log.debug)
-        except (CampaignStop, ConfigError) as err:
-            stopped = str(err)
-    return chain, stopped
+        return replay(design, spec, Path(tmp) / "report", mesh_root=Path(tmp))
 
 
 def status(design: Design, proc_locks: Path = PROC_LOCKS) -> Status:
