@@ -7,6 +7,9 @@ No simulation runs.
 
 from __future__ import annotations
 
+import contextlib
+import os
+import signal
 import subprocess
 import sys
 import time
@@ -102,19 +105,27 @@ def test_a_run_whose_lock_another_process_holds_is_running(tmp_path):
     d = store.run_dir(busy)
     d.mkdir(parents=True)
     (d / "discharge.txt").write_text("0.9 23697 23697 1.5e-10\n0.92 23670 23697 3.9e-09\n1.5 11848 23697 2e-8\n")
-    holder = subprocess.Popen([sys.executable, "-c", "import fcntl, sys, time\n"
+    # the lock holder starts its engine (here a sleep) in the run's directory, as a worker does
+    holder = subprocess.Popen([sys.executable, "-c", "import fcntl, subprocess, sys, time\n"
                                f"f = open({str(d / LOCK_NAME)!r}, 'a+'); fcntl.flock(f, fcntl.LOCK_EX)\n"
-                               "print('locked', flush=True); time.sleep(120)"], stdout=subprocess.PIPE, text=True)
+                               f"e = subprocess.Popen(['sleep', '120'], cwd={str(d)!r})\n"
+                               "print('locked', e.pid, flush=True); e.wait()"], stdout=subprocess.PIPE, text=True)
+    said = []
     try:
-        assert holder.stdout.readline().strip() == "locked"
+        said = holder.stdout.readline().split()
+        assert said[0] == "locked"
         if "FLOCK" not in Path("/proc/locks").read_text():
             pytest.skip("this kernel's /proc/locks does not list flock locks (a sandboxed /proc)")
         assert holder.pid in held_locks().values()
         st = status(design)
         assert [r.hash for r in st.running] == [busy] and st.running[0].pid == holder.pid
+        assert st.running[0].engine_pid == int(said[1]) and f"LIGGGHTS pid {said[1]}," in st.text()
         assert st.running[0].sim_time_s == pytest.approx(1.5) and st.running[0].out_fraction == pytest.approx(0.5, abs=1e-4)
         assert "1 running, 18 waiting" in st.text() and "simulated 1.50 s, 50% out of the funnel" in st.text()
     finally:
+        if len(said) > 1:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(int(said[1]), signal.SIGKILL)
         holder.kill()
         holder.wait()
     time.sleep(0.1)

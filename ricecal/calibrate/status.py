@@ -91,6 +91,9 @@ class Running:
         The run's state-point hash (its directory name).
     pid : int
         The process holding its lock (the ``ricecal run`` worker).
+    engine_pid : int or None
+        The LIGGGHTS process working in the run's directory (its launcher, ``mpirun``, on MPI
+        ranks), the one ``top`` shows and ``kill`` stops; None where ``/proc`` does not say.
     elapsed_s : float
         Wall time since its deck was written, s.
     sim_time_s : float or None
@@ -108,10 +111,12 @@ class Running:
     sim_time_s: float | None = None
     out_fraction: float | None = None
     stalled_since_s: float | None = None
+    engine_pid: int | None = None
 
     def describe(self) -> str:
-        """``<hash> (pid N, 12 min in; simulated 0.94 s, 3 % out of the funnel)``."""
-        what = f"{self.hash} (pid {self.pid}, {self.elapsed_s / 60:.0f} min in"
+        """``<hash> (LIGGGHTS pid N, 12 min in; simulated 0.94 s, 3 % out of the funnel)``."""
+        who = f"LIGGGHTS pid {self.engine_pid}" if self.engine_pid is not None else f"held by pid {self.pid}"
+        what = f"{self.hash} ({who}, {self.elapsed_s / 60:.0f} min in"
         if self.sim_time_s is not None:
             what += f"; simulated {self.sim_time_s:.2f} s"
             if self.out_fraction is not None:
@@ -144,6 +149,31 @@ def held_locks(proc_locks: Path = PROC_LOCKS) -> dict[int, int]:
             except (IndexError, ValueError):
                 continue
     return held
+
+
+def engine_pid(run_dir: Path, parent: int, proc: Path = Path("/proc")) -> int | None:
+    """The lowest pid among the children of ``parent`` working in ``run_dir`` (None if none).
+
+    A run's engine is started by the lock holder with the run directory as its working
+    directory; on MPI ranks that is the launcher, whose ranks (its own children) work there too.
+    """
+    try:
+        target = run_dir.resolve()
+        entries = [e for e in proc.iterdir() if e.name.isdigit()]
+    except OSError:
+        return None
+    found = []
+    for e in entries:
+        try:
+            if Path(e / "cwd").resolve(strict=True) != target:
+                continue
+            stat = (e / "stat").read_text()
+            ppid = int(stat.rsplit(")", 1)[1].split()[1])    # the command may hold spaces and ')'
+        except (OSError, ValueError, IndexError):
+            continue
+        if ppid == parent:
+            found.append(int(e.name))
+    return min(found) if found else None
 
 
 #: Progress records without outflow (with grains still in the funnel) that count as a hang-up.
@@ -201,7 +231,8 @@ def running_runs(store: RunStore, hashes=None, proc_locks: Path = PROC_LOCKS) ->
         if pid is None or pid == os.getpid():
             continue
         t, frac, stalled = _progress(store.run_dir(h))
-        out.append(Running(h, pid, max(0.0, time.time() - st.st_mtime), t, frac, stalled))
+        out.append(Running(h, pid, max(0.0, time.time() - st.st_mtime), t, frac, stalled,
+                           engine_pid(store.run_dir(h), pid)))
     return out
 
 
