@@ -359,6 +359,35 @@ def replicates_to_resolve(sd: float, tol: float, level: float = 0.95) -> int | N
 SETTLE_MAX_RUNS = 100
 
 
+def settle_clause(runs_to_resolve: int | None, edge_margin_deg: float, deg: str = " deg") -> str:
+    """How many replicates would settle which side of the criterion's edge the mean is on, in words.
+
+    The one wording of it, for the verdict's sentence and for the README's table and caveat.
+
+    Parameters
+    ----------
+    runs_to_resolve : int or None
+        :func:`replicates_to_resolve` at the observed scatter (None: one run, no scatter known).
+    edge_margin_deg : float
+        How far the mean lies from the criterion's edge, deg.
+    deg : str
+        The unit as printed (``" deg"``; ``"°"`` in Markdown).
+
+    Examples
+    --------
+    >>> settle_clause(11, 1.6)
+    "the mean lies 1.60 deg from the criterion's edge: about 11 runs would settle it"
+    >>> settle_clause(2828, 0.06, "°")
+    "the mean lies 0.06° from the criterion's edge, so replicates alone would hardly settle which side it is on (about 2828 runs at this scatter)"
+    """
+    if runs_to_resolve is None:
+        return "one run cannot resolve it"
+    if runs_to_resolve > SETTLE_MAX_RUNS:
+        return (f"the mean lies {edge_margin_deg:.2f}{deg} from the criterion's edge, so replicates alone would hardly "
+                f"settle which side it is on (about {runs_to_resolve} runs at this scatter)")
+    return f"the mean lies {edge_margin_deg:.2f}{deg} from the criterion's edge: about {runs_to_resolve} runs would settle it"
+
+
 def verification_verdict(values, target: float, predicted: float, reached: bool = True,
                          tol_pct: float = 3.0, level: float = 0.95, model: str = "the quadratic model",
                          box: str = "the CCD box", model_remedy: str | None = None, surface_remedy: str | None = None) -> dict:
@@ -415,13 +444,7 @@ def verification_verdict(values, target: float, predicted: float, reached: bool 
     need = replicates_to_resolve(sd, margin, level)
     out = {"passed": bool(passed), "error_pct": float(err), "over_pct": float(max(0.0, abs(err) - tol_pct)),
            "resolved": resolved, "edge_margin_deg": float(margin), "runs_to_resolve": need, "cause": None}
-    if need is None:
-        settle = "one run cannot resolve it"
-    elif need > SETTLE_MAX_RUNS:
-        settle = (f"the mean lies {margin:.2f} deg from the criterion's edge, so replicates alone would hardly "
-                  f"settle which side it is on (about {need} runs at this scatter)")
-    else:
-        settle = f"the mean lies {margin:.2f} deg from the criterion's edge: about {need} runs would settle it"
+    settle = settle_clause(need, margin)
     ci = (f"its 95 % interval {iv['ci_low']:.2f}..{iv['ci_high']:.2f} deg, {n} runs"
           if np.isfinite(iv["ci_half"]) else f"{n} run(s): no interval")
     if passed:

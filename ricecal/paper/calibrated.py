@@ -19,7 +19,7 @@ from typing import Mapping
 
 import pandas as pd
 
-from ricecal.calibrate.analysis import SETTLE_MAX_RUNS
+from ricecal.calibrate.analysis import settle_clause
 from ricecal.calibrate.status import CHAIN, RAN, STAGE_WORDS, spent
 from ricecal.errors import InputError
 from ricecal.fileio import atomic_write
@@ -123,11 +123,9 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
             f"{ver['mean_aor_deg']:.2f}° [{_num(iv.get('ci_low'), '.2f')}, {_num(iv.get('ci_high'), '.2f')}] "
             f"(95 %, {iv.get('n', len(ver.get('aor_deg', [])))} seeds)")
         unresolved = ""
-        if v.get("resolved") is False and v.get("runs_to_resolve"):
-            unresolved = "; its 95 % interval reaches beyond ±3 %"
-            if "edge_margin_deg" in v:
-                unresolved += f", the mean {v['edge_margin_deg']:.2f}° from the edge"
-            unresolved += f": ~{v['runs_to_resolve']} runs would settle it"
+        if v.get("resolved") is False:      # how many seeds would settle it: the sentence under the table
+            inside = f", {v['edge_margin_deg']:.2f}° inside the edge" if "edge_margin_deg" in v else ""
+            unresolved = f"{inside}; its 95 % interval reaches beyond ±3 %"
         col["error of the mean vs physical"] = (f"{err:+.2f} % ({'within' if abs(err) < CRITERION_PCT else 'outside'}"
                                                 f" 3 %{unresolved})")
         col["verification AOR, azimuthal mean"] = f"{_num(az.get('mean'), '.2f')}°"
@@ -195,13 +193,11 @@ def _unresolved(rice: str, verdict: dict) -> str:
     """The README's caveat for a rice whose mean meets the criterion but whose interval does not."""
     if verdict.get("resolved") is not False:
         return ""
-    need = verdict.get("runs_to_resolve")
-    if need and need > SETTLE_MAX_RUNS:
-        return (f" The {rice} mean is within 3 %, {verdict['edge_margin_deg']:.2f}° inside the criterion's edge, and its "
-                f"95 % interval reaches beyond it: no practical number of seeds (about {need} at this scatter) would "
-                "settle which side the true mean is on. The paper's criterion, the mean of its runs within 3 %, is met.")
-    return (f" The {rice} mean is within 3 % but its 95 % interval is not yet: more verification seeds"
-            + (f" (about {need})" if need else "") + " would settle it.")
+    need, margin = verdict.get("runs_to_resolve"), verdict.get("edge_margin_deg")
+    settle = (settle_clause(need, margin, "°") if margin is not None else
+              "more verification seeds" + (f" (about {need})" if need else "") + " would settle it")
+    return (f" The {rice} mean is within 3 % and its 95 % interval reaches beyond it: {settle}. The paper's "
+            "criterion, the mean of its runs within 3 %, is met.")
 
 
 def _strategy_cell(r) -> str:
