@@ -43,6 +43,10 @@ def test_export_writes_an_include_file_its_clump_and_json(tmp_path):
     assert f"spheres file {ex.clump.name}" in text and "fix rice_ms all multisphere" in text
     doc = json.loads(ex.json.read_text())
     assert doc["factors"]["friction_rr"] == 0.55 and doc["clump"]["n_spheres"] == 9
+    assert doc["factors"]["restitution_rs"] == 0.45 and doc["grain_mm"]["short_axis_mm"] == pytest.approx(1.84, abs=0.01)
+    assert doc["factor_origin"]["friction_rr"] == "the design's value" == doc["factor_origin"]["rolling_rr"]
+    assert doc["factor_origin"]["friction_rs"] == "the Table 3 mean"
+    assert "equal 0.55       # X5, -; the design's value" in text
     assert len(doc["clump"]["radii_mm"]) == 9 and doc["time_step"]["dt_s"] > 0
     assert len([ln for ln in ex.clump.read_text().splitlines() if not ln.startswith("#")]) == 9
 
@@ -74,6 +78,15 @@ def test_export_from_committed_records_needs_a_finished_verification(tmp_path):
         "verdict": {"passed": True, "sentence": "met: the mean 33.43 deg is -0.09 % from 33.46 deg"}}))
     ex = export_material(design, tmp_path / "m", from_campaign=records)
     assert "variable rice_rolling_rr      equal 0.07" in ex.include.read_text()
+    assert ex.doc["factor_origin"]["rolling_rr"] == "the campaign's verified point"   # no target.json: which were solved for is not known
+    (records / "target.json").write_text(json.dumps({
+        "natural": {"friction_rr": 0.58, "rolling_rr": 0.07}, "solved_for": "X6", "rule": "closest to friction_rr=0.58"}))
+    ex = export_material(design, tmp_path / "m", from_campaign=records)
+    origin = ex.doc["factor_origin"]
+    assert origin["rolling_rr"] == "calibrated: solved for the target AOR on the response surface"
+    assert origin["friction_rr"] == "calibrated: chosen on the target curve, closest to friction_rr=0.58"
+    assert origin["friction_rs"] == "held at the Table 3 mean"
+    assert "(LIGGGHTS cdt coefficient); calibrated: solved for the target AOR" in ex.include.read_text()
     assert ex.doc["provenance"].endswith("3 % criterion on the mean: met: the mean 33.43 deg is -0.09 % from 33.46 deg.")
     again = export_material(design, tmp_path / "m2", from_campaign=records)
     assert again.include.read_text() == ex.include.read_text()        # no date: the same records, the same file

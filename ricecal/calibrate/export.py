@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -24,7 +25,7 @@ from ricecal import __version__
 from ricecal.errors import InputError
 from ricecal.fileio import atomic_write, jsonable
 from ricecal.model.design import Design
-from ricecal.model.factors import FACTOR_TABLE, STEEL_POISSON, STEEL_SHEAR_MODULUS_PA, Factors, youngs_modulus
+from ricecal.model.factors import FACTOR_BY_SYMBOL, FACTOR_TABLE, STEEL_POISSON, STEEL_SHEAR_MODULUS_PA, Factors, youngs_modulus
 from ricecal.sim.deck import TEMPLATE_DIR, derive, liggghts_seeds, mixture_for
 from ricecal.sim.statepoint import statepoints
 
@@ -43,6 +44,55 @@ class Export:
     clump: Path
     json: Path
     doc: dict[str, Any]
+
+
+#: The campaign's chosen point: which factors it solved for and chose (beside the verification).
+TARGET_JSON = "target.json"
+
+
+def factor_origins(factors: Factors, calibrated: dict[str, str] | None = None,
+                   other: str = "the design's value") -> dict[str, str]:
+    """Where each of the nine factors' values came from, in words, for the include file and JSON.
+
+    Parameters
+    ----------
+    factors : Factors
+        The exported factors.
+    calibrated : dict, optional
+        Factor key -> how a campaign set it (the factors of its chosen point); given, the other
+        factors are the ones the campaign held.
+    other : str
+        Where a value off its Table 3 mean came from, without ``calibrated``.
+
+    Examples
+    --------
+    >>> from ricecal.model.factors import Factors
+    >>> o = factor_origins(Factors.from_mapping({"friction_rr": 0.61}), {"rolling_rr": "calibrated"})
+    >>> o["rolling_rr"], o["friction_rr"], o["friction_rs"]
+    ('calibrated', "held at the design's value", 'held at the Table 3 mean')
+    >>> factor_origins(Factors.from_mapping({}))["friction_rs"]
+    'the Table 3 mean'
+    """
+    held = "held at " if calibrated else ""
+    out = {}
+    for f in FACTOR_TABLE:
+        if f.key in (calibrated or {}):
+            out[f.key] = calibrated[f.key]
+        elif math.isclose(getattr(factors, f.key), f.mean, rel_tol=1e-9):
+            out[f.key] = held + "the Table 3 mean"
+        else:
+            out[f.key] = "held at the design's value" if calibrated else other
+    return out
+
+
+def _campaign_origins(target: dict) -> dict[str, str]:
+    """Factor key -> how the campaign's chosen point set it (``target.json``: solved for, or chosen)."""
+    natural = target.get("natural") or {}
+    solved = FACTOR_BY_SYMBOL[target["solved_for"]].key if target.get("solved_for") in FACTOR_BY_SYMBOL else None
+    rule = target.get("rule")
+    return {k: ("calibrated: solved for the target AOR on the response surface" if k == solved else
+                "calibrated: chosen on the target curve" + (f", {rule}" if rule else ""))
+            for k in natural}
 
 
 def calibrated_factors(design: Design, records: str | Path | None = None) -> tuple[Factors, str]:
@@ -82,6 +132,16 @@ def calibrated_factors(design: Design, records: str | Path | None = None) -> tup
     return f, line
 
 
+def campaign_origins(design: Design, records: str | Path | None = None) -> dict[str, str]:
+    """Factor key -> how a finished campaign set it (its ``target.json`` beside the verification;
+    empty where there is none, e.g. records written before it was kept)."""
+    path = Path(records) / TARGET_JSON if records else design.output_dir / "campaign" / TARGET_JSON
+    try:
+        return _campaign_origins(json.loads(path.read_text()))
+    except (OSError, ValueError, KeyError):
+        return {}
+
+
 def export_material(design: Design, out_dir: str | Path, *, from_campaign: bool | str | Path = False,
                     name: str | None = None) -> Export:
     """Write the include file, clump file and JSON of the design's material into ``out_dir``.
@@ -101,10 +161,13 @@ def export_material(design: Design, out_dir: str | Path, *, from_campaign: bool 
     """
     sp = statepoints(design)[0]
     if from_campaign:
-        factors, provenance = calibrated_factors(design, None if from_campaign is True else from_campaign)
+        records = None if from_campaign is True else from_campaign
+        factors, provenance = calibrated_factors(design, records)
         sp = replace(sp, factors=factors)
+        origins = factor_origins(factors, campaign_origins(design, records), "the campaign's verified point")
     else:
         provenance = "The factors of the design's `factors:` section (others at the Table 3 means)."
+        origins = factor_origins(sp.factors)
     templates = mixture_for(sp.sample)
     if len(templates) > 1:
         raise InputError(f"{design.source}: sample has {len(templates)} clump templates (size classes or broken "
@@ -127,7 +190,7 @@ def export_material(design: Design, out_dir: str | Path, *, from_campaign: bool 
         "label": design.sample.label, "ricecal_version": __version__,
         "source": Path(design.source).name if design.source else design.name, "provenance": provenance,
         "include_name": include.name, "clump_name": clump.name, "rolling_model": c.rolling_friction,
-        "cohesion": cohesion, "f": fac,
+        "cohesion": cohesion, "f": fac, "origin": origins,
         "levers": None if lev is None else {"edem_rr": f.rolling_rr, "edem_rs": f.rolling_rs,
                                             "ratio_rr": f"{lev.pair_ratio:.4g}", "ratio_rs": f"{lev.wall_ratio:.4g}"},
         "steel": {"youngs_modulus_pa": youngs_modulus(STEEL_SHEAR_MODULUS_PA, STEEL_POISSON),
@@ -135,7 +198,7 @@ def export_material(design: Design, out_dir: str | Path, *, from_campaign: bool 
         "n_spheres": d.n_spheres_per_grain,
         "grain": {"length_mm": sp.sample.grain.length_mm, "width_mm": sp.sample.grain.width_mm,
                   "thickness_mm": sp.sample.grain.thickness_mm,
-                  "short_axis_mm": f"{sp.sample.grain.short_axis_mm:.4g}"},
+                  "short_axis_mm": float(f"{sp.sample.grain.short_axis_mm:.4g}")},
         "grain_mass_mg": f"{d.grain_mass_kg * 1e6:.4g}",
         "seed_template": seeds[0], "seed_distribution": seeds[1],
         "dt_fraction": sp.simulation.dt_fraction, "r_min_m": f"{d.r_min_m:.6g}",
@@ -150,7 +213,8 @@ def export_material(design: Design, out_dir: str | Path, *, from_campaign: bool 
     atomic_write(include, text)
     doc = {"label": design.sample.label, "provenance": provenance, "source": ctx["source"],
            "ricecal_version": __version__, "units": "SI (m, kg, s, Pa)",
-           "factors": f.to_dict(), "liggghts_rolling": rolling, "rolling_model": c.rolling_friction,
+           "factors": {k: _g12(v) for k, v in f.to_dict().items()}, "factor_origin": origins,
+           "liggghts_rolling": {k: _g12(v) for k, v in rolling.items()}, "rolling_model": c.rolling_friction,
            "rolling_lever": c.rolling_lever, "cohesion": cohesion,
            "youngs_modulus_rice_pa": youngs_modulus(f.shear_modulus_pa, f.poisson_ratio),
            "steel": ctx["steel"], "grain_mm": ctx["grain"], "grain_mass_kg": d.grain_mass_kg,
@@ -162,3 +226,8 @@ def export_material(design: Design, out_dir: str | Path, *, from_campaign: bool 
     atomic_write(js, json.dumps(jsonable(doc), indent=2) + "\n")
     log.info("exported %s to %s", design.sample.label, out)
     return Export(include, clump, js, doc)
+
+
+def _g12(v: float) -> float:
+    """A value to 12 significant digits, as the include file writes it (0.45, not 0.44999999999999996)."""
+    return float(f"{v:.12g}")
