@@ -13,7 +13,7 @@ import pytest
 
 from ricecal.calibrate.adaptive import (MAX_REPLICATES, MIN_DISTANCE, adaptive_verdict, candidates, compare_strategies, propose, propose_on_curve,
                                         reference_point)
-from ricecal.calibrate.analysis import mean_interval
+from ricecal.calibrate.verdict import mean_interval
 from ricecal.calibrate.spec import parse_campaign
 from ricecal.measure.discharge import DischargeCurve, discharge_metrics, read_sim_discharge
 from ricecal.calibrate.doe import latin_hypercube

@@ -31,6 +31,7 @@ import pytest
 from scipy import stats
 
 from ricecal.calibrate import analysis as A
+from ricecal.calibrate import verdict as V
 from ricecal.calibrate.doe import PAPER_CCD_LEVELS, PAPER_FACTORS, paper_ccd
 from ricecal.errors import InputError
 
@@ -344,7 +345,7 @@ def test_analyze_file_ccd_and_tab_separated(tmp_path):
     ([30.0, 30.5, 31.0], 31.0, False, False, "surface", False),  # the surface never reached the target
 ])
 def test_verification_verdict_names_why_the_criterion_is_missed(aors, predicted, reached, passed, cause, resolved):
-    v = A.verification_verdict(aors, 33.46, predicted, reached)
+    v = V.verification_verdict(aors, 33.46, predicted, reached)
     assert (v["passed"], v["cause"], v["resolved"]) == (passed, cause, resolved)
     mean = sum(aors) / 3
     assert v["error_pct"] == pytest.approx((mean - 33.46) / 33.46 * 100)
@@ -358,15 +359,15 @@ def test_verification_verdict_names_why_the_criterion_is_missed(aors, predicted,
 def test_verification_verdict_runs_to_resolve_follow_the_scatter():
     # sd 2 deg, tolerance 3 % of 33.46 = 1.0038 deg: t(0.975, 17) 2 / sqrt(18) = 0.994, t(0.975, 16) 2 / sqrt(17)
     # = 1.028 -> 18 runs (the normal quantile's (1.96 * 2 / 1.0038)^2 = 15.25 would say 16)
-    assert A.verification_verdict([31.46, 33.46, 35.46], 33.46, 33.46)["runs_to_resolve"] == 18
+    assert V.verification_verdict([31.46, 33.46, 35.46], 33.46, 33.46)["runs_to_resolve"] == 18
     # the DWR chain's verification: a mean 0.06 deg inside the edge is not settled by replicates
-    v = A.verification_verdict([34.69, 31.64, 35.65, 35.70, 34.34], 33.46, 33.46)
+    v = V.verification_verdict([34.69, 31.64, 35.65, 35.70, 34.34], 33.46, 33.46)
     assert v["passed"] and not v["resolved"] and v["edge_margin_deg"] == pytest.approx(1.0038 - (34.404 - 33.46), abs=1e-6)
-    assert v["runs_to_resolve"] > A.SETTLE_MAX_RUNS and "would hardly settle which side" in v["sentence"]
+    assert v["runs_to_resolve"] > V.SETTLE_MAX_RUNS and "would hardly settle which side" in v["sentence"]
     # a miss within the scatter: the count is to bring the interval off the edge the mean lies beyond
-    w = A.verification_verdict([36.3, 37.0, 37.1, 32.0, 38.0], 33.46, 33.46)
+    w = V.verification_verdict([36.3, 37.0, 37.1, 32.0, 38.0], 33.46, 33.46)
     assert w["cause"] == "scatter" and w["edge_margin_deg"] == pytest.approx(36.08 - 33.46 - 1.0038)
-    assert w["runs_to_resolve"] == A.replicates_to_resolve(2.3605, w["edge_margin_deg"]) == 11
+    assert w["runs_to_resolve"] == V.replicates_to_resolve(2.3605, w["edge_margin_deg"]) == 11
     # a tight pair: the t interval of 2 or 3 runs is wide, so it takes more than the pair
-    assert A.replicates_to_resolve(0.49, 1.0038) == 4
-    assert A.verification_verdict([33.0], 33.46, 33.46)["runs_to_resolve"] is None
+    assert V.replicates_to_resolve(0.49, 1.0038) == 4
+    assert V.verification_verdict([33.0], 33.46, 33.46)["runs_to_resolve"] is None

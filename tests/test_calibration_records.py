@@ -111,12 +111,12 @@ def test_the_readme_caveat_follows_how_far_the_mean_lies_from_the_edge():
     far = _unresolved("DWR", {"resolved": False, "runs_to_resolve": 2946, "edge_margin_deg": 0.06})
     assert "0.06° from the criterion's edge, so replicates alone would hardly settle" in far and "(about 2946 runs" in far
     # the same words as the verdict's own sentence: one wording, not two
-    from ricecal.calibrate.analysis import verification_verdict
+    from ricecal.calibrate.verdict import verification_verdict
     v = verification_verdict([33.0, 36.0, 34.4], 33.46, predicted=33.46)
     assert not v["resolved"] and settle_clause_of(v) in v["sentence"].replace(" deg", "°")
     assert settle_clause_of(v) in _unresolved("DWR", v)
 
 
 def settle_clause_of(verdict):
-    from ricecal.calibrate.analysis import settle_clause
+    from ricecal.calibrate.verdict import settle_clause
     return settle_clause(verdict["runs_to_resolve"], verdict["edge_margin_deg"], "°")

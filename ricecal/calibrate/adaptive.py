@@ -62,7 +62,7 @@ import pandas as pd
 from scipy import stats
 
 from ricecal.calibrate.spec import SECOND_RESPONSES, AdaptiveSpec
-from ricecal.calibrate.analysis import mean_interval, verification_verdict
+from ricecal.calibrate.verdict import mean_interval, verification_verdict
 from ricecal.calibrate.doe import design_frame, latin_hypercube, verification_design
 from ricecal.calibrate.plan import REPLICATE_SEED_OFFSET
 from ricecal.errors import InputError
@@ -508,7 +508,7 @@ def adaptive_verdict(aor, target: float, tol_pct: float, predicted: float, laten
                      noise_sd: float | None) -> dict:
     """The 3 % criterion on the adaptive verification, in the surrogate's words.
 
-    :func:`~ricecal.calibrate.analysis.verification_verdict`, with a miss of cause ``"model"``
+    :func:`~ricecal.calibrate.verdict.verification_verdict`, with a miss of cause ``"model"``
     explained by the search's own data: its points are single runs, so when one run's seed
     scatter exceeds the tolerance the surrogate places its answer from runs that each can miss
     it by more.
@@ -529,7 +529,7 @@ def adaptive_verdict(aor, target: float, tol_pct: float, predicted: float, laten
     Returns
     -------
     dict
-        As :func:`~ricecal.calibrate.analysis.verification_verdict`.
+        As :func:`~ricecal.calibrate.verdict.verification_verdict`.
 
     Examples
     --------

@@ -80,8 +80,8 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
-from ricecal.calibrate.analysis import (analyze_pb, fit_ccd, mean_interval, relative_error, steepest_ascent_bracket,
-                                       verification_verdict)
+from ricecal.calibrate.analysis import analyze_pb, fit_ccd, relative_error, steepest_ascent_bracket
+from ricecal.calibrate.verdict import mean_interval, verification_verdict
 from ricecal.calibrate.spec import (SECOND_RESPONSES, CampaignSpec, check_engine_limits,
                             parse_campaign)
 from ricecal.model.design import Design, with_runs

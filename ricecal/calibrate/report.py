@@ -22,7 +22,8 @@ from markupsafe import Markup, escape
 from scipy import stats
 
 from ricecal import __version__
-from ricecal.calibrate.analysis import format_p, replicates_to_resolve
+from ricecal.calibrate.analysis import format_p
+from ricecal.calibrate.verdict import replicates_to_resolve
 from ricecal.calibrate.doe import PAPER_FACTORS
 from ricecal.calibrate.spec import AOR_RESPONSES
 from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL

@@ -43,7 +43,7 @@ choice agrees with the second measurement{% endif %}.</p>{% endif %}
 
 
 def format_interval(ci: dict | None) -> Markup:
-    """``low..high° (±half)`` of a :func:`ricecal.calibrate.analysis.mean_interval` result, as HTML."""
+    """``low..high° (±half)`` of a :func:`ricecal.calibrate.verdict.mean_interval` result, as HTML."""
     if not ci or not np.isfinite(ci.get("ci_low", np.nan)):
         return Markup("n/a (fewer than 2 runs)")
     return Markup(f"{ci['ci_low']:.2f}..{ci['ci_high']:.2f}&deg; (&plusmn;{ci['ci_half']:.2f}&deg;)")

@@ -19,7 +19,7 @@ from typing import Mapping
 
 import pandas as pd
 
-from ricecal.calibrate.analysis import settle_clause
+from ricecal.calibrate.verdict import settle_clause
 from ricecal.calibrate.status import CHAIN, RAN, STAGE_WORDS, spent
 from ricecal.errors import InputError
 from ricecal.fileio import atomic_write
