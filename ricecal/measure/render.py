@@ -15,8 +15,10 @@ import numpy as np
 
 log = logging.getLogger(__name__)
 
-_SHIFT = 4  # sub-pixel bits for cv2 drawing
-_ONE = 1 << _SHIFT
+#: Fractional bits of the fixed-point pixel coordinates cv2 draws with (``shift``): 1/16 px.
+SUBPIXEL_SHIFT = 4
+#: One pixel in those fixed-point units.
+SUBPIXEL_ONE = 1 << SUBPIXEL_SHIFT
 
 #: Grey levels (backdrop, pile, plate edge, table below the plate) per polarity.
 LEVELS = {
@@ -25,8 +27,9 @@ LEVELS = {
 }
 
 
-def _pt(x: float, y: float) -> tuple[int, int]:
-    return int(round(x * _ONE)), int(round(y * _ONE))
+def subpixel(x: float, y: float) -> tuple[int, int]:
+    """A point in pixels (float) as cv2's fixed-point coordinates at :data:`SUBPIXEL_SHIFT` bits."""
+    return int(round(x * SUBPIXEL_ONE)), int(round(y * SUBPIXEL_ONE))
 
 
 def render_silhouette(particles, mm_per_px: float = 0.125, view: str | float = "front",
@@ -98,11 +101,11 @@ def render_silhouette(particles, mm_per_px: float = 0.125, view: str | float = "
     rng = np.random.default_rng(seed)
     shade = lv["pile"] + rng.normal(0.0, 6.0, u.size)
     for ui, zi, ri, si in zip(cx + u / mm_per_px, plate_y - z / mm_per_px, rad / mm_per_px, shade):
-        cv2.circle(img, _pt(ui, zi), max(1, int(round(ri * _ONE))), float(si), -1, cv2.LINE_AA, _SHIFT)
+        cv2.circle(img, subpixel(ui, zi), max(1, int(round(ri * SUBPIXEL_ONE))), float(si), -1, cv2.LINE_AA, SUBPIXEL_SHIFT)
     t_px = plate_thickness_mm / mm_per_px
     for y0, y1, level in ((plate_y, plate_y + t_px, lv["plate"]), (plate_y + t_px, height + 5, lv["below"])):
-        quad = np.array([_pt(-5, y0), _pt(width + 5, y0), _pt(width + 5, y1), _pt(-5, y1)], np.int32)
-        cv2.fillPoly(img, [quad], level, cv2.LINE_AA, _SHIFT)
+        quad = np.array([subpixel(-5, y0), subpixel(width + 5, y0), subpixel(width + 5, y1), subpixel(-5, y1)], np.int32)
+        cv2.fillPoly(img, [quad], level, cv2.LINE_AA, SUBPIXEL_SHIFT)
     if blur_sigma:
         img = cv2.GaussianBlur(img, (0, 0), blur_sigma)
     log.debug("rendered %d spheres into %dx%d px, plate row %.1f", u.size, width, height, plate_y)

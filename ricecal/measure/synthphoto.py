@@ -29,7 +29,7 @@ import cv2
 import numpy as np
 
 from ricecal.measure.imaging import camera_effects, jpeg_roundtrip
-from ricecal.measure.render import _ONE, _SHIFT, LEVELS, _pt
+from ricecal.measure.render import LEVELS, SUBPIXEL_ONE, SUBPIXEL_SHIFT, subpixel
 
 log = logging.getLogger(__name__)
 
@@ -75,10 +75,10 @@ class SynthTruth:
 
 
 def _draw_grain(img, x, y, half_len, half_wid, ang_deg, level, outline):
-    centre, axes = _pt(x, y), (max(1, int(round(half_len * _ONE))), max(1, int(round(half_wid * _ONE))))
-    cv2.ellipse(img, centre, axes, ang_deg, 0, 360, float(level), -1, cv2.LINE_AA, _SHIFT)
+    centre, axes = subpixel(x, y), (max(1, int(round(half_len * SUBPIXEL_ONE))), max(1, int(round(half_wid * SUBPIXEL_ONE))))
+    cv2.ellipse(img, centre, axes, ang_deg, 0, 360, float(level), -1, cv2.LINE_AA, SUBPIXEL_SHIFT)
     if outline is not None:
-        cv2.ellipse(img, centre, axes, ang_deg, 0, 360, float(outline), 1, cv2.LINE_AA, _SHIFT)
+        cv2.ellipse(img, centre, axes, ang_deg, 0, 360, float(outline), 1, cv2.LINE_AA, SUBPIXEL_SHIFT)
 
 
 def _clutter(img, rng, n, keep_out, plate_row, levels, view):
@@ -96,13 +96,13 @@ def _clutter(img, rng, n, keep_out, plate_row, levels, view):
         if kind == 0:
             a = rng.uniform(0, 180)
             box = cv2.boxPoints(((cx, cy), (size * 1.4, size * rng.uniform(0.3, 1.0)), a))
-            cv2.fillPoly(img, [np.round(box * _ONE).astype(np.int32)], float(level), cv2.LINE_AA, _SHIFT)
+            cv2.fillPoly(img, [np.round(box * SUBPIXEL_ONE).astype(np.int32)], float(level), cv2.LINE_AA, SUBPIXEL_SHIFT)
         elif kind == 1:
-            cv2.circle(img, _pt(cx, cy), int(size * 0.7 * _ONE), float(level), -1, cv2.LINE_AA, _SHIFT)
+            cv2.circle(img, subpixel(cx, cy), int(size * 0.7 * SUBPIXEL_ONE), float(level), -1, cv2.LINE_AA, SUBPIXEL_SHIFT)
         elif kind == 2:
             a = rng.uniform(0, math.pi)
             p, q = (cx - size * math.cos(a), cy - size * math.sin(a)), (cx + size * math.cos(a), cy + size * math.sin(a))
-            cv2.line(img, _pt(*p), _pt(*q), float(level), max(2, int(size / 8)), cv2.LINE_AA, _SHIFT)
+            cv2.line(img, subpixel(*p), subpixel(*q), float(level), max(2, int(size / 8)), cv2.LINE_AA, SUBPIXEL_SHIFT)
         else:
             _draw_grain(img, cx, cy, size * 0.8, size * 0.35, rng.uniform(0, 180), level, None)
         keep_out.append((cx, cy, size))
@@ -199,8 +199,8 @@ def synth_pile_photo(angle_deg: float = 35.0, *, width_px: int = 800, height_px:
     keep_out = []
     if pile:
         apex = (cx, plate_y - h_px)
-        tri = np.array([_pt(cx - r_px, plate_y + 2), _pt(*apex), _pt(cx + r_px, plate_y + 2)], np.int32)
-        cv2.fillPoly(img, [tri], lv["pile"] - 10.0, cv2.LINE_AA, _SHIFT)
+        tri = np.array([subpixel(cx - r_px, plate_y + 2), subpixel(*apex), subpixel(cx + r_px, plate_y + 2)], np.int32)
+        cv2.fillPoly(img, [tri], lv["pile"] - 10.0, cv2.LINE_AA, SUBPIXEL_SHIFT)
         # Interior texture: grains of slightly varied shade with darker outlines.
         area = r_px * h_px
         n_in = int(area / (4 * g_len * g_wid) * 1.5)
@@ -252,12 +252,12 @@ def synth_pile_photo(angle_deg: float = 35.0, *, width_px: int = 800, height_px:
         _clutter(img, rng, clutter, keep_out, plate_y, lv, (pad, pad, pad + width_px, pad + height_px))
     # Plate edge and table, drawn last: nothing shows below the plate surface.
     t_px = plate_thickness_mm / mm_per_px
-    plate = np.array([_pt(-5, plate_y), _pt(cw + 5, plate_y),
-                      _pt(cw + 5, plate_y + t_px), _pt(-5, plate_y + t_px)], np.int32)
-    cv2.fillPoly(img, [plate], lv["plate"], cv2.LINE_AA, _SHIFT)
-    below = np.array([_pt(-5, plate_y + t_px), _pt(cw + 5, plate_y + t_px),
-                      _pt(cw + 5, ch + 5), _pt(-5, ch + 5)], np.int32)
-    cv2.fillPoly(img, [below], lv["below"], cv2.LINE_AA, _SHIFT)
+    plate = np.array([subpixel(-5, plate_y), subpixel(cw + 5, plate_y),
+                      subpixel(cw + 5, plate_y + t_px), subpixel(-5, plate_y + t_px)], np.int32)
+    cv2.fillPoly(img, [plate], lv["plate"], cv2.LINE_AA, SUBPIXEL_SHIFT)
+    below = np.array([subpixel(-5, plate_y + t_px), subpixel(cw + 5, plate_y + t_px),
+                      subpixel(cw + 5, ch + 5), subpixel(-5, ch + 5)], np.int32)
+    cv2.fillPoly(img, [below], lv["below"], cv2.LINE_AA, SUBPIXEL_SHIFT)
     # Camera roll about the centre of the view, then crop the view.
     vc = (pad + 0.5 * (width_px - 1), pad + 0.5 * (height_px - 1))
     if tilt_deg:

@@ -287,7 +287,7 @@ class Ellipsoid:
         return float(r) if r.ndim == 0 else r
 
 
-def _envelope(centres: np.ndarray, radii: np.ndarray) -> list[tuple[float, float, float, float]]:
+def axial_envelope(centres: np.ndarray, radii: np.ndarray) -> list[tuple[float, float, float, float]]:
     """Split the axis into pieces (x0, x1, c, r) where sphere (c, r) has the widest cross-section.
 
     Collinear spheres have concentric cross-sections, so the union's cross-section at x is the
@@ -383,7 +383,7 @@ class Clump:
     def _moments(self) -> tuple[float, float, float, float]:
         """Integrals along x of rho^2, rho^2 x, rho^2 x^2 and rho^4, mm^(3..5); rho = union section radius."""
         m = np.zeros(4)
-        for x0, x1, c, r in _envelope(np.array(self.centres_mm), np.array(self.radii_mm)):
+        for x0, x1, c, r in axial_envelope(np.array(self.centres_mm), np.array(self.radii_mm)):
             x = 0.5 * (x1 - x0) * _GL_X + 0.5 * (x0 + x1)
             w = 0.5 * (x1 - x0) * _GL_W
             rho2 = r * r - (x - c) ** 2

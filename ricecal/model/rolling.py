@@ -20,7 +20,7 @@ follows each particle's own rotation, LIGGGHTS' the relative rotation of the two
 
 The clump's spheres are collinear, so at each x the union's cross-section is the widest
 sphere's disc, and the exposed surface is that sphere's zone: area 2 pi r dx (Archimedes),
-which :func:`ricecal.model.grain._envelope` already splits into pieces. The integrals are exact up
+which :func:`ricecal.model.grain.axial_envelope` already splits into pieces. The integrals are exact up
 to the Gauss-Legendre rule on each piece.
 """
 
@@ -32,7 +32,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ricecal.model.grain import Clump, _envelope
+from ricecal.model.grain import Clump, axial_envelope
 
 #: Gauss-Legendre rule per envelope piece (R is the square root of a linear function of x there).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
@@ -84,7 +84,7 @@ def _surface(clump: Clump) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Quadrature of the exposed surface: weights (mm^2), lever to the centre of mass (mm), sphere radius (mm)."""
     xc = clump.centroid_x_mm
     ws, levers, radii = [], [], []
-    for x0, x1, ck, rk in _envelope(np.array(clump.centres_mm), np.array(clump.radii_mm)):
+    for x0, x1, ck, rk in axial_envelope(np.array(clump.centres_mm), np.array(clump.radii_mm)):
         x = 0.5 * (x1 - x0) * _GL_X + 0.5 * (x0 + x1)
         ws.append(2.0 * math.pi * rk * 0.5 * (x1 - x0) * _GL_W)  # zone area 2 pi r dx
         levers.append(np.sqrt(np.maximum((x - xc) ** 2 + rk * rk - (x - ck) ** 2, 0.0)))
