@@ -26,6 +26,8 @@
 #   choose.closest_to     pick the solution of model = target nearest these natural values
 #                         (default: nearest the design centre); choose.solve_for: the factor solved for
 #   verification.replicates / seeds   replicates at the chosen point, other seeds (primes > 10000)
+#   verification.refine   rounds after a missed verification: its runs join the quadratic fit, the
+#                         target is solved again and verified on new seeds (beyond the paper; default 0)
 #   jam_retry.max_taps    rerun a jammed run with this many taps (false: no retry); retry_failed
 #   retry_unstable        run a blow-up once more at half its time step (default true)
 # Factors that a stage does not vary are held at the design's `factors:` (Table 3 means here).
@@ -57,5 +59,6 @@ campaign:
   # steel value the paper used throughout). A rule naming a factor the CCD does not vary is
   # ignored and the report says so.
   choose: {closest_to: {friction_rr: 0.5, friction_rs: 0.45}, solve_for: rolling_rr}
-  verification: {replicates: 5}                              # the paper had 3; 5 narrow the interval of the mean
+  verification: {replicates: 5, refine: 2}                  # the paper had 3; 5 narrow the interval of the mean;
+                                                             # a miss is refined up to twice (beyond the paper)
   jam_retry: {max_taps: 10}

@@ -154,6 +154,7 @@ MEANING = {
     "campaign.verification": "Verification at the chosen point.",
     "campaign.verification.replicates": "Replicates (other seeds).",
     "campaign.verification.seeds": "Their seeds.",
+    "campaign.verification.refine": "Rounds of refinement after a missed verification (beyond the paper).",
     "campaign.jam_retry": "Rerun a jammed design point with more taps.",
     "campaign.jam_retry.max_taps": "Taps of the retry.",
     "campaign.adaptive": "The adaptive search (Gaussian-process surrogates).",

@@ -511,6 +511,60 @@ class TestChainSynthetic:
         assert _run_campaign(off, None, 1, progress=False) == 0
         assert json.loads((tmp_path / "off" / "out" / "campaign" / "screening.json").read_text())["excluded_runs"] == [6]
 
+    def test_a_missed_verification_is_refined_with_its_runs_in_the_fit(self, tmp_path, monkeypatch, capsys):
+        """The response at the verification seeds (primes > 10000) stands 2 deg above the surface the
+        stages saw: the paper's verification misses (cause model), each refinement round refits with
+        the verification runs, solves again and moves the point so that the error of the mean falls."""
+        def biased(f, seed):
+            return _synthetic_aor(f, seed) + (2.0 if seed > 10000 else 0.0)
+
+        monkeypatch.setattr(C, "run_batch", SyntheticBatch(response=biased))
+        design = _design(tmp_path, verification={"replicates": 3, "refine": 3})
+        assert _run_campaign(design, None, 1, progress=False) == 0
+        out = tmp_path / "out" / "campaign"
+        ver = json.loads((out / "verification.json").read_text())
+        assert not ver["verdict"]["passed"] and ver["verdict"]["cause"] == "model"
+        assert "round" not in ver and ver["seeds"] == [10007, 10009, 10037]      # the paper's verification, as before
+        ref = json.loads((out / "refinement.json").read_text())
+        rounds = ref["rounds"]
+        assert [r["round"] for r in rounds] == list(range(1, 2 + ref["refined_rounds"])) and ref["refined_rounds"] >= 1
+        errors = [abs(r["rel_error_of_mean_pct"]) for r in rounds]
+        assert all(b < a for a, b in zip(errors, errors[1:])), errors     # each round closer to the target
+        assert rounds[1]["seeds"] == [10039, 10061, 10067]                  # the next primes: new seeds
+        assert ref["mean_aor_deg"] == pytest.approx(rounds[-1]["mean_aor_deg"]) and ref["chosen"]["natural"]
+        n_ccd = len(pd.read_csv(out / "ccd.csv"))
+        assert ref["refit"]["n_rows"] == n_ccd + 3 * ref["refined_rounds"]  # the CCD's points and every earlier round
+        stop = ref["verdict"]["passed"] or ref["refined_rounds"] == 3
+        assert stop and (ref["verdict"]["passed"] == (errors[-1] <= 3.0))
+        runs = pd.read_csv(out / "refinement_runs.csv")
+        assert len(runs) == 3 * ref["refined_rounds"] and set(runs["round"]) == set(range(2, 2 + ref["refined_rounds"]))
+        assert "refinement round 2:" in capsys.readouterr().out
+        html = (out / "report.html").read_text()
+        assert "6. Refinement (beyond the paper)" in html and (out / "refinement.png").is_file()
+        assert "The chain with and without its refinement" in html
+        strat = pd.read_csv(out / "strategies.csv")
+        assert list(strat["strategy"]) == ["chain (paper)", f"chain + refinement ({ref['refined_rounds']} round(s))"]
+        # the records give the same refinement again, running nothing, and the export takes the refined point
+        assert C.run_campaign(design, None, 1, progress=False, stored_only=True, out=tmp_path / "again") == 0
+        again = json.loads((tmp_path / "again" / "refinement.json").read_text())
+        assert again["rounds"] == rounds
+        from ricecal.calibrate.export import export_material
+        ex = export_material(design, tmp_path / "m", from_campaign=True)
+        assert ex.doc["factors"]["rolling_rr"] == pytest.approx(ref["point"]["rolling_rr"], rel=1e-9)
+        assert ex.doc["provenance"].startswith(f"Refined by ricecal's campaign ({ref['refined_rounds']} round(s)")
+        assert "(refined with the verification runs in the fit)" in ex.doc["factor_origin"]["rolling_rr"]
+
+    def test_refine_0_or_a_met_verification_runs_no_refinement(self, tmp_path, monkeypatch):
+        monkeypatch.setattr(C, "run_batch", SyntheticBatch(response=lambda f, s: _synthetic_aor(f, s) + 2.0 * (s > 10000)))
+        design = _design(tmp_path)                                    # refine 0: the paper's chain
+        assert _run_campaign(design, None, 1, progress=False) == 0
+        assert not (tmp_path / "out" / "campaign" / "refinement.json").exists()
+        (tmp_path / "met").mkdir()
+        monkeypatch.setattr(C, "run_batch", SyntheticBatch())
+        met = _design(tmp_path / "met", verification={"replicates": 3, "refine": 2})
+        assert _run_campaign(met, None, 1, progress=False) == 0
+        assert not (tmp_path / "met" / "out" / "campaign" / "refinement.json").exists()
+
     def test_unreachable_target_is_reported_not_a_crash(self, tmp_path, monkeypatch, capsys):
         monkeypatch.setattr(C, "run_batch", SyntheticBatch())
         design = _design(tmp_path, target_aor_deg=80.0)

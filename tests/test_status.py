@@ -146,3 +146,23 @@ def test_status_of_a_plain_design_and_the_cli(tmp_path, capsys):
     out = capsys.readouterr().out
     assert f"0 of {st.runs} run" in out and "no run has finished yet" in out
     assert main(["status", str(tmp_path / "missing.yaml")]) == 2
+
+
+def test_a_refinement_is_to_come_only_as_far_as_its_rounds_allow():
+    from ricecal.calibrate.spec import parse_campaign
+    from ricecal.calibrate.status import _to_come
+
+    design = load_design(ROOT / "campaigns" / "hwr.yaml")
+    spec = parse_campaign({"target_aor_deg": 32.38, "verification": {"replicates": 5, "refine": 2}}, "x.yaml")
+    done = {s: {} for s in ("screening", "steepest_ascent", "ccd", "target")}
+    come = {t.stage: t for t in _to_come(spec, design, done, "verification", 5)}
+    assert (come["verification"].low, come["verification"].high) == (5, 5)
+    assert (come["refinement"].low, come["refinement"].high) == (0, 10) and "only if the verification misses" in \
+        come["refinement"].describe()
+    done["verification"] = {}
+    now = {t.stage: t for t in _to_come(spec, design, done, "refinement", 3, current_record={"round": 2})}
+    assert (now["refinement"].low, now["refinement"].high) == (3, 8)     # this round's 3, then one more round of 5
+    last = {t.stage: t for t in _to_come(spec, design, done, "refinement", 5, current_record={"round": 3})}
+    assert (last["refinement"].low, last["refinement"].high) == (5, 5)
+    plain = parse_campaign({"target_aor_deg": 32.38}, "x.yaml")           # refine 0: the paper's chain, no such stage
+    assert "refinement" not in {t.stage for t in _to_come(plain, design, done, "verification", 3)}

@@ -609,6 +609,14 @@ def compare_strategies(stages: dict, sims: dict[str, int], target: float, spec: 
             val = pd.to_numeric(r.loc[r["status"] == "ok", sec], errors="coerce").mean()
             row.update(mean_second=val, second_error_pct=abs(val - spec.second_target) / spec.second_target * 100)
         rows.append({**row, "verdict": _verdict_cell(v.get("verdict"))})
+    r = stages.get("refinement")
+    if r and "mean_aor_deg" in r and r.get("refined_rounds"):   # the chain's refinement rounds after a miss
+        row = {"strategy": f"chain + refinement ({r['refined_rounds']} round(s))",
+               "simulations": sum(sims.get(s, 0) for s in (*CHAIN_STAGES, "refinement")),
+               "point": ", ".join(f"{k} {x:.4g}" for k, x in (r.get("chosen") or {}).get("natural", {}).items()),
+               "mean_aor_deg": r["mean_aor_deg"], "aor_error_of_mean_pct": r["rel_error_of_mean_pct"],
+               "max_replicate_error_pct": r["max_rel_error_pct"], **spread(r)}
+        rows.append({**row, "verdict": _verdict_cell(r.get("verdict"))})
     a = stages.get("adaptive")
     if a and a.get("verification") and a["verification"].get("n_ok"):
         av = a["verification"]

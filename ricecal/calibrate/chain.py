@@ -377,19 +377,30 @@ class Chain:
         return ch
 
     def verification(self, chosen: dict) -> dict:
+        """The paper's verification: replicates at the chosen point, on seeds no stage used."""
+        points, runs, summ = self._verify(chosen, 1, "verification")
+        self._save("verification", points, runs, summ)
+        return summ
+
+    def _verify(self, chosen: dict, round_: int, stage: str) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
+        """Run and judge the replicates of one verification round (round 1: the paper's verification;
+        round k: the next ``replicates`` seeds of ``campaign.verification.seeds``)."""
         spec = self.spec
         point = {**self.base.to_dict(), **chosen["natural"]}
-        df = verification_design(point, spec.replicates, spec.ver_seeds)
+        n = spec.replicates
+        given = spec.ver_seeds[:n * round_] if spec.ver_seeds else None
+        seeds = verification_design({}, n * round_, given)["seed"].tolist()[-n:]
+        df = verification_design(point, n, seeds)
         clash = set(df["seed"]) & {int(s) + REPLICATE_SEED_OFFSET * j for s in self.design.seeds for j in range(10)}
         if clash:
             raise ConfigError("campaign.verification.seeds", f"{sorted(clash)} are also stage seeds; "
                               "verification needs other seeds", self.design.source)
-        points, runs = self.run_points("verification", df, [f.key for f in PAPER_FACTORS],
-                                       [(int(s),) for s in df["seed"]])
-        ok, excluded = self._usable("verification", points, 1, "a verification error")
+        points, runs = self.run_points(stage, df, [f.key for f in PAPER_FACTORS], [(int(s),) for s in df["seed"]])
+        ok, excluded = self._usable(stage, points, 1, "a verification error")
         points["rel_error_pct"] = relative_error(points[RESPONSE], spec.target) * 100
         rel = ok[RESPONSE].map(lambda b: relative_error(b, spec.target) * 100)
-        summ = {"stage": "verification", "point": point, "seeds": df["seed"].tolist(),
+        summ = {"stage": stage, **({"round": round_, "coded": dict(chosen.get("coded") or {})} if round_ > 1 else {}),
+                "point": point, "seeds": df["seed"].tolist(),
                 "aor_deg": ok[RESPONSE].tolist(), "mean_aor_deg": float(ok[RESPONSE].mean()),
                 "rel_error_pct": rel.tolist(), "max_rel_error_pct": float(rel.max()),
                 "mean_rel_error_pct": float(rel.mean()),
@@ -401,8 +412,83 @@ class Chain:
                 "excluded_runs": excluded,
                 "verdict": verification_verdict(ok[RESPONSE], spec.target, chosen["predicted"], chosen["reached"]),
                 "notes": [f"replicates {excluded} gave no AOR"] if excluded else []}
-        self._save("verification", points, runs, summ)
-        return summ
+        return points, runs, summ
+
+    def refit(self, verified: list[tuple[dict, dict]]):
+        """The CCD's quadratic refitted with the verification runs made so far as data.
+
+        ``verified`` holds ``(chosen, summary)`` per round: each usable replicate is one more row
+        of the regression at its round's coded point (as the CCD's centre replicates are).
+        """
+        ccd = self.stages["ccd"]
+        fit0 = ccd["fit"]
+        syms = list(fit0.factors)
+        table = ccd["table"]
+        rows = [table[table["n_ok"] > 0]]
+        for chosen, summ in verified:
+            extra = pd.DataFrame([{**{x: chosen["coded"][x] for x in syms}, **chosen["natural"], RESPONSE: a}
+                                  for a in summ["aor_deg"]])
+            rows.append(extra)
+        data = pd.concat(rows, ignore_index=True)
+        try:
+            return fit_ccd(data, RESPONSE, factors=syms)
+        except InputError as err:
+            raise CampaignStop(f"refinement: cannot refit the quadratic with the verification runs: {err}") from None
+
+    def refinement(self, chosen: dict, ver: dict) -> dict:
+        """Rounds after a missed verification (``campaign.verification.refine``, beyond the paper).
+
+        Each round refits the quadratic with every verification run so far (:meth:`refit`), solves
+        it again for the target by ``campaign.choose`` and verifies the new point on the next seeds;
+        it stops when a round meets the criterion, when the refitted surface no longer reaches the
+        target inside the CCD box, or after ``refine`` rounds. The summary is the last round's, with
+        every round (the paper's verification first) in ``rounds``.
+        """
+        spec = self.spec
+        verified, tables, runs_all, notes = [(chosen, ver)], [], [], []
+        last = None
+        n_ccd = int((self.stages["ccd"]["table"]["n_ok"] > 0).sum())
+        for k in range(2, spec.refine + 2):
+            fit = self.refit(verified)
+            n_fit = n_ccd + sum(len(v["aor_deg"]) for _, v in verified)
+            ch = choose_point(fit, spec)
+            notes += [f"round {k}: {n}" for n in ch["notes"]]
+            if not ch["reached"]:
+                notes.append(f"round {k}: the surface refitted with the verification runs does not reach "
+                             f"{spec.target:g} deg inside the CCD box: no further round")
+                break
+            try:
+                points, runs, summ = self._verify(ch, k, "refinement")
+            except CampaignStop:
+                if (self.stages.get("refinement") or {}).get("stopped"):
+                    self.stages["refinement"]["round"] = k     # which round is under way (ricecal status)
+                raise
+            summ["refit"] = {"n_rows": n_fit, "r_squared": float(fit.r_squared), "equation": fit.equation(),
+                             "rule": ch["rule"]}
+            summ["chosen"] = {"natural": dict(ch["natural"]), "solved_for": ch.get("solved_for"), "rule": ch["rule"]}
+            tables.append(points.assign(round=k))
+            runs_all.append(runs.assign(round=k))
+            verified.append((ch, summ))
+            last = summ
+            if summ["verdict"]["passed"]:
+                break
+        rounds = [_round_row(c, v) for c, v in verified]
+        summary = {**(last or {}), "stage": "refinement", "rounds": rounds, "refined_rounds": len(verified) - 1,
+                   "notes": (last or {}).get("notes", []) + notes}
+        table = pd.concat(tables, ignore_index=True) if tables else pd.DataFrame()
+        runs = pd.concat(runs_all, ignore_index=True) if runs_all else None
+        self._save("refinement", table, runs, summary)
+        return summary
+
+
+def _round_row(chosen: dict, summ: dict) -> dict:
+    """One verification round as the refinement's table of rounds shows it."""
+    iv = summ.get("interval") or {}
+    return {"round": summ.get("round", 1), **{k: float(v) for k, v in chosen["natural"].items()},
+            "predicted_aor_deg": float(chosen["predicted"]), "n": len(summ["aor_deg"]),
+            "mean_aor_deg": summ["mean_aor_deg"], "ci_low": iv.get("ci_low"), "ci_high": iv.get("ci_high"),
+            "rel_error_of_mean_pct": summ["rel_error_of_mean_pct"], "passed": bool(summ["verdict"]["passed"]),
+            "seeds": list(summ["seeds"])}
 
 
 def _notes(notes) -> str:
@@ -432,6 +518,17 @@ def _run_chain(chain: Chain, spec: CampaignSpec, say: Callable[[str], None]) -> 
           f"relative error {', '.join(f'{x:.2f}' for x in v['rel_error_pct'])} % "
           f"(mean {v['mean_rel_error_pct']:.2f} %, max {v['max_rel_error_pct']:.2f} %)"
           f"\n  3 % criterion on the mean: {v['verdict']['sentence']}")
+    if spec.refine and not v["verdict"]["passed"] and chosen["reached"]:
+        r = chain.refinement(chosen, v)
+        for row in r["rounds"][1:]:
+            say(f"refinement round {row['round']}: " + ", ".join(f"{k} = {row[k]:.4g}" for k in chosen["natural"])
+                + f" (model {row['predicted_aor_deg']:.2f} deg): mean AOR {row['mean_aor_deg']:.2f} deg, "
+                  f"error of the mean {row['rel_error_of_mean_pct']:.2f} %")
+        if r.get("verdict"):
+            say(f"  3 % criterion on the mean after {r['refined_rounds']} refinement round(s): {r['verdict']['sentence']}"
+                + _notes(r["notes"]))
+        else:
+            say("refinement: no round run" + _notes(r["notes"]))
 
 
 def _run_adaptive(chain: Chain, spec: CampaignSpec, say: Callable[[str], None]) -> None:

@@ -112,6 +112,12 @@ def calibrated_factors(design: Design, records: str | Path | None = None) -> tup
         If the campaign has no finished verification yet.
     """
     path = Path(records) / VERIFICATION_JSON.name if records else design.output_dir / VERIFICATION_JSON
+    refined = _refinement(path.parent)
+    if refined:
+        f, line = _verified(refined)
+        return f, (f"Refined by ricecal's campaign ({refined['refined_rounds']} round(s) after the verification "
+                   "missed: the verification runs joined the quadratic fit and the target was solved again). "
+                   + line.replace("Calibrated by ricecal's campaign: verification", "Verification"))
     how = (f"`ricecal run {design.source}` to the end" if not records else
            f"`ricecal run {design.source}` to the end and `ricecal report {design.source} --out {records}`")
     try:
@@ -122,6 +128,24 @@ def calibrated_factors(design: Design, records: str | Path | None = None) -> tup
     if ver.get("stopped") or "point" not in ver:
         left = f" ({ver['not_run']} of its runs not made yet)" if ver.get("not_run") else ""
         raise InputError(f"{path}: the verification is not finished{left}; run {how}")
+    return _verified(ver)
+
+
+#: A campaign's refinement rounds after a missed verification (``campaign.verification.refine``).
+REFINEMENT_JSON = "refinement.json"
+
+
+def _refinement(folder: Path) -> dict:
+    """The finished refinement beside the verification with at least one round run, else {}."""
+    try:
+        ref = json.loads((folder / REFINEMENT_JSON).read_text())
+    except (OSError, ValueError):
+        return {}
+    return ref if not ref.get("stopped") and "point" in ref and ref.get("refined_rounds") else {}
+
+
+def _verified(ver: dict) -> tuple[Factors, str]:
+    """The factors of a verification's point and the line saying how they were verified."""
     f = Factors.from_mapping({k: v for k, v in ver["point"].items() if k in {i.key for i in FACTOR_TABLE}})
     aor = ", ".join(f"{a:.2f}" for a in ver.get("aor_deg", []))
     line = (f"Calibrated by ricecal's campaign: verification AOR {aor} deg (mean {ver.get('mean_aor_deg', 0):.2f}, "
@@ -137,9 +161,16 @@ def campaign_origins(design: Design, records: str | Path | None = None) -> dict[
     empty where there is none, e.g. records written before it was kept)."""
     path = Path(records) / TARGET_JSON if records else design.output_dir / "campaign" / TARGET_JSON
     try:
-        return _campaign_origins(json.loads(path.read_text()))
-    except (OSError, ValueError, KeyError):
+        target = json.loads(path.read_text())
+    except (OSError, ValueError):
         return {}
+    refined = _refinement(path.parent)
+    if refined.get("chosen"):
+        ch = refined["chosen"]
+        target = {**target, "natural": ch["natural"], "rule": ch.get("rule"),
+                  "solved_for": ch.get("solved_for") or target.get("solved_for")}
+        return {k: v + " (refined with the verification runs in the fit)" for k, v in _campaign_origins(target).items()}
+    return _campaign_origins(target)
 
 
 def export_material(design: Design, out_dir: str | Path, *, from_campaign: bool | str | Path = False,

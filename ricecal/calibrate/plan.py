@@ -22,10 +22,12 @@ RESPONSE = "aor_deg"
 OBSERVABLES = ("aor_azimuthal_deg", "pile_height_mm", "base_radius_mm", "discharge_start_s", "discharge_rate_g_s",
                "discharge_end_s", "discharge_intermittency")
 #: The chain's stages, in the order they finish, and their names in words.
-STAGES = ("screening", "steepest_ascent", "ccd", "target", "verification")
+#: The chain's stages in order; ``refinement`` runs only after a missed verification, when
+#: ``campaign.verification.refine`` allows it (beyond the paper).
+STAGES = ("screening", "steepest_ascent", "ccd", "target", "verification", "refinement")
 STAGE_WORDS = {"screening": "Plackett-Burman screening", "steepest_ascent": "steepest ascent", "ccd": "CCD",
-               "target": "target curve", "verification": "verification", "adaptive": "adaptive search",
-               "adaptive_verification": "adaptive verification"}
+               "target": "target curve", "verification": "verification", "refinement": "refinement",
+               "adaptive": "adaptive search", "adaptive_verification": "adaptive verification"}
 #: Seed offset of the j-th replicate of an identical design point (e.g. CCD centre points).
 REPLICATE_SEED_OFFSET = 1000
 

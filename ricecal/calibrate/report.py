@@ -96,7 +96,20 @@ The model predicted {{ s5.pred }}&deg; at this point. Mean {{ s5.mean }}&deg;, 9
 takes about {{ s5.needed }} runs at this scatter (sd {{ s5.sd }}&deg; a run).{% endif %}</p>
 {% if s5.verdict %}<p><b>The 3 % criterion on the mean: {{ s5.verdict }}.</b></p>{% endif %}
 {% for n in s5.notes %}<p class="note">{{ n }}</p>{% endfor %}
-{% if s5.fig %}<img src="{{ s5.fig }}" alt="verification">{% endif %}{% endif %}
+{% if s5.fig %}<img src="{{ s5.fig }}" alt="verification">{% endif %}{% endif %}{% if s6 %}
+
+<h2>6. Refinement (beyond the paper)</h2>
+<p>The verification missed the 3 % criterion inside the CCD box, so its runs joined the quadratic fit, the
+target was solved again by the same rule and the new point verified on new seeds, up to
+{{ s6.refine }} round(s) (<code>campaign.verification.refine</code>). Round 1 is the verification above.</p>
+{{ s6.rounds }}
+{% if s6.table %}{{ s6.table }}
+<p><b>After {{ s6.n }} refinement round(s): mean {{ s6.mean }}&deg;, 95 % interval of the mean {{ s6.ci }}
+({{ s6.n_runs }} runs); error of the mean {{ s6.err_mean }} % (the refitted model predicted {{ s6.pred }}&deg;);
+front photograph {{ s6.front }}&deg;, azimuthal mean {{ s6.az }}&deg;.</b></p>
+{% if s6.verdict %}<p><b>The 3 % criterion on the mean: {{ s6.verdict }}.</b></p>{% endif %}{% endif %}
+{% for n in s6.notes %}<p class="note">{{ n }}</p>{% endfor %}
+{% if s6.fig %}<img src="{{ s6.fig }}" alt="refinement">{% endif %}{% endif %}
 [[ADAPTIVE]]
 </body></html>
 """
@@ -244,6 +257,28 @@ def verification_spread(s: dict, target: float, tol_pct: float = 3.0) -> dict:
             "sd": f"{sd:.2f}" if np.isfinite(sd) else "n/a"}
 
 
+def _refinement_context(s: dict, spec, label: str, out: Path) -> dict:
+    """The report's refinement section: the rounds side by side, the last round's runs and verdict."""
+    names = {"round": "Round", "predicted_aor_deg": "model / deg", "n": "runs", "mean_aor_deg": "mean AOR / deg",
+             "ci_low": "95 % low / deg", "ci_high": "95 % high / deg",
+             "rel_error_of_mean_pct": "error of the mean / %", "passed": "3 % met"}
+    rounds = pd.DataFrame([{names.get(k, k): ("yes" if v else "no") if k == "passed" else v
+                            for k, v in r.items() if k != "seeds"} for r in s["rounds"]])
+    ctx = {"refine": spec.refine, "notes": s.get("notes", []), "n": s.get("refined_rounds", 0),
+           "rounds": _html(rounds, "Verification rounds: the point, the model's prediction there and the runs' mean")}
+    t = s.get("table")
+    if "mean_aor_deg" in s and t is not None and len(t):
+        d = pd.DataFrame({"Round": t["round"], "Replicate": t["replicate"], "seed": t["seed"],
+                          "AOR / deg": t["aor_deg"], "Relative error / %": t["rel_error_pct"], "status": t["status"]})
+        ctx.update({"table": _html(d, "Refinement runs (other seeds)"), "err_mean": f"{s['rel_error_of_mean_pct']:.2f}",
+                    "pred": f"{s['predicted_aor_deg']:.2f}", "n_runs": len(s["aor_deg"]),
+                    **{k: v for k, v in verification_spread(s, spec.target).items() if k in ("mean", "ci", "front", "az")},
+                    "verdict": (s.get("verdict") or {}).get("sentence"),
+                    "fig": verification_png(t[t["round"] == t["round"].max()], spec.target, label,
+                                            out / "refinement.png")})
+    return ctx
+
+
 def write_report(out: Path, design, spec, stages: dict[str, dict], problems: list[dict], counts: dict,
                  stopped: str | None, comparison: pd.DataFrame | None = None) -> Path:
     """Write ``out/report.html`` and its PNG figures; returns the HTML path.
@@ -342,11 +377,17 @@ def write_report(out: Path, design, spec, stages: dict[str, dict], problems: lis
                      "notes": s["notes"], **verification_spread(s, spec.target),
                      "verdict": (s.get("verdict") or {}).get("sentence"),
                      "fig": verification_png(t, spec.target, design.sample.label, out / "verification.png")}
+    s = stages.get("refinement")
+    if s and "rounds" in s:
+        ctx["s6"] = _refinement_context(s, spec, design.sample.label, out)
     a = stages.get("adaptive")
     if a and "history" in a:
         ctx["ad"] = adaptive_context(a, spec, out, _html, stages.get("target"))
-    if comparison is not None and len(comparison):
+    if comparison is not None and len(comparison) > 1:   # one strategy alone is the verification above
         ctx["cmp"] = _html(comparison, "Strategies side by side (verification at each strategy's answer)")
+        adaptive = comparison["strategy"].astype(str).str.startswith("adaptive").any()
+        ctx["cmp_title"] = ("Chain against adaptive, same campaign" if adaptive else
+                            "The chain with and without its refinement")
     env = jinja2.Environment(autoescape=True, undefined=jinja2.ChainableUndefined)
     html = env.from_string(TEMPLATE.replace("[[ADAPTIVE]]", SECTION)).render(**ctx)
     path = out / "report.html"

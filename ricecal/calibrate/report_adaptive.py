@@ -35,7 +35,7 @@ AOR {{ ad.aors }}&deg; (mean {{ ad.mean_aor }}&deg;, 95 % interval of the mean {
 {{ 'Within tolerance.' if ad.success else 'NOT within tolerance.' }}{% if ad.verdict %}
 The 3 % criterion on the mean: {{ ad.verdict }}.{% endif %}</p>{% endif %}
 {% if ad.fig %}<img src="{{ ad.fig }}" alt="adaptive surrogate map">{% endif %}{% endif %}
-{% if cmp %}<h2>Chain against adaptive, same campaign</h2>{{ cmp }}
+{% if cmp %}<h2>{{ cmp_title }}</h2>{{ cmp }}
 <p>Simulations count every run, jam retries and verification included. The chain's answer lies on its AOR
 iso-curve, chosen by <code>campaign.choose</code>{% if ad.second %}; its second-response error shows whether that
 choice agrees with the second measurement{% endif %}.</p>{% endif %}

@@ -52,6 +52,7 @@ class CampaignSpec:
     solve_for: str | None = None
     replicates: int = 3
     ver_seeds: tuple[int, ...] | None = None
+    refine: int = 0
     jam_retry_taps: int | None = 10
     retry_failed: bool = False
     retry_unstable: bool = True
@@ -303,7 +304,11 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     note("campaign.choose.solve_for", "choice", default="chosen by the solver", choices=KEYS_AND_SYMBOLS,
          note="the factor solved for along the target curve")
     note("campaign.verification.seeds", "list", item="integer", default="primes > 10000",
-         note="one per replicate")
+         note="one per replicate (with refine: replicates x (1 + refine), each round the next replicates)")
+    note("campaign.verification.refine", "integer", default=0, lo=0, hi=5,
+         note="rounds of refinement when the verification misses the 3 % criterion inside the CCD box: the "
+              "verification runs join the quadratic fit, the target is solved again by campaign.choose and the "
+              "new point verified on new seeds (beyond the paper; 0: the paper's chain)")
     note("campaign.jam_retry", "mapping", default="{max_taps: 10}", note="false: no retry")
     note("campaign.retry_failed", "boolean", default=False)
     note("campaign.retry_unstable", "boolean", default=True,
@@ -401,14 +406,18 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     kw["closest_to"] = _values(ch.get("closest_to"), "campaign.choose.closest_to", source)
     if "solve_for" in ch:
         kw["solve_for"] = FACTOR_BY_KEY[_key(ch["solve_for"], "campaign.choose.solve_for", source)].symbol
-    v = _map(top.get("verification"), "campaign.verification", {"replicates", "seeds"}, source)
+    v = _map(top.get("verification"), "campaign.verification", {"replicates", "seeds", "refine"}, source)
     kw["replicates"] = _opt(v, "replicates", 3, "campaign.verification.replicates", source, 1, 50, integer=True)
+    kw["refine"] = _opt(v, "refine", 0, "campaign.verification.refine", source, 0, 5, integer=True)
     if "seeds" in v:
         kw["ver_seeds"] = tuple(v["seeds"]) if isinstance(v["seeds"], list) else v["seeds"]
     try:
-        verification_design({}, kw["replicates"], kw.get("ver_seeds"))
+        n_seeds_needed = kw["replicates"] * (1 + kw["refine"])
+        verification_design({}, n_seeds_needed, kw.get("ver_seeds"))
     except (InputError, TypeError, ValueError) as err:
-        raise ConfigError("campaign.verification.seeds", str(err), source) from None
+        more = (f" (verification.refine {kw['refine']}: {kw['replicates']} replicates x {1 + kw['refine']} rounds)"
+                if kw["refine"] and "seeds given" in str(err) else "")
+        raise ConfigError("campaign.verification.seeds", str(err) + more, source) from None
     jr = top.get("jam_retry", {})
     if jr is False or jr is None:
         kw["jam_retry_taps"] = None

@@ -383,16 +383,22 @@ CCD_ON_PATH = 3
 
 
 def _to_come(spec: CampaignSpec, design: Design, done: dict, current: str | None, waiting: int,
-             adaptive_used: int = 0) -> list[ToCome]:
+             adaptive_used: int = 0, current_record: dict | None = None) -> list[ToCome]:
     """The runs still to come: the current stage's ``waiting`` ones, then the stages not begun.
 
     ``done`` maps the finished stages to their records (the screening's ``selected`` sets the
-    CCD's size once it has run); ``adaptive_used``: simulations the adaptive search has made.
+    CCD's size once it has run); ``adaptive_used``: simulations the adaptive search has made;
+    ``current_record``: the current stage's record as far as it got (a refinement's ``round``).
     """
     seeds = max(1, len(design.seeds))
     out = []
     for stage in CHAIN if spec.strategy in ("chain", "both") else ():
         if stage == current:
+            if stage == "refinement":   # this round's waiting runs, then up to the rounds left after it
+                k = int((current_record or {}).get("round", 2))          # round 1 is the verification
+                left = max(0, spec.refine + 1 - k) * spec.replicates
+                out.append(ToCome(stage, waiting, waiting + left, "more rounds if this one misses" if left else ""))
+                continue
             extra = spec.extend * seeds if stage == "steepest_ascent" else 0
             out.append(ToCome(stage, waiting, waiting + extra, "more if the path is continued" if extra else ""))
         elif stage in done:
@@ -412,6 +418,8 @@ def _to_come(spec: CampaignSpec, design: Design, done: dict, current: str | None
                               f"{why}; up to {CCD_ON_PATH} fewer where its points are path steps already run"))
         elif stage == "verification":
             out.append(ToCome(stage, spec.replicates, spec.replicates))
+        elif stage == "refinement" and spec.refine:
+            out.append(ToCome(stage, 0, spec.replicates * spec.refine, "only if the verification misses"))
     if spec.strategy in ("adaptive", "both") and spec.adaptive is not None and "adaptive" not in done:
         high = max(waiting, spec.adaptive.budget - adaptive_used)
         least = (waiting if current == "adaptive_verification" else waiting + spec.replicates
@@ -474,7 +482,8 @@ def status(design: Design, proc_locks: Path = PROC_LOCKS) -> Status:
     running = running_runs(store, hashes, proc_locks) if hashes else []
     done_stages = [s for s, st in stages.items() if not st.get("stopped")]
     used = sum(chain.sims.get(s, 0) for s in ("adaptive", "adaptive_verification"))
-    to_come = _to_come(spec, design, {s: stages[s] for s in done_stages}, stage, len(hashes), used)
+    to_come = _to_come(spec, design, {s: stages[s] for s in done_stages}, stage, len(hashes), used,
+                       stages.get(stage))
     cpu, kind = _cpu_list(all_rows)
     return Status(design.name, done, total, running, n, hours, cpu, stage, done_stages,
                   to_come, None if not_run_yet else stopped, campaign=True, timed_by=kind)

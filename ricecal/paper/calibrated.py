@@ -62,7 +62,7 @@ def _status(folder: Path) -> str:
     if not camp:
         return "not started"
     done = [s for s in CHAIN if s in camp.get("stages_done", []) and not (_json(folder, s) or {}).get("stopped")]
-    if "verification" in done:
+    if "verification" in done and ("refinement" in done or "refinement" not in camp.get("stages_done", [])):
         return "chain finished"
     stage = next(s for s in CHAIN if s not in done)
     runs = _csv(folder, "runs.csv")
@@ -109,12 +109,27 @@ def _finished(stage: dict | None) -> dict:
     return stage if stage and not stage.get("stopped") else {}
 
 
+def _refined(folder: Path) -> dict:
+    """The finished refinement's last round (``refinement.json``), or {} where none was run."""
+    ref = _finished(_json(folder, "refinement"))
+    return ref if "mean_aor_deg" in ref else {}
+
+
+def _final(folder: Path) -> dict:
+    """The verification a user takes: the refinement's last round if one ran, else the paper's."""
+    return _refined(folder) or _finished(_json(folder, "verification"))
+
+
 def _column(rice: str, folder: Path) -> dict[str, str]:
     """The rows of one rice's column, by row label."""
     target_deg = (_json(folder, "campaign") or {}).get("target_aor_deg", PHYSICAL_AOR_DEG[rice])
     col = {"physical AOR (target)": f"{target_deg:.2f}°", "status": _status(folder)}
     target, ver = _json(folder, "target") or {}, _finished(_json(folder, "verification"))
-    col.update(_factor_rows(rice, folder, target.get("natural", {})))
+    ref = _refined(folder)
+    calibrated = target.get("natural", {})
+    if ref:   # the refined point's values of the factors the target solved for
+        calibrated = {k: ref["point"][k] for k in calibrated if k in ref.get("point", {})}
+    col.update(_factor_rows(rice, folder, calibrated))
     iv, az = ver.get("interval") or {}, ver.get("azimuthal") or {}
     if ver:
         v = ver.get("verdict") or {}
@@ -124,11 +139,20 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
             f"(95 %, {iv.get('n', len(ver.get('aor_deg', [])))} seeds)")
         unresolved = ""
         if v.get("resolved") is False:      # how many seeds would settle it: the sentence under the table
-            inside = f", {v['edge_margin_deg']:.2f}° inside the edge" if "edge_margin_deg" in v else ""
+            side = "inside" if abs(err) <= CRITERION_PCT else "outside"
+            inside = f", {v['edge_margin_deg']:.2f}° {side} the edge" if "edge_margin_deg" in v else ""
             unresolved = f"{inside}; its 95 % interval reaches beyond ±3 %"
         col["error of the mean vs physical"] = (f"{err:+.2f} % ({'within' if abs(err) < CRITERION_PCT else 'outside'}"
                                                 f" 3 %{unresolved})")
         col["verification AOR, azimuthal mean"] = f"{_num(az.get('mean'), '.2f')}°"
+        if ref:
+            riv, rv = ref.get("interval") or {}, ref.get("verdict") or {}
+            rerr = rv.get("error_pct", (ref["mean_aor_deg"] - target_deg) / target_deg * 100)
+            col["refined verification (beyond the paper), front"] = (
+                f"{ref['mean_aor_deg']:.2f}° [{_num(riv.get('ci_low'), '.2f')}, {_num(riv.get('ci_high'), '.2f')}] "
+                f"(95 %, {riv.get('n', len(ref.get('aor_deg', [])))} seeds), {rerr:+.2f} % "
+                f"({'within' if abs(rerr) < CRITERION_PCT else 'outside'} 3 %) after {ref['refined_rounds']} "
+                "round(s): the verification runs joined the fit and the target was solved again")
     else:
         col["verification AOR, front (mean of L and R)"] = "—"
         col["error of the mean vs physical"] = "—"
@@ -152,6 +176,8 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
     else:
         col["CCD: R², lack-of-fit p"] = f"— (paper: {paper_r2:.3f}, {paper_lof:.3f})"
     strat = _csv(folder, "strategies.csv")
+    if strat is not None:   # the chain beside the adaptive search (a refinement has its own row above)
+        strat = strat[~strat["strategy"].astype(str).str.startswith("chain + refinement")]
     if strat is not None and len(strat) > 1:
         col["adaptive: simulations, error of the mean"] = ", ".join(_strategy_cell(r) for r in strat.itertuples())
     n, hours = spent(_ran(folder))
@@ -164,7 +190,7 @@ RECORDS_LINK = "docs/calibration"
 
 
 def _advice(cols: Mapping[str, dict], folders: Mapping[str, Path]) -> str:
-    done = {r: _finished(_json(folders[r], "verification")) for r in cols}
+    done = {r: _final(folders[r]) for r in cols}
     good = [r for r, v in done.items() if v and abs(v["rel_error_of_mean_pct"]) < CRITERION_PCT]
     missed = " ".join(f"{r}: the 3 % criterion on the mean was {v['verdict']['sentence']}."
                       for r, v in done.items() if v and r not in good and v.get("verdict"))
@@ -175,6 +201,8 @@ def _advice(cols: Mapping[str, dict], folders: Mapping[str, Path]) -> str:
             moved = list((_json(folders[r], "target") or {}).get("natural", {})) or list(PAPER_CALIBRATED)
             point = done[r].get("point") or {}
             held = [f"{k} held at {point[k]:g}" for k in PAPER_CALIBRATED if k not in moved and k in point]
+            if _refined(folders[r]):
+                held.insert(0, "the refined point: the paper's verification missed")
             also = f" ({', '.join(held)})" if held else ""
             folder = f"{RECORDS_LINK}/{folders[r].name}"
             take.append(f"For {r}, take ricecal's {' and '.join(moved)} above{also} with the other factors at the "
