@@ -237,6 +237,19 @@ def _cmd_bench_adaptive(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_refine(args: argparse.Namespace) -> int:
+    from ricecal.calibrate.bench_refine import compare_refinement, refinement_text
+    from ricecal.fileio import atomic_write
+
+    table = compare_refinement(args.realisations, args.noise_sd, args.refine, args.replicates, tuple(args.bump),
+                               progress=not args.no_progress)
+    print(refinement_text(table, args.noise_sd, args.refine, args.replicates))
+    if args.out:
+        atomic_write(args.out, table.to_csv(index=False))
+        print(f"campaigns: {args.out}")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     import tempfile
     from pathlib import Path
@@ -446,6 +459,18 @@ def build_parser() -> argparse.ArgumentParser:
     ba.add_argument("--out", default=None, metavar="CSV", help="write one row per search here")
     ba.add_argument("--no-progress", action="store_true", help="no progress bar")
     ba.set_defaults(func=_cmd_bench_adaptive)
+
+    br = sub.add_parser("bench-refine", help="how often the chain's verification meets 3 %, and after its refinement, "
+                        "on an HWR-like response with seed scatter (no LIGGGHTS; ~0.1 s a campaign)")
+    br.add_argument("--realisations", type=int, default=300, help="noise realisations per bump (default 300)")
+    br.add_argument("--noise-sd", type=float, default=1.6, help="one run's seed scatter, deg (default 1.6)")
+    br.add_argument("--refine", type=int, default=2, help="refinement rounds allowed (default 2, campaigns/hwr.yaml's)")
+    br.add_argument("--replicates", type=int, default=5, help="verification seeds a round (default 5)")
+    br.add_argument("--bump", type=float, nargs="+", default=[0.0, 1.5], metavar="DEG",
+                    help="local rise at the answer the quadratic only partly sees, deg (default 0 1.5)")
+    br.add_argument("--out", default=None, metavar="CSV", help="write one row per campaign here")
+    br.add_argument("--no-progress", action="store_true", help="no progress bar")
+    br.set_defaults(func=_cmd_bench_refine)
 
     e = sub.add_parser("export", help="the calibrated material as a LIGGGHTS include file, its clump file and a JSON")
     e.add_argument("design", metavar="DESIGN.yaml", help="the design (its factors), or a campaign with --from-campaign")

@@ -95,7 +95,7 @@ from ricecal.sim.statepoint import smaller_step, statepoints
 from ricecal.fileio import atomic_write, jsonable, write_json
 from ricecal.sim.store import RunStore
 from ricecal.calibrate.plan import (OBSERVABLES, REPLICATE_SEED_OFFSET, RESPONSE, STAGE_WORDS, STAGES, aggregate,
-                                   ascent_plan, ccd_levels, choose_point, extension, extension_limit,
+                                   ascent_plan, ccd_levels, choose_point, extension, extension_limit, refit_with_runs,
                                    path_outside, pb_exclusion_effects, row_seeds, select_factors)
 
 log = logging.getLogger(__name__)
@@ -421,17 +421,10 @@ class Chain:
         of the regression at its round's coded point (as the CCD's centre replicates are).
         """
         ccd = self.stages["ccd"]
-        fit0 = ccd["fit"]
-        syms = list(fit0.factors)
         table = ccd["table"]
-        rows = [table[table["n_ok"] > 0]]
-        for chosen, summ in verified:
-            extra = pd.DataFrame([{**{x: chosen["coded"][x] for x in syms}, **chosen["natural"], RESPONSE: a}
-                                  for a in summ["aor_deg"]])
-            rows.append(extra)
-        data = pd.concat(rows, ignore_index=True)
         try:
-            return fit_ccd(data, RESPONSE, factors=syms)
+            return refit_with_runs(table[table["n_ok"] > 0], list(ccd["fit"].factors),
+                                   [(chosen, summ["aor_deg"]) for chosen, summ in verified])
         except InputError as err:
             raise CampaignStop(f"refinement: cannot refit the quadratic with the verification runs: {err}") from None
 

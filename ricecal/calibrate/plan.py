@@ -11,7 +11,7 @@ from typing import Mapping
 import numpy as np
 import pandas as pd
 
-from ricecal.calibrate.analysis import solve_target
+from ricecal.calibrate.analysis import CCDResult, fit_ccd, solve_target
 from ricecal.calibrate.doe import PAPER_FACTORS, path_value
 from ricecal.calibrate.spec import CampaignSpec
 from ricecal.errors import CampaignStop, ConfigError, InputError
@@ -231,3 +231,29 @@ def choose_point(fit, spec: CampaignSpec) -> dict:
     return {"reached": True, "coded": {s: float(p[s]) for s in syms},
             "natural": {fl[s].key: float(p[fl[s].key]) for s in syms}, "predicted": float(p["predicted"]),
             "rule": sol.rule, "curve": sol.curve, "notes": notes, "solved_for": sol.solved_for}
+
+
+def refit_with_runs(ccd_points: pd.DataFrame, syms: list[str], verified) -> CCDResult:
+    """The CCD's quadratic refitted with verification runs as data (the chain's refinement).
+
+    Parameters
+    ----------
+    ccd_points : pandas.DataFrame
+        The CCD's usable points: coded ``syms`` columns, their natural columns and ``aor_deg``.
+    syms : list of str
+        The CCD's factor symbols (``X5``, ``X6``).
+    verified : iterable of (dict, sequence of float)
+        Per verification round its chosen point (``coded`` by symbol, ``natural`` by key, as
+        :func:`choose_point` gives it) and the AOR of its usable runs, deg: each run is one more
+        row of the regression at the round's point, as the CCD's centre replicates are.
+
+    Raises
+    ------
+    InputError
+        If the quadratic cannot be fitted (from :func:`~ricecal.calibrate.analysis.fit_ccd`).
+    """
+    rows = [ccd_points]
+    for chosen, aors in verified:
+        rows.append(pd.DataFrame([{**{x: chosen["coded"][x] for x in syms}, **chosen["natural"], RESPONSE: float(a)}
+                                  for a in aors]))
+    return fit_ccd(pd.concat(rows, ignore_index=True), RESPONSE, factors=syms)
