@@ -25,7 +25,8 @@ from ricecal import __version__
 from ricecal.errors import InputError
 from ricecal.fileio import atomic_write, jsonable
 from ricecal.model.design import Design
-from ricecal.model.factors import FACTOR_BY_SYMBOL, FACTOR_TABLE, STEEL_POISSON, STEEL_SHEAR_MODULUS_PA, Factors, youngs_modulus
+from ricecal.model.factors import (FACTOR_BY_SYMBOL, FACTOR_TABLE, STEEL_POISSON, STEEL_SHEAR_MODULUS_PA, Factors,
+                                   youngs_modulus)
 from ricecal.sim.deck import TEMPLATE_DIR, derive, liggghts_seeds, mixture_for
 from ricecal.sim.statepoint import statepoints
 
@@ -97,6 +98,9 @@ def _campaign_origins(target: dict) -> dict[str, str]:
 
 def calibrated_factors(design: Design, records: str | Path | None = None) -> tuple[Factors, str]:
     """The factors of a finished campaign's verification, and a line saying where they came from.
+
+    Where the verification missed and a refinement round ran (``campaign.verification.refine``),
+    the factors of its last round: the point a user takes.
 
     Parameters
     ----------

@@ -142,7 +142,7 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
             side = "inside" if abs(err) <= CRITERION_PCT else "outside"
             inside = f", {v['edge_margin_deg']:.2f}° {side} the edge" if "edge_margin_deg" in v else ""
             unresolved = f"{inside}; its 95 % interval reaches beyond ±3 %"
-        col["error of the mean vs physical"] = (f"{err:+.2f} % ({'within' if abs(err) < CRITERION_PCT else 'outside'}"
+        col["error of the mean vs physical"] = (f"{err:+.2f} % ({'within' if abs(err) <= CRITERION_PCT else 'outside'}"
                                                 f" 3 %{unresolved})")
         col["verification AOR, azimuthal mean"] = f"{_num(az.get('mean'), '.2f')}°"
         if ref:
@@ -151,7 +151,7 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
             col["refined verification (beyond the paper), front"] = (
                 f"{ref['mean_aor_deg']:.2f}° [{_num(riv.get('ci_low'), '.2f')}, {_num(riv.get('ci_high'), '.2f')}] "
                 f"(95 %, {riv.get('n', len(ref.get('aor_deg', [])))} seeds), {rerr:+.2f} % "
-                f"({'within' if abs(rerr) < CRITERION_PCT else 'outside'} 3 %) after {ref['refined_rounds']} "
+                f"({'within' if abs(rerr) <= CRITERION_PCT else 'outside'} 3 %) after {ref['refined_rounds']} "
                 "round(s): the verification runs joined the fit and the target was solved again")
     else:
         col["verification AOR, front (mean of L and R)"] = "—"
@@ -191,7 +191,7 @@ RECORDS_LINK = "docs/calibration"
 
 def _advice(cols: Mapping[str, dict], folders: Mapping[str, Path]) -> str:
     done = {r: _final(folders[r]) for r in cols}
-    good = [r for r, v in done.items() if v and abs(v["rel_error_of_mean_pct"]) < CRITERION_PCT]
+    good = [r for r, v in done.items() if v and abs(v["rel_error_of_mean_pct"]) <= CRITERION_PCT]
     missed = " ".join(f"{r}: the 3 % criterion on the mean was {v['verdict']['sentence']}."
                       for r, v in done.items() if v and r not in good and v.get("verdict"))
     missed = (" " + missed) if missed else ""
