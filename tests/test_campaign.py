@@ -553,6 +553,18 @@ class TestChainSynthetic:
         assert ex.doc["factors"]["rolling_rr"] == pytest.approx(ref["point"]["rolling_rr"], rel=1e-9)
         assert ex.doc["provenance"].startswith(f"Refined by ricecal's campaign ({ref['refined_rounds']} round(s)")
         assert "(refined with the verification runs in the fit)" in ex.doc["factor_origin"]["rolling_rr"]
+        # the last round's runs gone (not made yet): status names the refinement, export the paper's point
+        from ricecal.calibrate.status import status
+        from ricecal.paper.calibrated import _status
+        last = runs[runs["round"] == runs["round"].max()]
+        for h in last["statepoint_hash"]:
+            (tmp_path / "out" / h / RESULT_NAME).unlink()
+        st = status(design)
+        assert st.stage == "refinement" and st.done == 0 and st.runs == 3 and "refinement" in st.text()
+        assert C.run_campaign(design, None, 1, progress=False, stored_only=True, out=tmp_path / "part") == 3
+        assert _status(tmp_path / "part").startswith("in progress:") and "refinement 0 of 3 runs" in _status(tmp_path / "part")
+        ex = export_material(design, tmp_path / "m3", from_campaign=tmp_path / "part")
+        assert ex.doc["provenance"].startswith("Calibrated by ricecal's campaign: verification")
 
     def test_refine_0_or_a_met_verification_runs_no_refinement(self, tmp_path, monkeypatch):
         monkeypatch.setattr(C, "run_batch", SyntheticBatch(response=lambda f, s: _synthetic_aor(f, s) + 2.0 * (s > 10000)))
