@@ -566,6 +566,22 @@ class TestChainSynthetic:
         ex = export_material(design, tmp_path / "m3", from_campaign=tmp_path / "part")
         assert ex.doc["provenance"].startswith("Calibrated by ricecal's campaign: verification")
 
+    def test_refinement_seeds_beside_the_adaptive_search(self, tmp_path, monkeypatch):
+        """With refine, a seeds list holds every round's; the adaptive verification takes the first replicates."""
+        monkeypatch.setattr(C, "run_batch", SyntheticBatch(response=lambda f, s: _synthetic_aor(f, s) + 2.0 * (s > 10000)))
+        seeds = [10007, 10009, 10037, 10039, 10061, 10067]
+        design = _design(tmp_path, strategy="both", adaptive={"budget": 18},
+                         verification={"replicates": 3, "refine": 1, "seeds": seeds})
+        assert _run_campaign(design, None, 1, progress=False) == 0
+        out = tmp_path / "out" / "campaign"
+        assert json.loads((out / "verification.json").read_text())["seeds"] == seeds[:3]
+        assert json.loads((out / "refinement.json").read_text())["seeds"] == seeds[3:]
+        runs = pd.read_csv(out / "runs.csv")
+        assert sorted(runs.loc[runs["stage"] == "adaptive_verification", "seed"].unique()) == seeds[:3]
+        strategies = list(pd.read_csv(out / "strategies.csv")["strategy"])
+        assert strategies[0] == "chain (paper)" and strategies[1].startswith("chain + refinement") and \
+            strategies[2].startswith("adaptive")
+
     def test_refine_0_or_a_met_verification_runs_no_refinement(self, tmp_path, monkeypatch):
         monkeypatch.setattr(C, "run_batch", SyntheticBatch(response=lambda f, s: _synthetic_aor(f, s) + 2.0 * (s > 10000)))
         design = _design(tmp_path)                                    # refine 0: the paper's chain

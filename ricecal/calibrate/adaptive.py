@@ -460,7 +460,8 @@ class AdaptiveSearch:
     def _verify(self, prop: Proposal, run_no: int) -> dict:
         chain = self.chain
         point = self._natural(prop.best)
-        seeds = verification_design(point, chain.spec.replicates, chain.spec.ver_seeds, factors=self.factors)["seed"]
+        n, given = chain.spec.replicates, chain.spec.ver_seeds   # the verification's seeds (with refine, its first n)
+        seeds = verification_design(point, n, given[:n] if given else None, factors=self.factors)["seed"]
         df = _coded_frame(prop.best, self.factors, run_no, iteration=len(self.history), kind="verification")
         pts = self._run(df, "adaptive_verification", [tuple(int(s) for s in seeds)])  # one point, several seeds
         runs = self.runs[-1]
