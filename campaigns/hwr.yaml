@@ -49,6 +49,10 @@ campaign:
     runs: 20
     generator: cyclic
     alpha: 0.05
+    # The screening found X5, X6 (as the paper) and density X2 (p 0.041, effect -2.0 deg). Density
+    # is a measured property of the kernel, not a contact parameter to tune: the chain goes on
+    # with the paper's two frictions and holds density at its Table 3 mean (1450 kg/m^3).
+    significant: [friction_rr, rolling_rr]
   steepest_ascent:                                           # Table 6
     steps: 6
     start: {friction_rr: 0.45, rolling_rr: 0.0}
