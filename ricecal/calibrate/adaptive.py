@@ -64,7 +64,7 @@ from scipy import stats
 from ricecal.calibrate.spec import SECOND_RESPONSES, AdaptiveSpec
 from ricecal.calibrate.verdict import mean_interval, verification_verdict
 from ricecal.calibrate.doe import design_frame, latin_hypercube, verification_design
-from ricecal.calibrate.plan import REPLICATE_SEED_OFFSET
+from ricecal.calibrate.plan import REPLICATE_SEED_OFFSET, verification_seeds
 from ricecal.errors import InputError
 from ricecal.calibrate.surrogate import fit_gp
 
@@ -460,8 +460,8 @@ class AdaptiveSearch:
     def _verify(self, prop: Proposal, run_no: int) -> dict:
         chain = self.chain
         point = self._natural(prop.best)
-        n, given = chain.spec.replicates, chain.spec.ver_seeds   # the verification's seeds (with refine, its first n)
-        seeds = verification_design(point, n, given[:n] if given else None, factors=self.factors)["seed"]
+        seeds = verification_design(point, chain.spec.replicates, verification_seeds(chain.spec),
+                                    factors=self.factors)["seed"]
         df = _coded_frame(prop.best, self.factors, run_no, iteration=len(self.history), kind="verification")
         pts = self._run(df, "adaptive_verification", [tuple(int(s) for s in seeds)])  # one point, several seeds
         runs = self.runs[-1]

@@ -96,6 +96,7 @@ from ricecal.fileio import atomic_write, jsonable, write_json
 from ricecal.sim.store import RunStore
 from ricecal.calibrate.plan import (OBSERVABLES, REPLICATE_SEED_OFFSET, RESPONSE, STAGE_WORDS, STAGES, aggregate,
                                    ascent_plan, ccd_levels, choose_point, extension, extension_limit, refit_with_runs,
+                                   verification_seeds,
                                    path_outside, pb_exclusion_effects, row_seeds, select_factors)
 
 log = logging.getLogger(__name__)
@@ -387,10 +388,7 @@ class Chain:
         round k: the next ``replicates`` seeds of ``campaign.verification.seeds``)."""
         spec = self.spec
         point = {**self.base.to_dict(), **chosen["natural"]}
-        n = spec.replicates
-        given = spec.ver_seeds[:n * round_] if spec.ver_seeds else None
-        seeds = verification_design({}, n * round_, given)["seed"].tolist()[-n:]
-        df = verification_design(point, n, seeds)
+        df = verification_design(point, spec.replicates, verification_seeds(spec, round_))
         clash = set(df["seed"]) & {int(s) + REPLICATE_SEED_OFFSET * j for s in self.design.seeds for j in range(10)}
         if clash:
             raise ConfigError("campaign.verification.seeds", f"{sorted(clash)} are also stage seeds; "

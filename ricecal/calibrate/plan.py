@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from ricecal.calibrate.analysis import CCDResult, fit_ccd, solve_target
-from ricecal.calibrate.doe import PAPER_FACTORS, path_value
+from ricecal.calibrate.doe import PAPER_FACTORS, path_value, verification_design
 from ricecal.calibrate.spec import CampaignSpec
 from ricecal.errors import CampaignStop, ConfigError, InputError
 from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL
@@ -257,3 +257,11 @@ def refit_with_runs(ccd_points: pd.DataFrame, syms: list[str], verified) -> CCDR
         rows.append(pd.DataFrame([{**{x: chosen["coded"][x] for x in syms}, **chosen["natural"], RESPONSE: float(a)}
                                   for a in aors]))
     return fit_ccd(pd.concat(rows, ignore_index=True), RESPONSE, factors=syms)
+
+
+def verification_seeds(spec: CampaignSpec, round_: int = 1) -> list[int]:
+    """The seeds of verification round ``round_`` (1: the paper's verification, the first
+    ``replicates`` of ``campaign.verification.seeds`` or of the primes > 10000; round k the next)."""
+    n = spec.replicates
+    given = spec.ver_seeds[:n * round_] if spec.ver_seeds else None
+    return [int(x) for x in verification_design({}, n * round_, given)["seed"].tolist()[-n:]]
