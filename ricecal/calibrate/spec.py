@@ -8,16 +8,15 @@ steepest-ascent path, CCD settings, verification seeds) is checked here.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 from ricecal.sim.deck import TEMPLATE_DIR, TEMPLATE_NAME
 from ricecal.calibrate.doe import (PAPER_FACTORS, Factor, central_composite, path_value, plackett_burman,
                                   verification_design)
 from ricecal.errors import ConfigError, InputError
 from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL, Factors
-from ricecal.model.keys import REQUIRED, note, note_section
+from ricecal.model.keys import REQUIRED, check_mapping, check_number, check_option, note
 
 #: A factor named by key (rolling_rr) or by the paper's symbol (X6).
 KEYS_AND_SYMBOLS = (*FACTOR_BY_KEY, *FACTOR_BY_SYMBOL)
@@ -139,7 +138,7 @@ def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> Adaptiv
     note("campaign.adaptive.noise_sd", "factors", default=None,
          note="{aor_deg: sd, <second_response.key>: sd}: one run's seed scatter of each response")
     note("campaign.adaptive.initial", "integer", default="2 x (number of factors) + 2", lo=3, hi=100)
-    a = _map(raw, "campaign.adaptive", {"factors", "second_response", "tolerance_pct", "budget", "initial",
+    a = check_mapping(raw, "campaign.adaptive", {"factors", "second_response", "tolerance_pct", "budget", "initial",
                                         "seed", "noise_sd", "after_screening", "replicate"}, source)
     note("campaign.adaptive.replicate", "choice", default=False, choices=("auto", True, False),
          note="run the surrogate's best point again with a new seed when it was simulated already, instead "
@@ -152,7 +151,7 @@ def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> Adaptiv
         raise ConfigError("campaign.adaptive.factors", f"search 1 to 4 factors, got {len(fs)}", source)
     order = {f.key: i for i, f in enumerate(PAPER_FACTORS)}
     fs.sort(key=lambda f: order[f.key])
-    sr = _map(a.get("second_response"), "campaign.adaptive.second_response", {"key", "target", "tolerance_pct"},
+    sr = check_mapping(a.get("second_response"), "campaign.adaptive.second_response", {"key", "target", "tolerance_pct"},
               source)
     if sr and ("key" not in sr or "target" not in sr):
         raise ConfigError("campaign.adaptive.second_response", "needs key and target (key: one of "
@@ -162,21 +161,21 @@ def parse_adaptive(raw: Any, n_replicates: int, n_seeds: int, source) -> Adaptiv
         raise ConfigError("campaign.adaptive.second_response.key", f"unknown response {sr['key']!r}; use one of "
                           f"{', '.join(SECOND_RESPONSES)}", source)
     kw = {"factors": tuple(fs),
-          "tol_pct": _opt(a, "tolerance_pct", 3.0, "campaign.adaptive.tolerance_pct", source, 0.1, 50.0),
-          "seed": _opt(a, "seed", 0, "campaign.adaptive.seed", source, 0, 2 ** 31, integer=True)}
+          "tol_pct": check_option(a, "tolerance_pct", 3.0, "campaign.adaptive.tolerance_pct", source, 0.1, 50.0),
+          "seed": check_option(a, "seed", 0, "campaign.adaptive.seed", source, 0, 2 ** 31, integer=True)}
     if sr:
         kw.update(second=sr["key"],
-                  second_target=_num(sr["target"], "campaign.adaptive.second_response.target", source, 1e-9),
-                  second_tol_pct=_opt(sr, "tolerance_pct", 5.0, "campaign.adaptive.second_response.tolerance_pct",
+                  second_target=check_number(sr["target"], "campaign.adaptive.second_response.target", source, 1e-9),
+                  second_tol_pct=check_option(sr, "tolerance_pct", 5.0, "campaign.adaptive.second_response.tolerance_pct",
                                       source, 0.1, 50.0))
-    ns = _map(a.get("noise_sd"), "campaign.adaptive.noise_sd", {"aor_deg", *([sr["key"]] if sr else [])}, source)
+    ns = check_mapping(a.get("noise_sd"), "campaign.adaptive.noise_sd", {"aor_deg", *([sr["key"]] if sr else [])}, source)
     kw["noise_sd_aor"] = (None if ns.get("aor_deg") is None
-                          else _num(ns["aor_deg"], "campaign.adaptive.noise_sd.aor_deg", source, 1e-9))
+                          else check_number(ns["aor_deg"], "campaign.adaptive.noise_sd.aor_deg", source, 1e-9))
     if sr:
         kw["noise_sd_second"] = (None if ns.get(sr["key"]) is None
-                                 else _num(ns[sr["key"]], f"campaign.adaptive.noise_sd.{sr['key']}", source, 1e-9))
-    kw["initial"] = _num(a.get("initial", 2 * len(fs) + 2), "campaign.adaptive.initial", source, 3, 100, True)
-    kw["budget"] = _opt(a, "budget", 15, "campaign.adaptive.budget", source, 3, 1000, True)
+                                 else check_number(ns[sr["key"]], f"campaign.adaptive.noise_sd.{sr['key']}", source, 1e-9))
+    kw["initial"] = check_number(a.get("initial", 2 * len(fs) + 2), "campaign.adaptive.initial", source, 3, 100, True)
+    kw["budget"] = check_option(a, "budget", 15, "campaign.adaptive.budget", source, 3, 1000, True)
     kw["after_screening"] = _flag(a, "after_screening", False, "campaign.adaptive.after_screening", source)
     kw["replicate"] = a.get("replicate", False)
     if not (kw["replicate"] == "auto" or isinstance(kw["replicate"], bool)):
@@ -200,7 +199,7 @@ def factor_ranges(raw: Any, where: str, source) -> list[Factor]:
     if isinstance(raw, list):
         raw = {k: None for k in raw}
     fs = []
-    for k, v in _map(raw, where, None, source).items():
+    for k, v in check_mapping(raw, where, None, source).items():
         w = f"{where}.{k}"
         base = next(f for f in PAPER_FACTORS if f.key == _key(k, w, source))
         if v is None:
@@ -208,7 +207,7 @@ def factor_ranges(raw: Any, where: str, source) -> list[Factor]:
             continue
         if not isinstance(v, (list, tuple)) or len(v) != 2:
             raise ConfigError(w, f"must be [low, high] or null (Table 3 range), got {v!r}", source)
-        lo, hi = (_num(x, w, source) for x in v)
+        lo, hi = (check_number(x, w, source) for x in v)
         for x in (lo, hi):
             try:
                 FACTOR_BY_KEY[base.key].check(x, w)
@@ -227,43 +226,11 @@ def _key(name: Any, where: str, source) -> str:
     return info.key
 
 
-def _map(raw: Any, where: str, allowed: set[str] | None, source) -> dict:
-    note(where, "mapping")
-    if allowed is not None:
-        note_section(f"{where}.", allowed)
-    if raw is None:
-        return {}
-    if not isinstance(raw, Mapping):
-        raise ConfigError(where, f"must be a mapping, got {raw!r}", source)
-    for k in raw:
-        if allowed is not None and k not in allowed:
-            raise ConfigError(f"{where}.{k}", f"unknown key; allowed: {', '.join(sorted(allowed))}", source)
-    return dict(raw)
-
-
-def _opt(m: Mapping, name: str, default: Any, where: str, source, lo=-math.inf, hi=math.inf, integer=False, *,
-         bounds: str = "") -> float:
-    """``m[name]`` (or ``default``) checked by :func:`_num`; ``bounds`` says in words a range that
-    depends on other keys (the reference prints it instead of this design's numbers)."""
-    note(where, "integer" if integer else "number", default=default, lo=-math.inf if bounds else lo,
-         hi=math.inf if bounds else hi, note=bounds)
-    return _num(m.get(name, default), where, source, lo, hi, integer)
-
-
-def _num(raw: Any, where: str, source, lo=-math.inf, hi=math.inf, integer=False) -> float:
-    note(where, "integer" if integer else "number", default=REQUIRED, lo=lo, hi=hi)
-    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not math.isfinite(raw) \
-            or not lo <= raw <= hi or (integer and float(raw) != int(raw)):
-        kind = "a whole number" if integer else "a number"
-        raise ConfigError(where, f"must be {kind} in [{lo:g}, {hi:g}], got {raw!r}", source)
-    return int(raw) if integer else float(raw)
-
-
 def _values(raw: Any, where: str, source) -> dict[str, float]:
     out = {}
-    for k, v in _map(raw, where, None, source).items():
+    for k, v in check_mapping(raw, where, None, source).items():
         key = _key(k, f"{where}.{k}", source)
-        out[key] = _num(v, f"{where}.{k}", source)
+        out[key] = check_number(v, f"{where}.{k}", source)
     return out
 
 
@@ -273,7 +240,7 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     ``n_seeds`` is the number of the design's ``seeds`` (simulations per design point),
     which the adaptive budget check needs.
     """
-    top = _map(raw, "campaign", {"target_aor_deg", "screening", "steepest_ascent", "ccd", "choose",
+    top = check_mapping(raw, "campaign", {"target_aor_deg", "screening", "steepest_ascent", "ccd", "choose",
                                  "verification", "jam_retry", "retry_failed", "retry_unstable", "strategy", "adaptive", "response"},
                source)
     note("campaign.target_aor_deg", "number", default=REQUIRED, lo=1.0, hi=89.0)
@@ -317,15 +284,15 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     note("campaign.strategy", "choice", default="chain", choices=STRATEGIES)
     if "target_aor_deg" not in top:
         raise ConfigError("campaign.target_aor_deg", "is required: the physical angle of repose, deg", source)
-    kw: dict[str, Any] = {"target": _num(top["target_aor_deg"], "campaign.target_aor_deg", source, 1.0, 89.0)}
-    s = _map(top.get("screening"), "campaign.screening", {"runs", "generator", "factors", "ranges", "alpha", "top_k",
+    kw: dict[str, Any] = {"target": check_number(top["target_aor_deg"], "campaign.target_aor_deg", source, 1.0, 89.0)}
+    s = check_mapping(top.get("screening"), "campaign.screening", {"runs", "generator", "factors", "ranges", "alpha", "top_k",
              "min_factors", "max_factors", "significant"}, source)
     ranges = {}
-    for k, v in _map(s.get("ranges"), "campaign.screening.ranges", None, source).items():
+    for k, v in check_mapping(s.get("ranges"), "campaign.screening.ranges", None, source).items():
         w = f"campaign.screening.ranges.{k}"
         if not isinstance(v, (list, tuple)) or len(v) != 2:
             raise ConfigError(w, f"must be [low, high], got {v!r}", source)
-        lo, hi = (_num(x, w, source) for x in v)
+        lo, hi = (check_number(x, w, source) for x in v)
         key = _key(k, w, source)
         for x in (lo, hi):
             try:
@@ -347,7 +314,7 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
         raise ConfigError("campaign.screening.ranges", f"{extra} are not screened (campaign.screening.factors)", source)
     keys = [f.key for f in PAPER_FACTORS if f.key in keys]
     kw["screen"] = tuple(f.with_levels(*ranges[f.key]) if f.key in ranges else f for f in PAPER_FACTORS if f.key in keys)
-    kw["pb_runs"] = _opt(s, "runs", 20, "campaign.screening.runs", source, 4, 96, integer=True)
+    kw["pb_runs"] = check_option(s, "runs", 20, "campaign.screening.runs", source, 4, 96, integer=True)
     kw["pb_generator"] = s.get("generator", "cyclic" if kw["pb_runs"] in (4, 8, 12, 20, 24) else "pyDOE3")
     if kw["pb_generator"] not in ("cyclic", "pyDOE3"):
         raise ConfigError("campaign.screening.generator", f"must be cyclic or pyDOE3, got {kw['pb_generator']!r}",
@@ -359,13 +326,13 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
         plackett_burman(kw["screen"], kw["pb_runs"], kw["pb_generator"])
     except InputError as err:
         raise ConfigError("campaign.screening.runs", str(err), source) from None
-    kw["alpha"] = _opt(s, "alpha", 0.05, "campaign.screening.alpha", source, 1e-6, 0.5)
+    kw["alpha"] = check_option(s, "alpha", 0.05, "campaign.screening.alpha", source, 1e-6, 0.5)
     if "top_k" in s:
-        kw["top_k"] = _opt(s, "top_k", None, "campaign.screening.top_k", source, 2, len(keys), integer=True,
+        kw["top_k"] = check_option(s, "top_k", None, "campaign.screening.top_k", source, 2, len(keys), integer=True,
                            bounds="from 2 to the number of screened factors; instead of alpha")
-    kw["min_factors"] = _opt(s, "min_factors", 2, "campaign.screening.min_factors", source, 2, len(keys), True,
+    kw["min_factors"] = check_option(s, "min_factors", 2, "campaign.screening.min_factors", source, 2, len(keys), True,
                              bounds="from 2 to the number of screened factors")
-    kw["max_factors"] = _opt(s, "max_factors", 3, "campaign.screening.max_factors", source, kw["min_factors"],
+    kw["max_factors"] = check_option(s, "max_factors", 3, "campaign.screening.max_factors", source, kw["min_factors"],
                              len(keys), True, bounds="from min_factors to the number of screened factors")
     if "significant" in s:
         sig = s["significant"]
@@ -374,10 +341,10 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
         kw["significant"] = tuple(_key(n, "campaign.screening.significant", source) for n in sig)
         if set(kw["significant"]) - set(keys):
             raise ConfigError("campaign.screening.significant", "names a factor that is not screened", source)
-    a = _map(top.get("steepest_ascent"), "campaign.steepest_ascent", {"steps", "extend", "start", "step",
+    a = check_mapping(top.get("steepest_ascent"), "campaign.steepest_ascent", {"steps", "extend", "start", "step",
              "base_factor", "base_step"}, source)
-    kw["steps"] = _opt(a, "steps", 6, "campaign.steepest_ascent.steps", source, 3, 50, integer=True)
-    kw["extend"] = _opt(a, "extend", 6, "campaign.steepest_ascent.extend", source, 0, 50, integer=True)
+    kw["steps"] = check_option(a, "steps", 6, "campaign.steepest_ascent.steps", source, 3, 50, integer=True)
+    kw["extend"] = check_option(a, "extend", 6, "campaign.steepest_ascent.extend", source, 0, 50, integer=True)
     kw["start"] = _values(a.get("start"), "campaign.steepest_ascent.start", source)
     kw["step"] = _values(a.get("step"), "campaign.steepest_ascent.step", source)
     if set(kw["start"]) - set(kw["step"]) and kw["step"]:
@@ -392,23 +359,23 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     if "base_factor" in a:
         kw["base_factor"] = _key(a["base_factor"], "campaign.steepest_ascent.base_factor", source)
     if "base_step" in a:
-        kw["base_step"] = _num(a["base_step"], "campaign.steepest_ascent.base_step", source, 1e-12)
-    c = _map(top.get("ccd"), "campaign.ccd", {"alpha", "center", "face"}, source)
-    kw.update(ccd_alpha=_opt(c, "alpha", 0.5, "campaign.ccd.alpha", source, 0.01, 10.0),
-              ccd_center=_opt(c, "center", 5, "campaign.ccd.center", source, 0, 50, integer=True),
+        kw["base_step"] = check_number(a["base_step"], "campaign.steepest_ascent.base_step", source, 1e-12)
+    c = check_mapping(top.get("ccd"), "campaign.ccd", {"alpha", "center", "face"}, source)
+    kw.update(ccd_alpha=check_option(c, "alpha", 0.5, "campaign.ccd.alpha", source, 0.01, 10.0),
+              ccd_center=check_option(c, "center", 5, "campaign.ccd.center", source, 0, 50, integer=True),
               ccd_face=c.get("face", "circumscribed"))
     try:
         central_composite({"friction_rr": (0.5, 0.6), "rolling_rr": (0.01, 0.03)}, kw["ccd_alpha"], kw["ccd_face"],
                           kw["ccd_center"])
     except (InputError, TypeError, ValueError) as err:
         raise ConfigError("campaign.ccd", str(err), source) from None
-    ch = _map(top.get("choose"), "campaign.choose", {"closest_to", "solve_for"}, source)
+    ch = check_mapping(top.get("choose"), "campaign.choose", {"closest_to", "solve_for"}, source)
     kw["closest_to"] = _values(ch.get("closest_to"), "campaign.choose.closest_to", source)
     if "solve_for" in ch:
         kw["solve_for"] = FACTOR_BY_KEY[_key(ch["solve_for"], "campaign.choose.solve_for", source)].symbol
-    v = _map(top.get("verification"), "campaign.verification", {"replicates", "seeds", "refine"}, source)
-    kw["replicates"] = _opt(v, "replicates", 3, "campaign.verification.replicates", source, 1, 50, integer=True)
-    kw["refine"] = _opt(v, "refine", 0, "campaign.verification.refine", source, 0, 5, integer=True)
+    v = check_mapping(top.get("verification"), "campaign.verification", {"replicates", "seeds", "refine"}, source)
+    kw["replicates"] = check_option(v, "replicates", 3, "campaign.verification.replicates", source, 1, 50, integer=True)
+    kw["refine"] = check_option(v, "refine", 0, "campaign.verification.refine", source, 0, 5, integer=True)
     if "seeds" in v:
         kw["ver_seeds"] = tuple(v["seeds"]) if isinstance(v["seeds"], list) else v["seeds"]
     try:
@@ -422,8 +389,8 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     if jr is False or jr is None:
         kw["jam_retry_taps"] = None
     else:
-        jr = _map(jr, "campaign.jam_retry", {"max_taps"}, source)
-        kw["jam_retry_taps"] = _opt(jr, "max_taps", 10, "campaign.jam_retry.max_taps", source, 1, 100, True)
+        jr = check_mapping(jr, "campaign.jam_retry", {"max_taps"}, source)
+        kw["jam_retry_taps"] = check_option(jr, "max_taps", 10, "campaign.jam_retry.max_taps", source, 1, 100, True)
     kw["retry_failed"] = _flag(top, "retry_failed", False, "campaign.retry_failed", source)
     kw["retry_unstable"] = _flag(top, "retry_unstable", True, "campaign.retry_unstable", source)
     kw["response"] = top.get("response", "aor_deg")

@@ -27,8 +27,8 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from ricecal.calibrate.spec import _map, _num, _opt, factor_ranges
-from ricecal.model.keys import note
+from ricecal.calibrate.spec import factor_ranges
+from ricecal.model.keys import check_mapping, check_number, check_option, note
 from ricecal.diagnose.candidates import CATALOGUE
 from ricecal.calibrate.doe import Factor
 from ricecal.errors import ConfigError
@@ -97,8 +97,8 @@ def _candidates(raw: Any, source) -> tuple[tuple[str, float | None], ...]:
             w = f"diagnose.candidates.{name}"
             if name not in CATALOGUE:
                 raise ConfigError(w, f"unknown candidate; the catalogue has {', '.join(CATALOGUE)}", source)
-            o = _map(opts or {}, w, {"probe"}, source)
-            out.append((name, None if o.get("probe") is None else _num(o["probe"], f"{w}.probe", source)))
+            o = check_mapping(opts or {}, w, {"probe"}, source)
+            out.append((name, None if o.get("probe") is None else check_number(o["probe"], f"{w}.probe", source)))
         if not out:
             raise ConfigError("diagnose.candidates", "lists no candidate", source)
         return tuple(out)
@@ -122,7 +122,7 @@ def parse_diagnose(raw: Any, source: str | None, n_seeds: int) -> DiagnoseSpec:
     ConfigError
         An unknown key or a bad value, named ``diagnose.<key>``.
     """
-    d = _map(raw or {}, "diagnose", KEYS, source)
+    d = check_mapping(raw or {}, "diagnose", KEYS, source)
     note("diagnose.factors", "factors", default="{friction_rr: null, rolling_rr: null}",
          note="{factor: [low, high] or null (its Table 3 range)}; 1 to 3 factors, calibrated to the recording")
     note("diagnose.responses", "list", item="choice", choices=DIAG_KEYS, default=["aor_deg", "discharge_rate_g_s"],
@@ -148,13 +148,13 @@ def parse_diagnose(raw: Any, source: str | None, n_seeds: int) -> DiagnoseSpec:
     if set(held) & set(responses):
         raise ConfigError("diagnose.held_out", f"{sorted(set(held) & set(responses))} are fitted responses; "
                           "an observable cannot be both fitted and held out", source)
-    ds = int(_opt(d, "design_seeds", 2, "diagnose.design_seeds", source, lo=1, hi=n_seeds, integer=True,
+    ds = int(check_option(d, "design_seeds", 2, "diagnose.design_seeds", source, lo=1, hi=n_seeds, integer=True,
                   bounds="from 1 to the number of seeds"))
-    ps = int(_opt(d, "probe_seeds", min(2, n_seeds), "diagnose.probe_seeds", source, lo=2, hi=n_seeds, integer=True,
+    ps = int(check_option(d, "probe_seeds", min(2, n_seeds), "diagnose.probe_seeds", source, lo=2, hi=n_seeds, integer=True,
                   bounds="from 2 to the number of seeds"))
-    alpha = _opt(d, "alpha", 0.01, "diagnose.alpha", source, lo=1e-6, hi=0.5)
-    bic = _opt(d, "bic_margin", 2.0, "diagnose.bic_margin", source, lo=0.0, hi=100.0)
-    share = _opt(d, "min_share", 0.5, "diagnose.min_share", source, lo=0.0, hi=1.0)
+    alpha = check_option(d, "alpha", 0.01, "diagnose.alpha", source, lo=1e-6, hi=0.5)
+    bic = check_option(d, "bic_margin", 2.0, "diagnose.bic_margin", source, lo=0.0, hi=100.0)
+    share = check_option(d, "min_share", 0.5, "diagnose.min_share", source, lo=0.0, hi=1.0)
     always = d.get("attribute_always", False)
     if not isinstance(always, bool):
         raise ConfigError("diagnose.attribute_always", f"must be true or false, got {always!r}", source)
@@ -163,7 +163,7 @@ def parse_diagnose(raw: Any, source: str | None, n_seeds: int) -> DiagnoseSpec:
         raise ConfigError("diagnose.via", f"must be one of {', '.join(VIA)}, got {via!r}", source)
     if not math.isfinite(alpha):
         raise ConfigError("diagnose.alpha", "must be finite", source)
-    steps = int(_opt(d, "model_steps", 2, "diagnose.model_steps", source, lo=1, hi=5, integer=True))
+    steps = int(check_option(d, "model_steps", 2, "diagnose.model_steps", source, lo=1, hi=5, integer=True))
     instrument = d.get("instrument", "measured")
     if instrument not in INSTRUMENTS:
         raise ConfigError("diagnose.instrument", f"must be one of {', '.join(INSTRUMENTS)}, got {instrument!r}",

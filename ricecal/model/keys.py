@@ -7,6 +7,10 @@ and allowed range it applies, and :func:`note_section` for each mapping with the
 Outside :func:`tracing` these calls do nothing. :mod:`ricecal.reference` runs the loaders under
 :func:`tracing` and writes ``docs/reference.md`` and the JSON Schema from what they noted, so the
 reference says what the code checks and cannot drift from it.
+
+:func:`check_mapping`, :func:`check_number` and :func:`check_option` check a value and note it in
+one call: the validators of :mod:`ricecal.calibrate.spec` and :mod:`ricecal.diagnose.spec` share
+them.
 """
 
 from __future__ import annotations
@@ -15,7 +19,9 @@ import contextlib
 import math
 from contextvars import ContextVar
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Iterator
+from typing import Any, Iterable, Iterator, Mapping
+
+from ricecal.errors import ConfigError
 
 #: No default: the key is required, or its default depends on other keys (said in ``note``).
 REQUIRED = "required"
@@ -111,3 +117,49 @@ def note_section(prefix: str, allowed: Iterable[str]) -> None:
     if trace is None:
         return
     trace.sections.setdefault(prefix.rstrip("."), set()).update(str(k) for k in allowed)
+
+
+def check_mapping(raw: Any, where: str, allowed: set[str] | None, source) -> dict:
+    """``raw`` as a dict (``{}`` for None), with every key in ``allowed`` (None: any key).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``where`` (not a mapping) or ``where.<key>`` (a key not allowed), in file ``source``.
+    """
+    note(where, "mapping")
+    if allowed is not None:
+        note_section(f"{where}.", allowed)
+    if raw is None:
+        return {}
+    if not isinstance(raw, Mapping):
+        raise ConfigError(where, f"must be a mapping, got {raw!r}", source)
+    for k in raw:
+        if allowed is not None and k not in allowed:
+            raise ConfigError(f"{where}.{k}", f"unknown key; allowed: {', '.join(sorted(allowed))}", source)
+    return dict(raw)
+
+
+def check_number(raw: Any, where: str, source, lo=-math.inf, hi=math.inf, integer=False) -> float:
+    """``raw`` as a finite number in ``[lo, hi]`` (an ``int`` when ``integer``); a required key.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``where`` and the range, for a bool, a non-number, a non-finite or out-of-range value.
+    """
+    note(where, "integer" if integer else "number", default=REQUIRED, lo=lo, hi=hi)
+    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not math.isfinite(raw) \
+            or not lo <= raw <= hi or (integer and float(raw) != int(raw)):
+        kind = "a whole number" if integer else "a number"
+        raise ConfigError(where, f"must be {kind} in [{lo:g}, {hi:g}], got {raw!r}", source)
+    return int(raw) if integer else float(raw)
+
+
+def check_option(m: Mapping, name: str, default: Any, where: str, source, lo=-math.inf, hi=math.inf,
+                 integer=False, *, bounds: str = "") -> float:
+    """``m[name]`` (or ``default``) checked by :func:`check_number`; ``bounds`` says in words a range
+    that depends on other keys (the reference prints it instead of this design's numbers)."""
+    note(where, "integer" if integer else "number", default=default, lo=-math.inf if bounds else lo,
+         hi=math.inf if bounds else hi, note=bounds)
+    return check_number(m.get(name, default), where, source, lo, hi, integer)
