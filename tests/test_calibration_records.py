@@ -120,3 +120,24 @@ def test_the_readme_caveat_follows_how_far_the_mean_lies_from_the_edge():
 def settle_clause_of(verdict):
     from ricecal.calibrate.verdict import settle_clause
     return settle_clause(verdict["runs_to_resolve"], verdict["edge_margin_deg"], "°")
+
+
+def _screening(selected, rule, p):
+    keys = ["poisson_ratio", "density_kg_m3", "shear_modulus_mpa", "restitution_rr", "friction_rr",
+            "rolling_rr", "restitution_rs", "friction_rs", "rolling_rs"]
+    return {"selected": selected, "rule": rule, "pb": {"table": [{"key": k, "p": v} for k, v in zip(keys, p)]}}
+
+
+def test_the_readme_says_which_factors_the_chain_moved_and_why():
+    from ricecal.paper.calibrated import moved_factors
+
+    p = [0.7, 0.04, 0.16, 0.34, 0.003, 0.0003, 0.46, 0.21, 0.81]
+    assert moved_factors(_screening(["friction_rr", "rolling_rr"], "fixed by campaign.screening.significant", p)) == \
+        "X5, X6 (named in the campaign file, campaign.screening.significant; X2 significant but held)"
+    assert moved_factors(_screening(["density_kg_m3", "friction_rr", "rolling_rr"], "p < 0.05", p)) == "X2, X5, X6"
+    p_dwr = [0.7, 0.4, 0.16, 0.34, 0.08, 0.0003, 0.46, 0.21, 0.81]
+    assert moved_factors(_screening(["rolling_rr", "friction_rs"], "p < 0.05", p_dwr)) == \
+        "X6, X8 (X8 added, not significant: the CCD needs 2 factors)"
+    assert moved_factors(_screening(["friction_rr", "rolling_rr"], "the 2 largest |effect|", p)) == \
+        "X5, X6 (the 2 largest |effect|; X2 significant but held)"
+    assert moved_factors({}) == "—"

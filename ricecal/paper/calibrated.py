@@ -77,6 +77,35 @@ def _significant(effects: pd.DataFrame, p_col: str, alpha: float = 0.05) -> str:
     return ", ".join(sig) or "none"
 
 
+def moved_factors(screening: Mapping, alpha: float = 0.05) -> str:
+    """The factors the screening passed on to the path and the CCD, and why those.
+
+    Compares ``screening.json``'s ``selected`` with its effects at p < ``alpha``: a factor moved
+    although not significant was added for the CCD (``campaign.screening.min_factors``), one
+    significant but not moved was held (``max_factors``, or a campaign file naming the factors).
+    """
+    selected = list(screening.get("selected") or [])
+    if not selected:
+        return "—"
+    sym = {f.key: f.symbol for f in FACTOR_BY_KEY.values()}
+    table = (screening.get("pb") or {}).get("table") or []
+    sig = [r["key"] for r in table if r.get("p") is not None and r["p"] < alpha]
+    added = [sym[k] for k in selected if k not in sig]
+    held = [sym[k] for k in sig if k not in selected]
+    rule = str(screening.get("rule", ""))
+    why = []
+    if rule.startswith("fixed by "):
+        why.append(f"named in the campaign file, {rule.removeprefix('fixed by ')}")
+    elif rule.startswith("the ") and "largest" in rule:
+        why.append(rule)
+    elif added:
+        why.append(f"{', '.join(added)} added, not significant: the CCD needs {len(selected)} factors")
+    if held:
+        why.append(f"{', '.join(held)} significant but held")
+    names = ", ".join(sym[k] for k in selected)
+    return f"{names} ({'; '.join(why)})" if why else names
+
+
 #: The factors the paper calibrated (X5, X6; its Table 6 path and verification point).
 PAPER_CALIBRATED = ("friction_rr", "rolling_rr")
 
@@ -164,6 +193,7 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
     paper_sig = _significant(t5, f"{rice}_p")
     col["PB: significant factors (p < 0.05)"] = (
         f"{_significant(eff, 'p')} (paper: {paper_sig})" if eff is not None else f"— (paper: {paper_sig})")
+    col["factors the chain went on with"] = moved_factors(_json(folder, "screening") or {})
     ccd = (_json(folder, "ccd") or {}).get("fit") or {}
     an = _csv(folder, "ccd_anova.csv")
     t9 = packaged("paper_table9.csv").set_index("source")
