@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from ricecal.calibrate.doe import central_composite
-from ricecal.calibrate.plan import RESPONSE, choose_point, refit_with_runs
+from ricecal.calibrate.plan import RESPONSE, choose_point, refinement_rounds, refit_with_runs
 from ricecal.calibrate.spec import parse_campaign
 from ricecal.calibrate.verdict import verification_verdict
 from ricecal.errors import InputError
@@ -81,22 +81,27 @@ def one_campaign(realisation: int, noise_sd: float = 1.6, refine: int = 2, repli
     df = central_composite(BOX, spec.ccd_alpha, spec.ccd_face, spec.ccd_center)
     df[RESPONSE] = hwr_like_aor(df["friction_rr"], df["rolling_rr"], bump) + rng.normal(0.0, noise_sd, len(df))
     syms = ["X5", "X6"]
-    fit = refit_with_runs(df, syms, [])
-    verified, verdicts, truths, runs = [], [], [], len(df)
-    for k in range(refine + 1):
-        chosen = choose_point(fit, spec)
-        if not chosen["reached"]:
-            break
+    truths = []
+
+    def verify(chosen: dict, k: int, fit=None) -> dict:
         n = chosen["natural"]
         true = float(hwr_like_aor(n["friction_rr"], n["rolling_rr"], bump))
         aors = true + rng.normal(0.0, noise_sd, replicates)
         truths.append((true - TARGET_DEG) / TARGET_DEG * 100)
-        runs += replicates
-        verdicts.append(verification_verdict(aors, TARGET_DEG, chosen["predicted"], chosen["reached"]))
-        verified.append((chosen, aors))
-        if verdicts[-1]["passed"]:
-            break
-        fit = refit_with_runs(df, syms, verified)
+        return {"aor_deg": aors, "verdict": verification_verdict(aors, TARGET_DEG, chosen["predicted"],
+                                                                 chosen["reached"])}
+
+    def refit(verified):
+        return refit_with_runs(df, syms, [(ch, v["aor_deg"]) for ch, v in verified])
+
+    first = choose_point(refit([]), spec)
+    verified = []
+    if first["reached"]:
+        verified = [(first, verify(first, 1))]
+        if not verified[0][1]["verdict"]["passed"]:
+            verified, _ = refinement_rounds(spec, verified[0], refit, verify)
+    verdicts = [v["verdict"] for _, v in verified]
+    runs = len(df) + replicates * len(verified)
     if not verdicts:
         return {"realisation": realisation, "met_verification": False, "rounds": 0, "met": False,
                 "error_pct": np.nan, "first_error_pct": np.nan, "true_error_pct": np.nan,

@@ -95,8 +95,8 @@ from ricecal.sim.statepoint import smaller_step, statepoints
 from ricecal.fileio import atomic_write, jsonable, write_json
 from ricecal.sim.store import RunStore
 from ricecal.calibrate.plan import (OBSERVABLES, REPLICATE_SEED_OFFSET, RESPONSE, STAGE_WORDS, STAGES, aggregate,
-                                   ascent_plan, ccd_levels, choose_point, extension, extension_limit, refit_with_runs,
-                                   verification_seeds,
+                                   ascent_plan, ccd_levels, choose_point, extension, extension_limit, refinement_rounds,
+                                   refit_with_runs, verification_seeds,
                                    path_outside, pb_exclusion_effects, row_seeds, select_factors)
 
 log = logging.getLogger(__name__)
@@ -429,40 +429,29 @@ class Chain:
     def refinement(self, chosen: dict, ver: dict) -> dict:
         """Rounds after a missed verification (``campaign.verification.refine``, beyond the paper).
 
-        Each round refits the quadratic with every verification run so far (:meth:`refit`), solves
-        it again for the target by ``campaign.choose`` and verifies the new point on the next seeds;
-        it stops when a round meets the criterion, when the refitted surface no longer reaches the
-        target inside the CCD box, or after ``refine`` rounds. The summary is the last round's, with
-        every round (the paper's verification first) in ``rounds``.
+        The rounds of :func:`~ricecal.calibrate.plan.refinement_rounds`: each refits the quadratic
+        with every verification run so far (:meth:`refit`), solves it again for the target by
+        ``campaign.choose`` and verifies the new point on the next seeds (:meth:`_verify`). The
+        summary is the last round's, with every round (the paper's verification first) in ``rounds``.
         """
-        spec = self.spec
-        verified, tables, runs_all, notes = [(chosen, ver)], [], [], []
-        last = None
-        n_ccd = int((self.stages["ccd"]["table"]["n_ok"] > 0).sum())
-        for k in range(2, spec.refine + 2):
-            fit = self.refit(verified)
-            n_fit = n_ccd + sum(len(v["aor_deg"]) for _, v in verified)
-            ch = choose_point(fit, spec)
-            notes += [f"round {k}: {n}" for n in ch["notes"]]
-            if not ch["reached"]:
-                notes.append(f"round {k}: the surface refitted with the verification runs does not reach "
-                             f"{spec.target:g} deg inside the CCD box: no further round")
-                break
+        tables, runs_all = [], []
+
+        def verify(ch: dict, k: int, fit) -> dict:
             try:
                 points, runs, summ = self._verify(ch, k, "refinement")
             except CampaignStop:
                 if (self.stages.get("refinement") or {}).get("stopped"):
                     self.stages["refinement"]["round"] = k     # which round is under way (ricecal status)
                 raise
-            summ["refit"] = {"n_rows": n_fit, "r_squared": float(fit.r_squared), "equation": fit.equation(),
+            summ["refit"] = {"n_rows": int(fit.n_runs), "r_squared": float(fit.r_squared), "equation": fit.equation(),
                              "rule": ch["rule"]}
             summ["chosen"] = {"natural": dict(ch["natural"]), "solved_for": ch.get("solved_for"), "rule": ch["rule"]}
             tables.append(points.assign(round=k))
             runs_all.append(runs.assign(round=k))
-            verified.append((ch, summ))
-            last = summ
-            if summ["verdict"]["passed"]:
-                break
+            return summ
+
+        verified, notes = refinement_rounds(self.spec, (chosen, ver), self.refit, verify)
+        last = verified[-1][1] if len(verified) > 1 else None
         rounds = [_round_row(c, v) for c, v in verified]
         summary = {**(last or {}), "stage": "refinement", "rounds": rounds, "refined_rounds": len(verified) - 1,
                    "notes": (last or {}).get("notes", []) + notes}

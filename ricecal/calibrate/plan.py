@@ -6,7 +6,7 @@ fitted surface. Nothing here runs a simulation; :mod:`ricecal.calibrate.chain` r
 from __future__ import annotations
 
 import math
-from typing import Mapping
+from typing import Callable, Mapping
 
 import numpy as np
 import pandas as pd
@@ -257,6 +257,54 @@ def refit_with_runs(ccd_points: pd.DataFrame, syms: list[str], verified) -> CCDR
         rows.append(pd.DataFrame([{**{x: chosen["coded"][x] for x in syms}, **chosen["natural"], RESPONSE: float(a)}
                                   for a in aors]))
     return fit_ccd(pd.concat(rows, ignore_index=True), RESPONSE, factors=syms)
+
+
+def refinement_rounds(spec: CampaignSpec, first: tuple[dict, dict], refit: Callable[[list], CCDResult],
+                      verify: Callable[[dict, int, CCDResult], dict]) -> tuple[list[tuple[dict, dict]], list[str]]:
+    """The refinement's rounds after a missed verification (``campaign.verification.refine``).
+
+    Round k (2, 3, ... up to ``refine + 1``) refits the quadratic with every verification run so
+    far, solves it again for the target by ``campaign.choose`` (:func:`choose_point`) and verifies
+    the new point; the rounds stop when one meets the criterion, when the refitted surface no
+    longer reaches the target inside the CCD box, or after ``refine`` rounds. The chain runs it on
+    LIGGGHTS, ``ricecal bench-refine`` on a known response: one loop for both.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign (its ``refine``, ``choose`` and ``target``).
+    first : (dict, dict)
+        The paper's verification: its chosen point (as :func:`choose_point` gives it) and its
+        summary (``aor_deg``: the usable runs' AOR, deg; ``verdict``: from
+        :func:`~ricecal.calibrate.verdict.verification_verdict`).
+    refit : callable
+        ``refit(verified)``: the quadratic refitted with the rounds so far, a list of
+        ``(chosen, summary)`` (:func:`refit_with_runs` on their ``aor_deg``).
+    verify : callable
+        ``verify(chosen, round, fit)``: run and judge one round at ``chosen``, chosen on ``fit``;
+        returns its summary (``aor_deg``, ``verdict``).
+
+    Returns
+    -------
+    verified : list of (dict, dict)
+        Every round, the paper's verification first.
+    notes : list of str
+        What the rounds' choices noted, and why the rounds stopped short of ``refine``.
+    """
+    verified, notes = [first], []
+    for k in range(2, spec.refine + 2):
+        fit = refit(verified)
+        ch = choose_point(fit, spec)
+        notes += [f"round {k}: {n}" for n in ch["notes"]]
+        if not ch["reached"]:
+            notes.append(f"round {k}: the surface refitted with the verification runs does not reach "
+                         f"{spec.target:g} deg inside the CCD box: no further round")
+            break
+        summ = verify(ch, k, fit)
+        verified.append((ch, summ))
+        if summ["verdict"]["passed"]:
+            break
+    return verified, notes
 
 
 def verification_seeds(spec: CampaignSpec, round_: int = 1) -> list[int]:
