@@ -594,42 +594,38 @@ def compare_strategies(stages: dict, sims: dict[str, int], target: float, spec: 
     rows = []
     sec = spec.second if spec else None
 
-    def spread(ver: dict) -> dict:
+    def row(strategy: str, simulations: int, point: dict, ver: dict, second: dict | None = None) -> dict:
         ci, az = ver.get("interval") or {}, ver.get("azimuthal") or {}
-        return {"aor_ci95_low_deg": ci.get("ci_low", np.nan), "aor_ci95_high_deg": ci.get("ci_high", np.nan),
-                "aor_azimuthal_mean_deg": az.get("mean", np.nan)}
+        return {"strategy": strategy, "simulations": simulations,
+                "point": ", ".join(f"{k} {x:.4g}" for k, x in point.items()),
+                "mean_aor_deg": ver["mean_aor_deg"], "aor_error_of_mean_pct": ver["rel_error_of_mean_pct"],
+                "max_replicate_error_pct": ver["max_rel_error_pct"],
+                "aor_ci95_low_deg": ci.get("ci_low", np.nan), "aor_ci95_high_deg": ci.get("ci_high", np.nan),
+                "aor_azimuthal_mean_deg": az.get("mean", np.nan), **(second or {}),
+                "verdict": _verdict_cell(ver.get("verdict"))}
 
     v = stages.get("verification")
     if v and "mean_aor_deg" in v:
-        row = {"strategy": "chain (paper)", "simulations": sum(sims.get(s, 0) for s in CHAIN_STAGES),
-               "point": ", ".join(f"{k} {x:.4g}" for k, x in (stages.get("target") or {}).get("natural", {}).items()),
-               "mean_aor_deg": v["mean_aor_deg"], "aor_error_of_mean_pct": v["rel_error_of_mean_pct"],
-               "max_replicate_error_pct": v["max_rel_error_pct"], **spread(v)}
+        second = None
         if sec is not None and v.get("runs") is not None and sec in v["runs"]:
             r = v["runs"]
             val = pd.to_numeric(r.loc[r["status"] == "ok", sec], errors="coerce").mean()
-            row.update(mean_second=val, second_error_pct=abs(val - spec.second_target) / spec.second_target * 100)
-        rows.append({**row, "verdict": _verdict_cell(v.get("verdict"))})
+            second = {"mean_second": val, "second_error_pct": abs(val - spec.second_target) / spec.second_target * 100}
+        rows.append(row("chain (paper)", sum(sims.get(s, 0) for s in CHAIN_STAGES),
+                        (stages.get("target") or {}).get("natural", {}), v, second))
     r = stages.get("refinement")
     if r and "mean_aor_deg" in r and r.get("refined_rounds"):   # the chain's refinement rounds after a miss
-        row = {"strategy": f"chain + refinement ({r['refined_rounds']} round(s))",
-               "simulations": sum(sims.get(s, 0) for s in (*CHAIN_STAGES, "refinement")),
-               "point": ", ".join(f"{k} {x:.4g}" for k, x in (r.get("chosen") or {}).get("natural", {}).items()),
-               "mean_aor_deg": r["mean_aor_deg"], "aor_error_of_mean_pct": r["rel_error_of_mean_pct"],
-               "max_replicate_error_pct": r["max_rel_error_pct"], **spread(r)}
-        rows.append({**row, "verdict": _verdict_cell(r.get("verdict"))})
+        rows.append(row(f"chain + refinement ({r['refined_rounds']} round(s))",
+                        sum(sims.get(s, 0) for s in (*CHAIN_STAGES, "refinement")),
+                        (r.get("chosen") or {}).get("natural", {}), r))
     a = stages.get("adaptive")
     if a and a.get("verification") and a["verification"].get("n_ok"):
         av = a["verification"]
         screened = sims.get("screening", 0) if spec is not None and spec.after_screening else 0
-        row = {"strategy": "adaptive" + (" (after the screening)" if screened else ""),
-               "simulations": a["simulations"] + screened,
-               "point": ", ".join(f"{k} {x:.4g}" for k, x in av["point"].items()),
-               "mean_aor_deg": av["mean_aor_deg"], "aor_error_of_mean_pct": av["rel_error_of_mean_pct"],
-               "max_replicate_error_pct": av["max_rel_error_pct"], **spread(av)}
-        if "mean_second" in av:
-            row.update(mean_second=av["mean_second"], second_error_pct=av["second_rel_error_pct"])
-        rows.append({**row, "verdict": _verdict_cell(av.get("verdict"))})
+        second = ({"mean_second": av["mean_second"], "second_error_pct": av["second_rel_error_pct"]}
+                  if "mean_second" in av else None)
+        rows.append(row("adaptive" + (" (after the screening)" if screened else ""), a["simulations"] + screened,
+                        av["point"], av, second))
     out = pd.DataFrame(rows)
     if len(out):
         out.insert(4, "target_aor_deg", target)
