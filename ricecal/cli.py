@@ -21,16 +21,21 @@ from ricecal.errors import InputError, RicecalError
 log = logging.getLogger("ricecal")
 
 
+def _check_workers_timeout(args: argparse.Namespace) -> None:
+    """``--workers`` and ``--timeout`` of the commands that run LIGGGHTS (run, synth, diagnose)."""
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be a whole number >= 1, got {args.workers}")
+    if args.timeout is not None and not (math.isfinite(args.timeout) and args.timeout > 0):
+        raise InputError(f"--timeout must be a positive number of seconds per run, got {args.timeout}")
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from ricecal.model.design import load_design
     from ricecal.sim.launcher import Liggghts
     from ricecal.sim.runner import run_design, summarise
     from ricecal.sim.site import load_site
 
-    if args.workers is not None and args.workers < 1:
-        raise InputError(f"--workers must be a whole number >= 1, got {args.workers}")
-    if args.timeout is not None and not (math.isfinite(args.timeout) and args.timeout > 0):
-        raise InputError(f"--timeout must be a positive number of seconds per run, got {args.timeout}")
+    _check_workers_timeout(args)
     design = load_design(args.design)
     from ricecal.calibrate.timestep import time_step_warning
 
@@ -283,10 +288,7 @@ def _cmd_calibrated_readme(args: argparse.Namespace) -> int:
 def _cmd_synth(args: argparse.Namespace) -> int:
     from ricecal.diagnose.synth import synth_command
 
-    if args.workers is not None and args.workers < 1:
-        raise InputError(f"--workers must be a whole number >= 1, got {args.workers}")
-    if args.timeout is not None and not (math.isfinite(args.timeout) and args.timeout > 0):
-        raise InputError(f"--timeout must be a positive number of seconds per run, got {args.timeout}")
+    _check_workers_timeout(args)
     path, n = synth_command(args.truth, args.out_dir, workers=args.workers, timeout_s=args.timeout,
                             progress=not args.no_progress)
     print(f"recording of {n} repeat(s): {path}")
@@ -296,10 +298,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
 def _cmd_diagnose(args: argparse.Namespace) -> int:
     from ricecal.diagnose.report import diagnose_command
 
-    if args.workers is not None and args.workers < 1:
-        raise InputError(f"--workers must be a whole number >= 1, got {args.workers}")
-    if args.timeout is not None and not (math.isfinite(args.timeout) and args.timeout > 0):
-        raise InputError(f"--timeout must be a positive number of seconds per run, got {args.timeout}")
+    _check_workers_timeout(args)
     dx, report = diagnose_command(args.recording, args.design, args.out, workers=args.workers,
                                   timeout_s=args.timeout, progress=not args.no_progress, checks=tuple(args.check))
     print(dx.verdict.text)
