@@ -213,7 +213,7 @@ def test_a_recording_made_elsewhere_sets_rig_fill_and_mean_grain(tmp_path):
     import yaml
 
     from conftest import CAMPAIGNS
-    from ricecal.diagnose.diagnosis import design_for_recording
+    from ricecal.diagnose.base import design_for_recording
     from ricecal.diagnose.observables import observables_from_recording
     from ricecal.measure.recording import load_recording
     from ricecal.measure.synthphoto import synth_pile_photo
@@ -243,7 +243,7 @@ def test_the_labs_gate_and_kernel_mass_set_the_simulated_gate_and_clump_density(
     import yaml
 
     from conftest import CAMPAIGNS
-    from ricecal.diagnose.diagnosis import design_for_recording
+    from ricecal.diagnose.base import design_for_recording
     from ricecal.measure.recording import load_recording
     from ricecal.measure.synthphoto import synth_pile_photo
     from ricecal.sim.deck import _context, derive, mixture_for, prepare
@@ -315,7 +315,7 @@ def test_contenders_are_every_significant_candidate_in_the_linear_refits_order()
 
 
 def test_a_calibration_on_the_box_edge_widens_the_box_within_the_table3_range_for_rice():
-    from ricecal.diagnose.diagnosis import widen
+    from ricecal.diagnose.base import widen
     from ricecal.diagnose.spec import parse_diagnose
 
     f = parse_diagnose({"factors": {"friction_rr": [0.45, 0.75], "rolling_rr": [0.02, 0.08]}}, "d.yaml", 3).factors
@@ -340,7 +340,7 @@ def test_diagnosis_runs_at_a_stable_step_and_retries_a_failed_run_at_half_of_it(
     from dataclasses import replace
 
     from conftest import CAMPAIGNS
-    from ricecal.diagnose.diagnosis import stable_step
+    from ricecal.diagnose.base import stable_step
     from ricecal.sim.statepoint import smaller_step
     from ricecal.sim.statepoint import statepoints
 
@@ -379,7 +379,7 @@ def test_a_factor_that_reaches_the_edge_only_after_another_was_widened_is_widene
     needs friction_rr 0.9 (beyond the box's 0.75) and rolling_rr 0.09 (beyond 0.08), but with
     friction held at 0.75 the AOR is met at rolling 0.06, inside: the first widening takes only
     friction; solved again, rolling reaches its edge and is widened in turn. Each factor once."""
-    from ricecal.diagnose.diagnosis import Point, calibrate
+    from ricecal.diagnose.base import Point, calibrate
 
     from conftest import CAMPAIGNS
 
@@ -544,7 +544,7 @@ def _ladder_rig(response, error):
     from types import SimpleNamespace
 
     from conftest import CAMPAIGNS
-    from ricecal.diagnose.diagnosis import Point
+    from ricecal.diagnose.base import Point
 
     d = load_design(CAMPAIGNS / "diagnose" / "design.yaml")
     point = _table([30.0, 20.0, 40.0, 15.0, 0.1], sd=1.0, n=3)
@@ -564,7 +564,8 @@ def test_a_probe_within_the_scatter_is_simulated_farther_up_its_range():
     (20 kJ/m^3), where the change is clear, and stops; a probe with a clear change is kept; a
     discrete candidate has no farther probe; a farther probe with no pile ends the ladder. Every
     probe simulated is returned (attribute() ranks a candidate by the one whose refit fits best)."""
-    from ricecal.diagnose.diagnosis import Point, probe_ladder
+    from ricecal.diagnose.base import Point
+    from ricecal.diagnose.diagnosis import probe_ladder
 
     def response(design):             # AOR rises 1 deg per kJ/m^3 beyond 10 kJ/m^3 (a threshold effect)
         k = design.contact.cohesion_energy_density_rr if design.contact.cohesion else 0.0
@@ -597,7 +598,8 @@ def test_a_probe_far_up_its_range_does_not_climb():
     """A probe within the scatter that lies more than a quarter of the way to its bound (rice-plate
     friction 0.15 from 0.45, the bound 0.05) is not probed again: 4x as far would pass the bound; it
     is said once, while cohesion climbs two rungs (5 -> 20 -> 80 kJ/m^3)."""
-    from ricecal.diagnose.diagnosis import Point, probe_ladder
+    from ricecal.diagnose.base import Point
+    from ricecal.diagnose.diagnosis import probe_ladder
 
     def response(design):             # cohesion sets in beyond 30 kJ/m^3
         k = design.contact.cohesion_energy_density_rr if design.contact.cohesion else 0.0

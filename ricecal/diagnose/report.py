@@ -19,7 +19,8 @@ import pandas as pd
 
 from ricecal.diagnose.candidates import CATALOGUE
 from ricecal.diagnose.attribution import MAX_PROBE_RUNGS, PROBE_LADDER, chi2, words
-from ricecal.diagnose.diagnosis import Diagnosis, natural
+from ricecal.diagnose.base import natural
+from ricecal.diagnose.diagnosis import Diagnosis
 from ricecal.figures import plt, save_png
 from ricecal.diagnose.observables_text import WORDS
 from ricecal.fileio import atomic_write, jsonable, write_json
