@@ -19,7 +19,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from ricecal.calibrate.status import CHAIN, held_locks, spent, status
+from ricecal.calibrate.status import CHAIN, held_locks, so_far, spent, status
 from ricecal.model.design import load_design
 from ricecal.sim.store import LOCK_NAME, RunStore, restore_runs
 
@@ -90,6 +90,11 @@ def test_a_campaign_part_way_through_its_screening(tmp_path):
     text = st.text(workers=2)
     assert "Plackett-Burman screening, 17 of 20 runs done, 0 running, 3 waiting" in text and "h on 2 workers" in text
     assert "(wall " in text and "over the 17 runs that recorded it" in text
+    # what the finished PB runs gave, in the design's order, the latest 8 on the line
+    ran = screening[screening["statepoint_hash"].isin(keep)]
+    assert st.so_far == [f"point {r.point} {r.aor_deg:.1f}°" if r.status == "ok" else f"point {r.point} {r.status}"
+                         for r in ran.itertuples()]     # DWR's PB run 17 failed (no AOR)
+    assert f"  so far (target 33.46°): 9 earlier, {', '.join(st.so_far[-8:])}" in text
 
 
 @pytest.mark.skipif(not Path("/proc/locks").is_file(), reason="the kernel's lock table is Linux's /proc/locks")
@@ -166,3 +171,13 @@ def test_a_refinement_is_to_come_only_as_far_as_its_rounds_allow():
     assert (last["refinement"].low, last["refinement"].high) == (5, 5)
     plain = parse_campaign({"target_aor_deg": 32.38}, "x.yaml")           # refine 0: the paper's chain, no such stage
     assert "refinement" not in {t.stage for t in _to_come(plain, design, done, "verification", 3)}
+
+
+def test_so_far_names_path_steps_and_verification_seeds():
+    runs = pd.DataFrame({"point": [1, 2, 3], "seed": [10007, 10009, 10037], "status": ["ok", "jammed", "not run yet"],
+                         "aor_deg": [29.845, float("nan"), float("nan")]})
+    assert so_far("steepest_ascent", runs) == ["step 1 29.8°", "step 2 jammed"]
+    assert so_far("ccd", runs.assign(aor_deg=[29.845, 41.26, None])) == ["point 1 29.8°", "point 2 41.3° (jammed)"]
+    assert so_far("verification", runs) == ["seed 10007 29.8°", "seed 10009 jammed"]
+    assert so_far("refinement", runs.assign(round=2)) == ["round 2 seed 10007 29.8°", "round 2 seed 10009 jammed"]
+    assert so_far("ccd", runs.iloc[:0]) == [] and so_far("ccd", None) == []

@@ -282,6 +282,11 @@ class Status:
         Whether the design is a calibration campaign.
     timed_by : str
         ``CPU`` or ``wall``: what ``cpu_per_run_s`` holds.
+    so_far : list of str
+        What the current stage's finished runs gave, in its order (``step 1 29.8°``; a run without
+        an AOR by its status); empty before one finished.
+    target : float or None
+        A campaign's target AOR, deg (shown beside ``so_far``).
     """
 
     name: str
@@ -297,6 +302,8 @@ class Status:
     stopped: str | None = None
     campaign: bool = False
     timed_by: str = "CPU"
+    so_far: list[str] = field(default_factory=list)
+    target: float | None = None
 
     @property
     def remaining(self) -> tuple[int, int]:
@@ -339,6 +346,11 @@ class Status:
         lines = [head]
         if self.campaign and self.stages_done and self.stage is not None:
             lines.append(f"  done: {', '.join(STAGE_WORDS[s] for s in self.stages_done)}")
+        if self.so_far:
+            shown = self.so_far[-SO_FAR_SHOWN:]
+            more = f"{len(self.so_far) - len(shown)} earlier, " if len(self.so_far) > len(shown) else ""
+            aim = f" (target {self.target:.2f}°)" if self.target is not None else ""
+            lines.append(f"  so far{aim}: {more}{', '.join(shown)}")
         lines += [f"  running: {r.describe()}" for r in self.running]
         if self.stopped:
             lines.append(f"  stopped: {self.stopped}")
@@ -362,6 +374,35 @@ class Status:
                 lines.append(f"  remaining: {n} run{'s' if hi != 1 else ''}, ~{h} core-hours, ~{w} h on {workers} "
                              f"worker{'s' if workers != 1 else ''}")
         return "\n".join(lines)
+
+
+#: How many of the current stage's finished runs ``ricecal status`` lists (the latest).
+SO_FAR_SHOWN = 8
+
+#: How a stage's runs are named in ``so far``: by the ``point`` column as a path step, a design
+#: point, or by seed (the verification's replicates share one point).
+_SO_FAR_LABEL = {"steepest_ascent": "step", "verification": "seed", "refinement": "seed",
+                 "adaptive_verification": "seed"}
+
+
+def so_far(stage: str, runs: pd.DataFrame | None) -> list[str]:
+    """What the finished runs of ``stage`` gave: ``step 1 29.8°`` per run in the stage's order
+    (``seed 10007 34.7°`` for verification replicates; a run that hung up or failed says so, by
+    its status alone where it gave no AOR)."""
+    if runs is None or "status" not in runs or not len(runs):
+        return []
+    word = _SO_FAR_LABEL.get(stage, "point")
+    col = "seed" if word == "seed" else "point"
+    out = []
+    for r in runs[runs["status"].isin(RAN)].itertuples():
+        aor = getattr(r, "aor_deg", None)
+        has = aor is not None and np.isfinite(aor)
+        value = (f"{aor:.1f}°" if has else "") + ("" if r.status == "ok" else f" ({r.status})" if has else str(r.status))
+        label = f"{word} {getattr(r, col)}"
+        if "round" in runs and word == "seed":
+            label = f"round {r.round} {label}"
+        out.append(f"{label} {value}")
+    return out
 
 
 def _runs(n: int) -> str:
@@ -486,7 +527,8 @@ def status(design: Design, proc_locks: Path = PROC_LOCKS) -> Status:
                        stages.get(stage))
     cpu, kind = _cpu_list(all_rows)
     return Status(design.name, done, total, running, n, hours, cpu, stage, done_stages,
-                  to_come, None if not_run_yet else stopped, campaign=True, timed_by=kind)
+                  to_come, None if not_run_yet else stopped, campaign=True, timed_by=kind,
+                  so_far=so_far(stage, runs), target=spec.target)
 
 
 def _next_stage(spec: CampaignSpec, stages: dict) -> str | None:
