@@ -284,6 +284,46 @@ def test_solve_target_dwr_paper_point_is_on_the_curve():
     assert "minimum of HWR" in other.rule
 
 
+def _mean_band(t8: pd.DataFrame, rice: str, x5: float, x6: np.ndarray, level: float = 0.95):
+    """The fitted mean and its confidence half-width along X6, by hand: the quadratic's design
+    matrix, least squares, s^2 = RSS / (n - p) and t * sqrt(s^2 x (X'X)^-1 x')."""
+    def rows(a, b):
+        a, b = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float))
+        return np.column_stack([np.ones_like(a), a, b, a * b, a * a, b * b])
+    X, y = rows(paper_ccd(rice)["X5"], paper_ccd(rice)["X6"]), t8[rice].to_numpy(float)
+    beta, rss = np.linalg.lstsq(X, y, rcond=None)[:2]
+    dof = len(y) - X.shape[1]
+    cov = float(rss[0]) / dof * np.linalg.inv(X.T @ X)
+    x = rows(x5, x6)
+    return x @ beta, stats.t.ppf(0.5 + level / 2, dof) * np.sqrt(np.einsum("ij,jk,ik->i", x, cov, x))
+
+
+def test_calibration_interval_of_the_paper_dwr_point():
+    """The paper's DWR surface pins rolling_rr to 0.0241-0.0272 at friction_rr 0.55 (its EDEM runs scatter
+    little about the quadratic): where its 95 %
+    interval of the mean holds 33.46 deg, checked at the ends against the band computed by hand."""
+    f = _fit("DWR")
+    p = A.solve_target(f, 33.46, closest_to={"friction_rr": 0.55}).point.iloc[0]
+    iv = A.calibration_interval(f, 33.46, {"X5": p.X5, "X6": p.X6}, "X6")
+    assert (iv["factor"], iv["symbol"], iv["n_rows"], iv["level"]) == ("rolling_rr", "X6", 13, 0.95)
+    assert (round(iv["low"], 4), round(iv["high"], 4)) == (0.0241, 0.0272) and iv["low"] < iv["value"] < iv["high"]
+    assert not iv["low_open"] and not iv["high_open"]
+    step = 2 / 800 * 0.015                      # the grid's step in rolling_rr (DWR's CCD: 0.015..0.045)
+    ends = (np.array([iv["low"], iv["low"] - step, iv["high"], iv["high"] + step]) - 0.03) / 0.015
+    mean, half = _mean_band(pd.read_csv(T8), "DWR", p.X5, ends)
+    holds = np.abs(mean - 33.46) <= half
+    assert holds.tolist() == [True, False, True, False]
+    # the HWR surface at friction_rr 0.5 reaches 32.38 only near rolling_rr 0: the interval runs to the box's edge
+    h = _fit("HWR")
+    q = A.solve_target(h, 32.38, closest_to={"friction_rr": 0.5}).point.iloc[0]
+    hv = A.calibration_interval(h, 32.38, {"X5": q.X5, "X6": q.X6}, "X6")
+    assert hv["low_open"] and hv["low"] == 0.0 and not hv["high_open"] and hv["high"] > hv["value"]
+    with pytest.raises(InputError, match="solve_for 'X9'"):
+        A.calibration_interval(f, 33.46, {"X5": 0.0, "X6": 0.0}, "X9")
+    assert V.interval_words(iv) == "rolling_rr 0.0241 to 0.0272 (95 %, 13 runs)"
+    assert V.interval_words(hv).endswith("; at the CCD box's low edge: the runs do not bound it there)")
+
+
 def test_verification_errors_in_paper_are_relative_to_33_46():
     hwr, dwr = [32.64, 34.02, 33.27], [33.29, 32.70, 33.36]
     e32 = A.relative_error(hwr, 32.38) * 100

@@ -43,7 +43,7 @@ from ricecal.errors import InputError
 logger = logging.getLogger(__name__)
 
 __all__ = ["PBResult", "SteepestBracket", "CCDResult", "TargetSolution", "analyze_pb",
-           "relative_error", "steepest_ascent_bracket", "fit_ccd", "solve_target",
+           "relative_error", "steepest_ascent_bracket", "fit_ccd", "solve_target", "calibration_interval",
            "analyze_file", "significance_flag", "format_p"]
 
 _PAPER = {f.key: f for f in PAPER_FACTORS} | {f.symbol: f for f in PAPER_FACTORS}
@@ -653,6 +653,65 @@ def solve_target(fit: CCDResult, target: float, bounds: Mapping | None = None, c
             x = np.insert(res.x[free], js, r[np.nanargmin(np.abs(r - res.x[js]))])
             best = x if obj(x) <= obj(best) + 1e-12 else best
     return TargetSolution(fit.response, float(target), curve, frame(best), rule, s_, bnd)
+
+
+def calibration_interval(fit: CCDResult, target: float, coded: Mapping[str, float], solve_for: str,
+                         level: float = 0.95, n_points: int = 801) -> dict:
+    """Where along ``solve_for`` the surface's interval of the mean still holds the target.
+
+    The set of values of the solved factor, the other factors held at ``coded``, where the
+    ``level`` confidence interval of the fitted mean response contains ``target``: the classical
+    calibration (inverse-prediction) interval of the factor value whose true mean response is the
+    target, on a grid of ``n_points`` over the CCD box's coded -1..1. The part of it around the
+    solution is returned; a surface whose interval still holds the target at the box's edge says
+    nothing beyond it (``low_open`` / ``high_open``). A wide interval means the runs pin the
+    factor only loosely, whatever digits its solution is written with.
+
+    Parameters
+    ----------
+    fit : CCDResult
+        The quadratic (its statsmodels ``model`` and natural ``levels``).
+    target : float
+        Target response (deg).
+    coded : mapping
+        The solution, coded, by symbol (as :func:`solve_target` chooses it).
+    solve_for : str
+        The symbol solved for (``X6``).
+    level : float
+        Confidence level of the interval of the mean.
+
+    Returns
+    -------
+    dict
+        ``factor`` (key), ``symbol``, ``value`` (the solution, natural), ``low`` / ``high``
+        (natural), ``low_open`` / ``high_open`` (the interval reaches the box's edge there),
+        ``level``, ``n_rows`` (the runs in the fit).
+
+    Raises
+    ------
+    InputError
+        If ``solve_for`` is not a factor of the fit or the fit has no natural levels or model.
+    """
+    syms = list(fit.factors)
+    if solve_for not in syms:
+        raise InputError(f"calibration_interval: solve_for {solve_for!r} is not one of {syms}")
+    if fit.model is None:
+        raise InputError("calibration_interval: the fit has no model to take the interval of the mean from")
+    f = fit.factor_levels()[solve_for]
+    x = np.linspace(-1.0, 1.0, int(n_points))
+    grid = pd.DataFrame({s: x if s == solve_for else np.full_like(x, float(coded[s])) for s in syms})
+    band = fit.model.get_prediction(grid).summary_frame(alpha=1.0 - level)
+    holds = ((band["mean_ci_lower"] <= target) & (target <= band["mean_ci_upper"])).to_numpy().copy()
+    i = int(np.argmin(np.abs(x - float(coded[solve_for]))))
+    holds[i] = True     # the solution itself (its fitted mean is the target)
+    lo = hi = i
+    while lo > 0 and holds[lo - 1]:
+        lo -= 1
+    while hi < len(x) - 1 and holds[hi + 1]:
+        hi += 1
+    return {"factor": f.key, "symbol": solve_for, "value": float(f.to_natural(coded[solve_for])),
+            "low": float(f.to_natural(x[lo])) + 0.0, "high": float(f.to_natural(x[hi])) + 0.0,
+            "low_open": lo == 0, "high_open": hi == len(x) - 1, "level": float(level), "n_rows": int(fit.n_runs)}
 
 
 # ---------------------------------------------------------------- files

@@ -23,6 +23,7 @@ import jinja2
 
 from ricecal import __version__
 from ricecal.errors import InputError
+from ricecal.calibrate.verdict import interval_words
 from ricecal.fileio import atomic_write, jsonable
 from ricecal.model.design import Design
 from ricecal.model.factors import (FACTOR_BY_SYMBOL, FACTOR_TABLE, STEEL_POISSON, STEEL_SHEAR_MODULUS_PA, Factors,
@@ -157,6 +158,10 @@ def _verified(ver: dict) -> tuple[Factors, str]:
     verdict = (ver.get("verdict") or {}).get("sentence")
     if verdict:
         line += f" 3 % criterion on the mean: {verdict}."
+    iv = ver.get("calibration_interval")
+    if iv:
+        line += (f" Calibration interval, where the surface fitted to the CCD and verification runs still holds "
+                 f"the target: {interval_words(iv)}.")
     return f, line
 
 

@@ -11,7 +11,7 @@ from typing import Callable, Mapping
 import numpy as np
 import pandas as pd
 
-from ricecal.calibrate.analysis import CCDResult, fit_ccd, solve_target
+from ricecal.calibrate.analysis import CCDResult, calibration_interval, fit_ccd, solve_target
 from ricecal.calibrate.doe import PAPER_FACTORS, path_value, verification_design
 from ricecal.calibrate.spec import CampaignSpec
 from ricecal.errors import CampaignStop, ConfigError, InputError
@@ -228,9 +228,29 @@ def choose_point(fit, spec: CampaignSpec) -> dict:
                 "predicted": pred, "rule": "closest approach of the model to the target (|model - target| least)",
                 "curve": None, "notes": notes, "model_range": [lo, hi]}
     p = sol.point.iloc[0]
-    return {"reached": True, "coded": {s: float(p[s]) for s in syms},
+    coded = {s: float(p[s]) for s in syms}
+    return {"reached": True, "coded": coded,
             "natural": {fl[s].key: float(p[fl[s].key]) for s in syms}, "predicted": float(p["predicted"]),
-            "rule": sol.rule, "curve": sol.curve, "notes": notes, "solved_for": sol.solved_for}
+            "rule": sol.rule, "curve": sol.curve, "notes": notes, "solved_for": sol.solved_for,
+            "interval": _interval(fit, spec.target, coded, sol.solved_for)}
+
+
+def _interval(fit, target: float, coded: Mapping[str, float], solve_for: str | None) -> dict | None:
+    """:func:`~ricecal.calibrate.analysis.calibration_interval` of the solved factor, or None
+    where the fit cannot give one (no statsmodels model, e.g. a fit rebuilt from a table)."""
+    if solve_for is None or getattr(fit, "model", None) is None:
+        return None
+    return calibration_interval(fit, target, coded, solve_for)
+
+
+def interval_with_runs(ccd_points: pd.DataFrame, syms: list[str], verified, target: float) -> dict | None:
+    """The last verified point's calibration interval from the quadratic refitted with every
+    verification run (``verified`` as :func:`refit_with_runs` takes it): what all the runs say
+    about the solved factor, not only the CCD's. None where the point was not solved for."""
+    chosen = verified[-1][0]
+    if not chosen.get("reached") or chosen.get("solved_for") is None:
+        return None
+    return _interval(refit_with_runs(ccd_points, syms, verified), target, chosen["coded"], chosen["solved_for"])
 
 
 def refit_with_runs(ccd_points: pd.DataFrame, syms: list[str], verified) -> CCDResult:

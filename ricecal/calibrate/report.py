@@ -23,7 +23,7 @@ from scipy import stats
 
 from ricecal import __version__
 from ricecal.calibrate.analysis import format_p
-from ricecal.calibrate.verdict import replicates_to_resolve
+from ricecal.calibrate.verdict import interval_words, replicates_to_resolve
 from ricecal.calibrate.doe import PAPER_FACTORS
 from ricecal.calibrate.spec import AOR_RESPONSES
 from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL
@@ -84,6 +84,9 @@ Coded: <code>{{ s3.eq }}</code><br>Natural: <code>{{ s3.eq_nat }}</code></p>
 curve of solutions ({{ s4.n_curve }} points{{ s4.extent }}): one AOR does not fix {{ s4.k }} factors. Chosen
 by the rule <b>{{ s4.rule }}</b>{% else %}<b>Target not reached</b> inside the CCD box: {{ s4.rule }}{% endif %}:
 {{ s4.point }} (model {{ s4.pred }}&deg;).</p>
+{% if s4.interval %}<p>Calibration interval: where the surface's 95 % interval of the mean still holds the
+target, the other factors at the chosen point: <b>{{ s4.interval }}</b>. The runs pin the solved factor
+no closer than this, whatever digits the solution is written with.</p>{% endif %}
 {% for n in s4.notes %}<p class="note">{{ n }}</p>{% endfor %}
 {% if s3 and s3.fig %}<img src="{{ s3.fig }}" alt="response surface">{% endif %}{% endif %}
 
@@ -95,6 +98,8 @@ The model predicted {{ s5.pred }}&deg; at this point. Mean {{ s5.mean }}&deg;, 9
 {% if s5.needed %}An interval of the mean as narrow as the {{ s5.tol }} % criterion (&plusmn;{{ s5.tol_deg }}&deg;, 95 %)
 takes about {{ s5.needed }} runs at this scatter (sd {{ s5.sd }}&deg; a run).{% endif %}</p>
 {% if s5.verdict %}<p><b>The 3 % criterion on the mean: {{ s5.verdict }}.</b></p>{% endif %}
+{% if s5.interval %}<p>With these runs in the quadratic fit beside the CCD's, the calibration interval is
+{{ s5.interval }}.</p>{% endif %}
 {% for n in s5.notes %}<p class="note">{{ n }}</p>{% endfor %}
 {% if s5.fig %}<img src="{{ s5.fig }}" alt="verification">{% endif %}{% endif %}{% if s6 %}
 
@@ -107,7 +112,9 @@ target was solved again by the same rule and the new point verified on new seeds
 <p><b>After {{ s6.n }} refinement round(s): mean {{ s6.mean }}&deg;, 95 % interval of the mean {{ s6.ci }}
 ({{ s6.n_runs }} runs); error of the mean {{ s6.err_mean }} % (the refitted model predicted {{ s6.pred }}&deg;);
 front photograph {{ s6.front }}&deg;, azimuthal mean {{ s6.az }}&deg;.</b></p>
-{% if s6.verdict %}<p><b>The 3 % criterion on the mean: {{ s6.verdict }}.</b></p>{% endif %}{% endif %}
+{% if s6.verdict %}<p><b>The 3 % criterion on the mean: {{ s6.verdict }}.</b></p>{% endif %}
+{% if s6.interval %}<p>With every round's runs in the quadratic fit beside the CCD's, the calibration
+interval is {{ s6.interval }}.</p>{% endif %}{% endif %}
 {% for n in s6.notes %}<p class="note">{{ n }}</p>{% endfor %}
 {% if s6.fig %}<img src="{{ s6.fig }}" alt="refinement">{% endif %}{% endif %}
 [[ADAPTIVE]]
@@ -274,6 +281,7 @@ def _refinement_context(s: dict, spec, label: str, out: Path) -> dict:
                     "pred": f"{s['predicted_aor_deg']:.2f}", "n_runs": len(s["aor_deg"]),
                     **{k: v for k, v in verification_spread(s, spec.target).items() if k in ("mean", "ci", "front", "az")},
                     "verdict": (s.get("verdict") or {}).get("sentence"),
+                    "interval": interval_words(s.get("calibration_interval")),
                     "fig": verification_png(t[t["round"] == t["round"].max()], spec.target, label,
                                             out / "refinement.png")})
     return ctx
@@ -363,7 +371,8 @@ def write_report(out: Path, design, spec, stages: dict[str, dict], problems: lis
             ext = "; " + ", ".join(f"{k} {c['table'][k].min():.4g}..{c['table'][k].max():.4g}" for k in c["natural"])
         ctx["s4"] = {"reached": c["reached"], "rule": c["rule"], "notes": c["notes"], "k": len(c["natural"]),
                      "n_curve": len(c["table"]), "extent": ext, "pred": f"{c['predicted']:.3f}",
-                     "point": ", ".join(f"{k} = {v:.4g}" for k, v in c["natural"].items())}
+                     "point": ", ".join(f"{k} = {v:.4g}" for k, v in c["natural"].items()),
+                     "interval": interval_words(c.get("interval"))}
     s = stages.get("verification")
     if s and "mean_aor_deg" in s:
         t = s["table"]
@@ -376,6 +385,7 @@ def write_report(out: Path, design, spec, stages: dict[str, dict], problems: lis
                      "err_mean": f"{s['rel_error_of_mean_pct']:.2f}", "pred": f"{s['predicted_aor_deg']:.2f}",
                      "notes": s["notes"], **verification_spread(s, spec.target),
                      "verdict": (s.get("verdict") or {}).get("sentence"),
+                     "interval": interval_words(s.get("calibration_interval")),
                      "fig": verification_png(t, spec.target, design.sample.label, out / "verification.png")}
     s = stages.get("refinement")
     if s and "rounds" in s:

@@ -191,3 +191,19 @@ def verification_verdict(values, target: float, predicted: float, reached: bool 
                                                    "the fit, or a CCD centred on this point, would close it"))
     out["sentence"] = f"{over}; {why}"
     return out
+
+
+def interval_words(interval: dict | None, digits: int = 3) -> str:
+    """A calibration interval (:func:`~ricecal.calibrate.analysis.calibration_interval`) in words.
+
+    >>> interval_words({"factor": "rolling_rr", "low": 0.0, "high": 0.0837, "low_open": True,
+    ...                 "high_open": False, "level": 0.95, "n_rows": 13})
+    "rolling_rr 0 to 0.0837 (95 %, 13 runs; at the CCD box's low edge: the runs do not bound it there)"
+    """
+    if not interval:
+        return ""
+    ends = [side for side in ("low", "high") if interval.get(f"{side}_open")]
+    edge = (f"; at the CCD box's {' and '.join(ends)} edge{'s' if len(ends) > 1 else ''}: the runs do not "
+            f"bound it there" if ends else "")
+    return (f"{interval['factor']} {interval['low']:.{digits}g} to {interval['high']:.{digits}g} "
+            f"({interval['level'] * 100:.0f} %, {interval['n_rows']} runs{edge})")

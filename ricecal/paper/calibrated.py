@@ -19,7 +19,7 @@ from typing import Mapping
 
 import pandas as pd
 
-from ricecal.calibrate.verdict import settle_clause
+from ricecal.calibrate.verdict import interval_words, settle_clause
 from ricecal.calibrate.status import CHAIN, RAN, STAGE_WORDS, spent
 from ricecal.errors import InputError
 from ricecal.fileio import atomic_write
@@ -144,6 +144,18 @@ def _refined(folder: Path) -> dict:
     return ref if "mean_aor_deg" in ref else {}
 
 
+def _interval_cell(target: dict, final: dict) -> str:
+    """The solved factor's calibration interval with every verification run in the fit, and the
+    CCD's alone beside it (``—`` before the target is solved)."""
+    ccd, runs = target.get("interval"), final.get("calibration_interval")
+    if not ccd and not runs:
+        return "—"
+    if not runs:
+        return f"{interval_words(ccd)}, from the CCD"
+    return (f"{interval_words(runs)}, the CCD and verification runs in the fit"
+            + (f" (the CCD alone: {ccd['low']:.3g} to {ccd['high']:.3g})" if ccd else ""))
+
+
 def _final(folder: Path) -> dict:
     """The verification a user takes: the refinement's last round if one ran, else the paper's."""
     return _refined(folder) or _finished(_json(folder, "verification"))
@@ -159,6 +171,7 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
     if ref:   # the refined point's values of the factors the target solved for
         calibrated = {k: ref["point"][k] for k in calibrated if k in ref.get("point", {})}
     col.update(_factor_rows(rice, folder, calibrated))
+    col["calibration interval of the solved factor"] = _interval_cell(target, _final(folder))
     iv, az = ver.get("interval") or {}, ver.get("azimuthal") or {}
     if ver:
         v = ver.get("verdict") or {}
@@ -240,11 +253,30 @@ def _advice(cols: Mapping[str, dict], folders: Mapping[str, Path]) -> str:
                         f"[{folder}/material/]({folder}/material/) (`ricecal export campaigns/{folders[r].name}.yaml "
                         f"--from-campaign {folder}`), not the paper's EDEM values, which give other angles in "
                         "LIGGGHTS.")
-        caveat = "".join(_unresolved(r, done[r].get("verdict") or {}) for r in good)
+        caveat = "".join(_unresolved(r, done[r].get("verdict") or {}) + _loose(r, done[r]) for r in good)
         return " ".join(take) + caveat + missed
     return ("No rice has met the 3 % criterion at 40 g yet: do not take the paper's EDEM values into LIGGGHTS (they give "
             "other angles there: [docs/paper-comparison.md](docs/paper-comparison.md)); calibrate your rice with "
             "ricecal's chain." + missed)
+
+
+#: A calibration interval wider than this share of its solution's value is "loose" in the README.
+LOOSE_WIDTH = 0.5
+
+
+def _loose(rice: str, final: dict) -> str:
+    """The README's caveat for a solved factor that the runs pin only loosely."""
+    iv = final.get("calibration_interval")
+    if not iv:
+        return ""
+    width, value = iv["high"] - iv["low"], abs(iv["value"])
+    if not (iv["low_open"] or iv["high_open"] or value == 0 or width > LOOSE_WIDTH * value):
+        return ""
+    return (f" The runs pin {rice}'s {iv['factor']} only loosely: where the surface fitted to all of them still "
+            f"holds the target, it ranges over {iv['low']:.3g} to {iv['high']:.3g} (95 %) around "
+            f"{iv['value']:.4g}; the AOR test at these runs' seed scatter fixes it no closer. Where a machine "
+            f"simulation is sensitive to {iv['factor']}, try it across that range, or narrow it with more seeds a "
+            "CCD point or a second measurement (a discharge curve).")
 
 
 def _unresolved(rice: str, verdict: dict) -> str:
