@@ -318,6 +318,13 @@ def test_calibration_interval_of_the_paper_dwr_point():
     q = A.solve_target(h, 32.38, closest_to={"friction_rr": 0.5}).point.iloc[0]
     hv = A.calibration_interval(h, 32.38, {"X5": q.X5, "X6": q.X6}, "X6")
     assert hv["low_open"] and hv["low"] == 0.0 and not hv["high_open"] and hv["high"] > hv["value"]
+    # a point the interval does not hold (as after runs that moved the surface): the nearest part of it
+    away = A.calibration_interval(f, 33.46, {"X5": p.X5, "X6": -1.0}, "X6")
+    assert not away["holds_value"] and (away["low"], away["high"]) == (iv["low"], iv["high"])
+    assert "not at 0.015, the verified point" in V.interval_words(away)
+    none = A.calibration_interval(f, 60.0, {"X5": p.X5, "X6": p.X6}, "X6")      # held nowhere on the line
+    assert none["low"] is None and none["high"] is None and not none["holds_value"]
+    assert V.interval_words(none).startswith("none: the surface's 95 % interval of the mean (13 runs) holds")
     with pytest.raises(InputError, match="solve_for 'X9'"):
         A.calibration_interval(f, 33.46, {"X5": 0.0, "X6": 0.0}, "X9")
     assert V.interval_words(iv) == "rolling_rr 0.0241 to 0.0272 (95 %, 13 runs)"

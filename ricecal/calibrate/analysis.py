@@ -663,7 +663,7 @@ def calibration_interval(fit: CCDResult, target: float, coded: Mapping[str, floa
     ``level`` confidence interval of the fitted mean response contains ``target``: the classical
     calibration (inverse-prediction) interval of the factor value whose true mean response is the
     target, on a grid of ``n_points`` over the CCD box's coded -1..1. The part of it around the
-    solution is returned; a surface whose interval still holds the target at the box's edge says
+    solution (or the part nearest it) is returned; a surface whose interval still holds the target at the box's edge says
     nothing beyond it (``low_open`` / ``high_open``). A wide interval means the runs pin the
     factor only loosely, whatever digits its solution is written with.
 
@@ -684,8 +684,10 @@ def calibration_interval(fit: CCDResult, target: float, coded: Mapping[str, floa
     -------
     dict
         ``factor`` (key), ``symbol``, ``value`` (the solution, natural), ``low`` / ``high``
-        (natural), ``low_open`` / ``high_open`` (the interval reaches the box's edge there),
-        ``level``, ``n_rows`` (the runs in the fit).
+        (natural; None where the interval holds the target nowhere on the line), ``low_open`` /
+        ``high_open`` (the interval reaches the box's edge there), ``holds_value`` (it contains
+        ``value``: False for a fit with runs that moved it off the point, whose nearest part is
+        then given), ``level``, ``n_rows`` (the runs in the fit).
 
     Raises
     ------
@@ -701,17 +703,21 @@ def calibration_interval(fit: CCDResult, target: float, coded: Mapping[str, floa
     x = np.linspace(-1.0, 1.0, int(n_points))
     grid = pd.DataFrame({s: x if s == solve_for else np.full_like(x, float(coded[s])) for s in syms})
     band = fit.model.get_prediction(grid).summary_frame(alpha=1.0 - level)
-    holds = ((band["mean_ci_lower"] <= target) & (target <= band["mean_ci_upper"])).to_numpy().copy()
+    holds = ((band["mean_ci_lower"] <= target) & (target <= band["mean_ci_upper"])).to_numpy()
     i = int(np.argmin(np.abs(x - float(coded[solve_for]))))
-    holds[i] = True     # the solution itself (its fitted mean is the target)
-    lo = hi = i
+    out = {"factor": f.key, "symbol": solve_for, "value": float(f.to_natural(coded[solve_for])), "level": float(level),
+           "n_rows": int(fit.n_runs)}
+    if not holds.any():     # e.g. refitted with runs that moved the surface away from the target here
+        return {**out, "low": None, "high": None, "low_open": False, "high_open": False, "holds_value": False}
+    on = np.flatnonzero(holds)
+    j = int(on[np.argmin(np.abs(on - i))])      # the point itself, or the nearest place that holds it
+    lo = hi = j
     while lo > 0 and holds[lo - 1]:
         lo -= 1
     while hi < len(x) - 1 and holds[hi + 1]:
         hi += 1
-    return {"factor": f.key, "symbol": solve_for, "value": float(f.to_natural(coded[solve_for])),
-            "low": float(f.to_natural(x[lo])) + 0.0, "high": float(f.to_natural(x[hi])) + 0.0,
-            "low_open": lo == 0, "high_open": hi == len(x) - 1, "level": float(level), "n_rows": int(fit.n_runs)}
+    return {**out, "low": float(f.to_natural(x[lo])) + 0.0, "high": float(f.to_natural(x[hi])) + 0.0,
+            "low_open": lo == 0, "high_open": hi == len(x) - 1, "holds_value": bool(lo <= i <= hi)}
 
 
 # ---------------------------------------------------------------- files

@@ -202,8 +202,13 @@ def interval_words(interval: dict | None, digits: int = 3) -> str:
     """
     if not interval:
         return ""
+    if interval.get("low") is None:
+        return (f"none: the surface's {interval['level'] * 100:.0f} % interval of the mean ({interval['n_rows']} runs) "
+                f"holds the target nowhere along {interval['factor']} at these factors")
+    off = ("" if interval.get("holds_value", True) else
+           f"; not at {interval['value']:.{digits}g}, the verified point: these runs moved the surface off it")
     ends = [side for side in ("low", "high") if interval.get(f"{side}_open")]
     edge = (f"; at the CCD box's {' and '.join(ends)} edge{'s' if len(ends) > 1 else ''}: the runs do not "
             f"bound it there" if ends else "")
     return (f"{interval['factor']} {interval['low']:.{digits}g} to {interval['high']:.{digits}g} "
-            f"({interval['level'] * 100:.0f} %, {interval['n_rows']} runs{edge})")
+            f"({interval['level'] * 100:.0f} %, {interval['n_rows']} runs{edge}{off})")

@@ -153,7 +153,7 @@ def _interval_cell(target: dict, final: dict) -> str:
     if not runs:
         return f"{interval_words(ccd)}, from the CCD"
     return (f"{interval_words(runs)}, the CCD and verification runs in the fit"
-            + (f" (the CCD alone: {ccd['low']:.3g} to {ccd['high']:.3g})" if ccd else ""))
+            + (f" (the CCD alone: {ccd['low']:.3g} to {ccd['high']:.3g})" if ccd and ccd.get("low") is not None else ""))
 
 
 def _final(folder: Path) -> dict:
@@ -267,7 +267,7 @@ LOOSE_WIDTH = 0.5
 def _loose(rice: str, final: dict) -> str:
     """The README's caveat for a solved factor that the runs pin only loosely."""
     iv = final.get("calibration_interval")
-    if not iv:
+    if not iv or iv.get("low") is None or not iv.get("holds_value", True):
         return ""
     width, value = iv["high"] - iv["low"], abs(iv["value"])
     if not (iv["low_open"] or iv["high_open"] or value == 0 or width > LOOSE_WIDTH * value):
