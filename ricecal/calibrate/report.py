@@ -84,7 +84,7 @@ Coded: <code>{{ s3.eq }}</code><br>Natural: <code>{{ s3.eq_nat }}</code></p>
 curve of solutions ({{ s4.n_curve }} points{{ s4.extent }}): one AOR does not fix {{ s4.k }} factors. Chosen
 by the rule <b>{{ s4.rule }}</b>{% else %}<b>Target not reached</b> inside the CCD box: {{ s4.rule }}{% endif %}:
 {{ s4.point }} (model {{ s4.pred }}&deg;).</p>
-{% if s4.interval %}<p>Calibration interval: where the surface's 95 % interval of the mean still holds the
+{% if s4.interval %}<p>Calibration interval: where the surface's 95 % confidence band of its fitted mean still holds the
 target, the other factors at the chosen point: <b>{{ s4.interval }}</b>. The runs pin the solved factor
 no closer than this, whatever digits the solution is written with.</p>{% endif %}
 {% for n in s4.notes %}<p class="note">{{ n }}</p>{% endfor %}
