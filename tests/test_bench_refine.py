@@ -27,6 +27,17 @@ def test_one_campaign_is_one_realisation_of_the_chain_and_its_runs_add_up():
         assert plain["rounds"] == 0 and plain["met"] == plain["met_verification"] == c["met_verification"]
 
 
+def test_the_calibration_interval_is_checked_against_the_response_s_own_solution():
+    from ricecal.calibrate.bench_refine import true_rolling_rr
+
+    assert float(hwr_like_aor(0.55, true_rolling_rr(0.55))) == pytest.approx(32.38, abs=1e-9)
+    assert true_rolling_rr(0.55) == pytest.approx(0.03, abs=0.002)
+    t = compare_refinement(40, 1.6, refine=0, replicates=5, bumps=(0.0,))
+    ok = t.dropna(subset=["interval_width"])
+    assert len(ok) >= 38 and (ok["interval_width"] > 0).all() and (ok["interval_width"] <= 0.03 + 1e-9).all()
+    assert ok["interval_covers"].mean() >= 0.85          # 95 % over 300 campaigns (docs/measurements.md)
+
+
 def test_refinement_recovers_most_misses_of_a_surface_that_is_off_at_the_answer():
     t = compare_refinement(30, 1.6, refine=2, replicates=5, bumps=(1.5,))
     assert t["met_verification"].mean() < 0.75                      # the bump makes the verification miss often

@@ -534,12 +534,11 @@ class TestChainSynthetic:
         assert ref["mean_aor_deg"] == pytest.approx(rounds[-1]["mean_aor_deg"]) and ref["chosen"]["natural"]
         n_ccd = len(pd.read_csv(out / "ccd.csv"))
         assert ref["refit"]["n_rows"] == n_ccd + 3 * ref["refined_rounds"]  # the CCD's points and every earlier round
-        # the solved factor's calibration interval: the CCD's, then with the verification runs, then every round's
-        target = json.loads((out / "target.json").read_text())
-        ivs = [target["interval"], ver["calibration_interval"], ref["calibration_interval"]]
-        assert [iv["n_rows"] for iv in ivs] == [n_ccd, n_ccd + 3, n_ccd + 3 * (1 + ref["refined_rounds"])]
-        assert all(iv["low"] <= iv["value"] <= iv["high"] and iv["factor"] == ivs[0]["factor"] for iv in ivs)
-        assert ref["calibration_interval"]["value"] == pytest.approx(ref["point"][ivs[0]["factor"]])
+        # the solved factor's calibration interval is the CCD's (with the verification runs in the fit it would
+        # cover the truth too rarely: ricecal bench-refine)
+        iv = json.loads((out / "target.json").read_text())["interval"]
+        assert iv["n_rows"] == n_ccd and iv["low"] <= iv["value"] <= iv["high"] and iv["holds_value"]
+        assert "calibration_interval" not in ver and "calibration_interval" not in ref
         stop = ref["verdict"]["passed"] or ref["refined_rounds"] == 3
         assert stop and (ref["verdict"]["passed"] == (errors[-1] <= 3.0))
         runs = pd.read_csv(out / "refinement_runs.csv")

@@ -657,7 +657,7 @@ def solve_target(fit: CCDResult, target: float, bounds: Mapping | None = None, c
 
 def calibration_interval(fit: CCDResult, target: float, coded: Mapping[str, float], solve_for: str,
                          level: float = 0.95, n_points: int = 801) -> dict:
-    """Where along ``solve_for`` the surface's interval of the mean still holds the target.
+    """Where along ``solve_for`` the surface's confidence band of its mean still holds the target.
 
     The set of values of the solved factor, the other factors held at ``coded``, where the
     ``level`` confidence interval of the fitted mean response contains ``target``: the classical

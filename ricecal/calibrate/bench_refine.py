@@ -20,11 +20,13 @@ cause "model"), besides the scatter.
 from __future__ import annotations
 
 import logging
+import math
 
 import numpy as np
 import pandas as pd
 
 from ricecal.calibrate.doe import central_composite
+from ricecal.calibrate.analysis import calibration_interval
 from ricecal.calibrate.plan import RESPONSE, choose_point, refinement_rounds, refit_with_runs
 from ricecal.calibrate.spec import parse_campaign
 from ricecal.calibrate.verdict import verification_verdict
@@ -105,11 +107,40 @@ def one_campaign(realisation: int, noise_sd: float = 1.6, refine: int = 2, repli
     if not verdicts:
         return {"realisation": realisation, "met_verification": False, "rounds": 0, "met": False,
                 "error_pct": np.nan, "first_error_pct": np.nan, "true_error_pct": np.nan,
-                "first_true_error_pct": np.nan, "runs": runs, "cause": "surface"}
+                "first_true_error_pct": np.nan, "runs": runs, "cause": "surface",
+                "interval_covers": np.nan, "interval_width": np.nan,
+                "final_interval_covers": np.nan, "final_interval_width": np.nan}
+    last = verified[-1][0]
+    # the same interval from the quadratic refitted with every verification run (what the chain does not
+    # report: its coverage falls short of 95 %, the verified points being chosen on the same CCD runs)
+    final = calibration_interval(refit(verified), TARGET_DEG, last["coded"], last["solved_for"])
     return {"realisation": realisation, "met_verification": verdicts[0]["passed"], "rounds": len(verdicts) - 1,
             "met": verdicts[-1]["passed"], "error_pct": verdicts[-1]["error_pct"],
             "first_error_pct": verdicts[0]["error_pct"], "true_error_pct": truths[-1],
-            "first_true_error_pct": truths[0], "runs": runs, "cause": verdicts[0]["cause"]}
+            "first_true_error_pct": truths[0], "runs": runs, "cause": verdicts[0]["cause"],
+            **_coverage("", first.get("interval"), first["natural"]["friction_rr"], bump),
+            **_coverage("final_", final, last["natural"]["friction_rr"], bump)}
+
+
+def true_rolling_rr(friction_rr: float, bump: float = 0.0) -> float:
+    """The rolling_rr at which :func:`hwr_like_aor` is the target at ``friction_rr`` (no scatter);
+    NaN where it is not reached on 0..0.12 (where the response rises with rolling_rr)."""
+    from scipy.optimize import brentq
+
+    g = lambda r: float(hwr_like_aor(friction_rr, r, bump)) - TARGET_DEG  # noqa: E731
+    return brentq(g, 0.0, 0.12) if g(0.0) < 0 < g(0.12) else math.nan
+
+
+def _coverage(prefix: str, interval: dict | None, friction_rr: float, bump: float) -> dict:
+    """Whether a calibration interval holds the true rolling_rr at its friction_rr (an end at the
+    box's edge counts as open), and its width (natural units)."""
+    if not interval or interval.get("low") is None:
+        return {f"{prefix}interval_covers": False, f"{prefix}interval_width": np.nan}
+    truth = true_rolling_rr(friction_rr, bump)
+    lo = -math.inf if interval["low_open"] else interval["low"]
+    hi = math.inf if interval["high_open"] else interval["high"]
+    return {f"{prefix}interval_covers": bool(lo <= truth <= hi),
+            f"{prefix}interval_width": interval["high"] - interval["low"]}
 
 
 def compare_refinement(realisations: int = 300, noise_sd: float = 1.6, refine: int = 2, replicates: int = 5,
@@ -132,12 +163,14 @@ def refinement_text(table: pd.DataFrame, noise_sd: float, refine: int, replicate
              f"target {TARGET_DEG:g} deg, 3 % = {0.03 * TARGET_DEG:.2f} deg",
              "met: the runs' mean within 3 %; truly within: the response itself within 3 % at the point",
              f"{'bump / deg':>10}  {'met, verification':>17}  {'met, refined':>12}  {'truly within, verification':>26}  "
-             f"{'truly within, refined':>21}  {'rounds (mean)':>13}  {'runs (mean)':>11}  misses by cause"]
+             f"{'truly within, refined':>21}  {'rounds (mean)':>13}  {'runs (mean)':>11}  "
+             f"{'interval holds truth, CCD / all runs':>36}  misses by cause"]
     for b, g in table.groupby("bump_deg", sort=True):
         miss = g[~g["met_verification"]]
         causes = ", ".join(f"{c} {n}" for c, n in miss["cause"].value_counts().items()) or "none"
         t0 = (g["first_true_error_pct"].abs() <= 3.0).mean()
         t1 = (g["true_error_pct"].abs() <= 3.0).mean()
+        cover = f"{g['interval_covers'].astype(float).mean():.0%} / {g['final_interval_covers'].astype(float).mean():.0%}"
         lines.append(f"{b:>10.2f}  {g['met_verification'].mean():>17.0%}  {g['met'].mean():>12.0%}  {t0:>26.0%}  "
-                     f"{t1:>21.0%}  {g['rounds'].mean():>13.2f}  {g['runs'].mean():>11.1f}  {causes}")
+                     f"{t1:>21.0%}  {g['rounds'].mean():>13.2f}  {g['runs'].mean():>11.1f}  {cover:>36}  {causes}")
     return "\n".join(lines)

@@ -95,8 +95,8 @@ from ricecal.sim.statepoint import smaller_step, statepoints
 from ricecal.fileio import atomic_write, jsonable, write_json
 from ricecal.sim.store import RunStore
 from ricecal.calibrate.plan import (OBSERVABLES, REPLICATE_SEED_OFFSET, RESPONSE, STAGE_WORDS, STAGES, aggregate,
-                                   ascent_plan, ccd_levels, choose_point, extension, extension_limit, interval_with_runs,
-                                   refinement_rounds, refit_with_runs, verification_seeds,
+                                   ascent_plan, ccd_levels, choose_point, extension, extension_limit, refinement_rounds,
+                                   refit_with_runs, verification_seeds,
                                    path_outside, pb_exclusion_effects, row_seeds, select_factors)
 
 log = logging.getLogger(__name__)
@@ -380,23 +380,8 @@ class Chain:
     def verification(self, chosen: dict) -> dict:
         """The paper's verification: replicates at the chosen point, on seeds no stage used."""
         points, runs, summ = self._verify(chosen, 1, "verification")
-        summ["calibration_interval"] = self.interval([(chosen, summ)])
         self._save("verification", points, runs, summ)
         return summ
-
-    def interval(self, verified: list[tuple[dict, dict]]) -> dict | None:
-        """The solved factor's calibration interval from the CCD refitted with the verification
-        runs of ``verified`` (``(chosen, summary)`` per round; :func:`~ricecal.calibrate.plan.interval_with_runs`)."""
-        ccd = self.stages.get("ccd")
-        if not ccd or "fit" not in ccd:
-            return None
-        table = ccd["table"]
-        try:
-            return interval_with_runs(table[table["n_ok"] > 0], list(ccd["fit"].factors),
-                                      [(c, v["aor_deg"]) for c, v in verified], self.spec.target)
-        except InputError as err:
-            log.warning("no calibration interval with the verification runs: %s", err)
-            return None
 
     def _verify(self, chosen: dict, round_: int, stage: str) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
         """Run and judge the replicates of one verification round (round 1: the paper's verification;
@@ -470,8 +455,6 @@ class Chain:
         rounds = [_round_row(c, v) for c, v in verified]
         summary = {**(last or {}), "stage": "refinement", "rounds": rounds, "refined_rounds": len(verified) - 1,
                    "notes": (last or {}).get("notes", []) + notes}
-        if last is not None:
-            summary["calibration_interval"] = self.interval(verified)
         table = pd.concat(tables, ignore_index=True) if tables else pd.DataFrame()
         runs = pd.concat(runs_all, ignore_index=True) if runs_all else None
         self._save("refinement", table, runs, summary)

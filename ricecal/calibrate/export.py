@@ -122,7 +122,8 @@ def calibrated_factors(design: Design, records: str | Path | None = None) -> tup
         f, line = _verified(refined)
         return f, (f"Refined by ricecal's campaign ({refined['refined_rounds']} round(s) after the verification "
                    "missed: the verification runs joined the quadratic fit and the target was solved again). "
-                   + line.replace("Calibrated by ricecal's campaign: verification", "Verification"))
+                   + line.replace("Calibrated by ricecal's campaign: verification", "Verification")
+                   + _interval_line(path.parent))
     how = (f"`ricecal run {design.source}` to the end" if not records else
            f"`ricecal run {design.source}` to the end and `ricecal report {design.source} --out {records}`")
     try:
@@ -133,7 +134,18 @@ def calibrated_factors(design: Design, records: str | Path | None = None) -> tup
     if ver.get("stopped") or "point" not in ver:
         left = f" ({ver['not_run']} of its runs not made yet)" if ver.get("not_run") else ""
         raise InputError(f"{path}: the verification is not finished{left}; run {how}")
-    return _verified(ver)
+    f, line = _verified(ver)
+    return f, line + _interval_line(path.parent)
+
+
+def _interval_line(folder: Path) -> str:
+    """The sentence on the solved factor's calibration interval (``target.json``), or ''."""
+    try:
+        iv = json.loads((folder / TARGET_JSON).read_text()).get("interval")
+    except (OSError, ValueError):
+        return ""
+    return (f" Calibration interval from the CCD, where its surface still holds the target: {interval_words(iv)}."
+            if iv else "")
 
 
 #: A campaign's refinement rounds after a missed verification (``campaign.verification.refine``).
@@ -158,10 +170,6 @@ def _verified(ver: dict) -> tuple[Factors, str]:
     verdict = (ver.get("verdict") or {}).get("sentence")
     if verdict:
         line += f" 3 % criterion on the mean: {verdict}."
-    iv = ver.get("calibration_interval")
-    if iv:
-        line += (f" Calibration interval, where the surface fitted to the CCD and verification runs still holds "
-                 f"the target: {interval_words(iv)}.")
     return f, line
 
 

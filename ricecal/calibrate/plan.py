@@ -243,16 +243,6 @@ def _interval(fit, target: float, coded: Mapping[str, float], solve_for: str | N
     return calibration_interval(fit, target, coded, solve_for)
 
 
-def interval_with_runs(ccd_points: pd.DataFrame, syms: list[str], verified, target: float) -> dict | None:
-    """The last verified point's calibration interval from the quadratic refitted with every
-    verification run (``verified`` as :func:`refit_with_runs` takes it): what all the runs say
-    about the solved factor, not only the CCD's. None where the point was not solved for."""
-    chosen = verified[-1][0]
-    if not chosen.get("reached") or chosen.get("solved_for") is None:
-        return None
-    return _interval(refit_with_runs(ccd_points, syms, verified), target, chosen["coded"], chosen["solved_for"])
-
-
 def refit_with_runs(ccd_points: pd.DataFrame, syms: list[str], verified) -> CCDResult:
     """The CCD's quadratic refitted with verification runs as data (the chain's refinement).
 

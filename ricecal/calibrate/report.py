@@ -98,8 +98,6 @@ The model predicted {{ s5.pred }}&deg; at this point. Mean {{ s5.mean }}&deg;, 9
 {% if s5.needed %}An interval of the mean as narrow as the {{ s5.tol }} % criterion (&plusmn;{{ s5.tol_deg }}&deg;, 95 %)
 takes about {{ s5.needed }} runs at this scatter (sd {{ s5.sd }}&deg; a run).{% endif %}</p>
 {% if s5.verdict %}<p><b>The 3 % criterion on the mean: {{ s5.verdict }}.</b></p>{% endif %}
-{% if s5.interval %}<p>With these runs in the quadratic fit beside the CCD's, the calibration interval is
-{{ s5.interval }}.</p>{% endif %}
 {% for n in s5.notes %}<p class="note">{{ n }}</p>{% endfor %}
 {% if s5.fig %}<img src="{{ s5.fig }}" alt="verification">{% endif %}{% endif %}{% if s6 %}
 
@@ -112,9 +110,7 @@ target was solved again by the same rule and the new point verified on new seeds
 <p><b>After {{ s6.n }} refinement round(s): mean {{ s6.mean }}&deg;, 95 % interval of the mean {{ s6.ci }}
 ({{ s6.n_runs }} runs); error of the mean {{ s6.err_mean }} % (the refitted model predicted {{ s6.pred }}&deg;);
 front photograph {{ s6.front }}&deg;, azimuthal mean {{ s6.az }}&deg;.</b></p>
-{% if s6.verdict %}<p><b>The 3 % criterion on the mean: {{ s6.verdict }}.</b></p>{% endif %}
-{% if s6.interval %}<p>With every round's runs in the quadratic fit beside the CCD's, the calibration
-interval is {{ s6.interval }}.</p>{% endif %}{% endif %}
+{% if s6.verdict %}<p><b>The 3 % criterion on the mean: {{ s6.verdict }}.</b></p>{% endif %}{% endif %}
 {% for n in s6.notes %}<p class="note">{{ n }}</p>{% endfor %}
 {% if s6.fig %}<img src="{{ s6.fig }}" alt="refinement">{% endif %}{% endif %}
 [[ADAPTIVE]]
@@ -281,7 +277,6 @@ def _refinement_context(s: dict, spec, label: str, out: Path) -> dict:
                     "pred": f"{s['predicted_aor_deg']:.2f}", "n_runs": len(s["aor_deg"]),
                     **{k: v for k, v in verification_spread(s, spec.target).items() if k in ("mean", "ci", "front", "az")},
                     "verdict": (s.get("verdict") or {}).get("sentence"),
-                    "interval": interval_words(s.get("calibration_interval")),
                     "fig": verification_png(t[t["round"] == t["round"].max()], spec.target, label,
                                             out / "refinement.png")})
     return ctx
@@ -385,7 +380,6 @@ def write_report(out: Path, design, spec, stages: dict[str, dict], problems: lis
                      "err_mean": f"{s['rel_error_of_mean_pct']:.2f}", "pred": f"{s['predicted_aor_deg']:.2f}",
                      "notes": s["notes"], **verification_spread(s, spec.target),
                      "verdict": (s.get("verdict") or {}).get("sentence"),
-                     "interval": interval_words(s.get("calibration_interval")),
                      "fig": verification_png(t, spec.target, design.sample.label, out / "verification.png")}
     s = stages.get("refinement")
     if s and "rounds" in s:

@@ -144,16 +144,10 @@ def _refined(folder: Path) -> dict:
     return ref if "mean_aor_deg" in ref else {}
 
 
-def _interval_cell(target: dict, final: dict) -> str:
-    """The solved factor's calibration interval with every verification run in the fit, and the
-    CCD's alone beside it (``—`` before the target is solved)."""
-    ccd, runs = target.get("interval"), final.get("calibration_interval")
-    if not ccd and not runs:
-        return "—"
-    if not runs:
-        return f"{interval_words(ccd)}, from the CCD"
-    return (f"{interval_words(runs)}, the CCD and verification runs in the fit"
-            + (f" (the CCD alone: {ccd['low']:.3g} to {ccd['high']:.3g})" if ccd and ccd.get("low") is not None else ""))
+def _interval_cell(target: dict) -> str:
+    """The solved factor's calibration interval from the CCD (``—`` before the target is solved)."""
+    iv = target.get("interval")
+    return f"{interval_words(iv)}, from the CCD's surface" if iv else "—"
 
 
 def _final(folder: Path) -> dict:
@@ -171,7 +165,7 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
     if ref:   # the refined point's values of the factors the target solved for
         calibrated = {k: ref["point"][k] for k in calibrated if k in ref.get("point", {})}
     col.update(_factor_rows(rice, folder, calibrated))
-    col["calibration interval of the solved factor"] = _interval_cell(target, _final(folder))
+    col["calibration interval of the solved factor"] = _interval_cell(target)
     iv, az = ver.get("interval") or {}, ver.get("azimuthal") or {}
     if ver:
         v = ver.get("verdict") or {}
@@ -253,7 +247,8 @@ def _advice(cols: Mapping[str, dict], folders: Mapping[str, Path]) -> str:
                         f"[{folder}/material/]({folder}/material/) (`ricecal export campaigns/{folders[r].name}.yaml "
                         f"--from-campaign {folder}`), not the paper's EDEM values, which give other angles in "
                         "LIGGGHTS.")
-        caveat = "".join(_unresolved(r, done[r].get("verdict") or {}) + _loose(r, done[r]) for r in good)
+        caveat = "".join(_unresolved(r, done[r].get("verdict") or {}) + _loose(r, _json(folders[r], "target") or {})
+                         for r in good)
         return " ".join(take) + caveat + missed
     return ("No rice has met the 3 % criterion at 40 g yet: do not take the paper's EDEM values into LIGGGHTS (they give "
             "other angles there: [docs/paper-comparison.md](docs/paper-comparison.md)); calibrate your rice with "
@@ -264,19 +259,19 @@ def _advice(cols: Mapping[str, dict], folders: Mapping[str, Path]) -> str:
 LOOSE_WIDTH = 0.5
 
 
-def _loose(rice: str, final: dict) -> str:
-    """The README's caveat for a solved factor that the runs pin only loosely."""
-    iv = final.get("calibration_interval")
-    if not iv or iv.get("low") is None or not iv.get("holds_value", True):
+def _loose(rice: str, target: dict) -> str:
+    """The README's caveat for a solved factor that the CCD's runs pin only loosely."""
+    iv = target.get("interval")
+    if not iv or iv.get("low") is None:
         return ""
     width, value = iv["high"] - iv["low"], abs(iv["value"])
     if not (iv["low_open"] or iv["high_open"] or value == 0 or width > LOOSE_WIDTH * value):
         return ""
-    return (f" The runs pin {rice}'s {iv['factor']} only loosely: where the surface fitted to all of them still "
-            f"holds the target, it ranges over {iv['low']:.3g} to {iv['high']:.3g} (95 %) around "
-            f"{iv['value']:.4g}; the AOR test at these runs' seed scatter fixes it no closer. Where a machine "
-            f"simulation is sensitive to {iv['factor']}, try it across that range, or narrow it with more seeds a "
-            "CCD point or a second measurement (a discharge curve).")
+    return (f" The runs pin {rice}'s {iv['factor']} only loosely: where the CCD's surface still holds the target, "
+            f"it ranges over {iv['low']:.3g} to {iv['high']:.3g} (95 %) around its solution {iv['value']:.4g}; the "
+            f"AOR test at these runs' seed scatter fixes it no closer. Where a machine simulation is sensitive to "
+            f"{iv['factor']}, try it across that range, or narrow it with more seeds a CCD point or a second "
+            "measurement (a discharge curve).")
 
 
 def _unresolved(rice: str, verdict: dict) -> str:
