@@ -571,6 +571,25 @@ class TestChainSynthetic:
         ex = export_material(design, tmp_path / "m3", from_campaign=tmp_path / "part")
         assert ex.doc["provenance"].startswith("Calibrated by ricecal's campaign: verification")
 
+    def test_a_verification_at_the_closest_approach_is_refined_too(self, tmp_path, monkeypatch):
+        """Every stage's run stands 8 deg above the response at the verification seeds: the CCD's surface
+        does not reach the target, the closest approach is verified and misses (cause surface); its runs
+        in the fit bring the target inside the box, and the rounds move towards it."""
+        def biased(f, seed):
+            return _synthetic_aor(f, seed) + (0.0 if seed > 10000 else 8.0)
+
+        monkeypatch.setattr(C, "run_batch", SyntheticBatch(response=biased))
+        design = _design(tmp_path, verification={"replicates": 3, "refine": 2})
+        assert _run_campaign(design, None, 1, progress=False) == 0
+        out = tmp_path / "out" / "campaign"
+        target = json.loads((out / "target.json").read_text())
+        ver = json.loads((out / "verification.json").read_text())
+        assert not target["reached"] and "interval" not in target and ver["verdict"]["cause"] == "surface"
+        ref = json.loads((out / "refinement.json").read_text())
+        errors = [abs(r["rel_error_of_mean_pct"]) for r in ref["rounds"]]
+        assert ref["refined_rounds"] == 2 and all(b < a for a, b in zip(errors, errors[1:])), errors
+        assert ref["chosen"]["solved_for"] and ref["refit"]["n_rows"] == len(pd.read_csv(out / "ccd.csv")) + 3 * 2
+
     def test_refinement_seeds_beside_the_adaptive_search(self, tmp_path, monkeypatch):
         """With refine, a seeds list holds every round's; the adaptive verification takes the first replicates."""
         monkeypatch.setattr(C, "run_batch", SyntheticBatch(response=lambda f, s: _synthetic_aor(f, s) + 2.0 * (s > 10000)))

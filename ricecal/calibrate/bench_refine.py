@@ -4,8 +4,9 @@ A benchmark of the chain's last stages as ``campaigns/hwr.yaml`` runs them: the 
 alpha 0.5, 5 centre points) on the box the HWR path is expected to bracket, the quadratic fit,
 the point chosen by the campaign's rule (friction_rr nearest 0.5, solved for rolling_rr), five
 verification seeds judged by :func:`~ricecal.calibrate.verdict.verification_verdict`, and, on a
-miss inside the box, up to ``refine`` rounds of :func:`~ricecal.calibrate.plan.refit_with_runs`
-and :func:`~ricecal.calibrate.plan.choose_point` at five new seeds each: the chain's own
+miss (at the solution or at the surface's closest approach), up to ``refine`` rounds of
+:func:`~ricecal.calibrate.plan.refit_with_runs` and :func:`~ricecal.calibrate.plan.choose_point`
+at five new seeds each (:func:`~ricecal.calibrate.plan.refinement_rounds`): the chain's own
 functions, on a known response instead of LIGGGHTS (no run; 300 campaigns take about a minute).
 
 The response (:func:`hwr_like_aor`) rises with friction_rr and rolling_rr at the main effects
@@ -96,24 +97,17 @@ def one_campaign(realisation: int, noise_sd: float = 1.6, refine: int = 2, repli
     def refit(verified):
         return refit_with_runs(df, syms, [(ch, v["aor_deg"]) for ch, v in verified])
 
-    first = choose_point(refit([]), spec)
-    verified = []
-    if first["reached"]:
-        verified = [(first, verify(first, 1))]
-        if not verified[0][1]["verdict"]["passed"]:
-            verified, _ = refinement_rounds(spec, verified[0], refit, verify)
+    first = choose_point(refit([]), spec)       # the solution, or the surface's closest approach to the target
+    verified = [(first, verify(first, 1))]
+    if not verified[0][1]["verdict"]["passed"]:
+        verified, _ = refinement_rounds(spec, verified[0], refit, verify)
     verdicts = [v["verdict"] for _, v in verified]
     runs = len(df) + replicates * len(verified)
-    if not verdicts:
-        return {"realisation": realisation, "met_verification": False, "rounds": 0, "met": False,
-                "error_pct": np.nan, "first_error_pct": np.nan, "true_error_pct": np.nan,
-                "first_true_error_pct": np.nan, "runs": runs, "cause": "surface",
-                "interval_covers": np.nan, "interval_width": np.nan,
-                "final_interval_covers": np.nan, "final_interval_width": np.nan}
     last = verified[-1][0]
     # the same interval from the quadratic refitted with every verification run (what the chain does not
     # report: its coverage falls short of 95 %, the verified points being chosen on the same CCD runs)
-    final = calibration_interval(refit(verified), TARGET_DEG, last["coded"], last["solved_for"])
+    final = (calibration_interval(refit(verified), TARGET_DEG, last["coded"], last["solved_for"])
+             if last["reached"] else None)
     return {"realisation": realisation, "met_verification": verdicts[0]["passed"], "rounds": len(verdicts) - 1,
             "met": verdicts[-1]["passed"], "error_pct": verdicts[-1]["error_pct"],
             "first_error_pct": verdicts[0]["error_pct"], "true_error_pct": truths[-1],
@@ -134,7 +128,9 @@ def true_rolling_rr(friction_rr: float, bump: float = 0.0) -> float:
 def _coverage(prefix: str, interval: dict | None, friction_rr: float, bump: float) -> dict:
     """Whether a calibration interval holds the true rolling_rr at its friction_rr (an end at the
     box's edge counts as open), and its width (natural units)."""
-    if not interval or interval.get("low") is None:
+    if not interval:      # a closest approach: nothing solved for, no interval
+        return {f"{prefix}interval_covers": np.nan, f"{prefix}interval_width": np.nan}
+    if interval.get("low") is None:
         return {f"{prefix}interval_covers": False, f"{prefix}interval_width": np.nan}
     truth = true_rolling_rr(friction_rr, bump)
     lo = -math.inf if interval["low_open"] else interval["low"]

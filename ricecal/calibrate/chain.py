@@ -498,7 +498,7 @@ def _run_chain(chain: Chain, spec: CampaignSpec, say: Callable[[str], None]) -> 
           f"relative error {', '.join(f'{x:.2f}' for x in v['rel_error_pct'])} % "
           f"(mean {v['mean_rel_error_pct']:.2f} %, max {v['max_rel_error_pct']:.2f} %)"
           f"\n  3 % criterion on the mean: {v['verdict']['sentence']}")
-    if spec.refine and not v["verdict"]["passed"] and chosen["reached"]:
+    if spec.refine and not v["verdict"]["passed"]:    # also at a closest approach: its runs may bring the target in
         r = chain.refinement(chosen, v)
         for row in r["rounds"][1:]:
             say(f"refinement round {row['round']}: " + ", ".join(f"{k} = {row[k]:.4g}" for k in chosen["natural"])

@@ -102,8 +102,8 @@ takes about {{ s5.needed }} runs at this scatter (sd {{ s5.sd }}&deg; a run).{% 
 {% if s5.fig %}<img src="{{ s5.fig }}" alt="verification">{% endif %}{% endif %}{% if s6 %}
 
 <h2>6. Refinement (beyond the paper)</h2>
-<p>The verification missed the 3 % criterion inside the CCD box, so its runs joined the quadratic fit, the
-target was solved again by the same rule and the new point verified on new seeds, up to
+<p>The verification missed the 3 % criterion, so its runs joined the quadratic fit as data, the target
+was solved again inside the CCD box by the same rule and the new point verified on new seeds, up to
 {{ s6.refine }} round(s) (<code>campaign.verification.refine</code>). Round 1 is the verification above.</p>
 {{ s6.rounds }}
 {% if s6.table %}{{ s6.table }}

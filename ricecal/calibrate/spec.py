@@ -273,9 +273,11 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     note("campaign.verification.seeds", "list", item="integer", default="primes > 10000",
          note="one per replicate (with refine: replicates x (1 + refine), each round the next replicates)")
     note("campaign.verification.refine", "integer", default=0, lo=0, hi=5,
-         note="rounds of refinement when the verification misses the 3 % criterion inside the CCD box: the "
-              "verification runs join the quadratic fit, the target is solved again by campaign.choose and the "
-              "new point verified on new seeds (beyond the paper; 0: the paper's chain)")
+         note="rounds of refinement when the verification misses the 3 % criterion (at the chosen point or at "
+              "the surface's closest approach): the verification runs join the quadratic fit, the target is "
+              "solved again inside the CCD box by campaign.choose and the new point verified on new seeds; "
+              "they stop when the refitted surface does not reach the target (beyond the paper; 0: the "
+              "paper's chain)")
     note("campaign.jam_retry", "mapping", default="{max_taps: 10}", note="false: no retry")
     note("campaign.retry_failed", "boolean", default=False)
     note("campaign.retry_unstable", "boolean", default=True,
