@@ -471,11 +471,19 @@ def _to_come(spec: CampaignSpec, design: Design, done: dict, current: str | None
 
 
 def _replay(design: Design, spec: CampaignSpec):
-    """The chain replayed on the stored runs (as ``ricecal report``) into a temporary folder."""
+    """The chain replayed on the stored runs (as ``ricecal report``) into a temporary folder; what the
+    analysis warns of on the way (a PB design made unbalanced by an excluded run) is the report's to
+    say, not the status's, and is not logged here."""
     from ricecal.calibrate.chain import replay
 
-    with tempfile.TemporaryDirectory(prefix="ricecal-status-") as tmp:
-        return replay(design, spec, Path(tmp) / "report", mesh_root=Path(tmp))
+    quiet = logging.getLogger("ricecal.calibrate.analysis")
+    level = quiet.level
+    quiet.setLevel(logging.ERROR)
+    try:
+        with tempfile.TemporaryDirectory(prefix="ricecal-status-") as tmp:
+            return replay(design, spec, Path(tmp) / "report", mesh_root=Path(tmp))
+    finally:
+        quiet.setLevel(level)
 
 
 def status(design: Design, proc_locks: Path = PROC_LOCKS) -> Status:
