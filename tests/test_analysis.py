@@ -31,6 +31,7 @@ import pytest
 from scipy import stats
 
 from ricecal.calibrate import analysis as A
+from ricecal.calibrate import target as T
 from ricecal.calibrate import verdict as V
 from ricecal.calibrate.doe import PAPER_CCD_LEVELS, PAPER_FACTORS, paper_ccd
 from ricecal.errors import InputError
@@ -249,7 +250,7 @@ def test_ccd_result_api():
 
 def test_solve_target_hwr_paper_point_is_not_on_the_curve():
     f = _fit("HWR")
-    s = A.solve_target(f, 32.38)
+    s = T.solve_target(f, 32.38)
     np.testing.assert_allclose(s.curve.predicted, 32.38, atol=1e-9)
     assert s.curve.X5.between(-1, 1).all() and s.curve.X6.between(-1, 1).all()
     assert {"branch", "X5", "X6", "friction_rr", "rolling_rr", "predicted"} <= set(s.curve.columns)
@@ -261,11 +262,11 @@ def test_solve_target_hwr_paper_point_is_not_on_the_curve():
     d = np.hypot(s.curve.X5 - 0.0, s.curve.X6 - (0.0146 - 0.015) / 0.015)
     assert d.min() > 0.1  # coded distance from the paper's point to the 32.38 curve
     with pytest.raises(InputError, match="no solution"):  # nothing at friction_rr = 0.5
-        A.solve_target(f, 32.38, bounds={"X5": (0, 0)})
-    near = A.solve_target(f, 32.38, closest_to={"friction_rr": 0.5}).point.iloc[0]
+        T.solve_target(f, 32.38, bounds={"X5": (0, 0)})
+    near = T.solve_target(f, 32.38, closest_to={"friction_rr": 0.5}).point.iloc[0]
     assert near.friction_rr == pytest.approx(0.4945, abs=1e-3) and near.rolling_rr < 0.005
     # the paper's HWR point is the friction_rr = 0.5 solution for a target of 33.38
-    alt = A.solve_target(f, 33.38, closest_to={"friction_rr": 0.5}).point.iloc[0]
+    alt = T.solve_target(f, 33.38, closest_to={"friction_rr": 0.5}).point.iloc[0]
     assert (alt.friction_rr, round(alt.rolling_rr, 4)) == (0.5, 0.0146)
     json.dumps(s.to_dict())
     assert "closest to the design centre" in s.to_text()
@@ -274,13 +275,13 @@ def test_solve_target_hwr_paper_point_is_not_on_the_curve():
 def test_solve_target_dwr_paper_point_is_on_the_curve():
     f = _fit("DWR")
     assert f.predict({"friction_rr": 0.55, "rolling_rr": 0.0258}, natural=True)[0] == pytest.approx(33.46, abs=0.005)
-    p = A.solve_target(f, 33.46, closest_to={"friction_rr": 0.55}).point.iloc[0]
+    p = T.solve_target(f, 33.46, closest_to={"friction_rr": 0.55}).point.iloc[0]
     assert (p.friction_rr, round(p.rolling_rr, 4)) == (0.55, 0.0258)
-    c = A.solve_target(f, 33.46).point.iloc[0]
+    c = T.solve_target(f, 33.46).point.iloc[0]
     assert (round(c.friction_rr, 3), round(c.rolling_rr, 4)) == (0.549, 0.0258)
-    lo = A.solve_target(f, 33.46, minimise=lambda z: z["X6"]).point.iloc[0]
+    lo = T.solve_target(f, 33.46, minimise=lambda z: z["X6"]).point.iloc[0]
     assert lo.predicted == pytest.approx(33.46) and lo.X6 == pytest.approx(-0.7989, abs=1e-3)
-    other = A.solve_target(f, 33.46, minimise=_fit("HWR"))
+    other = T.solve_target(f, 33.46, minimise=_fit("HWR"))
     assert "minimum of HWR" in other.rule
 
 
@@ -303,8 +304,8 @@ def test_calibration_interval_of_the_paper_dwr_point():
     little about the quadratic): where its 95 %
     interval of the mean holds 33.46 deg, checked at the ends against the band computed by hand."""
     f = _fit("DWR")
-    p = A.solve_target(f, 33.46, closest_to={"friction_rr": 0.55}).point.iloc[0]
-    iv = A.calibration_interval(f, 33.46, {"X5": p.X5, "X6": p.X6}, "X6")
+    p = T.solve_target(f, 33.46, closest_to={"friction_rr": 0.55}).point.iloc[0]
+    iv = T.calibration_interval(f, 33.46, {"X5": p.X5, "X6": p.X6}, "X6")
     assert (iv["factor"], iv["symbol"], iv["n_rows"], iv["level"]) == ("rolling_rr", "X6", 13, 0.95)
     assert (round(iv["low"], 4), round(iv["high"], 4)) == (0.0241, 0.0272) and iv["low"] < iv["value"] < iv["high"]
     assert not iv["low_open"] and not iv["high_open"]
@@ -315,18 +316,18 @@ def test_calibration_interval_of_the_paper_dwr_point():
     assert holds.tolist() == [True, False, True, False]
     # the HWR surface at friction_rr 0.5 reaches 32.38 only near rolling_rr 0: the interval runs to the box's edge
     h = _fit("HWR")
-    q = A.solve_target(h, 32.38, closest_to={"friction_rr": 0.5}).point.iloc[0]
-    hv = A.calibration_interval(h, 32.38, {"X5": q.X5, "X6": q.X6}, "X6")
+    q = T.solve_target(h, 32.38, closest_to={"friction_rr": 0.5}).point.iloc[0]
+    hv = T.calibration_interval(h, 32.38, {"X5": q.X5, "X6": q.X6}, "X6")
     assert hv["low_open"] and hv["low"] == 0.0 and not hv["high_open"] and hv["high"] > hv["value"]
     # a point the interval does not hold (as after runs that moved the surface): the nearest part of it
-    away = A.calibration_interval(f, 33.46, {"X5": p.X5, "X6": -1.0}, "X6")
+    away = T.calibration_interval(f, 33.46, {"X5": p.X5, "X6": -1.0}, "X6")
     assert not away["holds_value"] and (away["low"], away["high"]) == (iv["low"], iv["high"])
     assert "not at 0.015, the verified point" in V.interval_words(away)
-    none = A.calibration_interval(f, 60.0, {"X5": p.X5, "X6": p.X6}, "X6")      # held nowhere on the line
+    none = T.calibration_interval(f, 60.0, {"X5": p.X5, "X6": p.X6}, "X6")      # held nowhere on the line
     assert none["low"] is None and none["high"] is None and not none["holds_value"]
     assert V.interval_words(none).startswith("none: the surface's 95 % interval of the mean (13 runs) holds")
     with pytest.raises(InputError, match="solve_for 'X9'"):
-        A.calibration_interval(f, 33.46, {"X5": 0.0, "X6": 0.0}, "X9")
+        T.calibration_interval(f, 33.46, {"X5": 0.0, "X6": 0.0}, "X9")
     assert V.interval_words(iv) == "rolling_rr 0.0241 to 0.0272 (95 %, 13 runs)"
     assert V.interval_words(hv).endswith("; at the CCD box's low edge: the runs do not bound it there)")
 

@@ -304,7 +304,7 @@ def reference_point(factors, closest_to: dict) -> tuple[np.ndarray, np.ndarray, 
     """Coded reference and weights of ``campaign.choose.closest_to`` in a searched box.
 
     Factors the mapping names get weight 1 at their coded value, the others weight 1e-6 at the
-    centre (as the chain's :func:`ricecal.calibrate.analysis.solve_target`); an empty mapping
+    centre (as the chain's :func:`ricecal.calibrate.target.solve_target`); an empty mapping
     weighs every factor at the centre. Returns ``(ref, weight, notes)``; names outside the box
     are noted and ignored.
     """

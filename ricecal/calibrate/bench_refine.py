@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 
 from ricecal.calibrate.doe import central_composite
-from ricecal.calibrate.analysis import calibration_interval
+from ricecal.calibrate.target import calibration_interval
 from ricecal.calibrate.plan import RESPONSE, choose_point, refinement_rounds, refit_with_runs
 from ricecal.calibrate.spec import parse_campaign
 from ricecal.calibrate.verdict import verification_verdict

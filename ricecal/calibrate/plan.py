@@ -11,7 +11,8 @@ from typing import Callable, Mapping
 import numpy as np
 import pandas as pd
 
-from ricecal.calibrate.analysis import CCDResult, calibration_interval, fit_ccd, solve_target
+from ricecal.calibrate.analysis import CCDResult, fit_ccd
+from ricecal.calibrate.target import calibration_interval, solve_target
 from ricecal.calibrate.doe import PAPER_FACTORS, path_value, verification_design
 from ricecal.calibrate.spec import CampaignSpec
 from ricecal.errors import CampaignStop, ConfigError, InputError
@@ -236,7 +237,7 @@ def choose_point(fit, spec: CampaignSpec) -> dict:
 
 
 def _interval(fit, target: float, coded: Mapping[str, float], solve_for: str | None) -> dict | None:
-    """:func:`~ricecal.calibrate.analysis.calibration_interval` of the solved factor, or None
+    """:func:`~ricecal.calibrate.target.calibration_interval` of the solved factor, or None
     where the fit cannot give one (no statsmodels model, e.g. a fit rebuilt from a table)."""
     if solve_for is None or getattr(fit, "model", None) is None:
         return None

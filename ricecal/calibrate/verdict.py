@@ -194,7 +194,7 @@ def verification_verdict(values, target: float, predicted: float, reached: bool 
 
 
 def interval_words(interval: dict | None, digits: int = 3) -> str:
-    """A calibration interval (:func:`~ricecal.calibrate.analysis.calibration_interval`) in words.
+    """A calibration interval (:func:`~ricecal.calibrate.target.calibration_interval`) in words.
 
     >>> interval_words({"factor": "rolling_rr", "low": 0.0, "high": 0.0837, "low_open": True,
     ...                 "high_open": False, "level": 0.95, "n_rows": 13})
