@@ -273,6 +273,20 @@ def _design(tmp_path, **campaign):
     return load_design(write_design(tmp_path, base="ci.yaml", seeds=[1, 2], campaign=camp))
 
 
+def _biased_campaign(tmp_path, monkeypatch, at_verification: float, refine: int, at_stages: float = 0.0):
+    """The synthetic chain with 3 verification replicates and ``refine`` rounds, its response raised by
+    ``at_verification`` deg at the verification seeds (primes > 10000) and by ``at_stages`` at every
+    stage's; returns the design, the campaign folder and its verification.json."""
+    def biased(f, seed):
+        return _synthetic_aor(f, seed) + (at_verification if seed > 10000 else at_stages)
+
+    monkeypatch.setattr(C, "run_batch", SyntheticBatch(response=biased))
+    design = _design(tmp_path, verification={"replicates": 3, "refine": refine})
+    assert _run_campaign(design, None, 1, progress=False) == 0
+    out = tmp_path / "out" / "campaign"
+    return design, out, json.loads((out / "verification.json").read_text())
+
+
 class TestChainSynthetic:
     def test_whole_chain_jam_exclusion_and_rerun_runs_nothing(self, tmp_path, monkeypatch, capsys):
         jam = (lambda sp: sp.factors.friction_rr > 0.9 and sp.factors.rolling_rr > 0.1
@@ -515,14 +529,7 @@ class TestChainSynthetic:
         """The response at the verification seeds (primes > 10000) stands 2 deg above the surface the
         stages saw: the paper's verification misses (cause model), each refinement round refits with
         the verification runs, solves again and moves the point so that the error of the mean falls."""
-        def biased(f, seed):
-            return _synthetic_aor(f, seed) + (2.0 if seed > 10000 else 0.0)
-
-        monkeypatch.setattr(C, "run_batch", SyntheticBatch(response=biased))
-        design = _design(tmp_path, verification={"replicates": 3, "refine": 3})
-        assert _run_campaign(design, None, 1, progress=False) == 0
-        out = tmp_path / "out" / "campaign"
-        ver = json.loads((out / "verification.json").read_text())
+        design, out, ver = _biased_campaign(tmp_path, monkeypatch, 2.0, refine=3)
         assert not ver["verdict"]["passed"] and ver["verdict"]["cause"] == "model"
         assert "round" not in ver and ver["seeds"] == [10007, 10009, 10037]      # the paper's verification, as before
         ref = json.loads((out / "refinement.json").read_text())
@@ -575,15 +582,8 @@ class TestChainSynthetic:
         """Every stage's run stands 8 deg above the response at the verification seeds: the CCD's surface
         does not reach the target, the closest approach is verified and misses (cause surface); its runs
         in the fit bring the target inside the box, and the rounds move towards it."""
-        def biased(f, seed):
-            return _synthetic_aor(f, seed) + (0.0 if seed > 10000 else 8.0)
-
-        monkeypatch.setattr(C, "run_batch", SyntheticBatch(response=biased))
-        design = _design(tmp_path, verification={"replicates": 3, "refine": 2})
-        assert _run_campaign(design, None, 1, progress=False) == 0
-        out = tmp_path / "out" / "campaign"
+        _, out, ver = _biased_campaign(tmp_path, monkeypatch, 0.0, refine=2, at_stages=8.0)
         target = json.loads((out / "target.json").read_text())
-        ver = json.loads((out / "verification.json").read_text())
         assert not target["reached"] and "interval" not in target and ver["verdict"]["cause"] == "surface"
         ref = json.loads((out / "refinement.json").read_text())
         errors = [abs(r["rel_error_of_mean_pct"]) for r in ref["rounds"]]
