@@ -141,3 +141,11 @@ def test_the_readme_says_which_factors_the_chain_moved_and_why():
     assert moved_factors(_screening(["friction_rr", "rolling_rr"], "the 2 largest |effect|", p)) == \
         "X5, X6 (the 2 largest |effect|; X2 significant but held)"
     assert moved_factors({}) == "—"
+
+
+def test_a_solution_not_verified_yet_says_so(tmp_path):
+    from ricecal.paper.calibrated import _factor_rows
+
+    rows = _factor_rows("HWR", tmp_path, {"friction_rr": 0.5, "rolling_rr": 0.0213}, verified=False)
+    assert rows["rolling_rr (X6)"] == "0.0213, the surface's solution, to be verified (EDEM 0.0146)"
+    assert _factor_rows("HWR", tmp_path, {"friction_rr": 0.5}, verified=True)["friction_rr (X5)"] == "0.5 (EDEM 0.5)"

@@ -110,9 +110,11 @@ def moved_factors(screening: Mapping, alpha: float = 0.05) -> str:
 PAPER_CALIBRATED = ("friction_rr", "rolling_rr")
 
 
-def _factor_rows(rice: str, folder: Path, calibrated: Mapping[str, float]) -> dict[str, str]:
+def _factor_rows(rice: str, folder: Path, calibrated: Mapping[str, float], verified: bool = True) -> dict[str, str]:
     """A row per factor the paper calibrated (X5, X6) or the chain moves: ricecal's value (or the one
-    it holds) and the paper's EDEM value (its calibrated X5, X6; a Table 3 mean for the others)."""
+    it holds) and the paper's EDEM value (its calibrated X5, X6; a Table 3 mean for the others).
+    Before the verification has finished (``verified`` False) a value is the surface's solution
+    and says so."""
     edem = dict(zip(PAPER_CALIBRATED, VERIFICATION_POINT[rice]))
     screening = _json(folder, "screening") or {}
     moving = list(calibrated) or list(screening.get("selected", []))
@@ -121,7 +123,7 @@ def _factor_rows(rice: str, folder: Path, calibrated: Mapping[str, float]) -> di
     for key in dict.fromkeys([*PAPER_CALIBRATED, *moving]):
         f = FACTOR_BY_KEY[key]
         if key in calibrated:
-            mine = f"{calibrated[key]:.4g}"
+            mine = f"{calibrated[key]:.4g}" + ("" if verified else ", the surface's solution, to be verified")
         elif key in moving:
             mine = "to be calibrated"
         elif key in held:
@@ -164,7 +166,7 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
     calibrated = target.get("natural", {})
     if ref:   # the refined point's values of the factors the target solved for
         calibrated = {k: ref["point"][k] for k in calibrated if k in ref.get("point", {})}
-    col.update(_factor_rows(rice, folder, calibrated))
+    col.update(_factor_rows(rice, folder, calibrated, verified=bool(ver)))
     col["calibration interval of the solved factor"] = _interval_cell(target)
     iv, az = ver.get("interval") or {}, ver.get("azimuthal") or {}
     if ver:
