@@ -87,7 +87,7 @@ def moved_factors(screening: Mapping, alpha: float = 0.05) -> str:
     selected = list(screening.get("selected") or [])
     if not selected:
         return "—"
-    sym = {f.key: f.symbol for f in FACTOR_BY_KEY.values()}
+    sym = {k: f.symbol for k, f in FACTOR_BY_KEY.items()}
     table = (screening.get("pb") or {}).get("table") or []
     sig = [r["key"] for r in table if r.get("p") is not None and r["p"] < alpha]
     added = [sym[k] for k in selected if k not in sig]
