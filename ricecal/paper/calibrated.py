@@ -72,9 +72,10 @@ def _status(folder: Path) -> str:
     return head + (f"{STAGE_WORDS[stage]} {have} of {len(mine)} runs" if len(mine) else f"{STAGE_WORDS[stage]} next")
 
 
-def _significant(effects: pd.DataFrame, p_col: str, alpha: float = 0.05) -> str:
-    sig = effects.loc[effects[p_col] < alpha, "factor"]
-    return ", ".join(sig) or "none"
+def significant_keys(screening: Mapping, alpha: float = 0.05) -> list[str]:
+    """The factor keys of ``screening.json``'s Plackett-Burman table with p < ``alpha``, in its order."""
+    table = (screening.get("pb") or {}).get("table") or []
+    return [r["key"] for r in table if r.get("p") is not None and r["p"] < alpha]
 
 
 def moved_factors(screening: Mapping, alpha: float = 0.05) -> str:
@@ -88,8 +89,7 @@ def moved_factors(screening: Mapping, alpha: float = 0.05) -> str:
     if not selected:
         return "—"
     sym = {k: f.symbol for k, f in FACTOR_BY_KEY.items()}
-    table = (screening.get("pb") or {}).get("table") or []
-    sig = [r["key"] for r in table if r.get("p") is not None and r["p"] < alpha]
+    sig = significant_keys(screening, alpha)
     added = [sym[k] for k in selected if k not in sig]
     held = [sym[k] for k in sig if k not in selected]
     rule = str(screening.get("rule", ""))
@@ -197,12 +197,12 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
         col["verification AOR, azimuthal mean"] = "—"
     edem = VERIFICATION_AOR_DEG[rice]
     col["the paper's EDEM verification"] = f"{sum(edem) / len(edem):.2f}° ({len(edem)} runs)"
-    eff = _csv(folder, "screening_effects.csv")
+    screening = _json(folder, "screening") or {}
     t5 = packaged("paper_table5.csv")
-    paper_sig = _significant(t5, f"{rice}_p")
-    col["PB: significant factors (p < 0.05)"] = (
-        f"{_significant(eff, 'p')} (paper: {paper_sig})" if eff is not None else f"— (paper: {paper_sig})")
-    col["factors the chain went on with"] = moved_factors(_json(folder, "screening") or {})
+    paper_sig = ", ".join(t5.loc[t5[f"{rice}_p"] < 0.05, "factor"]) or "none"
+    sig = ", ".join(FACTOR_BY_KEY[k].symbol for k in significant_keys(screening)) or "none"
+    col["PB: significant factors (p < 0.05)"] = f"{sig if screening else '—'} (paper: {paper_sig})"
+    col["factors the chain went on with"] = moved_factors(screening)
     ccd = (_json(folder, "ccd") or {}).get("fit") or {}
     an = _csv(folder, "ccd_anova.csv")
     t9 = packaged("paper_table9.csv").set_index("source")
