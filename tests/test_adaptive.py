@@ -131,7 +131,7 @@ def test_compare_strategies_rows():
     assert list(t["verdict"]) == ["", ""]                    # stages without a verdict leave the cell empty
     stages["verification"]["verdict"] = {"passed": False, "over_pct": 1.26, "cause": "scatter"}
     stages["adaptive"]["verification"]["verdict"] = {"passed": True, "over_pct": 0.0, "cause": None}
-    assert list(compare_strategies(stages, {}, 32.38, spec)["verdict"]) == ["missed by 1.26 points (scatter)", "met"]
+    assert list(compare_strategies(stages, {}, 32.38, spec)["verdict"]) == ["missed by 1.26 points: the target within the runs' scatter", "met"]
     # factors picked from the screening: the adaptive search is charged the screening's 8 runs too
     after = parse_campaign({"target_aor_deg": 32.38, "strategy": "both",
                             "adaptive": {**ADAPTIVE, "after_screening": True}}, "c.yaml").adaptive

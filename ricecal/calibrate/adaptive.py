@@ -570,11 +570,21 @@ SCATTER_ALPHA = 0.05
 CHAIN_STAGES = ("screening", "steepest_ascent", "ccd", "verification")
 
 
+#: A missed verification's ``cause`` (:func:`~ricecal.calibrate.verdict.verification_verdict`) in a table cell.
+CAUSE_WORDS = {"surface": "the surface does not reach the target",
+               "scatter": "the target within the runs' scatter",
+               "model": "the model off there by more than the scatter"}
+
+
 def _verdict_cell(verdict: dict | None) -> str:
-    """``met`` or ``missed by 6.12 points (model)``: the 3 % criterion on the mean, for a table cell."""
+    """``met`` or ``missed by 6.12 points: the model off there ...``: the 3 % criterion on the mean,
+    for a table cell."""
     if not verdict:
         return ""
-    return "met" if verdict["passed"] else f"missed by {verdict['over_pct']:.2f} points ({verdict['cause']})"
+    if verdict["passed"]:
+        return "met"
+    cause = verdict.get("cause")
+    return f"missed by {verdict['over_pct']:.2f} points" + (f": {CAUSE_WORDS.get(cause, cause)}" if cause else "")
 
 
 def compare_strategies(stages: dict, sims: dict[str, int], target: float, spec: AdaptiveSpec | None) -> pd.DataFrame:

@@ -288,7 +288,7 @@ def _unresolved(rice: str, verdict: dict) -> str:
 
 
 def _strategy_cell(r) -> str:
-    """``adaptive 35 / +9.50 % (missed by 6.50 points (model))``: a strategies.csv row, signed error."""
+    """``adaptive 35 / +9.50 % (missed by 6.50 points: the model off there ...)``: a strategies.csv row, signed error."""
     signed = (r.mean_aor_deg - r.target_aor_deg) / r.target_aor_deg * 100
     verdict = getattr(r, "verdict", "")
     return f"{r.strategy} {int(r.simulations)} / {signed:+.2f} %" + (f" ({verdict})" if isinstance(verdict, str)
