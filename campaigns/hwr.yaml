@@ -1,10 +1,12 @@
 # The paper's calibration chain for Huanghuazhan white rice (HWR) at full scale: 40 g through a
 # funnel with a 50 mm tube and a 15 mm outlet 50 mm above a stainless-steel plate; grain: Table 1
-# means, 9-sphere clump. One full run takes ~25-45 min on one core; the chain is 20 + 6 + 13 + 5
-# runs (fewer when CCD points coincide with path steps): ~10-16 h on 2 cores. A rerun continues
-# where it stopped. Don't run it in CI; campaigns/quick.yaml and ci.yaml are the small versions.
-# Time step: the default dt_fraction 0.25 (since 2026-12-13; at 0.5, 2 of 28 full-scale runs with
-# the paper's clumps blew up: docs/paper-comparison.md). That doubles the wall times above.
+# means, 9-sphere clump. The chain is 20 + 6 + 13 + 5 runs (fewer
+# when CCD points coincide with path steps) and up to 10 refinement runs. Measured in the committed
+# campaign (docs/calibration/hwr/runs.csv, time step dt_fraction 0.25): 15-91 min of one core a
+# run (median 19; the long ones are the screening's high-friction runs, where the grains hang up
+# in the outlet and the funnel is tapped), ~22 core-hours for the chain: ~11 h on 2 cores. A rerun
+# continues where it stopped. Don't run it in CI; campaigns/quick.yaml and ci.yaml are the small
+# versions. (At dt_fraction 0.5, 2 of 28 full-scale runs blew up: docs/paper-comparison.md.)
 #
 # Campaign schema (ricecal.campaign; every key optional except target_aor_deg):
 #   target_aor_deg        physical AOR, deg (HWR 32.38)
