@@ -77,7 +77,8 @@ calibration-records:
 	  while ricecal archive campaigns/$$c.yaml docs/calibration/$$c/runs | grep -qv '^0 run record'; do \
 	    ricecal report campaigns/$$c.yaml --out docs/calibration/$$c || exit 1; \
 	  done; \
-	  if grep -q '"rel_error_of_mean_pct"' docs/calibration/$$c/verification.json 2>/dev/null; then \
+	  if grep -q '"rel_error_of_mean_pct"' docs/calibration/$$c/verification.json 2>/dev/null && \
+	     ! grep -q '"stopped": true' docs/calibration/$$c/refinement.json 2>/dev/null; then \
 	    ricecal export campaigns/$$c.yaml --from-campaign docs/calibration/$$c \
 	      --out docs/calibration/$$c/material >/dev/null || exit 1; fi; \
 	done; \

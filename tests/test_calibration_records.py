@@ -59,12 +59,16 @@ def test_committed_records_regenerate_the_committed_tables(folder, tmp_path, mon
 
 @pytest.mark.parametrize("folder", RECORDS, ids=[p.name for p in RECORDS])
 def test_a_verified_campaign_commits_its_material_as_export_writes_it(folder, tmp_path):
-    """Once the verification finished, material/ holds `ricecal export --from-campaign` of the records."""
+    """Once the verification (and its refinement, where one runs) finished, material/ holds
+    `ricecal export --from-campaign` of the records."""
     from ricecal.calibrate.export import export_material
 
-    ver = json.loads((folder / "verification.json").read_text()) if (folder / "verification.json").is_file() else {}
-    if "rel_error_of_mean_pct" not in ver:
-        assert not (folder / "material").exists(), "material/ of an unverified campaign"
+    def stage(name):
+        path = folder / f"{name}.json"
+        return json.loads(path.read_text()) if path.is_file() else {}
+
+    if "rel_error_of_mean_pct" not in stage("verification") or stage("refinement").get("stopped"):
+        assert not (folder / "material").exists(), "material/ of a campaign whose verification is not finished"
         return
     ex = export_material(load_design(ROOT / "campaigns" / f"{folder.name}.yaml"), tmp_path, from_campaign=folder)
     for path in (ex.include, ex.clump, ex.json):
@@ -144,8 +148,26 @@ def test_the_readme_says_which_factors_the_chain_moved_and_why():
 
 
 def test_a_solution_not_verified_yet_says_so(tmp_path):
-    from ricecal.paper.calibrated import _factor_rows
+    from ricecal.paper.calibrated import _factor_rows, _value_note
 
-    rows = _factor_rows("HWR", tmp_path, {"friction_rr": 0.5, "rolling_rr": 0.0213}, verified=False)
+    rows = _factor_rows("HWR", tmp_path, {"friction_rr": 0.5, "rolling_rr": 0.0213}, _value_note(tmp_path))
     assert rows["rolling_rr (X6)"] == "0.0213, the surface's solution, to be verified (EDEM 0.0146)"
-    assert _factor_rows("HWR", tmp_path, {"friction_rr": 0.5}, verified=True)["friction_rr (X5)"] == "0.5 (EDEM 0.5)"
+    assert _factor_rows("HWR", tmp_path, {"friction_rr": 0.5})["friction_rr (X5)"] == "0.5 (EDEM 0.5)"
+
+
+def test_a_value_whose_verification_missed_says_so_and_whether_a_refinement_runs(tmp_path):
+    import json
+
+    from ricecal.paper.calibrated import _value_note
+
+    def put(name, doc):
+        (tmp_path / f"{name}.json").write_text(json.dumps(doc))
+
+    put("verification", {"rel_error_of_mean_pct": 6.18, "verdict": {"error_pct": 6.18, "passed": False}})
+    assert _value_note(tmp_path) == ", its verification missed 3 % (below)"
+    put("refinement", {"stage": "refinement", "stopped": True, "not_run": 5})
+    assert _value_note(tmp_path) == ", its verification missed 3 %; a refinement is under way"
+    put("refinement", {"mean_aor_deg": 33.1, "refined_rounds": 1, "verdict": {"error_pct": -3.4}})
+    assert _value_note(tmp_path) == ", its verification missed 3 % (below)"
+    put("refinement", {"mean_aor_deg": 32.9, "refined_rounds": 1, "verdict": {"error_pct": 1.6}})
+    assert _value_note(tmp_path) == ""

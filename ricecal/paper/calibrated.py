@@ -110,11 +110,28 @@ def moved_factors(screening: Mapping, alpha: float = 0.05) -> str:
 PAPER_CALIBRATED = ("friction_rr", "rolling_rr")
 
 
-def _factor_rows(rice: str, folder: Path, calibrated: Mapping[str, float], verified: bool = True) -> dict[str, str]:
+#: What a calibrated value's cell adds before its verification met the criterion (:func:`_value_note`).
+UNVERIFIED = ", the surface's solution, to be verified"
+
+
+def _value_note(folder: Path) -> str:
+    """What a calibrated value's cell says beside it: nothing once verified within 3 %; else that
+    it is the surface's solution not verified yet, or that its verification missed (and whether
+    a refinement is under way)."""
+    final = _final(folder)
+    if not final:
+        return UNVERIFIED
+    err = (final.get("verdict") or {}).get("error_pct", final.get("rel_error_of_mean_pct", math.nan))
+    if abs(err) <= CRITERION_PCT:
+        return ""
+    pending = (_json(folder, "refinement") or {}).get("stopped")
+    return ", its verification missed 3 %" + ("; a refinement is under way" if pending else " (below)")
+
+
+def _factor_rows(rice: str, folder: Path, calibrated: Mapping[str, float], note: str = "") -> dict[str, str]:
     """A row per factor the paper calibrated (X5, X6) or the chain moves: ricecal's value (or the one
     it holds) and the paper's EDEM value (its calibrated X5, X6; a Table 3 mean for the others).
-    Before the verification has finished (``verified`` False) a value is the surface's solution
-    and says so."""
+    ``note`` follows a calibrated value (:func:`_value_note`: not verified yet, or missed)."""
     edem = dict(zip(PAPER_CALIBRATED, VERIFICATION_POINT[rice]))
     screening = _json(folder, "screening") or {}
     moving = list(calibrated) or list(screening.get("selected", []))
@@ -123,7 +140,7 @@ def _factor_rows(rice: str, folder: Path, calibrated: Mapping[str, float], verif
     for key in dict.fromkeys([*PAPER_CALIBRATED, *moving]):
         f = FACTOR_BY_KEY[key]
         if key in calibrated:
-            mine = f"{calibrated[key]:.4g}" + ("" if verified else ", the surface's solution, to be verified")
+            mine = f"{calibrated[key]:.4g}{note}"
         elif key in moving:
             mine = "to be calibrated"
         elif key in held:
@@ -166,7 +183,7 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
     calibrated = target.get("natural", {})
     if ref:   # the refined point's values of the factors the target solved for
         calibrated = {k: ref["point"][k] for k in calibrated if k in ref.get("point", {})}
-    col.update(_factor_rows(rice, folder, calibrated, verified=bool(ver)))
+    col.update(_factor_rows(rice, folder, calibrated, _value_note(folder)))
     col["calibration interval of the solved factor"] = _interval_cell(target)
     iv, az = ver.get("interval") or {}, ver.get("azimuthal") or {}
     if ver:
@@ -177,9 +194,10 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
             f"(95 %, {iv.get('n', len(ver.get('aor_deg', [])))} seeds)")
         unresolved = ""
         if v.get("resolved") is False:      # how many seeds would settle it: the sentence under the table
-            side = "inside" if abs(err) <= CRITERION_PCT else "outside"
-            inside = f", {v['edge_margin_deg']:.2f}° {side} the edge" if "edge_margin_deg" in v else ""
-            unresolved = f"{inside}; its 95 % interval reaches beyond ±3 %"
+            within = abs(err) <= CRITERION_PCT
+            inside = (f", {v['edge_margin_deg']:.2f}° {'inside' if within else 'outside'} the edge"
+                      if "edge_margin_deg" in v else "")
+            unresolved = f"{inside}; its 95 % interval reaches {'beyond' if within else 'back within'} ±3 %"
         col["error of the mean vs physical"] = (f"{err:+.2f} % ({'within' if abs(err) <= CRITERION_PCT else 'outside'}"
                                                 f" 3 %{unresolved})")
         col["verification AOR, azimuthal mean"] = f"{_num(az.get('mean'), '.2f')}°"
@@ -232,6 +250,8 @@ def _advice(cols: Mapping[str, dict], folders: Mapping[str, Path]) -> str:
     done = {r: _final(folders[r]) for r in cols}
     good = [r for r, v in done.items() if v and abs(v["rel_error_of_mean_pct"]) <= CRITERION_PCT]
     missed = " ".join(f"{r}: the 3 % criterion on the mean was {v['verdict']['sentence']}."
+                      + (" The refinement (these runs in the fit, the target solved again, verified on new seeds) is "
+                         "under way." if (_json(folders[r], "refinement") or {}).get("stopped") else "")
                       for r, v in done.items() if v and r not in good and v.get("verdict"))
     missed = (" " + missed) if missed else ""
     if good:
