@@ -255,6 +255,18 @@ def _cmd_bench_refine(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_centre(args: argparse.Namespace) -> int:
+    from ricecal.calibrate.bench_centre import centre_summary, centre_text, compare_centres
+    from ricecal.fileio import atomic_write
+
+    summary = centre_summary(compare_centres(args.realisations, args.steps, args.seed))
+    print(centre_text(summary))
+    if args.out:
+        atomic_write(args.out, summary.to_csv(index=False))
+        print(f"summary: {args.out}")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     import tempfile
     from pathlib import Path
@@ -470,6 +482,14 @@ def build_parser() -> argparse.ArgumentParser:
     br.add_argument("--out", default=None, metavar="CSV", help="write one row per campaign here")
     br.add_argument("--no-progress", action="store_true", help="no progress bar")
     br.set_defaults(func=_cmd_bench_refine)
+
+    bc = sub.add_parser("bench-centre", help="how often the CCD's box holds the target on a scattered path, with the "
+                        "paper's least-error centre and the monotone fit's (no LIGGGHTS; a few seconds)")
+    bc.add_argument("--realisations", type=int, default=2000, help="paths per case (default 2000)")
+    bc.add_argument("--steps", type=int, default=6, help="path points (default 6, the paper's)")
+    bc.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    bc.add_argument("--out", default=None, metavar="CSV", help="write the table (one row per case and rule) here")
+    bc.set_defaults(func=_cmd_bench_centre)
 
     e = sub.add_parser("export", help="the calibrated material as a LIGGGHTS include file, its clump file and a JSON")
     e.add_argument("design", metavar="DESIGN.yaml", help="the design (its factors), or a campaign with --from-campaign")

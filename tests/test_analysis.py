@@ -145,6 +145,34 @@ def test_steepest_ascent_bracket_matches_paper_choice():
     assert not end.bracketed and (end.low_step, end.high_step) == (5, 6)
 
 
+def test_the_monotone_centre_pools_a_scattered_path_and_agrees_on_the_papers():
+    """The paper's smooth EDEM paths give the same CCD either way; the 40 g LIGGGHTS HWR path
+    (one seed a step, docs/calibration/hwr) has its least error at step 3 while the pooled fit
+    crosses 32.38 deg at step 1.77: CCD on steps 1-3."""
+    t6 = pd.read_csv(T6)
+    for col, target, centre in (("HWR", 32.38, 2), ("DWR", 33.46, 3)):
+        b = A.steepest_ascent_bracket(t6, target, col, rule="monotone")
+        assert (b.best_step, b.least_error_step, b.rule) == (centre, centre, "monotone")
+    hwr = pd.DataFrame({"step": range(1, 7), "friction_rr": [0.45, 0.5, 0.55, 0.6, 0.65, 0.7],
+                        "aor": [29.8, 33.8, 32.5, 37.4, 32.7, 37.3]})
+    least = A.steepest_ascent_bracket(hwr, 32.38, "aor")
+    mono = A.steepest_ascent_bracket(hwr, 32.38, "aor", rule="monotone")
+    assert (least.best_step, least.low_step, least.high_step) == (3, 2, 4)
+    assert (mono.best_step, mono.low_step, mono.high_step, mono.least_error_step) == (2, 1, 3, 3)
+    # the fit pools steps 2-3 (33.15) and 4-5 (35.05): 1 + (32.38 - 29.8) / (33.15 - 29.8)
+    assert mono.crossing == pytest.approx(1 + (32.38 - 29.8) / (33.15 - 29.8))
+    assert list(mono.levels.set_index("factor").loc["friction_rr"]) == [0.45, 0.55]
+    # a step left out (no AOR) leaves a gap in the step numbers; the crossing is in step numbers
+    gap = A.steepest_ascent_bracket(hwr.drop(index=1), 32.38, "aor", rule="monotone")
+    assert gap.crossing == pytest.approx(1 + 2 * (32.38 - 29.8) / (32.5 - 29.8)) and gap.best_step == 3
+    # wholly above or below the target: the path's start or end, not bracketed
+    assert A.steepest_ascent_bracket(hwr, 20.0, "aor", rule="monotone").best_step == 1
+    top = A.steepest_ascent_bracket(hwr, 45.0, "aor", rule="monotone")
+    assert (top.best_step, top.bracketed, top.crossing) == (6, False, None)
+    with pytest.raises(InputError, match="centre rule"):
+        A.steepest_ascent_bracket(hwr, 32.38, "aor", rule="nearest")
+
+
 # Table 9 as printed: source -> (df, SS HWR, SS DWR, MS HWR, MS DWR, p HWR, p DWR).
 TABLE9 = {
     "Model": (5, 32.38, 30.42, 6.48, 6.08, None, None),

@@ -68,6 +68,7 @@ def test_campaign_yamls_validate():
     ({"target_aor_deg": 30, "screening": {"ranges": {"X6": [-0.1, 0.1]}}}, "campaign.screening.ranges.X6"),
     ({"target_aor_deg": 30, "screening": {"factors": ["X5", "bogus"]}}, "campaign.screening.factors"),
     ({"target_aor_deg": 30, "steepest_ascent": {"steps": 2}}, "campaign.steepest_ascent.steps"),
+    ({"target_aor_deg": 30, "steepest_ascent": {"centre": "nearest"}}, "campaign.steepest_ascent.centre"),
     ({"target_aor_deg": 30, "steepest_ascent": {"start": {"X6": 0.0}, "step": {"X6": -0.01}}},
      "campaign.steepest_ascent.step.rolling_rr"),
     ({"target_aor_deg": 30, "ccd": {"alpha": -1}}, "campaign.ccd.alpha"),

@@ -36,6 +36,7 @@ import pandas as pd
 import statsmodels.api as sm
 import statsmodels.formula.api as smf
 from scipy import stats
+from scipy.optimize import isotonic_regression
 
 from ricecal.calibrate.doe import PAPER_FACTORS, Factor
 from ricecal.errors import InputError
@@ -266,7 +267,9 @@ class SteepestBracket:
 
     ``table``: the path with ``rel_error_pct``; ``levels``: per factor the natural
     values at the chosen CCD -1 (``low``) and +1 (``high``) steps (Table 7).
-    ``bracketed`` is False if the minimum lies at an end of the path.
+    ``bracketed`` is False if the centre step lies at an end of the path. ``rule`` says how the
+    centre step was chosen (:data:`CENTRE_RULES`); ``crossing`` is, for ``monotone``, the
+    fractional step where the path's monotone fit crosses the target (None outside the path).
     """
 
     response: str
@@ -277,6 +280,9 @@ class SteepestBracket:
     high_step: int
     bracketed: bool
     levels: pd.DataFrame
+    rule: str = "least_error"
+    least_error_step: int | None = None
+    crossing: float | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready dict."""
@@ -292,9 +298,46 @@ class SteepestBracket:
         return "\n".join(lines)
 
 
+#: How :func:`steepest_ascent_bracket` picks the CCD's centre step: the paper's step of least
+#: relative error (Eq. 6), or the step nearest where a monotone (isotonic) fit of the AOR along the
+#: path crosses the target (beyond the paper: one run a step scatters, the fit pools them).
+CENTRE_RULES = ("least_error", "monotone")
+
+
+def monotone_crossing(y, target: float) -> float | None:
+    """Where the non-decreasing least-squares (isotonic) fit of ``y`` along the path crosses ``target``.
+
+    Parameters
+    ----------
+    y : array_like
+        The response at steps 0, 1, ... (deg), in path order.
+    target : float
+        The value to cross (deg).
+
+    Returns
+    -------
+    float or None
+        The fractional 0-based step, interpolated linearly between the last fitted step below
+        the target and the next; None if the fit lies wholly above or below it.
+
+    >>> monotone_crossing([29.8, 33.8, 32.5, 37.4, 32.7, 37.3], 32.38)   # pooled: 29.8, 33.15, ...
+    0.7701...
+    """
+    fit = isotonic_regression(np.asarray(y, dtype=float)).x
+    below = np.flatnonzero(fit < target)
+    if fit[0] >= target or len(below) == len(fit):
+        return None
+    a = int(below[-1])
+    return float(a + (target - fit[a]) / (fit[a + 1] - fit[a]))
+
+
 def steepest_ascent_bracket(df: pd.DataFrame, target: float, response: str, factors=None,
-                            step_column: str = "step", source=None) -> SteepestBracket:
-    """Step of least relative error (Eq. 6) and its neighbours as the CCD -1/+1 levels.
+                            step_column: str = "step", source=None, rule: str = "least_error") -> SteepestBracket:
+    """The CCD's centre step on the path and its neighbours as the CCD -1/+1 levels.
+
+    The centre is the step of least relative error (Eq. 6, ``rule="least_error"``, the paper's),
+    or with ``rule="monotone"`` the step nearest where the monotone fit of the path's AOR crosses
+    the target (:func:`monotone_crossing`; the path's end nearest the target where it does not).
 
     Parameters
     ----------
@@ -310,6 +353,8 @@ def steepest_ascent_bracket(df: pd.DataFrame, target: float, response: str, fact
         Step-number column; if absent, steps are numbered 1.. in row order.
     source : str, optional
         File name for messages.
+    rule : {"least_error", "monotone"}
+        How the centre step is picked (:data:`CENTRE_RULES`).
 
     Returns
     -------
@@ -317,6 +362,8 @@ def steepest_ascent_bracket(df: pd.DataFrame, target: float, response: str, fact
         On Table 6: HWR min at step 2 -> steps 1 and 3; DWR min at step 3 -> 2 and 4,
         as the paper states.
     """
+    if rule not in CENTRE_RULES:
+        raise InputError(f"{_where(source)}unknown centre rule {rule!r}: use one of {', '.join(CENTRE_RULES)}")
     y = _numeric(df, response, source)
     if len(y) < 2:
         raise InputError(f"{_where(source)}too few runs: a steepest-ascent path needs >= 2 steps")
@@ -326,7 +373,13 @@ def steepest_ascent_bracket(df: pd.DataFrame, target: float, response: str, fact
                   [c for c in map(str, df.columns) if re.fullmatch(r"X\d+", c)]
         factors = [c for c in factors if np.ptp(_numeric(df, c, source)) > 0]
     err = relative_error(y, target) * 100
-    i = int(np.argmin(err))
+    i = least = int(np.argmin(err))
+    crossing = monotone_crossing(y, target) if rule == "monotone" else None
+    if crossing is not None:     # in step numbers (a step left out of the path leaves a gap)
+        crossing = float(np.interp(crossing, np.arange(len(y)), steps))
+        i = int(np.argmin(np.abs(steps - crossing)))
+    elif rule == "monotone":     # the fit lies wholly above the target (start) or below it (end)
+        i = 0 if isotonic_regression(y).x[0] >= target else len(y) - 1
     lo, hi = max(i - 1, 0), min(i + 1, len(y) - 1)
     bracketed = 0 < i < len(y) - 1
     if not bracketed:
@@ -335,7 +388,7 @@ def steepest_ascent_bracket(df: pd.DataFrame, target: float, response: str, fact
                           response: y, "rel_error_pct": err})
     levels = pd.DataFrame([{"factor": c, "low": table[c].iloc[lo], "high": table[c].iloc[hi]} for c in factors])
     return SteepestBracket(response, float(target), table, int(steps[i]), int(steps[lo]),
-                           int(steps[hi]), bracketed, levels)
+                           int(steps[hi]), bracketed, levels, rule, int(steps[least]), crossing)
 
 
 # ---------------------------------------------------------------- central composite

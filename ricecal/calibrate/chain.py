@@ -42,6 +42,8 @@ design point; the stage response is the mean AOR over them.
         base_step: 0.015               #   and its step (default its range / (steps - 1))
         extend: 6                      # continue the path (2 steps at a time, up to 6) while its end
                                        #   is the closest to the target (0: the paper's fixed path)
+        centre: least_error            # the CCD's centre step: least relative error (the paper's), or
+                                       #   monotone: nearest where a monotone fit of the path crosses
       ccd: {alpha: 0.5, center: 5, face: circumscribed}   # default: the paper's Table 8 layout
       choose: {closest_to: {friction_rr: 0.5}, solve_for: X6}   # default: closest to the centre
       verification: {replicates: 3, seeds: [10007, 10009, 10037]} # primes > 10000 (default these)
@@ -53,8 +55,11 @@ Rules stated in the report: selected factors move along the path; a factor named
 ``step`` but not selected is held at its base value; a selected factor the path does not
 name gets the steepest-ascent step from its PB effect relative to the named base factor
 (step_i = step_b * (e_i / e_b) * (h_i / h_b), h = half range). The CCD -1/+1 levels are the
-path steps either side of the least relative error (:func:`ricecal.calibrate.analysis.steepest_ascent_bracket`).
-When the least error lies at the path's end, the path is continued, two steps at a time, up to
+path steps either side of the least relative error (:func:`ricecal.calibrate.analysis.steepest_ascent_bracket`),
+or with ``centre: monotone`` either side of the step nearest where the monotone (isotonic) fit of
+the path's AOR crosses the target: with one run a step and a seed scatter near the AOR's rise per
+step, the least-error step is often a neighbour of the right one, and the fit pools the runs.
+When the centre lies at the path's end, the path is continued, two steps at a time, up to
 ``extend`` steps and never outside a factor's physical range, so the CCD is not built on a
 path that stops short of the target (Box and Wilson's rule: follow the path while the response
 improves); a path that leaves the screening ranges (Table 3) says so.
@@ -302,7 +307,7 @@ class Chain:
             df = steepest_ascent(start, step, n, fs, base=held)
             points, runs = self.run_points("steepest_ascent", df, selected, row_seeds(df, syms, self.design.seeds))
             ok, excluded = self._usable("steepest_ascent", points, 2, "the bracket")
-            br = steepest_ascent_bracket(ok, spec.target, RESPONSE, factors=selected)
+            br = steepest_ascent_bracket(ok, spec.target, RESPONSE, factors=selected, rule=spec.centre)
             more = extension(start, step, n, spec)
             if br.bracketed or br.best_step != n or not more:
                 break
@@ -313,6 +318,12 @@ class Chain:
                          f"(campaign.steepest_ascent.extend {spec.extend}): the path's end was the closest "
                          "to the target")
         notes += path_outside(start, step, n, screen)
+        if spec.centre == "monotone":
+            where = (f"crosses {spec.target:g} deg at step {br.crossing:.2f}" if br.crossing is not None else
+                     f"does not cross {spec.target:g} deg on the path")
+            notes.append(f"CCD centred on step {br.best_step} (campaign.steepest_ascent.centre monotone): the "
+                         f"monotone fit of the path's AOR {where}; the step of least relative error is step "
+                         f"{br.least_error_step}")
         points = points.merge(br.table[["step", "rel_error_pct"]], on="step", how="left")
         if excluded:
             notes.append(f"path steps {excluded} gave no AOR and are left out of the bracket search")
@@ -320,13 +331,15 @@ class Chain:
             where = "start" if br.best_step == 1 else "end"
             why = ("the target may lie before the path's start" if where == "start" else
                    extension_limit(start, step, n, spec))
-            notes.append(f"NOT bracketed: the least relative error is at the path {where} (step {br.best_step}); "
+            centre = "the least relative error" if spec.centre == "least_error" else "the centre"
+            notes.append(f"NOT bracketed: {centre} is at the path {where} (step {br.best_step}); "
                          f"{why}; the CCD uses the two steps at that end")
         levels = ccd_levels(br.levels)
         self._save("steepest_ascent", points, runs, {
             "stage": "steepest_ascent", "moving": selected, "start": start, "step": step, "held": held,
             "planned_steps": spec.steps, "steps": n, "extended_steps": ext,
             "best_step": br.best_step, "low_step": br.low_step, "high_step": br.high_step,
+            "centre_rule": br.rule, "least_error_step": br.least_error_step, "crossing_step": br.crossing,
             "bracketed": br.bracketed, "ccd_levels": levels, "excluded_runs": excluded, "notes": notes})
         return levels
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ricecal.sim.deck import TEMPLATE_DIR, TEMPLATE_NAME
+from ricecal.calibrate.analysis import CENTRE_RULES
 from ricecal.calibrate.doe import (PAPER_FACTORS, Factor, central_composite, path_value, plackett_burman,
                                   verification_design)
 from ricecal.errors import ConfigError, InputError
@@ -40,6 +41,7 @@ class CampaignSpec:
     significant: tuple[str, ...] | None = None
     steps: int = 6
     extend: int = 6
+    centre: str = "least_error"
     start: dict = field(default_factory=dict)
     step: dict = field(default_factory=dict)
     base_factor: str | None = None
@@ -258,6 +260,9 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     note("campaign.steepest_ascent.extend", "integer", default=6, lo=0, hi=50,
          note="steps the path may be continued by (two at a time) while its end is the closest to the target; "
               "0: the paper's fixed path")
+    note("campaign.steepest_ascent.centre", "choice", default="least_error", choices=CENTRE_RULES,
+         note="the CCD's centre step: least_error, the step of least relative error (the paper's Eq. 6); "
+              "monotone, the step nearest where a monotone fit of the path's AOR crosses the target")
     note("campaign.steepest_ascent.base_step", "number", default="its range / (steps - 1)", lo=1e-12,
          note="with base_factor: the step of that factor, natural units; the others follow the PB effects")
     note("campaign.screening.top_k", "integer", default=None,
@@ -344,9 +349,13 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
         if set(kw["significant"]) - set(keys):
             raise ConfigError("campaign.screening.significant", "names a factor that is not screened", source)
     a = check_mapping(top.get("steepest_ascent"), "campaign.steepest_ascent", {"steps", "extend", "start", "step",
-             "base_factor", "base_step"}, source)
+             "base_factor", "base_step", "centre"}, source)
     kw["steps"] = check_option(a, "steps", 6, "campaign.steepest_ascent.steps", source, 3, 50, integer=True)
     kw["extend"] = check_option(a, "extend", 6, "campaign.steepest_ascent.extend", source, 0, 50, integer=True)
+    kw["centre"] = a.get("centre", "least_error")
+    if kw["centre"] not in CENTRE_RULES:
+        raise ConfigError("campaign.steepest_ascent.centre", f"is {kw['centre']!r}: use one of "
+                          f"{', '.join(CENTRE_RULES)}", source)
     kw["start"] = _values(a.get("start"), "campaign.steepest_ascent.start", source)
     kw["step"] = _values(a.get("step"), "campaign.steepest_ascent.step", source)
     if set(kw["start"]) - set(kw["step"]) and kw["step"]:
