@@ -82,6 +82,8 @@ calibration-records:
 	    ricecal export campaigns/$$c.yaml --from-campaign docs/calibration/$$c \
 	      --out docs/calibration/$$c/material >/dev/null || exit 1; fi; \
 	done; \
+	if ls runs/hwr/*/result.json >/dev/null 2>&1; then \
+	  ricecal report campaigns/archive/hwr-first-ccd.yaml --out docs/calibration/hwr/first-ccd || exit 1; fi; \
 	ricecal calibrated-readme README.md --records docs/calibration
 
 campaign-quick:

@@ -23,6 +23,8 @@
 #                         path is derived from the PB effects (base_factor, base_step)
 #   steepest_ascent.extend  steps the path may be continued by while its end is the closest to
 #                         the target (default 6; 0: the paper's fixed path)
+#   steepest_ascent.centre  the CCD's centre step: least_error (the paper's, Eq. 6) or monotone
+#                         (nearest where an isotonic fit of the path's AOR crosses the target)
 #   ccd.alpha / center / face   axial distance, centre points, circumscribed|inscribed|faced
 #                         (default 0.5, 5, circumscribed: the paper's 13-run Table 8 layout)
 #   choose.closest_to     pick the solution of model = target nearest these natural values
@@ -58,6 +60,9 @@ campaign:
     steps: 6
     start: {friction_rr: 0.45, rolling_rr: 0.0}
     step: {friction_rr: 0.15, rolling_rr: 0.045}
+    # As campaigns/hwr.yaml: the CCD's centre from a monotone fit of the path (here the same step 2
+    # as the paper's least-error rule: the fit crosses 33.46 deg at step 2.47).
+    centre: monotone
   ccd: {alpha: 0.5, center: 5}                               # Table 8 layout
   # The paper held friction_rr at its DWR value and solved for rolling_rr. LIGGGHTS' screening
   # moved rolling_rr and friction_rs instead (friction_rr is held at 0.7), so the chain keeps

@@ -23,6 +23,8 @@
 #                         path is derived from the PB effects (base_factor, base_step)
 #   steepest_ascent.extend  steps the path may be continued by while its end is the closest to
 #                         the target (default 6; 0: the paper's fixed path)
+#   steepest_ascent.centre  the CCD's centre step: least_error (the paper's, Eq. 6) or monotone
+#                         (nearest where an isotonic fit of the path's AOR crosses the target)
 #   ccd.alpha / center / face   axial distance, centre points, circumscribed|inscribed|faced
 #                         (default 0.5, 5, circumscribed: the paper's 13-run Table 8 layout)
 #   choose.closest_to     pick the solution of model = target nearest these natural values
@@ -59,6 +61,11 @@ campaign:
     steps: 6
     start: {friction_rr: 0.45, rolling_rr: 0.0}
     step: {friction_rr: 0.05, rolling_rr: 0.015}
+    # The CCD's centre from a monotone fit of the path's single runs, not its step of least error
+    # (set after the first CCD, centred by that rule on step 3, missed its verification by +6.18 %:
+    # campaigns/archive/hwr-first-ccd.yaml). One run a step scatters ~1.9 deg against a rise of
+    # ~1.1 deg a step; the fit crosses 32.38 deg at step 1.76: the CCD spans steps 1-3.
+    centre: monotone
   ccd: {alpha: 0.5, center: 5}                               # Table 8 layout
   # The paper held friction_rr at its HWR value and solved for rolling_rr; where LIGGGHTS'
   # screening picks friction_rs instead, the rule keeps friction_rs nearest its Table 3 mean (the

@@ -140,6 +140,7 @@ MEANING = {
     "campaign.steepest_ascent": "The steepest-ascent path.",
     "campaign.steepest_ascent.steps": "Points on the path.",
     "campaign.steepest_ascent.extend": "Steps the path may be continued by while its last step is the closest to the target.",
+    "campaign.steepest_ascent.centre": "How the CCD's centre step is picked on the path: the step of least relative error (the paper's), or the step nearest where a monotone fit of the path's AOR crosses the target.",
     "campaign.steepest_ascent.start": "Start of a given path (the paper's Table 6).",
     "campaign.steepest_ascent.step": "Step of a given path.",
     "campaign.steepest_ascent.base_factor": "Derived path: the factor whose step is given.",

@@ -23,23 +23,29 @@ from ricecal.sim.store import RunStore, restore_runs
 
 ROOT = Path(__file__).resolve().parents[1]
 RECORDS = sorted(p.parent for p in (ROOT / "docs" / "calibration").glob("*/runs"))
+#: Reports of an earlier form of a campaign, kept beside its records: (report folder, its design
+#: file, the records folder whose runs it reads).
+ARCHIVED = [(ROOT / "docs" / "calibration" / "hwr" / "first-ccd", ROOT / "campaigns" / "archive" / "hwr-first-ccd.yaml",
+             ROOT / "docs" / "calibration" / "hwr" / "runs")]
+REPORTS = [(f, ROOT / "campaigns" / f"{f.name}.yaml", f / "runs") for f in RECORDS] + \
+          ARCHIVED
 
 
 def test_there_are_committed_records():
     assert RECORDS, "docs/calibration/<rice>/runs is missing: `make calibration-records` writes it"
 
 
-@pytest.mark.parametrize("folder", RECORDS, ids=[p.name for p in RECORDS])
-def test_committed_records_regenerate_the_committed_tables(folder, tmp_path, monkeypatch):
-    src = ROOT / "campaigns" / f"{folder.name}.yaml"
+@pytest.mark.parametrize("folder,src,records", REPORTS, ids=[str(f.relative_to(ROOT / "docs" / "calibration"))
+                                                               for f, _, _ in REPORTS])
+def test_committed_records_regenerate_the_committed_tables(folder, src, records, tmp_path, monkeypatch):
     doc = yaml.safe_load(src.read_text())
     monkeypatch.chdir(tmp_path)   # the checkout's layout, as the committed report names it: campaigns/<rice>.yaml
-    design_path = tmp_path / "campaigns" / src.name
-    design_path.parent.mkdir()
+    design_path = tmp_path / src.relative_to(ROOT)
+    design_path.parent.mkdir(parents=True)
     design_path.write_text(yaml.safe_dump(doc, sort_keys=False))
     design = load_design(design_path.relative_to(tmp_path))
-    restored = restore_runs(folder / "runs", RunStore(design.output_dir))
-    assert len(restored) == len(list((folder / "runs").iterdir()))
+    restored = restore_runs(records, RunStore(design.output_dir))
+    assert len(restored) == len(list(records.iterdir()))
     run_campaign(design, None, 1, progress=False, stored_only=True, out=tmp_path / "report")
     tables = sorted(folder.glob("*.csv"))
     assert any(t.name == "runs.csv" for t in tables)
@@ -54,7 +60,7 @@ def test_committed_records_regenerate_the_committed_tables(folder, tmp_path, mon
     assert html[1] == html[0], f"{folder.name}/report.html differs from what its runs give: `make calibration-records`"
     runs = pd.read_csv(folder / "runs.csv")
     done = runs[runs["status"] != "not run yet"]
-    assert set(done["statepoint_hash"]) <= {p.name for p in (folder / "runs").iterdir()}
+    assert set(done["statepoint_hash"]) <= {p.name for p in records.iterdir()}
 
 
 @pytest.mark.parametrize("folder", RECORDS, ids=[p.name for p in RECORDS])

@@ -22,7 +22,7 @@ import pytest
 
 import ricecal.calibrate.chain as C
 from conftest import CAMPAIGNS, DATA, needs_liggghts, write_design
-from ricecal.calibrate.analysis import analyze_pb, fit_ccd, steepest_ascent_bracket
+from ricecal.calibrate.analysis import analyze_pb, fit_ccd, monotone_crossing, steepest_ascent_bracket
 from ricecal.calibrate.spec import TEMPLATE_DIR, TEMPLATE_NAME, parse_campaign
 from ricecal.model.design import load_design
 from ricecal.calibrate.doe import PAPER_FACTORS, central_composite, paper_ccd, steepest_path_from_effects
@@ -494,6 +494,24 @@ class TestChainSynthetic:
         assert (sa0["steps"], sa0["bracketed"], sa0["best_step"]) == (3, False, 3)
         assert "extend 0 is used up" in " ".join(sa0["notes"])
 
+    def test_the_monotone_centre_is_recorded_and_spans_the_ccd_around_its_crossing(self, tmp_path, monkeypatch):
+        monkeypatch.setattr(C, "run_batch", SyntheticBatch())
+        design = _design(tmp_path, steepest_ascent={"steps": 5, "centre": "monotone"})
+        assert _run_campaign(design, None, 1, progress=False) == 0
+        out = tmp_path / "out" / "campaign"
+        sa = json.loads((out / "steepest_ascent.json").read_text())
+        path = pd.read_csv(out / "steepest_ascent.csv")
+        assert sa["centre_rule"] == "monotone"
+        crossing = monotone_crossing(path["aor_deg"].to_numpy(), 25.0)
+        assert sa["crossing_step"] == pytest.approx(1 + crossing)
+        assert sa["best_step"] == round(sa["crossing_step"]) and sa["low_step"] == max(sa["best_step"] - 1, 1)
+        assert sa["least_error_step"] == int(path["rel_error_pct"].idxmin()) + 1
+        assert f"CCD centred on step {sa['best_step']} (campaign.steepest_ascent.centre monotone)" in " ".join(sa["notes"])
+        ccd = json.loads((out / "ccd.json").read_text())
+        by_step = path.set_index("step")
+        for k, (lo, hi) in ccd["levels"].items():
+            assert (lo, hi) == pytest.approx((by_step.at[sa["low_step"], k], by_step.at[sa["high_step"], k]))
+
     def test_a_blown_up_run_is_run_again_at_half_the_step(self, tmp_path, monkeypatch):
         # PB run 6 of the 12-run design (friction_rr, rolling_rr and density high) blows up at the design's
         # dt_fraction 0.25 and runs at 0.125
@@ -697,3 +715,15 @@ def test_a_report_removes_the_tables_of_stages_it_no_longer_has(tmp_path):
                                                "strategies.csv"]
     assert sorted(f.name for f in tmp_path.iterdir()) == ["beside-paper.md", "notes.csv"]   # not a stage's: kept
     assert C.remove_stale_stage_files(tmp_path, set()) == []
+
+
+def test_a_stopped_stage_loses_its_fit_and_the_report_redraws_its_figures(tmp_path):
+    """A CCD started again on a new box (its runs so far, no fit) must not keep the old box's
+    ANOVA, nor the old surface's figure; what the stages have, the report draws again."""
+    for name in ("ccd.csv", "ccd_anova.csv", "response_surface.png", "verification.png", "pareto.png"):
+        (tmp_path / name).write_text("x")
+    stages = {"screening": {}, "steepest_ascent": {}, "ccd": {"stage": "ccd", "stopped": True}}
+    removed = C.remove_stale_stage_files(tmp_path, stages)
+    assert sorted(f.name for f in removed) == ["ccd_anova.csv", "pareto.png", "response_surface.png",
+                                               "verification.png"]
+    assert [f.name for f in tmp_path.iterdir()] == ["ccd.csv"]     # the stopped stage's runs so far: rewritten

@@ -80,6 +80,7 @@ import logging
 import os
 from dataclasses import replace
 from pathlib import Path
+from collections.abc import Mapping
 from typing import Callable
 
 import numpy as np
@@ -578,6 +579,9 @@ def replay(design: Design, spec: CampaignSpec, out: Path, mesh_root: Path | None
 
 #: Files a stage writes besides ``<stage>.csv``, ``<stage>.json`` and ``<stage>_runs.csv``.
 STAGE_EXTRAS = {"screening": ("screening_effects.csv",), "ccd": ("ccd_anova.csv",)}
+#: The report's figures (:func:`~ricecal.calibrate.report.write_report` writes those its stages have).
+FIGURES = ("pareto.png", "steepest_ascent.png", "response_surface.png", "verification.png", "refinement.png",
+           "adaptive.png")
 
 
 def remove_stale_stage_files(out: Path, present, with_comparison: bool = True) -> list[Path]:
@@ -593,8 +597,10 @@ def remove_stale_stage_files(out: Path, present, with_comparison: bool = True) -
     ----------
     out : Path
         The report folder.
-    present : collection of str
-        The stages this report has.
+    present : collection of str, or mapping
+        The stages this report has; as a mapping (``Chain.stages``), a stage whose summary says
+        ``stopped`` loses its fit's tables too (``ccd_anova.csv``). Figures are always removed:
+        the report draws again those its stages have.
     with_comparison : bool
         Whether this report wrote ``strategies.csv``.
 
@@ -605,10 +611,12 @@ def remove_stale_stage_files(out: Path, present, with_comparison: bool = True) -
     """
     from ricecal.calibrate.adaptive import AdaptiveSearch
 
-    names = []
+    names = list(FIGURES)      # the report about to be written draws again the figures it has
     for stage in (*STAGES, *AdaptiveSearch.STAGES):
         if stage not in present:
             names += [f"{stage}.csv", f"{stage}.json", f"{stage}_runs.csv", *STAGE_EXTRAS.get(stage, ())]
+        elif isinstance(present, Mapping) and (present[stage] or {}).get("stopped"):
+            names += list(STAGE_EXTRAS.get(stage, ()))     # a stopped stage has its runs so far, no fit
     if not with_comparison:
         names.append("strategies.csv")
     removed = []

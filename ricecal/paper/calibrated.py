@@ -239,6 +239,12 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
         col["adaptive: simulations, error of the mean"] = ", ".join(_strategy_cell(r) for r in strat.itertuples())
     n, hours = spent(_ran(folder))
     col["runs, core-hours"] = f"{n}, {hours:.1f}"
+    earlier = sorted(d for d in folder.iterdir() if (d / "runs.csv").is_file()) if folder.is_dir() else []
+    if earlier:   # an earlier form of the campaign kept beside it (e.g. first-ccd/): its runs cost too
+        every = pd.concat([r for r in (_ran(d) for d in [folder, *earlier]) if r is not None], ignore_index=True)
+        n_all, h_all = spent(every)
+        col["runs, core-hours"] += (f" ({n_all}, {h_all:.1f} in all, with the earlier campaign's in "
+                                    f"{', '.join(f'{RECORDS_LINK}/{folder.name}/{d.name}/' for d in earlier)})")
     return col
 
 

@@ -1,0 +1,69 @@
+# The HWR campaign as it first ran (2026-12-20 to 12-24), with the paper's rule for the CCD's
+# centre (the step of least relative error, Eq. 6): the path's single runs put it at step 3, the
+# CCD spanned steps 2-4 (friction_rr 0.5-0.6, rolling_rr 0.015-0.045), and its verification at
+# friction_rr 0.5, rolling_rr 0.0431 missed: 34.38 deg, +6.18 %. campaigns/hwr.yaml then moved to
+# the monotone centre (steps 1-3). This file is kept so that the first CCD's report regenerates
+# from the committed runs; it shares hwr.yaml's run store and runs nothing new:
+#   ricecal report campaigns/archive/hwr-first-ccd.yaml --out docs/calibration/hwr/first-ccd
+# Its refinement stopped after two of its five runs, when the campaign moved on.
+#
+# Campaign schema (ricecal.campaign; every key optional except target_aor_deg):
+#   target_aor_deg        physical AOR, deg (HWR 32.38)
+#   screening.runs        PB run count: multiple of 4, >= factors + 2 (default 20, the paper's)
+#   screening.generator   cyclic (Plackett & Burman 1946 = Minitab = Table 4) or pyDOE3
+#   screening.factors     screened factors, keys or X1..X9 (default all nine)
+#   screening.ranges      {factor: [low, high]} natural -1/+1 levels (default Table 3)
+#   screening.alpha       selection rule: p < alpha (default 0.05) ...
+#   screening.top_k       ... or instead the k largest |effect|
+#   screening.min_factors / max_factors   fill up by |effect| (stated) / keep the largest (2 / 3)
+#   screening.significant fix the factors that go on (the PB is still run and reported)
+#   steepest_ascent.steps path points (>= 3; default 6)
+#   steepest_ascent.start / step   natural start and step per factor (Table 6); without step the
+#                         path is derived from the PB effects (base_factor, base_step)
+#   steepest_ascent.extend  steps the path may be continued by while its end is the closest to
+#                         the target (default 6; 0: the paper's fixed path)
+#   ccd.alpha / center / face   axial distance, centre points, circumscribed|inscribed|faced
+#                         (default 0.5, 5, circumscribed: the paper's 13-run Table 8 layout)
+#   choose.closest_to     pick the solution of model = target nearest these natural values
+#                         (default: nearest the design centre); choose.solve_for: the factor solved for
+#   verification.replicates / seeds   replicates at the chosen point, other seeds (primes > 10000)
+#   verification.refine   rounds after a missed verification: its runs join the quadratic fit, the
+#                         target is solved again and verified on new seeds (beyond the paper; default 0)
+#   jam_retry.max_taps    rerun a jammed run with this many taps (false: no retry); retry_failed
+#   retry_unstable        run a blow-up once more at half its time step (default true)
+# Factors that a stage does not vary are held at the design's `factors:` (Table 3 means here).
+name: hwr-first-ccd
+output: ../../runs/hwr
+sample:
+  label: HWR
+  grain: {length_mm: 6.83, width_mm: 1.98, thickness_mm: 1.70}
+  spheres_per_grain: 9
+fill_mass_g: 40.0
+rig: {outlet_diameter_mm: 15, tube_length_mm: 50, outlet_height_mm: 50,
+      cone_half_angle_deg: 30, top_diameter_mm: 80}
+factors: {}            # held factors: Table 3 means, as in the paper
+contact: {rolling_friction: cdt}
+seeds: [1]
+campaign:
+  target_aor_deg: 32.38
+  screening:                                                 # Table 4 layout, Table 3 levels
+    runs: 20
+    generator: cyclic
+    alpha: 0.05
+    # The screening found X5, X6 (as the paper) and density X2 (p 0.041, effect -2.0 deg). Density
+    # is a measured property of the kernel, not a contact parameter to tune: the chain goes on
+    # with the paper's two frictions and holds density at its Table 3 mean (1450 kg/m^3).
+    significant: [friction_rr, rolling_rr]
+  steepest_ascent:                                           # Table 6
+    steps: 6
+    start: {friction_rr: 0.45, rolling_rr: 0.0}
+    step: {friction_rr: 0.05, rolling_rr: 0.015}
+  ccd: {alpha: 0.5, center: 5}                               # Table 8 layout
+  # The paper held friction_rr at its HWR value and solved for rolling_rr; where LIGGGHTS'
+  # screening picks friction_rs instead, the rule keeps friction_rs nearest its Table 3 mean (the
+  # steel value the paper used throughout). A rule naming a factor the CCD does not vary is
+  # ignored and the report says so.
+  choose: {closest_to: {friction_rr: 0.5, friction_rs: 0.45}, solve_for: rolling_rr}
+  verification: {replicates: 5, refine: 2}                  # the paper had 3; 5 narrow the interval of the mean;
+                                                             # a miss is refined up to twice (beyond the paper)
+  jam_retry: {max_taps: 10}
