@@ -497,7 +497,8 @@ def _run_chain(chain: Chain, spec: CampaignSpec, say: Callable[[str], None]) -> 
           + _notes(s["notes"]))
     levels = chain.ascent(selected, effects)
     a = chain.stages["steepest_ascent"]
-    say(f"steepest ascent: least error at step {a['best_step']}; CCD levels "
+    centre = "least error" if a.get("centre_rule", "least_error") == "least_error" else "CCD centred"
+    say(f"steepest ascent: {centre} at step {a['best_step']}; CCD levels "
           + ", ".join(f"{k} {lo:g}..{hi:g}" for k, (lo, hi) in levels.items())
           + ("" if a["bracketed"] else " (NOT bracketed)") + _notes(a["notes"][1:]))
     fit = chain.ccd(levels)

@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 from markupsafe import Markup, escape
 from scipy import stats
+from scipy.optimize import isotonic_regression
 
 from ricecal import __version__
 from ricecal.calibrate.analysis import format_p
@@ -69,7 +70,7 @@ excluded or retried.</p>{% endif %}
 {% if s1.fig %}<img src="{{ s1.fig }}" alt="Pareto chart">{% endif %}{% endif %}
 
 {% if s2 %}<h2>2. Steepest ascent</h2>{{ s2.table }}
-<p>Least relative error (Eq. 6) at step {{ s2.best }}; CCD &minus;1 = step {{ s2.low }}, +1 = step {{ s2.high }}.
+<p>{% if s2.rule == "monotone" %}CCD centred on step {{ s2.best }}, nearest where the monotone fit of the path's AOR crosses the target{% if s2.crossing %} (step {{ s2.crossing }}){% endif %}; least relative error (Eq. 6) at step {{ s2.least }}{% else %}Least relative error (Eq. 6) at step {{ s2.best }}{% endif %}; CCD &minus;1 = step {{ s2.low }}, +1 = step {{ s2.high }}.
 Factors not selected are held (here and in the CCD and verification) at: {{ s2.held }}.</p>
 {% for n in s2.notes %}<p class="note">{{ n }}</p>{% endfor %}{{ s2.levels }}
 {% if s2.fig %}<img src="{{ s2.fig }}" alt="steepest ascent">{% endif %}{% endif %}
@@ -161,6 +162,12 @@ def ascent_png(points: pd.DataFrame, runs: pd.DataFrame, target: float, moving: 
     step_of = dict(zip(points["run"], points["step"]))
     ax.plot(ok["point"].map(step_of), ok["aor_deg"], "k.", alpha=0.4, label="single runs")
     ax.axhline(target, color="r", ls="--", label=f"target {target:g} deg")
+    have = points.dropna(subset=["aor_deg"])
+    if s.get("centre_rule") == "monotone" and len(have) > 1:     # the fit that placed the CCD
+        ax.plot(have["step"], isotonic_regression(have["aor_deg"].to_numpy(dtype=float)).x, "g-", lw=1.5,
+                alpha=0.7, label="monotone fit (CCD centre)")
+        if s.get("crossing_step") is not None:
+            ax.plot([s["crossing_step"]], [target], "gx", ms=9)
     ax.set_xticks(points["step"])
     ax.set_xticklabels([f"{int(r.step)}\n" + "\n".join(f"{r[k]:.4g}" for k in moving)
                         for _, r in points.iterrows()], fontsize=8)
@@ -335,6 +342,8 @@ def write_report(out: Path, design, spec, stages: dict[str, dict], problems: lis
         lv = pd.DataFrame([{"Factor": _name(k), "-1": lo, "+1": hi} for k, (lo, hi) in s["ccd_levels"].items()])
         ctx["s2"] = {"table": _html(d, "Table 6 - steepest ascent design and results"),
                      "levels": _html(lv, "Table 7 - CCD factor levels"), "best": s["best_step"],
+                     "rule": s.get("centre_rule", "least_error"), "least": s.get("least_error_step"),
+                     "crossing": None if s.get("crossing_step") is None else f"{s['crossing_step']:.2f}",
                      "low": s["low_step"], "high": s["high_step"], "notes": s["notes"],
                      "held": ", ".join(f"{k} {v:g}" for k, v in s["held"].items()),
                      "fig": ascent_png(t, s["runs"], spec.target, s["moving"], s, out / "steepest_ascent.png")}
