@@ -97,6 +97,41 @@ def test_a_campaign_part_way_through_its_screening(tmp_path):
     assert f"  so far (target 33.46°): 9 earlier, {', '.join(st.so_far[-8:])}" in text
 
 
+def test_what_remains_is_timed_by_the_runs_after_the_screening():
+    """The screening's high-friction corners run longest (grains hang up in the outlet): once 3
+    runs after it have recorded their CPU time, the estimate scales by those."""
+    from ricecal.calibrate.status import Status
+
+    screening, later = [3600.0] * 4, [1200.0, 1000.0, 1100.0]
+    st = Status("x", 0, 10, cpu_per_run_s=screening + later, campaign=False,
+                estimate_per_run_s=later, estimate_from="the mean CPU time of the 3 runs after the screening, 18 min")
+    assert st.remaining_core_hours() == pytest.approx((10 * 1100 / 3600,) * 2)
+    assert st.remaining_wall_hours(2) == pytest.approx((5 * 1100 / 3600,) * 2)
+    assert "(at the mean CPU time of the 3 runs after the screening, 18 min)" in st.text(workers=2)
+    plain = Status("x", 0, 10, cpu_per_run_s=screening + later, campaign=False)
+    assert plain.remaining_core_hours()[0] == pytest.approx(10 * (4 * 3600 + 3300) / 7 / 3600)
+    assert "after the screening" not in plain.text()
+
+
+def test_the_hwr_records_estimate_by_the_path_runs(tmp_path):
+    """HWR's screening and path restored: the CCD is next, timed by the 6 path runs, not the PB's."""
+    hwr = ROOT / "docs" / "calibration" / "hwr"
+    design = _design(tmp_path, "hwr")
+    runs = pd.read_csv(hwr / "runs.csv").drop_duplicates("statepoint_hash")
+    runs = runs[runs["stage"].isin(["screening", "steepest_ascent"])]
+    part = tmp_path / "part"
+    part.mkdir()
+    for h in runs["statepoint_hash"]:
+        (part / h).symlink_to(hwr / "runs" / h)
+    restore_runs(part, RunStore(design.output_dir))
+    st = status(design)
+    path = runs[runs["stage"] == "steepest_ascent"]
+    assert st.stage == "ccd" and path["cpu_time_s"].notna().all() and len(path) == 6
+    assert sorted(st.estimate_per_run_s) == pytest.approx(sorted(path["cpu_time_s"]))
+    assert st.remaining_core_hours()[0] == pytest.approx(st.remaining[0] * path["cpu_time_s"].mean() / 3600)
+    assert "the 6 runs after the screening" in st.text()
+
+
 @pytest.mark.skipif(not Path("/proc/locks").is_file(), reason="the kernel's lock table is Linux's /proc/locks")
 def test_a_run_whose_lock_another_process_holds_is_running(tmp_path):
     design = _design(tmp_path, "dwr")

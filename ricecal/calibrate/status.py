@@ -287,6 +287,11 @@ class Status:
         an AOR by its status); empty before one finished.
     target : float or None
         A campaign's target AOR, deg (shown beside ``so_far``).
+    estimate_per_run_s : list of float
+        The times the estimate of what remains scales by, s (empty: ``cpu_per_run_s``): a campaign's
+        runs after its screening, once at least :data:`ESTIMATE_MIN_RUNS` have recorded it, since
+        the screening's corners (high friction: grains hang up in the outlet) run longer than the
+        path, the CCD and the verification do; ``estimate_from`` says so in words.
     """
 
     name: str
@@ -304,6 +309,8 @@ class Status:
     timed_by: str = "CPU"
     so_far: list[str] = field(default_factory=list)
     target: float | None = None
+    estimate_per_run_s: list[float] = field(default_factory=list)
+    estimate_from: str = ""
 
     @property
     def remaining(self) -> tuple[int, int]:
@@ -312,20 +319,25 @@ class Status:
             return (self.runs - self.done,) * 2
         return sum(t.low for t in self.to_come), sum(t.high for t in self.to_come)
 
+    def _per_run_h(self) -> float | None:
+        times = self.estimate_per_run_s or self.cpu_per_run_s
+        return float(np.mean(times)) / 3600 if times else None
+
     def remaining_core_hours(self) -> tuple[float, float] | None:
-        """Core-hours of :attr:`remaining` at the mean CPU time a run took so far; None before one ran."""
-        if not self.cpu_per_run_s:
+        """Core-hours of :attr:`remaining` at the mean CPU time a run took so far (of
+        ``estimate_per_run_s`` where given); None before one ran."""
+        mean = self._per_run_h()
+        if mean is None:
             return None
-        mean = float(np.mean(self.cpu_per_run_s)) / 3600
         lo, hi = self.remaining
         return lo * mean, hi * mean
 
     def remaining_wall_hours(self, workers: int) -> tuple[float, float] | None:
         """Wall hours of :attr:`remaining` on ``workers`` runs at once: each stage waits for the one
         before, so a stage of ``n`` runs takes ``ceil(n / workers)`` mean run times."""
-        if not self.cpu_per_run_s:
+        mean = self._per_run_h()
+        if mean is None:
             return None
-        mean = float(np.mean(self.cpu_per_run_s)) / 3600
         w = max(1, workers)
         if not self.campaign:
             return (math.ceil((self.runs - self.done) / w) * mean,) * 2
@@ -371,8 +383,9 @@ class Status:
                 wall = self.remaining_wall_hours(workers)
                 h = (f"{est[0]:.1f}" if lo == hi else f"{est[0]:.1f} to {est[1]:.1f}")
                 w = (f"{wall[0]:.1f}" if lo == hi else f"{wall[0]:.1f} to {wall[1]:.1f}")
+                by = f" (at {self.estimate_from})" if self.estimate_per_run_s and self.estimate_from else ""
                 lines.append(f"  remaining: {n} run{'s' if hi != 1 else ''}, ~{h} core-hours, ~{w} h on {workers} "
-                             f"worker{'s' if workers != 1 else ''}")
+                             f"worker{'s' if workers != 1 else ''}{by}")
         return "\n".join(lines)
 
 
@@ -534,9 +547,13 @@ def status(design: Design, proc_locks: Path = PROC_LOCKS) -> Status:
     to_come = _to_come(spec, design, {s: stages[s] for s in done_stages}, stage, len(hashes), used,
                        stages.get(stage))
     cpu, kind = _cpu_list(all_rows)
+    later, later_kind = _cpu_list(None if all_rows is None else all_rows[all_rows["stage"] != "screening"])
+    use = later if len(later) >= ESTIMATE_MIN_RUNS and later_kind == kind else []
     return Status(design.name, done, total, running, n, hours, cpu, stage, done_stages,
                   to_come, None if not_run_yet else stopped, campaign=True, timed_by=kind,
-                  so_far=so_far(stage, runs), target=spec.target)
+                  so_far=so_far(stage, runs), target=spec.target, estimate_per_run_s=use,
+                  estimate_from=(f"the mean {kind} time of the {len(use)} runs after the screening, "
+                                 f"{np.mean(use) / 60:.0f} min" if use else ""))
 
 
 def _next_stage(spec: CampaignSpec, stages: dict) -> str | None:
@@ -545,8 +562,13 @@ def _next_stage(spec: CampaignSpec, stages: dict) -> str | None:
     return next((s for s in order if s not in stages or stages[s].get("stopped")), None)
 
 
+#: Runs after the screening that must have recorded their time before the estimate scales by them.
+ESTIMATE_MIN_RUNS = 3
+
+
 def _all_runs(stages: dict) -> pd.DataFrame | None:
-    frames = [st["runs"] for st in stages.values() if st.get("runs") is not None and len(st["runs"])]
+    frames = [st["runs"] if "stage" in st["runs"] else st["runs"].assign(stage=name)
+              for name, st in stages.items() if st.get("runs") is not None and len(st["runs"])]
     if not frames:
         return None
     rows = pd.concat(frames, ignore_index=True)
