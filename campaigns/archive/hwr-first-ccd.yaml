@@ -3,9 +3,10 @@
 # CCD spanned steps 2-4 (friction_rr 0.5-0.6, rolling_rr 0.015-0.045), and its verification at
 # friction_rr 0.5, rolling_rr 0.0431 missed: 34.38 deg, +6.18 %. campaigns/hwr.yaml then moved to
 # the monotone centre (steps 1-3). This file is kept so that the first CCD's report regenerates
-# from the committed runs; it shares hwr.yaml's run store and runs nothing new:
+# from the committed runs (it shares hwr.yaml's run store; `ricecal report` runs nothing):
 #   ricecal report campaigns/archive/hwr-first-ccd.yaml --out docs/calibration/hwr/first-ccd
-# Its refinement stopped after two of its five runs, when the campaign moved on.
+# Its refinement stopped after two of its five runs, when the campaign moved on; `ricecal run`
+# on this file would make the other three.
 #
 # Campaign schema (ricecal.campaign; every key optional except target_aor_deg):
 #   target_aor_deg        physical AOR, deg (HWR 32.38)
