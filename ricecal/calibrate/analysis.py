@@ -292,7 +292,11 @@ class SteepestBracket:
         """Table 6 layout plus the chosen CCD levels."""
         lines = [f"Steepest ascent: {self.response}, target {self.target:g}",
                  self.table.to_string(index=False, float_format=lambda v: f"{v:.4g}"),
-                 f"minimum relative error at step {self.best_step}; CCD -1 = step {self.low_step}, "
+                 (f"minimum relative error at step {self.best_step}" if self.rule == "least_error" else
+                  f"CCD centred on step {self.best_step} (monotone fit"
+                  + (f" crosses the target at step {self.crossing:.2f}" if self.crossing is not None else
+                     " does not cross the target") + f"; least error at step {self.least_error_step})")
+                 + f"; CCD -1 = step {self.low_step}, "
                  f"+1 = step {self.high_step}" + ("" if self.bracketed else " (NOT bracketed: extend the path)"),
                  self.levels.to_string(index=False)]
         return "\n".join(lines)
