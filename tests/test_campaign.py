@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -22,6 +23,7 @@ import pytest
 
 import ricecal.calibrate.chain as C
 from conftest import CAMPAIGNS, DATA, needs_liggghts, write_design
+from ricecal.calibrate.adaptive import CAUSE_WORDS
 from ricecal.calibrate.analysis import analyze_pb, fit_ccd, monotone_crossing, steepest_ascent_bracket
 from ricecal.calibrate.spec import TEMPLATE_DIR, TEMPLATE_NAME, parse_campaign
 from ricecal.model.design import load_design
@@ -691,7 +693,8 @@ def test_ci_campaign_through_the_cli(tmp_path):
     assert list(cmp_["strategy"]) == ["chain (paper)", "adaptive"]
     assert cmp_["simulations"].iloc[0] == len(_hashes(runs)) and cmp_["simulations"].iloc[1] == ad["simulations"]
     assert np.isfinite(cmp_[["aor_error_of_mean_pct", "second_error_pct"]].to_numpy(float)).all()
-    assert cmp_["verdict"].str.match(r"^(met|missed by [0-9.]+ points \((scatter|model|surface)\))$").all()
+    causes = "|".join(re.escape(w) for w in CAUSE_WORDS.values())
+    assert cmp_["verdict"].str.match(rf"^(met|missed by [0-9.]+ points: ({causes}))$").all()
     html = (out / "report.html").read_text()
     assert "Chain against adaptive" in html and "Adaptive verification" in html and (out / "adaptive.png").is_file()
     assert "adaptive:" in proc.stdout
