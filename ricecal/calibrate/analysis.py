@@ -335,6 +335,35 @@ def monotone_crossing(y, target: float) -> float | None:
     return float(a + (target - fit[a]) / (fit[a + 1] - fit[a]))
 
 
+def monotone_centre(steps, y, target: float) -> tuple[float | None, int]:
+    """The crossing of :func:`monotone_crossing` in step numbers, and the index of the step nearest it.
+
+    Parameters
+    ----------
+    steps : array_like of int
+        The path's step numbers, in order (a step left out leaves a gap).
+    y : array_like
+        The response at those steps (deg).
+    target : float
+        The value to cross (deg).
+
+    Returns
+    -------
+    (float or None, int)
+        The crossing's step number (None where the fit does not cross: wholly above the target,
+        the centre is the first step; wholly below, the last) and the centre's index in ``steps``.
+
+    >>> monotone_centre([1, 2, 3, 4, 5, 6], [29.8, 33.8, 32.5, 37.4, 32.7, 37.3], 32.38)
+    (1.7701..., 1)
+    """
+    steps, y = np.asarray(steps, dtype=float), np.asarray(y, dtype=float)
+    c = monotone_crossing(y, target)
+    if c is None:
+        return None, 0 if isotonic_regression(y).x[0] >= target else len(y) - 1
+    at = float(np.interp(c, np.arange(len(y)), steps))
+    return at, int(np.argmin(np.abs(steps - at)))
+
+
 def steepest_ascent_bracket(df: pd.DataFrame, target: float, response: str, factors=None,
                             step_column: str = "step", source=None, rule: str = "least_error") -> SteepestBracket:
     """The CCD's centre step on the path and its neighbours as the CCD -1/+1 levels.
@@ -378,12 +407,9 @@ def steepest_ascent_bracket(df: pd.DataFrame, target: float, response: str, fact
         factors = [c for c in factors if np.ptp(_numeric(df, c, source)) > 0]
     err = relative_error(y, target) * 100
     i = least = int(np.argmin(err))
-    crossing = monotone_crossing(y, target) if rule == "monotone" else None
-    if crossing is not None:     # in step numbers (a step left out of the path leaves a gap)
-        crossing = float(np.interp(crossing, np.arange(len(y)), steps))
-        i = int(np.argmin(np.abs(steps - crossing)))
-    elif rule == "monotone":     # the fit lies wholly above the target (start) or below it (end)
-        i = 0 if isotonic_regression(y).x[0] >= target else len(y) - 1
+    crossing = None
+    if rule == "monotone":
+        crossing, i = monotone_centre(steps, y, target)
     lo, hi = max(i - 1, 0), min(i + 1, len(y) - 1)
     bracketed = 0 < i < len(y) - 1
     if not bracketed:

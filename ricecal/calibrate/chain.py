@@ -86,7 +86,8 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
-from ricecal.calibrate.analysis import analyze_pb, fit_ccd, relative_error, steepest_ascent_bracket
+from ricecal.calibrate.analysis import (analyze_pb, fit_ccd, monotone_centre, relative_error,
+                                       steepest_ascent_bracket)
 from ricecal.calibrate.verdict import mean_interval, verification_verdict
 from ricecal.calibrate.spec import (SECOND_RESPONSES, CampaignSpec, check_engine_limits,
                             parse_campaign)
@@ -325,6 +326,13 @@ class Chain:
             notes.append(f"CCD centred on step {br.best_step} (campaign.steepest_ascent.centre monotone): the "
                          f"monotone fit of the path's AOR {where}; the step of least relative error is step "
                          f"{br.least_error_step}")
+        else:   # the paper's rule: say where the pooled path would put the CCD, before its runs are spent
+            at, j = monotone_centre(br.table["step"], br.table[RESPONSE], spec.target)
+            other = int(br.table["step"].iloc[j])
+            if at is not None and other != br.best_step:
+                notes.append(f"the monotone fit of the path's AOR crosses {spec.target:g} deg at step {at:.2f}: "
+                             f"campaign.steepest_ascent.centre: monotone would centre the CCD on step {other} "
+                             f"instead of {br.best_step}")
         points = points.merge(br.table[["step", "rel_error_pct"]], on="step", how="left")
         if excluded:
             notes.append(f"path steps {excluded} gave no AOR and are left out of the bracket search")
