@@ -36,8 +36,8 @@ from ricecal.errors import InputError
 log = logging.getLogger(__name__)
 
 TARGET_DEG = 32.38
-#: The CCD box: the HWR path's steps 3-5 at the paper's Table 6 steps, where a path on this
-#: response brackets the target.
+#: The CCD box: steps 2-4 of the HWR path at the paper's Table 6 steps (the first 40 g HWR CCD's
+#: box), whose centre holds the target on this response.
 BOX = {"friction_rr": (0.5, 0.6), "rolling_rr": (0.015, 0.045)}
 #: Where the bump is centred (natural rolling_rr) and its width.
 BUMP_AT, BUMP_WIDTH = 0.035, 0.008
