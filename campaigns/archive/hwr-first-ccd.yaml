@@ -5,6 +5,7 @@
 # the monotone centre (steps 1-3). This file is kept so that the first CCD's report regenerates
 # from the committed runs (it shares hwr.yaml's run store; `ricecal report` runs nothing):
 #   ricecal report campaigns/archive/hwr-first-ccd.yaml --out docs/calibration/hwr/first-ccd
+# Give --out: without it the report goes to runs/hwr/campaign/, where hwr.yaml keeps its own.
 # Its refinement stopped after two of its five runs, when the campaign moved on; `ricecal run`
 # on this file would make the other three.
 #
