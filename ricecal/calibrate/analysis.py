@@ -308,6 +308,19 @@ class SteepestBracket:
 CENTRE_RULES = ("least_error", "monotone")
 
 
+def monotone_fit(y) -> np.ndarray:
+    """The non-decreasing least-squares (isotonic) fit of ``y`` along the path (deg)."""
+    return isotonic_regression(np.asarray(y, dtype=float)).x
+
+
+def _fit_crossing(fit: np.ndarray, target: float) -> float | None:
+    below = np.flatnonzero(fit < target)
+    if fit[0] >= target or len(below) == len(fit):
+        return None
+    a = int(below[-1])
+    return float(a + (target - fit[a]) / (fit[a + 1] - fit[a]))
+
+
 def monotone_crossing(y, target: float) -> float | None:
     """Where the non-decreasing least-squares (isotonic) fit of ``y`` along the path crosses ``target``.
 
@@ -327,12 +340,7 @@ def monotone_crossing(y, target: float) -> float | None:
     >>> monotone_crossing([29.8, 33.8, 32.5, 37.4, 32.7, 37.3], 32.38)   # pooled: 29.8, 33.15, ...
     0.7701...
     """
-    fit = isotonic_regression(np.asarray(y, dtype=float)).x
-    below = np.flatnonzero(fit < target)
-    if fit[0] >= target or len(below) == len(fit):
-        return None
-    a = int(below[-1])
-    return float(a + (target - fit[a]) / (fit[a + 1] - fit[a]))
+    return _fit_crossing(monotone_fit(y), target)
 
 
 def monotone_centre(steps, y, target: float) -> tuple[float | None, int]:
@@ -356,11 +364,11 @@ def monotone_centre(steps, y, target: float) -> tuple[float | None, int]:
     >>> monotone_centre([1, 2, 3, 4, 5, 6], [29.8, 33.8, 32.5, 37.4, 32.7, 37.3], 32.38)
     (1.7701..., 1)
     """
-    steps, y = np.asarray(steps, dtype=float), np.asarray(y, dtype=float)
-    c = monotone_crossing(y, target)
+    steps, fit = np.asarray(steps, dtype=float), monotone_fit(y)
+    c = _fit_crossing(fit, target)
     if c is None:
-        return None, 0 if isotonic_regression(y).x[0] >= target else len(y) - 1
-    at = float(np.interp(c, np.arange(len(y)), steps))
+        return None, 0 if fit[0] >= target else len(fit) - 1
+    at = float(np.interp(c, np.arange(len(fit)), steps))
     return at, int(np.argmin(np.abs(steps - at)))
 
 

@@ -20,10 +20,9 @@ import numpy as np
 import pandas as pd
 from markupsafe import Markup, escape
 from scipy import stats
-from scipy.optimize import isotonic_regression
 
 from ricecal import __version__
-from ricecal.calibrate.analysis import format_p
+from ricecal.calibrate.analysis import format_p, monotone_fit
 from ricecal.calibrate.verdict import interval_words, replicates_to_resolve
 from ricecal.calibrate.doe import PAPER_FACTORS
 from ricecal.calibrate.spec import AOR_RESPONSES
@@ -164,7 +163,7 @@ def ascent_png(points: pd.DataFrame, runs: pd.DataFrame, target: float, moving: 
     ax.axhline(target, color="r", ls="--", label=f"target {target:g} deg")
     have = points.dropna(subset=["aor_deg"])
     if s.get("centre_rule") == "monotone" and len(have) > 1:     # the fit that placed the CCD
-        ax.plot(have["step"], isotonic_regression(have["aor_deg"].to_numpy(dtype=float)).x, "g-", lw=1.5,
+        ax.plot(have["step"], monotone_fit(have["aor_deg"]), "g-", lw=1.5,
                 alpha=0.7, label="monotone fit (CCD centre)")
         if s.get("crossing_step") is not None:
             ax.plot([s["crossing_step"]], [target], "gx", ms=9)

@@ -114,6 +114,11 @@ PAPER_CALIBRATED = ("friction_rr", "rolling_rr")
 UNVERIFIED = ", the surface's solution, to be verified"
 
 
+def _refinement_pending(folder: Path) -> bool:
+    """Whether the campaign's refinement has started and not finished (``refinement.json`` stopped)."""
+    return bool((_json(folder, "refinement") or {}).get("stopped"))
+
+
 def _value_note(folder: Path) -> str:
     """What a calibrated value's cell says beside it: nothing once verified within 3 %; else that
     it is the surface's solution not verified yet, or that its verification missed (and whether
@@ -124,8 +129,8 @@ def _value_note(folder: Path) -> str:
     err = (final.get("verdict") or {}).get("error_pct", final.get("rel_error_of_mean_pct", math.nan))
     if abs(err) <= CRITERION_PCT:
         return ""
-    pending = (_json(folder, "refinement") or {}).get("stopped")
-    return ", its verification missed 3 %" + ("; a refinement is under way" if pending else " (below)")
+    return ", its verification missed 3 %" + ("; a refinement is under way" if _refinement_pending(folder)
+                                              else " (below)")
 
 
 def _factor_rows(rice: str, folder: Path, calibrated: Mapping[str, float], note: str = "") -> dict[str, str]:
@@ -192,14 +197,12 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
         col["verification AOR, front (mean of L and R)"] = (
             f"{ver['mean_aor_deg']:.2f}° [{_num(iv.get('ci_low'), '.2f')}, {_num(iv.get('ci_high'), '.2f')}] "
             f"(95 %, {iv.get('n', len(ver.get('aor_deg', [])))} seeds)")
-        unresolved = ""
+        unresolved, within = "", abs(err) <= CRITERION_PCT
         if v.get("resolved") is False:      # how many seeds would settle it: the sentence under the table
-            within = abs(err) <= CRITERION_PCT
             inside = (f", {v['edge_margin_deg']:.2f}° {'inside' if within else 'outside'} the edge"
                       if "edge_margin_deg" in v else "")
             unresolved = f"{inside}; its 95 % interval reaches {'beyond' if within else 'back within'} ±3 %"
-        col["error of the mean vs physical"] = (f"{err:+.2f} % ({'within' if abs(err) <= CRITERION_PCT else 'outside'}"
-                                                f" 3 %{unresolved})")
+        col["error of the mean vs physical"] = f"{err:+.2f} % ({'within' if within else 'outside'} 3 %{unresolved})"
         col["verification AOR, azimuthal mean"] = f"{_num(az.get('mean'), '.2f')}°"
         if ref:
             riv, rv = ref.get("interval") or {}, ref.get("verdict") or {}
@@ -237,11 +240,12 @@ def _column(rice: str, folder: Path) -> dict[str, str]:
         strat = strat[~strat["strategy"].astype(str).str.startswith("chain + refinement")]
     if strat is not None and len(strat) > 1:
         col["adaptive: simulations, error of the mean"] = ", ".join(_strategy_cell(r) for r in strat.itertuples())
-    n, hours = spent(_ran(folder))
+    mine = _ran(folder)
+    n, hours = spent(mine)
     col["runs, core-hours"] = f"{n}, {hours:.1f}"
     earlier = sorted(d for d in folder.iterdir() if (d / "runs.csv").is_file()) if folder.is_dir() else []
     if earlier:   # an earlier form of the campaign kept beside it (e.g. first-ccd/): its runs cost too
-        every = pd.concat([r for r in (_ran(d) for d in [folder, *earlier]) if r is not None], ignore_index=True)
+        every = pd.concat([r for r in (mine, *map(_ran, earlier)) if r is not None], ignore_index=True)
         n_all, h_all = spent(every)
         col["runs, core-hours"] += (f" ({n_all}, {h_all:.1f} in all, with the earlier campaign's in "
                                     f"{', '.join(f'{RECORDS_LINK}/{folder.name}/{d.name}/' for d in earlier)})")
@@ -257,7 +261,7 @@ def _advice(cols: Mapping[str, dict], folders: Mapping[str, Path]) -> str:
     good = [r for r, v in done.items() if v and abs(v["rel_error_of_mean_pct"]) <= CRITERION_PCT]
     missed = " ".join(f"{r}: the 3 % criterion on the mean was {v['verdict']['sentence']}."
                       + (" The refinement (these runs in the fit, the target solved again, verified on new seeds) is "
-                         "under way." if (_json(folders[r], "refinement") or {}).get("stopped") else "")
+                         "under way." if _refinement_pending(folders[r]) else "")
                       for r, v in done.items() if v and r not in good and v.get("verdict"))
     missed = (" " + missed) if missed else ""
     if good:
