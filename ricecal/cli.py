@@ -188,6 +188,7 @@ def _cmd_restore(args: argparse.Namespace) -> int:
 
 def _cmd_report(args: argparse.Namespace) -> int:
     from ricecal.calibrate.chain import run_campaign
+    from ricecal.calibrate.spec import campaign_dir
     from ricecal.model.design import load_design
 
     design = load_design(args.design)
@@ -199,7 +200,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
     from ricecal.paper.statistics import write_beside
 
     if design.sample.label in VARIETIES:  # one of the paper's rices: its Tables 5 and 9 beside ours
-        path = write_beside(args.out or design.output_dir / "campaign", design.sample.label)
+        path = write_beside(args.out or campaign_dir(design), design.sample.label)
         if path is not None:
             print(f"beside the paper: {path}")
     return 0
@@ -495,7 +496,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("design", metavar="DESIGN.yaml", help="the design (its factors), or a campaign with --from-campaign")
     e.add_argument("--from-campaign", nargs="?", const=True, default=False, metavar="RECORDS",
                    help="take the factors of the finished campaign's verification: from the run store "
-                        "(<output>/campaign/verification.json), or from a records folder holding its "
+                        "(<output>/<campaign.folder>/verification.json), or from a records folder holding its "
                         "verification.json (e.g. docs/calibration/dwr)")
     e.add_argument("--out", default="material", help="folder for the files (default: ./material)")
     e.set_defaults(func=_cmd_export)
@@ -515,7 +516,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("report", help="a campaign's report and tables from the runs already in its store "
                         "(runs nothing; stops at the first stage with a run missing)")
     rp.add_argument("design", metavar="DESIGN.yaml")
-    rp.add_argument("--out", default=None, help="folder for the report and tables (default: <output>/campaign)")
+    rp.add_argument("--out", default=None, help="folder for the report and tables (default: <output>/<campaign.folder>, campaign by default)")
     rp.set_defaults(func=_cmd_report)
 
     st = sub.add_parser("status", help="where a design's runs stand: done, running (how far), waiting; for a "

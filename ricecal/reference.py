@@ -125,6 +125,7 @@ MEANING = {
     "campaign.target_aor_deg": "The physical angle of repose to calibrate to.",
     "campaign.response": "Which AOR is calibrated: front photograph or azimuthal mean.",
     "campaign.strategy": "chain (the paper's), adaptive, or both side by side.",
+    "campaign.folder": "Folder of the campaign's tables, figures and report, under output.",
     "campaign.retry_failed": "Rerun runs recorded as failed or timeout.",
     "campaign.retry_unstable": "Run a run that blew up once more at half its time step.",
     "campaign.screening": "Plackett-Burman screening.",

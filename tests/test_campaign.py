@@ -651,6 +651,24 @@ class TestChainSynthetic:
         assert not verdict["passed"] and verdict["cause"] == "surface" and verdict["over_pct"] > 5
         assert "target NOT reached" in capsys.readouterr().out
 
+    def test_campaign_folder_keeps_two_campaigns_on_one_store_apart(self, tmp_path, monkeypatch):
+        from ricecal.calibrate.export import campaign_origins
+        from ricecal.calibrate.spec import campaign_dir
+
+        batch = SyntheticBatch()
+        monkeypatch.setattr(C, "run_batch", batch)
+        first = _design(tmp_path)
+        assert _run_campaign(first, None, 1, progress=False) == 0
+        report = (tmp_path / "out" / "campaign" / "report.html").read_bytes()
+        ran = len(batch.ran)
+        second = _design(tmp_path, folder="campaign-b")  # the same campaign, one store, its own folder
+        assert campaign_dir(second) == tmp_path / "out" / "campaign-b"
+        assert _run_campaign(second, None, 1, progress=False) == 0
+        assert len(batch.ran) == ran  # every run was in the store
+        assert (tmp_path / "out" / "campaign-b" / "report.html").is_file()
+        assert (tmp_path / "out" / "campaign" / "report.html").read_bytes() == report
+        assert campaign_origins(second) == campaign_origins(first) != {}
+
     def test_too_few_usable_runs_stops_with_a_report(self, tmp_path, monkeypatch, capsys):
         monkeypatch.setattr(C, "run_batch", SyntheticBatch(jam=lambda sp: sp.factors.friction_rr > 0.9))
         assert _run_campaign(_design(tmp_path), None, 1, progress=False) == 3

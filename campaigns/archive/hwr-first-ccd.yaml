@@ -5,7 +5,8 @@
 # the monotone centre (steps 1-3). This file is kept so that the first CCD's report regenerates
 # from the committed runs (it shares hwr.yaml's run store; `ricecal report` runs nothing):
 #   ricecal report campaigns/archive/hwr-first-ccd.yaml --out docs/calibration/hwr/first-ccd
-# Give --out: without it the report goes to runs/hwr/campaign/, where hwr.yaml keeps its own.
+# Without --out the report goes to runs/hwr/campaign-first-ccd/ (campaign.folder below), apart
+# from runs/hwr/campaign/, where hwr.yaml keeps its own.
 # Its refinement stopped after two of its five runs, when the campaign moved on; `ricecal run`
 # on this file would make the other three.
 #
@@ -69,3 +70,4 @@ campaign:
   verification: {replicates: 5, refine: 2}                  # the paper had 3; 5 narrow the interval of the mean;
                                                              # a miss is refined up to twice (beyond the paper)
   jam_retry: {max_taps: 10}
+  folder: campaign-first-ccd      # its own tables and report beside hwr.yaml's on the shared store

@@ -5,10 +5,11 @@ composite design on the bracket -> quadratic fit + ANOVA -> solve for the target
 verification replicates with other seeds -> relative errors (Eq. 6). Each stage is one
 batch through :func:`ricecal.sim.runner.run_batch` and the run store, so a rerun skips every
 finished run and continues where it stopped (the analyses are deterministic, so the same
-results lead to the same next stage). Each stage writes ``<output>/campaign/<stage>.csv``
+results lead to the same next stage). Each stage writes ``<output>/<folder>/<stage>.csv``
 (one row per design point: coded and natural columns, mean AOR over seeds, status counts),
 ``<stage>_runs.csv`` (one row per run) and ``<stage>.json``; at the end ``report.html``
-(:mod:`ricecal.calibrate.report`) with PNG figures next to it.
+(:mod:`ricecal.calibrate.report`) with PNG figures next to it. The folder is ``campaign``
+unless ``campaign.folder`` names another (two campaign files sharing one run store).
 
 Schema: a normal design (``sample``, ``rig``, ``fill_mass_g``, ``factors``, ``contact``,
 ``simulation``, ``jam``, ``seeds``, ``output``) plus ``campaign:``. The design's
@@ -50,6 +51,7 @@ design point; the stage response is the mean AOR over them.
       jam_retry: {max_taps: 10}        # rerun a jammed run with more taps (false: no retry)
       retry_failed: false              # rerun runs recorded as failed/timeout
       retry_unstable: true             # run a blow-up once more at half its time step (default)
+      folder: campaign                 # <output>/<folder>: tables, figures, report (default campaign)
 
 Rules stated in the report: selected factors move along the path; a factor named in
 ``step`` but not selected is held at its base value; a selected factor the path does not
@@ -118,7 +120,7 @@ class Chain:
         self.design, self.spec, self.engine, self.workers = design, spec, engine, workers
         self.timeout_s, self.progress, self.stored_only = timeout_s, progress, stored_only
         self.store = RunStore(design.output_dir)
-        self.out = Path(out) if out is not None else design.output_dir / "campaign"
+        self.out = Path(out) if out is not None else design.output_dir / spec.folder
         #: Where rendering puts the rig's meshes (``<output>/meshes``); ``ricecal status`` renders elsewhere.
         self.mesh_root = design.output_dir
         self.base = design.factors
@@ -647,7 +649,7 @@ def run_campaign(design: Design, engine: Liggghts, workers: int, timeout_s: floa
     count (the CLI prints them to stdout and stderr; by default they are logged).
     ``stored_only`` runs nothing: the stages are built from the runs already in the store and
     the report stops at the first stage with a run missing (``ricecal report``). ``out`` is
-    the folder of the report and the stage tables (default ``<output>/campaign``); it also
+    the folder of the report and the stage tables (default ``<output>/<campaign.folder>``); it also
     gets ``runs.csv``, one row per run of every stage (factors, seed, hash and observables).
 
     0: the chain finished (also when the target was not reached: the report says so);

@@ -23,6 +23,7 @@ import jinja2
 
 from ricecal import __version__
 from ricecal.errors import InputError
+from ricecal.calibrate.spec import campaign_dir
 from ricecal.calibrate.verdict import interval_words
 from ricecal.fileio import atomic_write, jsonable
 from ricecal.model.design import Design
@@ -35,7 +36,7 @@ log = logging.getLogger(__name__)
 
 EXPORT_TEMPLATE = "material.lmp.j2"
 #: Where a finished campaign keeps its verification (the calibrated point).
-VERIFICATION_JSON = Path("campaign") / "verification.json"
+VERIFICATION_JSON = "verification.json"
 
 
 @dataclass(frozen=True)
@@ -109,14 +110,14 @@ def calibrated_factors(design: Design, records: str | Path | None = None) -> tup
         The campaign's design.
     records : str or Path, optional
         A folder holding the campaign's ``verification.json`` (e.g. the committed
-        ``docs/calibration/<rice>/``); default the design's own ``<output>/campaign/``.
+        ``docs/calibration/<rice>/``); default the design's own ``<output>/<campaign.folder>/``.
 
     Raises
     ------
     InputError
         If the campaign has no finished verification yet.
     """
-    path = Path(records) / VERIFICATION_JSON.name if records else design.output_dir / VERIFICATION_JSON
+    path = Path(records or campaign_dir(design)) / VERIFICATION_JSON
     refined = _refinement(path.parent)
     if refined:
         f, line = _verified(refined)
@@ -176,7 +177,7 @@ def _verified(ver: dict) -> tuple[Factors, str]:
 def campaign_origins(design: Design, records: str | Path | None = None) -> dict[str, str]:
     """Factor key -> how a finished campaign set it (its ``target.json`` beside the verification;
     empty where there is none, e.g. records written before it was kept)."""
-    path = Path(records) / TARGET_JSON if records else design.output_dir / "campaign" / TARGET_JSON
+    path = Path(records or campaign_dir(design)) / TARGET_JSON
     try:
         target = json.loads(path.read_text())
     except (OSError, ValueError):
@@ -202,7 +203,7 @@ def export_material(design: Design, out_dir: str | Path, *, from_campaign: bool 
         Folder for the files (made if missing).
     from_campaign : bool or str or Path
         Take the factors of the campaign's verification instead of the design's ``factors:``:
-        ``True`` from the run store (``<output>/campaign/verification.json``), a folder from its
+        ``True`` from the run store (``<output>/<campaign.folder>/verification.json``), a folder from its
         ``verification.json`` (the committed records, ``docs/calibration/<rice>/``).
     name : str, optional
         File stem (default ``<sample label>-<design name>``).

@@ -8,7 +8,9 @@ steepest-ascent path, CCD settings, verification seeds) is checked here.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from ricecal.sim.deck import TEMPLATE_DIR, TEMPLATE_NAME
@@ -60,6 +62,7 @@ class CampaignSpec:
     strategy: str = "chain"
     adaptive: "AdaptiveSpec | None" = None
     response: str = "aor_deg"
+    folder: str = "campaign"
 
 
 #: Result keys a campaign may calibrate against (``campaign.response``).
@@ -243,7 +246,8 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     which the adaptive budget check needs.
     """
     top = check_mapping(raw, "campaign", {"target_aor_deg", "screening", "steepest_ascent", "ccd", "choose",
-                                 "verification", "jam_retry", "retry_failed", "retry_unstable", "strategy", "adaptive", "response"},
+                                 "verification", "jam_retry", "retry_failed", "retry_unstable", "strategy", "adaptive", "response",
+                                 "folder"},
                source)
     note("campaign.target_aor_deg", "number", default=REQUIRED, lo=1.0, hi=89.0)
     note("campaign.screening.ranges", "factors", default="Table 3",
@@ -289,6 +293,9 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
          note="a run that blew up is run once more at half its time step (its own state point)")
     note("campaign.response", "choice", default="aor_deg", choices=AOR_RESPONSES)
     note("campaign.strategy", "choice", default="chain", choices=STRATEGIES)
+    note("campaign.folder", "name", default="campaign",
+         note="the folder under output that holds the campaign's tables, figures and report; two campaign "
+              "files that share a run store (output) need their own")
     if "target_aor_deg" not in top:
         raise ConfigError("campaign.target_aor_deg", "is required: the physical angle of repose, deg", source)
     kw: dict[str, Any] = {"target": check_number(top["target_aor_deg"], "campaign.target_aor_deg", source, 1.0, 89.0)}
@@ -418,7 +425,31 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
                               "mapping (adaptive: {} for its defaults; second_response: {key, target} when a "
                               "second response was measured)", source)
         kw["adaptive"] = parse_adaptive(top["adaptive"], kw["replicates"], n_seeds, source)
+    kw["folder"] = _folder(top.get("folder", "campaign"), source)
     return CampaignSpec(**kw)
+
+
+def _folder(raw: Any, source: str | None) -> str:
+    """``campaign.folder``: one plain folder name under ``output`` (no path, not a run's hash folder)."""
+    if not isinstance(raw, str) or not re.fullmatch(r"[A-Za-z][A-Za-z0-9._-]*", raw):
+        raise ConfigError("campaign.folder", f"must be one folder name (a letter, then letters, digits, '.', '_' "
+                          f"or '-'), got {raw!r}: it is made under the design's output", source)
+    return raw
+
+
+def campaign_dir(design) -> Path:
+    """Where a design's campaign keeps its tables, figures and report: ``<output>/<campaign.folder>``.
+
+    Parameters
+    ----------
+    design : Design
+        A design; its ``campaign:`` section is validated again here (it is cheap). Without
+        one, the default folder ``<output>/campaign``.
+    """
+    raw = design.extra.get("campaign")
+    if raw is None:
+        return design.output_dir / CampaignSpec.folder
+    return design.output_dir / parse_campaign(raw, design.source, len(design.seeds)).folder
 
 
 def _level(fs, key: str, step: float) -> float:

@@ -673,3 +673,9 @@
   exit: 2
   expect: 'discharge[0]: repeat1.csv ends at 80.0 g'
   requires: ricecal.measure
+
+- name: campaign-folder-path
+  file: campaign_folder_path.yaml
+  command: [run, '{file}']
+  exit: 2
+  expect: campaign.folder
