@@ -32,6 +32,7 @@
 #   verification.replicates / seeds   replicates at the chosen point, other seeds (primes > 10000)
 #   jam_retry.max_taps    rerun a jammed run with this many taps (false: no retry); retry_failed
 #   retry_unstable        run a blow-up once more at half its time step (default true)
+#   folder                <output>/<folder>: the tables, figures and report (default campaign)
 # Factors that a stage does not vary are held at the design's `factors:` (Table 3 means here).
 name: dwr
 output: ../runs/dwr

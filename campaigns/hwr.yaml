@@ -34,6 +34,7 @@
 #                         target is solved again and verified on new seeds (beyond the paper; default 0)
 #   jam_retry.max_taps    rerun a jammed run with this many taps (false: no retry); retry_failed
 #   retry_unstable        run a blow-up once more at half its time step (default true)
+#   folder                <output>/<folder>: the tables, figures and report (default campaign)
 # Factors that a stage does not vary are held at the design's `factors:` (Table 3 means here).
 name: hwr
 output: ../runs/hwr
