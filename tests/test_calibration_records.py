@@ -177,3 +177,19 @@ def test_a_value_whose_verification_missed_says_so_and_whether_a_refinement_runs
     assert _value_note(tmp_path) == ", its verification missed 3 % (below)"
     put("refinement", {"mean_aor_deg": 32.9, "refined_rounds": 1, "verdict": {"error_pct": 1.6}})
     assert _value_note(tmp_path) == ""
+
+
+def test_the_advice_says_where_ricecal_and_the_paper_s_edem_point_coincide():
+    from ricecal.paper.calibrated import _beside_edem
+
+    iv = {"factor": "rolling_rr", "low": 0.0, "high": 0.03}
+    # HWR's verified point: friction_rr within 5 % of EDEM's 0.5, EDEM's rolling_rr 0.0146 inside the interval
+    same = _beside_edem("HWR", {"friction_rr": 0.4966, "rolling_rr": 0.01546}, iv)
+    assert "carries over" in same and "friction_rr 0.5, rolling_rr 0.0146" in same
+    # the same point with a tight interval that excludes 0.0146, and a friction 10 % off: the warning
+    assert "other angles in LIGGGHTS" in _beside_edem("HWR", {"friction_rr": 0.4966, "rolling_rr": 0.01546},
+                                                      iv | {"low": 0.015, "high": 0.016})
+    assert "other angles in LIGGGHTS" in _beside_edem("HWR", {"friction_rr": 0.55, "rolling_rr": 0.0146}, iv)
+    # DWR: friction_rr held at 0.7 (EDEM 0.55)
+    assert "other angles in LIGGGHTS" in _beside_edem("DWR", {"friction_rr": 0.7, "rolling_rr": 0.0703},
+                                                      {"factor": "rolling_rr", "low": 0.0, "high": 0.0837})

@@ -277,14 +277,44 @@ def _advice(cols: Mapping[str, dict], folders: Mapping[str, Path]) -> str:
             take.append(f"For {r}, take ricecal's {' and '.join(moved)} above{also} with the other factors at the "
                         f"paper's Table 3 means and the cdt rolling model: the LIGGGHTS include file in "
                         f"[{folder}/material/]({folder}/material/) (`ricecal export campaigns/{folders[r].name}.yaml "
-                        f"--from-campaign {folder}`), not the paper's EDEM values, which give other angles in "
-                        "LIGGGHTS.")
+                        f"--from-campaign {folder}`)"
+                        + _beside_edem(r, point, (_json(folders[r], "target") or {}).get("interval") or {}))
         caveat = "".join(_unresolved(r, done[r].get("verdict") or {}) + _loose(r, _json(folders[r], "target") or {})
                          for r in good)
         return " ".join(take) + caveat + missed
     return ("No rice has met the 3 % criterion at 40 g yet: do not take the paper's EDEM values into LIGGGHTS (they give "
             "other angles there: [docs/paper-comparison.md](docs/paper-comparison.md)); calibrate your rice with "
             "ricecal's chain." + missed)
+
+
+#: ricecal's calibrated value and the paper's EDEM one "coincide" within this share of the EDEM value.
+SAME_AS_EDEM = 0.05
+
+
+def _beside_edem(rice: str, point: Mapping[str, float], interval: Mapping) -> str:
+    """The end of the README's advice for one rice: its calibrated point against the paper's EDEM one.
+
+    Where every factor the paper calibrated lies within :data:`SAME_AS_EDEM` of the EDEM value, or
+    (the solved factor) the EDEM value lies inside its calibration interval, the EDEM point is, as
+    far as the campaign's runs tell, a LIGGGHTS calibration too, and the sentence says so rather
+    than warning against it."""
+    edem = dict(zip(PAPER_CALIBRATED, VERIFICATION_POINT[rice]))
+
+    def same(k: str, v: float) -> bool:
+        if k not in point:
+            return False
+        if abs(point[k] - v) <= SAME_AS_EDEM * abs(v):
+            return True
+        return interval.get("factor") == k and interval.get("low") is not None and \
+            interval["low"] <= v <= interval["high"]
+
+    same = all(same(k, v) for k, v in edem.items())
+    if not same:
+        return ", not the paper's EDEM values, which give other angles in LIGGGHTS."
+    values = ", ".join(f"{k} {v:g}" for k, v in edem.items())
+    return (f". They lie next to the paper's EDEM values for {rice} ({values}; each within {SAME_AS_EDEM * 100:g} % or "
+            "inside the calibration interval): for this rice the paper's calibration carries over to LIGGGHTS "
+            "at ricecal's settings, as far as this AOR test can tell.")
 
 
 #: A calibration interval wider than this share of its solution's value is "loose" in the README.
