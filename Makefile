@@ -17,7 +17,7 @@ help:
 	@echo "make test       run the test suite (real LIGGGHTS at small particle counts)"
 	@echo "make campaign-single-hwr / campaign-single-dwr   one full 40 g run (~25-45 min on one core)"
 	@echo "make campaign-ci / campaign-quick   the calibration chain, small rig (<= 10 min) / mid-size (<= 30 min)"
-	@echo "make campaign-hwr / campaign-dwr    the paper's calibration chain at 40 g (~11 h on 2 cores)"
+	@echo "make campaign-hwr / campaign-dwr    the paper's calibration chain at 40 g (~11-12 h on 2 cores)"
 	@echo "make calibration-records   archive both campaigns' finished runs and their reports into"
 	@echo "                      docs/calibration/<rice>/ (runs nothing; commit them as a campaign goes;"
 	@echo "                      a run that finishes meanwhile is archived and reported too; a verified"

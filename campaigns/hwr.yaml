@@ -3,8 +3,8 @@
 # means, 9-sphere clump. The chain is 20 + 6 + 13 + 5 runs (fewer
 # when CCD points coincide with path steps) and up to 10 refinement runs. Measured in the committed
 # campaign (docs/calibration/hwr/runs.csv, time step dt_fraction 0.25): 15-91 min of one core a
-# run (median 19; the long ones are the screening's high-friction runs, where the grains hang up
-# in the outlet and the funnel is tapped), ~22 core-hours for the chain: ~11 h on 2 cores. A rerun
+# run (median 28; the long ones are the screening's high-friction runs, where the grains hang up
+# in the outlet and the funnel is tapped), 23.9 core-hours for the chain: ~12 h on 2 cores. A rerun
 # continues where it stopped. Don't run it in CI; campaigns/quick.yaml and ci.yaml are the small
 # versions. (At dt_fraction 0.5, 2 of 28 full-scale runs blew up: docs/paper-comparison.md.)
 #
