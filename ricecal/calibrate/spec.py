@@ -8,7 +8,6 @@ steepest-ascent path, CCD settings, verification seeds) is checked here.
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -19,7 +18,7 @@ from ricecal.calibrate.doe import (PAPER_FACTORS, Factor, central_composite, pat
                                   verification_design)
 from ricecal.errors import ConfigError, InputError
 from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL, Factors
-from ricecal.model.keys import REQUIRED, check_mapping, check_number, check_option, note
+from ricecal.model.keys import REQUIRED, check_mapping, check_name, check_number, check_option, note
 
 #: A factor named by key (rolling_rr) or by the paper's symbol (X6).
 KEYS_AND_SYMBOLS = (*FACTOR_BY_KEY, *FACTOR_BY_SYMBOL)
@@ -430,11 +429,12 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
 
 
 def _folder(raw: Any, source: str | None) -> str:
-    """``campaign.folder``: one plain folder name under ``output`` (no path, not a run's hash folder)."""
-    if not isinstance(raw, str) or not re.fullmatch(r"[A-Za-z][A-Za-z0-9._-]*", raw):
-        raise ConfigError("campaign.folder", f"must be one folder name (a letter, then letters, digits, '.', '_' "
-                          f"or '-'), got {raw!r}: it is made under the design's output", source)
-    return raw
+    """``campaign.folder``: a name (:func:`~ricecal.model.keys.check_name`) that starts with a letter,
+    so that it stays one folder under ``output`` (not ``.`` or ``..``)."""
+    if isinstance(raw, str) and raw and not raw[0].isalpha():
+        raise ConfigError("campaign.folder", f"must start with a letter, got {raw!r}: it is one folder made "
+                          "under the design's output", source)
+    return check_name(raw, "campaign.folder", source, default="campaign")
 
 
 def campaign_dir(design) -> Path:

@@ -38,7 +38,7 @@ import yaml
 from ricecal.errors import ConfigError, InputError
 from ricecal.model.factors import Factors
 from ricecal.model.rig import RigSpec
-from ricecal.model.keys import REQUIRED, note, note_section
+from ricecal.model.keys import REQUIRED, check_name, note, note_section
 from ricecal.model.grain import BROKEN_FRACTION_RANGE, BROKEN_SHARE_RANGE, GrainDims, grain_mixture
 from ricecal.model.rolling import ROLLING_LEVERS
 
@@ -315,15 +315,6 @@ TOP_KEYS = {"name", "output", "sample", "fill_mass_g", "rig", "factors", "contac
 EXTRA_KEYS = ("campaign", "synth", "diagnose")
 
 
-def _token(value: Any, key: str, source: str | None, default: Any = None) -> str:
-    note(key, "name", default=default)
-    # ASCII only: str.isalnum() alone accepts any Unicode letter or digit ('²', 'Ｈ')
-    if not isinstance(value, str) or not value or not all(
-            (c.isascii() and c.isalnum()) or c in "_-." for c in value):
-        raise ConfigError(key, f"must be a name of ASCII letters, digits, '_', '-' or '.', got {value!r}", source)
-    return value
-
-
 def _path_text(value: Any, key: str, what: str, source: str | None, default: Any = None) -> str:
     """A path given in the YAML: a non-blank string without control characters (newline, NUL, tab...)."""
     note(key, "path", default=default, note=what)
@@ -386,7 +377,7 @@ def _check_mixture(sample: SampleSpec, source: str | None) -> None:
 def _sample(data: Mapping[str, Any], base: Path, source: str | None) -> SampleSpec:
     _check_keys(data, {"label", "grain", "grains_csv", "spheres_per_grain", "broken_fraction",
                        "broken_length_share", "size_classes_from_csv"}, "sample.", source)
-    label = _token(data.get("label", "rice"), "sample.label", source, default="rice")
+    label = check_name(data.get("label", "rice"), "sample.label", source, default="rice")
     note("sample.grain", "mapping", note="mean grain size; exactly one of sample.grain and sample.grains_csv")
     if ("grain" in data) == ("grains_csv" in data):
         raise ConfigError("sample", "give exactly one of sample.grain (mean L/B/T in mm) or sample.grains_csv", source)
@@ -602,7 +593,7 @@ def design_from_mapping(data: Any, source: str | None = None, base_dir: Path | N
         raise ConfigError("(top level)", "a design must be a YAML mapping of keys to values", source)
     base = base_dir or Path.cwd()
     _check_keys(data, TOP_KEYS, "", source)
-    name = _token(data.get("name", Path(source).stem if source else "design"), "name", source,
+    name = check_name(data.get("name", Path(source).stem if source else "design"), "name", source,
                   default="the file's name without .yaml")
     note("output", "path", default="runs", note="a folder, relative to the design file")
     out = _path_text(data.get("output", "runs"), "output", "a folder path", source)

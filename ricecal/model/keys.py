@@ -140,6 +140,21 @@ def check_mapping(raw: Any, where: str, allowed: set[str] | None, source) -> dic
     return dict(raw)
 
 
+def check_name(raw: Any, where: str, source, default: Any = None) -> str:
+    """``raw`` as a name of ASCII letters, digits, ``_``, ``-`` and ``.`` (a design name, a label, a folder).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``where``, for a non-string, an empty string or any other character.
+    """
+    note(where, "name", default=default)
+    # ASCII only: str.isalnum() alone accepts any Unicode letter or digit ('²', 'Ｈ')
+    if not isinstance(raw, str) or not raw or not all((c.isascii() and c.isalnum()) or c in "_-." for c in raw):
+        raise ConfigError(where, f"must be a name of ASCII letters, digits, '_', '-' or '.', got {raw!r}", source)
+    return raw
+
+
 def check_number(raw: Any, where: str, source, lo=-math.inf, hi=math.inf, integer=False) -> float:
     """``raw`` as a finite number in ``[lo, hi]`` (an ``int`` when ``integer``); a required key.
 

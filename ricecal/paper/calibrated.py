@@ -133,11 +133,16 @@ def _value_note(folder: Path) -> str:
                                               else " (below)")
 
 
+def _edem_point(rice: str) -> dict[str, float]:
+    """The paper's calibrated EDEM values of ``rice``: {friction_rr, rolling_rr} (its verification point)."""
+    return dict(zip(PAPER_CALIBRATED, VERIFICATION_POINT[rice]))
+
+
 def _factor_rows(rice: str, folder: Path, calibrated: Mapping[str, float], note: str = "") -> dict[str, str]:
     """A row per factor the paper calibrated (X5, X6) or the chain moves: ricecal's value (or the one
     it holds) and the paper's EDEM value (its calibrated X5, X6; a Table 3 mean for the others).
     ``note`` follows a calibrated value (:func:`_value_note`: not verified yet, or missed)."""
-    edem = dict(zip(PAPER_CALIBRATED, VERIFICATION_POINT[rice]))
+    edem = _edem_point(rice)
     screening = _json(folder, "screening") or {}
     moving = list(calibrated) or list(screening.get("selected", []))
     held = {**screening.get("held", {}), **(_json(folder, "steepest_ascent") or {}).get("held", {})}
@@ -265,9 +270,9 @@ def _advice(cols: Mapping[str, dict], folders: Mapping[str, Path]) -> str:
                       for r, v in done.items() if v and r not in good and v.get("verdict"))
     missed = (" " + missed) if missed else ""
     if good:
-        take = []
+        take, targets = [], {r: _json(folders[r], "target") or {} for r in good}
         for r in good:
-            moved = list((_json(folders[r], "target") or {}).get("natural", {})) or list(PAPER_CALIBRATED)
+            moved = list(targets[r].get("natural", {})) or list(PAPER_CALIBRATED)
             point = done[r].get("point") or {}
             held = [f"{k} held at {point[k]:g}" for k in PAPER_CALIBRATED if k not in moved and k in point]
             if _refined(folders[r]):
@@ -278,9 +283,8 @@ def _advice(cols: Mapping[str, dict], folders: Mapping[str, Path]) -> str:
                         f"paper's Table 3 means and the cdt rolling model: the LIGGGHTS include file in "
                         f"[{folder}/material/]({folder}/material/) (`ricecal export campaigns/{folders[r].name}.yaml "
                         f"--from-campaign {folder}`)"
-                        + _beside_edem(r, point, (_json(folders[r], "target") or {}).get("interval") or {}))
-        caveat = "".join(_unresolved(r, done[r].get("verdict") or {}) + _loose(r, _json(folders[r], "target") or {})
-                         for r in good)
+                        + _beside_edem(r, point, targets[r].get("interval") or {}))
+        caveat = "".join(_unresolved(r, done[r].get("verdict") or {}) + _loose(r, targets[r]) for r in good)
         return " ".join(take) + caveat + missed
     return ("No rice has met the 3 % criterion at 40 g yet: do not take the paper's EDEM values into LIGGGHTS (they give "
             "other angles there: [docs/paper-comparison.md](docs/paper-comparison.md)); calibrate your rice with "
@@ -298,9 +302,9 @@ def _beside_edem(rice: str, point: Mapping[str, float], interval: Mapping) -> st
     (the solved factor) the EDEM value lies inside its calibration interval, the EDEM point is, as
     far as the campaign's runs tell, a LIGGGHTS calibration too, and the sentence says so rather
     than warning against it."""
-    edem = dict(zip(PAPER_CALIBRATED, VERIFICATION_POINT[rice]))
+    edem = _edem_point(rice)
 
-    def same(k: str, v: float) -> bool:
+    def coincides(k: str, v: float) -> bool:
         if k not in point:
             return False
         if abs(point[k] - v) <= SAME_AS_EDEM * abs(v):
@@ -308,8 +312,7 @@ def _beside_edem(rice: str, point: Mapping[str, float], interval: Mapping) -> st
         return interval.get("factor") == k and interval.get("low") is not None and \
             interval["low"] <= v <= interval["high"]
 
-    same = all(same(k, v) for k, v in edem.items())
-    if not same:
+    if not all(coincides(k, v) for k, v in edem.items()):
         return ", not the paper's EDEM values, which give other angles in LIGGGHTS."
     values = ", ".join(f"{k} {v:g}" for k, v in edem.items())
     return (f". They lie next to the paper's EDEM values for {rice} ({values}; each within {SAME_AS_EDEM * 100:g} % or "
