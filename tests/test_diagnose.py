@@ -281,6 +281,9 @@ def test_the_labs_gate_and_kernel_mass_set_the_simulated_gate_and_clump_density(
     plain, n0 = made()
     assert plain.simulation.gate_opening_s is None and plain.factors.density_kg_m3 == design.factors.density_kg_m3
     assert "gate: unknown" in n0[0] and "first outflow" in n0[0] and "no kernel mass" in n0[1]
+    assert "does not say what its balance weighs" in n0[2] and "outflow" in n0[2]
+    _, n_plate = made(balance={"weighs": "plate"})
+    assert "balance.weighs: plate" in n_plate[2] and "rolls off" in n_plate[2]
     own, _ = made(gate={"opening_s": plain.rig.default_gate_opening_s()})     # ricecal's own gate: same runs
     assert own.simulation.gate_opening_s is None
     lab, n1 = made(gate={"opening_s": 0.08}, thousand_kernel_weight_g=21.0)

@@ -147,6 +147,44 @@ def test_gate_and_kernel_mass_in_the_recording_schema(tmp_path):
         assert err.value.key == key
 
 
+def test_what_the_balance_weighs_in_the_recording_schema(tmp_path):
+    def sub(name):
+        (tmp_path / name).mkdir()
+        return tmp_path / name
+    plain = load_recording(_recording(sub("a"), n=1))
+    assert plain.balance.weighs == "outflow" and not plain.balance.stated
+    plate = load_recording(_recording(sub("b"), n=1, balance={"weighs": "plate"}))
+    assert plate.balance.weighs == "plate" and plate.balance.stated
+    said = load_recording(_recording(sub("c"), n=1, balance={"weighs": "outflow"}))
+    assert said.balance.weighs == "outflow" and said.balance.stated
+    for i, (extra, key) in enumerate([({"balance": "plate"}, "balance"), ({"balance": {"weighs": "pan"}}, "balance.weighs"),
+                                      ({"balance": {"radius_mm": 60}}, "balance.radius_mm")]):
+        with pytest.raises(ConfigError) as err:
+            load_recording(_recording(sub(f"bad{i}"), n=1, **extra))
+        assert err.value.key == key
+
+
+def test_a_balance_under_the_plate_misses_the_grains_that_left_the_box(tmp_path):
+    from ricecal.measure.discharge import read_sim_discharge
+
+    # 10 grains of 2 spheres (20 spheres), 0.02 g each; the gate opens at t = 0.1 s; by the end 2
+    # grains (4 spheres) have rolled off the plate and out of the box
+    rows = [(0.0, 20, 20), (0.1, 20, 20), (0.2, 12, 20), (0.3, 4, 18), (0.4, 0, 16), (0.5, 0, 16)]
+    path = tmp_path / "discharge.txt"
+    path.write_text("t_s n_funnel_spheres n_spheres ke_per_grain_J\n" + "".join(f"{t} {a} {b} 0\n" for t, a, b in rows))
+    out = read_sim_discharge(path, 0.1, 20, 2, 0.02)
+    plate = read_sim_discharge(path, 0.1, 20, 2, 0.02, weighs="plate")
+    assert out.mass_g.tolist() == pytest.approx([0.0, 0.08, 0.16, 0.2, 0.2])
+    assert plate.mass_g.tolist() == pytest.approx([0.0, 0.08, 0.14, 0.16, 0.16])
+    assert plate.t_s.tolist() == out.t_s.tolist()
+    (tmp_path / "old.txt").write_text("t_s n_funnel_spheres\n0.1 20\n0.2 10\n")
+    assert read_sim_discharge(tmp_path / "old.txt", 0.1, 20, 2, 0.02).mass_g[-1] == pytest.approx(0.1)
+    with pytest.raises(InputError, match="n_spheres"):
+        read_sim_discharge(tmp_path / "old.txt", 0.1, 20, 2, 0.02, weighs="plate")
+    with pytest.raises(InputError, match="weighs"):
+        read_sim_discharge(path, 0.1, 20, 2, 0.02, weighs="pan")
+
+
 def test_curves_aligned_at_the_first_outflow_lose_the_gate_delay():
     from ricecal.measure.discharge import DischargeCurve, aligned_at_first_outflow, discharge_metrics
 

@@ -11,8 +11,9 @@ Everything a recording is made of is this file's own, written without ricecal's 
 - the **camera**: a pinhole camera 400 mm in front of the pile, 8 mm above the plate and tilted
   down 2 degrees, grains drawn as shaded spheres far to near, a bright plate edge, a textured
   backdrop, vignetting, blur, noise and JPEG (ricecal draws orthographic discs);
-- the **balance**: spheres counted below the outlet every 10 ms (the mass that has left the funnel),
-  with its own noise and 0.05 g readability.
+- the **balance**: spheres counted below the outlet every 10 ms, with its own noise and 0.05 g
+  readability. It carries the plate: a grain that rolls out of the lab's box (10 mm beyond the
+  plate's edge) is lost and never weighed, and the recording says so (``balance: {weighs: plate}``).
 
 It writes a recording folder (``recording.yaml``, ``photos/``, ``discharge/``) that says what a lab
 would write down: grain size, the thousand-kernel weight, rig, camera scale, and that the gate's
@@ -246,7 +247,8 @@ def run_case(case, out, repeats=3, liggghts="liggghts", fill_g=4.9, work=None):
         curves.append(f"discharge/repeat{i}.csv")
     doc = {"sample": "HWR", "grain": dict(zip(("length_mm", "width_mm", "thickness_mm"), GRAIN_MM)),
            "fill_mass_g": fill_g, "rig": RIG, "camera": {"view": "front", "mm_per_px": 0.1},
-           "photos": photos, "discharge": curves, "thousand_kernel_weight_g": KERNEL_MG, "gate": "unknown"}
+           "photos": photos, "discharge": curves, "thousand_kernel_weight_g": KERNEL_MG, "gate": "unknown",
+           "balance": {"weighs": "plate"}}
     (out / "recording.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
     truth = {"case": case, "concealed": CONCEALED[case], "physics": physics, **info, "seeds": list(SEEDS[:repeats])}
     (out.parent / f"{out.name}-truth.json").write_text(json.dumps(truth, indent=1))

@@ -54,28 +54,32 @@ class Simulator:
     """Runs designs through the normal runner and measures their piles like the recording."""
 
     def __init__(self, engine, workers: int, timeout_s: float | None, progress: bool, via: str,
-                 mm_per_px: float, window, counts: dict | None = None, align: str = "gate", views: int = 1):
+                 mm_per_px: float, window, counts: dict | None = None, align: str = "gate", views: int = 1,
+                 weighs: str = "outflow"):
         self.engine, self.workers, self.timeout_s, self.progress = engine, workers, timeout_s, progress
         self.via, self.mm_per_px, self.window, self.align, self.views = via, mm_per_px, window, align, views
+        self.weighs = weighs
         self.counts = counts if counts is not None else {"run_now": 0, "reused": 0, "sim_wall_s": 0.0}
 
     @classmethod
     def for_recording(cls, engine, workers: int, timeout_s: float | None, progress: bool, spec: DiagnoseSpec,
                       design: Design, recording: Recording) -> "Simulator":
-        """A simulator measuring piles as ``spec`` says (via, views) and like ``recording``'s camera
-        and gate (its scale, its discharge alignment), with the design's flank-fit window."""
+        """A simulator measuring piles as ``spec`` says (via, views) and like ``recording``'s camera,
+        gate and balance (its scale, its discharge alignment, what it weighs), with the design's
+        flank-fit window."""
         from ricecal.diagnose.observables import alignment
 
         return cls(engine, workers, timeout_s, progress, spec.via, recording.camera.mm_per_px or DEFAULT_MM_PER_PX,
-                   design.post.window, align=alignment(recording), views=spec.views)
+                   design.post.window, align=alignment(recording), views=spec.views,
+                   weighs=recording.balance.weighs)
 
     def like(self, recording: Recording) -> "Simulator":
-        """The same simulator measuring piles like ``recording``'s camera (the counts shared)."""
+        """The same simulator measuring piles like ``recording``'s camera and balance (the counts shared)."""
         from ricecal.diagnose.observables import alignment
 
         return Simulator(self.engine, self.workers, self.timeout_s, self.progress, self.via,
                          recording.camera.mm_per_px or DEFAULT_MM_PER_PX, self.window, self.counts,
-                         alignment(recording), self.views)
+                         alignment(recording), self.views, recording.balance.weighs)
 
     def points(self, named: Sequence[tuple[str, Design]], keys: Sequence[str], min_ok: int = 2) -> dict[str, Point]:
         """Simulate every (label, design) x its seeds in one batch; measure the ok runs.
@@ -123,7 +127,8 @@ class Simulator:
             if ok and len(ok) >= min(min_ok, len(mine)):
                 try:
                     obs = observables_from_runs(ok, via=self.via, mm_per_px=self.mm_per_px, label=label,
-                                                window=self.window, align=self.align, views=self.views)
+                                                window=self.window, align=self.align, views=self.views,
+                                                weighs=self.weighs)
                     table = item_table(obs, keys)
                 except RicecalError as err:  # e.g. a pile one grain high: no flank to photograph
                     error = " ".join(str(err).split())
@@ -181,7 +186,8 @@ def recorded_items(recording: Recording) -> tuple[list[str], pd.DataFrame]:
 def design_for_recording(design: Design, rec: Recording, notes: list[str] | None = None) -> Design:
     """The design with the recording's rig, fill mass, mean grain (monodisperse, whole) and what
     else the lab knew: its gate's opening time, and its kernel mass (the clump density is set so
-    that one clump weighs one kernel). ``notes`` gets a sentence on each, known or not."""
+    that one clump weighs one kernel). ``notes`` gets a sentence on each, known or not, and on what
+    the balance weighs (:func:`balance_note`)."""
     notes = notes if notes is not None else []
     g = rec.grain
     grain = replace(g, length_sd_mm=None, width_sd_mm=None, thickness_sd_mm=None)
@@ -212,7 +218,24 @@ def design_for_recording(design: Design, rec: Recording, notes: list[str] | None
         notes.append(f"no kernel mass in the recording (thousand_kernel_weight_g): the clump weighs "
                      f"{rho * vol_m3 * 1e6:.3g} mg at the design's density {rho:g} kg/m^3; the fill's grain count "
                      "follows from it (add density_kg_m3 to diagnose.factors to calibrate it)")
+    notes.append(balance_note(rec))
     return out
+
+
+def balance_note(rec: Recording) -> str:
+    """What the simulated balance weighs for ``rec``, and whether the recording said or ricecal assumed it."""
+    half_mm = max(rec.rig.plate_radius_mm, rec.rig.top_diameter_mm / 2 + 10.0)
+    if rec.balance.weighs == "plate":
+        wide = (f"; the box is {half_mm:g} mm from the axis, wider than the plate (the funnel's top needs it), "
+                "so a grain up to that far still counts") if half_mm > rec.rig.plate_radius_mm + 1e-9 else ""
+        return (f"the recording's balance weighs what stays on the plate (balance.weighs: plate, radius "
+                f"{rec.rig.plate_radius_mm:g} mm): the simulated balance counts the grains below the funnel still in "
+                f"the simulation box, whose side walls stand at the plate's edge, and a grain that rolls off is not "
+                f"weighed{wide}")
+    said = "the recording says its balance weighs" if rec.balance.stated else \
+        "the recording does not say what its balance weighs (balance.weighs); ricecal assumes"
+    return (f"{said} everything that left the funnel (outflow), and so does the simulated balance; a balance "
+            "that carries only the plate misses the grains that roll off its edge (write balance: {weighs: plate})")
 
 
 def _is_token(s: str) -> bool:

@@ -158,7 +158,7 @@ def _figure(p: Prediction, path: Path) -> Path | None:
         ax.plot(c.t_s, c.mass_g, color="k", lw=1, label="recorded" if k == 0 else None)
     for k, d in enumerate(p.point.run_dirs):
         try:
-            c = load_finished_run(d, ("ok", "jammed")).balance_curve()
+            c = load_finished_run(d, ("ok", "jammed"), p.recording.balance.weighs).balance_curve()
         except Exception as err:  # noqa: BLE001 - a figure never fails the report
             log.warning("%s: no discharge curve for the figure: %s", d, err)
             continue

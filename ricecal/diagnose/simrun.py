@@ -48,7 +48,8 @@ class FinishedRun:
         outlet jammed, as it stood when the flow first stopped (before the deck's taps).
     outflow : DischargeCurve or None
         Mass that has left the funnel (g) against time since the gate opened (s), up to the
-        deck's first tap if the outlet jammed, or None when the run has no usable discharge record.
+        deck's first tap if the outlet jammed, or None when the run has no usable discharge record;
+        with ``weighs="plate"``, less the grains that have rolled off the plate.
     """
 
     run_dir: Path
@@ -77,11 +78,12 @@ def _json(path: Path) -> dict[str, Any]:
 MEASURED = ("ok", "jammed")
 
 
-def load_finished_run(run_dir: str | Path, statuses: Sequence[str] = ("ok",)) -> FinishedRun:
+def load_finished_run(run_dir: str | Path, statuses: Sequence[str] = ("ok",), weighs: str = "outflow") -> FinishedRun:
     """Read a run directory whose ``result.json`` status is one of ``statuses``.
 
     ``statuses`` is ``("ok",)`` for a settled pile (the paper comparison) or :data:`MEASURED` to
-    take a run whose outlet jammed as a lab's funnel that hung up (diagnose).
+    take a run whose outlet jammed as a lab's funnel that hung up (diagnose). ``weighs`` is what
+    the balance weighs (a recording's ``balance.weighs``: ``outflow`` or ``plate``).
 
     Raises
     ------
@@ -107,7 +109,7 @@ def load_finished_run(run_dir: str | Path, statuses: Sequence[str] = ("ok",)) ->
     particles = pile_only(read_dump(dump), rig.gate_z_mm * 1e-3 - 1e-3)
     outflow = None
     try:
-        outflow = run_discharge_curve(d, result)
+        outflow = run_discharge_curve(d, result, weighs)
     except RicecalError as err:
         log.warning("%s: no discharge curve: %s", d, err)
     t_tap = first_tap_time_s(d) if tapped else None
@@ -140,7 +142,8 @@ def pile_views(run: FinishedRun, via: str = "photo", mm_per_px: float = 0.125, n
 
 
 def observables_from_runs(run_dirs: Sequence[str | Path], *, via: str = "photo", mm_per_px: float = 0.125,
-                          label: str = "simulation", views: int = 1, **kwargs) -> ObservableSet:
+                          label: str = "simulation", views: int = 1, weighs: str = "outflow",
+                          **kwargs) -> ObservableSet:
     """The observables of a state point's seeds (one finished run directory per seed).
 
     Parameters
@@ -156,10 +159,12 @@ def observables_from_runs(run_dirs: Sequence[str | Path], *, via: str = "photo",
     views : int
         Camera azimuths each pile is measured from, evenly spread over 180° (1: the front view,
         as one lab photograph); each seed's pile observables are the means over its views.
+    weighs : {"outflow", "plate"}
+        What the balance weighs (the recording's ``balance.weighs``).
     **kwargs
         ``radius_units``, ``grid``, ``window`` of :func:`ricecal.diagnose.observables.build_observables`.
     """
-    runs = [load_finished_run(d, MEASURED) for d in run_dirs]
+    runs = [load_finished_run(d, MEASURED, weighs) for d in run_dirs]
     curves = [c for c in (r.balance_curve() for r in runs) if c is not None]
     profiles = [pile_profile(r, via, mm_per_px) if views == 1 else pile_views(r, via, mm_per_px, views)
                 for r in runs]

@@ -58,6 +58,9 @@ G_M_S2 = 9.81
 STEADY_CHANGE = 0.25
 #: A steady phase carries at least this share of the mass.
 STEADY_MIN_SHARE = 0.25
+#: What a balance weighs (a recording's ``balance.weighs``): everything that has left the funnel,
+#: or what stays on the plate (a grain that rolls off the plate's edge is not weighed).
+WEIGHS = ("outflow", "plate")
 #: Fewest records in a steady phase (and its halves need three each to fit a rate).
 STEADY_MIN_RECORDS = 6
 STEADY_KEYS = ("discharge_startup_s", "discharge_startup_mass_g", "discharge_startup_rate_g_s",
@@ -103,7 +106,7 @@ class DischargeCurve:
 
 
 def read_sim_discharge(path: Path, t_gate_s: float, n_spheres_total: int, spheres_per_grain: int,
-                       grain_mass_g: float) -> DischargeCurve:
+                       grain_mass_g: float, weighs: str = "outflow") -> DischargeCurve:
     """The discharge curve of a run from the deck's ``discharge.txt``.
 
     Parameters
@@ -118,20 +121,29 @@ def read_sim_discharge(path: Path, t_gate_s: float, n_spheres_total: int, sphere
         Spheres of one clump.
     grain_mass_g : float
         Mass of one clump, g.
+    weighs : {"outflow", "plate"}
+        ``outflow``: the mass that has left the funnel (every sphere inserted and not in the funnel).
+        ``plate``: the mass still in the simulation box and not in the funnel. The box's side walls
+        stand at the plate's radius (``rig.plate_radius_mm``, or 10 mm beyond the funnel's top if
+        that is wider), and a sphere that rolls past them leaves the run: it has fallen off the plate
+        and a balance under the plate does not weigh it.
     """
     path = Path(path)
+    if weighs not in WEIGHS:
+        raise InputError(f"weighs must be one of {', '.join(WEIGHS)}, got {weighs!r}")
     try:
         data = np.loadtxt(path, skiprows=1, ndmin=2)
     except (OSError, ValueError) as err:
         raise InputError(f"{path}: cannot read the run's discharge record ({err})") from err
-    if data.shape[1] < 2:
-        raise InputError(f"{path}: expected columns t_s n_funnel_spheres ...")
+    if data.shape[1] < (3 if weighs == "plate" else 2):
+        raise InputError(f"{path}: expected columns t_s n_funnel_spheres n_spheres ...")
     t, n_funnel = data[:, 0], data[:, 1]
     keep = t >= t_gate_s - 1e-12
     if keep.sum() < 2:
         raise InputError(f"{path}: fewer than two records after the gate opened at t = {t_gate_s:g} s")
     t, n_funnel = t[keep], n_funnel[keep]
-    mass = np.clip(n_spheres_total - n_funnel, 0, None) / spheres_per_grain * grain_mass_g
+    held = n_spheres_total if weighs == "outflow" else data[keep, 2]
+    mass = np.clip(held - n_funnel, 0, None) / spheres_per_grain * grain_mass_g
     t = np.concatenate([[0.0], t - t_gate_s])
     mass = np.concatenate([[0.0], mass])
     _, idx = np.unique(t, return_index=True)
@@ -167,11 +179,12 @@ def arrival_curve(curve: DischargeCurve, drop_mm: float) -> DischargeCurve:
 RUN_FIELDS = ("t_gate_s", "n_grains", "n_spheres_per_grain", "grain_mass_mg")
 
 
-def run_discharge_curve(run_dir: Path, result: dict) -> DischargeCurve | None:
+def run_discharge_curve(run_dir: Path, result: dict, weighs: str = "outflow") -> DischargeCurve | None:
     """A run's discharge curve from its ``discharge.txt`` and its result fields.
 
     Returns ``None`` when the run has no record or its result lacks one of
-    :data:`RUN_FIELDS` (e.g. it failed before the gate opened).
+    :data:`RUN_FIELDS` (e.g. it failed before the gate opened). ``weighs`` is what the balance
+    weighs (:data:`WEIGHS`, :func:`read_sim_discharge`).
 
     Raises
     ------
@@ -183,7 +196,7 @@ def run_discharge_curve(run_dir: Path, result: dict) -> DischargeCurve | None:
         return None
     nsph = int(result["n_spheres_per_grain"])
     return read_sim_discharge(path, float(result["t_gate_s"]), int(result["n_grains"]) * nsph, nsph,
-                              float(result["grain_mass_mg"]) * 1e-3)
+                              float(result["grain_mass_mg"]) * 1e-3, weighs)
 
 
 def until(curve: DischargeCurve, t_s: float) -> DischargeCurve:

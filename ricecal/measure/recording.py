@@ -13,9 +13,16 @@ Schema (validated on load; paths are relative to the YAML's folder)::
     measured_aor_deg: 32.38     # optional: what the lab reported
     thousand_kernel_weight_g: 17.9   # optional: mass of 1000 kernels, g (a standard rice measurement)
     gate: {opening_s: 0.06}     # optional: how the gate opened (below); default unknown
+    balance: {weighs: plate}    # optional: what the balance weighs (below); default outflow
 
-Discharge CSVs are a balance under the plate: cumulative mass (g) against time (s) with
+Discharge CSVs are a balance's record: cumulative mass (g) against time (s) with
 t = 0 when the gate started to open.
+
+- ``balance.weighs``: ``outflow`` (the default) if the balance weighs everything that has left the
+  funnel (a catch pan wider than any grain rolls, or a load cell under the funnel); ``plate`` if it
+  carries only the plate (``rig.plate_radius_mm``), so that a grain that rolls off the plate's edge
+  is not weighed. The simulated balance weighs the same: with ``plate``, the grains still in the
+  simulation box, whose side walls stand at the plate's radius.
 
 What a lab may not know, and what is then aligned so that it does not matter:
 
@@ -42,13 +49,15 @@ import pandas as pd
 import yaml
 
 from ricecal.errors import ConfigError, InputError
+from ricecal.measure.discharge import WEIGHS
 from ricecal.model.rig import RigSpec
 from ricecal.model.grain import GrainDims
 
 RECORDING_NAME = "recording.yaml"
 KEYS = {"sample", "grain", "grains_csv", "fill_mass_g", "rig", "camera", "photos", "discharge",
-        "measured_aor_deg", "thousand_kernel_weight_g", "gate"}
+        "measured_aor_deg", "thousand_kernel_weight_g", "gate", "balance"}
 GATE_KEYS = {"opening_s"}
+BALANCE_KEYS = {"weighs"}
 CAMERA_KEYS = {"view", "mm_per_px", "plate_row_px"}
 VIEWS = ("front", "side")
 
@@ -74,6 +83,16 @@ class Gate:
     def known(self) -> bool:
         """Whether the opening time is known."""
         return self.opening_s is not None
+
+
+@dataclass(frozen=True)
+class Balance:
+    """What the recording's balance weighs: ``outflow`` (everything that has left the funnel) or
+    ``plate`` (what stays on the plate; a grain that rolls off its edge is not weighed)."""
+
+    weighs: str = "outflow"
+    #: Whether the recording said so (``balance.weighs``) or the default was assumed.
+    stated: bool = False
 
 
 @dataclass(frozen=True)
@@ -104,6 +123,8 @@ class Recording:
         Mass of 1000 kernels, g (one kernel's mass in mg); None: not measured.
     gate : Gate
         How the gate opened (unknown by default).
+    balance : Balance
+        What the balance weighs (everything that left the funnel by default).
     """
 
     folder: Path
@@ -117,6 +138,7 @@ class Recording:
     measured_aor_deg: float | None
     thousand_kernel_weight_g: float | None = None
     gate: Gate = Gate()
+    balance: Balance = Balance()
 
     @property
     def simulated_gate_opening_s(self) -> float | None:
@@ -259,7 +281,23 @@ def load_recording(path: str | Path) -> Recording:
     if tkw is not None:
         tkw = _num(tkw, "thousand_kernel_weight_g", src, hi=1000.0)
     return Recording(folder, sample, grain, fill, rig, Camera(view, mmpp, row), photos, discharge, measured, tkw,
-                     _gate(data.get("gate"), src))
+                     _gate(data.get("gate"), src), _balance(data.get("balance"), src))
+
+
+def _balance(raw: Any, src: str) -> Balance:
+    """``balance``: absent, or ``{weighs: outflow | plate}``."""
+    if raw is None:
+        return Balance()
+    if not isinstance(raw, Mapping):
+        raise ConfigError("balance", f"must be a mapping {{weighs: {' | '.join(WEIGHS)}}}, got {raw!r}", src)
+    for k in raw:
+        if k not in BALANCE_KEYS:
+            raise ConfigError(f"balance.{k}", f"unknown key; allowed: {', '.join(sorted(BALANCE_KEYS))}", src)
+    weighs = raw.get("weighs", "outflow")
+    if weighs not in WEIGHS:
+        raise ConfigError("balance.weighs", f"must be one of {', '.join(WEIGHS)} (outflow: everything that left "
+                          "the funnel; plate: what stays on the plate), got {weighs!r}", src)
+    return Balance(weighs, stated="weighs" in raw)
 
 
 def _gate(raw: Any, src: str) -> Gate:
