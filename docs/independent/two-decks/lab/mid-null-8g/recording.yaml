@@ -24,3 +24,5 @@ discharge:
 - discharge/repeat3.csv
 thousand_kernel_weight_g: 16.9
 gate: unknown
+balance:
+  weighs: plate
