@@ -10,7 +10,7 @@ PYTEST_JOBS := $(if $(filter 0,$(TEST_JOBS)),,-n $(TEST_JOBS) --dist loadfile)
 
 .PHONY: setup setup-liggghts setup-python test test-fast campaign-single-hwr campaign-single-dwr \
         campaign-ci campaign-quick dt-study dt-check-40g proof-targets-hwr campaign-hwr campaign-dwr campaign-multiview-hwr campaign-multiview-dwr paper-campaign paper-compare paper-table diagnose-proof bench \
-        bench-full speed-check calibration-records diagnose-independent clean help
+        bench-full speed-check calibration-records diagnose-independent diagnose-mid diagnose-detect-bench clean help
 
 help:
 	@echo "make setup      install LIGGGHTS (Debian package 'liggghts') and ricecal"
@@ -36,6 +36,9 @@ help:
 	@echo "                      (campaigns/diagnose/: reports in docs/diagnose/<case>/)"
 	@echo "make diagnose-independent   the independent lab's recordings (campaigns/independent/), diagnosed"
 	@echo "                      with the shipped design (reports in docs/diagnose/independent-<case>/)"
+	@echo "make diagnose-mid     the independent lab on the 16 g mid rig, diagnosed with campaigns/diagnose/mid.yaml"
+	@echo "                      (reports and the lab's truth in docs/diagnose/mid-<case>/; ~2 core-hours a case)"
+	@echo "make diagnose-detect-bench   the bench null case with every candidate probed (what the bench can see)"
 
 setup: setup-liggghts setup-python
 
@@ -208,3 +211,24 @@ diagnose-independent:
 	  cp runs/independent/$$c-truth.json docs/diagnose/independent-$$c/truth.json || rc=$$?; \
 	  [ $$rc -ge 128 ] && exit $$rc; done; \
 	  ricecal diagnose-index docs/diagnose campaigns/diagnose $(DIAGNOSE_CASES); exit $$rc
+
+# The independent lab on the 16 g mid rig, where the pile stands at ~25 deg and the outlet flows steadily:
+# its base physics near HWR's calibration (friction_rr 0.5, rolling_rr 0.015), each case diagnosed with
+# campaigns/diagnose/mid.yaml (every candidate probed); reports and the lab's truth in docs/diagnose/mid-<case>.
+MID_CASES ?= null plate cohesion wall bouncy
+MID_LAB = --fill-g 16 --tube-mm 50 --outlet-height-mm 25 --top-mm 80 --base mu_rr=0.5 --base mur_rr=0.015
+diagnose-mid:
+	@rc=0; for c in $(MID_CASES); do echo "== mid $$c"; \
+	  $(PYTHON) campaigns/independent/lab.py $$c runs/independent/mid-$$c $(MID_LAB) >/dev/null && \
+	  ricecal diagnose runs/independent/mid-$$c --design campaigns/diagnose/mid.yaml \
+	    --out docs/diagnose/mid-$$c $(if $(WORKERS),-j $(WORKERS)) --no-progress && \
+	  cp runs/independent/mid-$$c-truth.json docs/diagnose/mid-$$c/truth.json || rc=$$?; \
+	  [ $$rc -ge 128 ] && exit $$rc; done; \
+	  ricecal diagnose-index docs/diagnose campaigns/diagnose $(DIAGNOSE_CASES); exit $$rc
+
+# The bench rig's null case again with every candidate probed: the bench's row of what each rig can see.
+diagnose-detect-bench:
+	ricecal synth campaigns/diagnose/truth-null.yaml runs/diagnose/rec-null $(if $(WORKERS),-j $(WORKERS)) --no-progress
+	ricecal diagnose runs/diagnose/rec-null --design campaigns/diagnose/design.yaml --probe-all --out docs/diagnose/null \
+	  $(if $(WORKERS),-j $(WORKERS)) --no-progress
+	ricecal diagnose-index docs/diagnose campaigns/diagnose $(DIAGNOSE_CASES)

@@ -438,7 +438,8 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
 
     _check_workers_timeout(args)
     dx, report = diagnose_command(args.recording, args.design, args.out, workers=args.workers,
-                                  timeout_s=args.timeout, progress=not args.no_progress, checks=tuple(args.check))
+                                  timeout_s=args.timeout, progress=not args.no_progress, checks=tuple(args.check),
+                                  probe_all=args.probe_all)
     print(dx.verdict.text)
     print(f"where: {dx.located}")
     print(f"report: {report}")
@@ -567,6 +568,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--check", action="append", default=[], metavar="RECORDING_DIR",
                    help="a recording of the same rice at another fill mass or rig, never fitted: the base and "
                         "recalibrated models are predicted on it (repeatable)")
+    g.add_argument("--probe-all", action="store_true",
+                   help="probe every candidate even when the base model fits (diagnose.attribute_always: true), "
+                        "for the report's table of what the rig can see")
     g.add_argument("--workers", "-j", type=int, default=None, help="parallel runs (default: site setting)")
     g.add_argument("--timeout", type=float, default=None, help=TIMEOUT_HELP)
     g.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -98,6 +98,27 @@ def _problem(theta_true=0.8):
     return base, rec, model, sig
 
 
+def test_the_calibration_interval_carries_the_responses_se_through_the_slopes():
+    from ricecal.calibrate.doe import Factor
+    from ricecal.diagnose.attribution import calibration_interval
+
+    fr, rr = Factor("X5", "friction_rr", "", 0.4, 0.6), Factor("X6", "rolling_rr", "", 0.0, 0.04)
+    model = LinearModel(("aor_deg", "discharge_steady_rate_g_s"), np.array([25.0, 15.0]),
+                        np.array([[2.0, 0.0], [0.0, -1.0]]))
+    base = pd.DataFrame({"se": [0.5, 0.2]}, index=["aor_deg", "discharge_steady_rate_g_s"])
+    ci = calibration_interval(model, base, ["aor_deg", "discharge_steady_rate_g_s"], np.array([0.2, -0.5]), (fr, rr))
+    # coded SE 0.5 / 2 and 0.2 / 1; natural half-widths 1.96 x 0.25 x 0.1 and 1.96 x 0.2 x 0.02
+    assert ci.loc["friction_rr", "se_coded"] == pytest.approx(0.25)
+    assert ci.loc["friction_rr", ["low", "high"]].tolist() == pytest.approx([0.52 - 0.049, 0.52 + 0.049], abs=1e-4)
+    assert ci.loc["rolling_rr", ["low", "high"]].tolist() == pytest.approx([0.01 - 0.00784, 0.01 + 0.00784], abs=1e-5)
+    # a factor that two responses move together: the covariance, not each slope alone
+    both = LinearModel(model.items, model.intercept, np.array([[2.0, 1.0], [2.0, 1.0]]))
+    assert np.isnan(calibration_interval(both, base, list(model.items), np.zeros(2), (fr, rr))["low"]).all()
+    # a rolling friction whose interval reaches below zero is clipped there
+    wide = pd.DataFrame({"se": [0.5, 2.0]}, index=base.index)
+    assert calibration_interval(model, wide, list(model.items), np.array([0.0, -0.5]), (fr, rr)).loc["rolling_rr", "low"] == 0.0
+
+
 def test_refit_recovers_the_concealed_parameter_and_the_base_cannot():
     base, rec, model, sig = _problem(0.8)
     sd = pd.Series(0.5, index=ITEMS)
@@ -442,6 +463,36 @@ def test_the_proof_index_lists_the_synthetic_and_the_independent_cases(tmp_path)
     assert "| [null](null/diagnosis.md) |" in synth and "| plate |" in synth and "not run" in synth
     row = next(ln for ln in lab.splitlines() if ln.startswith("| [null]"))
     assert "(independent-null/diagnosis.md)" in row and "| nothing here | no missing physics |" in row
+
+
+def test_the_proof_index_puts_the_mid_rigs_calibration_beside_the_labs_truth_and_says_what_each_rig_sees(tmp_path):
+    import json
+    import shutil
+
+    from conftest import CAMPAIGNS, ROOT
+    from ricecal.diagnose.report import write_index
+
+    docs = tmp_path / "docs"
+    shutil.copytree(ROOT / "docs" / "diagnose" / "null", docs / "null")
+    dx = json.loads((ROOT / "docs" / "diagnose" / "independent-null" / "diagnosis.json").read_text())
+    dx.update(calibrated={"friction_rr": 0.52, "rolling_rr": 0.02},
+              calibrated_95={"friction_rr": [0.47, 0.57], "rolling_rr": [0.021, 0.04]},
+              detection=[{"candidate": "plate_friction", "base": 0.45, "bound": 0.05, "limit_50": 0.31, "limit_90": 0.25},
+                         {"candidate": "cohesion", "base": 0.0, "bound": 80000.0, "limit_50": None, "limit_90": None}])
+    (docs / "mid-null").mkdir()
+    (docs / "mid-null" / "diagnosis.json").write_text(json.dumps(dx))
+    (docs / "mid-null" / "truth.json").write_text(json.dumps({"concealed": "nothing", "physics": {"mu_rr": 0.5, "mur_rr": 0.015}}))
+    text = write_index(docs, CAMPAIGNS / "diagnose", ["null"]).read_text()
+    mid = text.split("## The 16 g mid rig")[1].split("## What each rig can see")[0]
+    row = next(ln for ln in mid.splitlines() if ln.startswith("| [null]"))
+    assert "(mid-null/diagnosis.md)" in row and "| nothing | no missing physics |" in row
+    assert "friction_rr 0.52 (0.47-0.57) (truth inside)" in row and "rolling_rr 0.02 (0.021-0.04) (truth outside)" in row
+    assert "| friction_rr 0.5, rolling_rr 0.015 |" in row
+    sees = text.split("## What each rig can see")[1]
+    assert "| mid rig: half / nine in ten |" in sees and "Not measured on: bench" in sees   # the bench null probed nothing
+    plate = next(ln for ln in sees.splitlines() if ln.startswith("| plate_friction"))
+    assert "0.31" in plate and "0.25" in plate
+    assert "beyond its range" in next(ln for ln in sees.splitlines() if ln.startswith("| cohesion"))
 
 
 def test_a_candidate_no_setting_of_which_fits_is_simulated_once_at_its_bound():

@@ -20,7 +20,7 @@ would write down: grain size, the thousand-kernel weight, rig, camera scale, and
 opening was not timed. Usage::
 
     python campaigns/independent/lab.py CASE OUT_DIR [--repeats 3] [--liggghts liggghts] [--fill-g 4.9] [--tube-mm 10]
-        [--outlet-height-mm 20] [--top-mm 60] [--spheres 5]
+        [--outlet-height-mm 20] [--top-mm 60] [--spheres 5] [--base mu_rr=0.5 ...]
 
 CASE is one of :data:`CASES` (``null`` has no concealed physics; the others conceal one effect).
 The truth of a case is printed and written to ``OUT_DIR/truth.json`` (outside the recording).
@@ -223,8 +223,8 @@ def balance(run_dir, n_spheres_per_grain, rng):
     return t, np.round(m / 0.05) * 0.05
 
 
-def run_case(case, out, repeats=3, liggghts="liggghts", fill_g=4.9, work=None):
-    physics = {**BASE, **CASES[case]}
+def run_case(case, out, repeats=3, liggghts="liggghts", fill_g=4.9, work=None, base=None):
+    physics = {**BASE, **(base or {}), **CASES[case]}
     out = Path(out)
     work = Path(work or out.parent / f"{out.name}-runs")
     for d in (out / "photos", out / "discharge"):
@@ -250,7 +250,8 @@ def run_case(case, out, repeats=3, liggghts="liggghts", fill_g=4.9, work=None):
            "photos": photos, "discharge": curves, "thousand_kernel_weight_g": KERNEL_MG, "gate": "unknown",
            "balance": {"weighs": "plate"}}
     (out / "recording.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
-    truth = {"case": case, "concealed": CONCEALED[case], "physics": physics, **info, "seeds": list(SEEDS[:repeats])}
+    truth = {"case": case, "concealed": CONCEALED[case], "physics": physics, **info, "seeds": list(SEEDS[:repeats]),
+             **({"base_changed": dict(base)} if base else {})}
     (out.parent / f"{out.name}-truth.json").write_text(json.dumps(truth, indent=1))
     return truth
 
@@ -270,14 +271,26 @@ def main(argv=None):
                     help="diameter of the funnel's top, mm (a larger fill needs a larger funnel)")
     ap.add_argument("--spheres", type=int, default=SPHERES[0],
                     help="spheres of the lab's clump on its long axis (default 5; the physics test of two decks)")
+    ap.add_argument("--base", action="append", default=[], metavar="KEY=VALUE",
+                    help=f"change the base physics every case starts from (repeatable; keys {', '.join(BASE)}); "
+                         "the case's own effect still applies on top")
     a = ap.parse_args(argv)
+    base = {}
+    for item in a.base:
+        key, _, value = item.partition("=")
+        if key not in BASE or not value:
+            sys.exit(f"--base {item}: give KEY=VALUE with KEY one of {', '.join(BASE)}")
+        try:
+            base[key] = float(value)
+        except ValueError:
+            sys.exit(f"--base {item}: {value!r} is not a number")
     RIG.update(tube_length_mm=a.tube_mm, outlet_height_mm=a.outlet_height_mm, top_diameter_mm=a.top_mm)
     if a.spheres < 2:
         sys.exit(f"--spheres must be at least 2, got {a.spheres}")
     SPHERES[0] = a.spheres
     if shutil.which(a.liggghts.split()[0]) is None:
         sys.exit(f"{a.liggghts}: not found")
-    print(json.dumps(run_case(a.case, a.out_dir, a.repeats, a.liggghts, a.fill_g), indent=1))
+    print(json.dumps(run_case(a.case, a.out_dir, a.repeats, a.liggghts, a.fill_g, base=base), indent=1))
 
 
 if __name__ == "__main__":

@@ -290,6 +290,58 @@ def solve_calibration(model: LinearModel, rec: pd.DataFrame, sd: pd.Series, resp
     return optimize.lsq_linear(A, b, bounds=(-np.ones(k), np.ones(k))).x
 
 
+def calibration_interval(model: LinearModel, base: pd.DataFrame, responses: Sequence[str], coded: np.ndarray,
+                         factors: Sequence, level: float = 0.95) -> pd.DataFrame:
+    """The calibrated factors' confidence interval, linearised around the calibrated point.
+
+    The responses' noise at the calibrated point (each one's SE in ``base``, the base residuals: the
+    recording's mean and the calibrated point's simulated mean, and the camera's share) is carried
+    through the linear model's slopes: the coded covariance is ``(S^T W S)^-1`` with ``S`` the
+    responses' slopes on the coded factors and ``W = diag(1 / SE^2)``. The slopes are taken as
+    exact, so a factor the responses barely move gets a wide interval and one they do not move an
+    unbounded one.
+
+    Parameters
+    ----------
+    model : LinearModel
+        The calibration's linear model (coded factors).
+    base : DataFrame
+        :func:`residuals` of the calibrated base point (column ``se``).
+    responses : sequence of str
+        The calibrated responses.
+    coded : ndarray
+        The calibrated point, coded.
+    factors : sequence of Factor
+        The calibrated factors (``key``, ``to_natural``), in the order of ``coded``.
+    level : float
+        Two-sided confidence level.
+
+    Returns
+    -------
+    DataFrame
+        Index factor key; columns ``value``, ``low``, ``high`` (natural units, clipped at zero: every
+        calibrated factor is a non-negative friction or density; NaN where unbounded) and ``se_coded``.
+    """
+    idx = [model.items.index(r) for r in responses if r in model.items and r in base.index]
+    se = np.array([float(base.loc[r, "se"]) for r in responses if r in model.items and r in base.index])
+    S = model.slopes[idx]
+    k = len(factors)
+    cov = np.full((k, k), np.inf)
+    if len(idx) >= k and np.all(np.isfinite(se)) and np.all(se > 0):
+        info = S.T @ (S / se[:, None] ** 2)
+        if np.linalg.cond(info) < 1e12:
+            cov = np.linalg.inv(info)
+    zq = float(stats.norm.ppf(0.5 + level / 2))
+    rows = []
+    for j, f in enumerate(factors):
+        sc = math.sqrt(cov[j, j]) if math.isfinite(cov[j, j]) and cov[j, j] >= 0 else math.inf
+        lo_c, hi_c = coded[j] - zq * sc, coded[j] + zq * sc
+        nat = sorted(max(float(f.to_natural(c)), 0.0) for c in (lo_c, hi_c)) if math.isfinite(sc) else [math.nan] * 2
+        rows.append({"factor": f.key, "value": float(f.to_natural(coded[j])), "low": nat[0], "high": nat[1],
+                     "se_coded": sc})
+    return pd.DataFrame(rows).set_index("factor")
+
+
 # ---------------------------------------------------------------- attribution
 @dataclass(frozen=True)
 class Refit:

@@ -54,7 +54,7 @@ import numpy as np
 import pandas as pd
 
 from ricecal.diagnose.attribution import (MAX_MODELLED, MAX_PROBE_RUNGS, PROBE_LADDER, RIVAL_SD, Refit, Verdict,
-                                          base_is_clean, chi2, chi2_gap, confirm, contenders, farther_probe,
+                                          base_is_clean, calibration_interval, chi2, chi2_gap, confirm, contenders, farther_probe,
                                           rank, refit, residuals, screen, separated, signature,
                                           signature_chi2, told_apart, words)
 from ricecal.diagnose.base import (Calibrated, Point, Simulator, at, calibrate, design_for_recording,
@@ -265,6 +265,8 @@ class Diagnosis:
     wall_time_s: float
     notes: list[str]
     checks: list = field(default_factory=list)  # ricecal.diagnose.checks.Check, one per check recording
+    #: The calibrated factors' 95 % interval (:func:`ricecal.diagnose.attribution.calibration_interval`).
+    cal_interval: pd.DataFrame | None = None
 
     @property
     def detection(self) -> pd.DataFrame:
@@ -610,11 +612,14 @@ def more_seeds(cb: Calibrated, modelled: dict[str, tuple], tried: dict[str, list
 
 
 def run_diagnosis(recording: Recording, design: Design, engine, workers: int, timeout_s: float | None = None,
-                  progress: bool = True, out_dir: Path | None = None, checks: Sequence[Recording] = ()) -> Diagnosis:
+                  progress: bool = True, out_dir: Path | None = None, checks: Sequence[Recording] = (),
+                  probe_all: bool = False) -> Diagnosis:
     """Calibrate, locate, attribute and model (module docstring); nothing is written here.
 
     ``checks`` are recordings of the same rice at another fill or rig, never fitted: the base and
-    recalibrated models are predicted on them (:mod:`ricecal.diagnose.checks`).
+    recalibrated models are predicted on them (:mod:`ricecal.diagnose.checks`). ``probe_all``
+    probes every candidate even when the base model fits (``diagnose.attribute_always: true`` for
+    this diagnosis), so that the report says what the rig can see.
     """
     from ricecal.diagnose.checks import load_checks
 
@@ -622,6 +627,10 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
     t0 = time.monotonic()
     spec = parse_diagnose(design.extra.get("diagnose"), design.source, len(design.seeds))
     notes: list[str] = []
+    if probe_all and not spec.attribute_always:
+        spec = replace(spec, attribute_always=True)
+        notes.append("every candidate was probed (--probe-all, as diagnose.attribute_always: true), whatever the base "
+                     "model's fit, for the table of what this rig can see")
     base_design = stable_step(design_for_recording(design, recording, notes), notes)
     keys, rec = recorded_items(recording)
     responses = tuple(r for r in spec.responses if r in rec.index)
@@ -650,4 +659,5 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
     return Diagnosis(recording, base_design, spec, Path(out_dir or (design.output_dir / f"diagnose-{recording.folder.name}")),
                      responses, cb.factors, cb.fit_items, cb.held_items, cb.calibration, cb.coded_cal, cb.sd, cb.base,
                      clean, p_base, zb, signatures, ranking, out.verdict, out.after, out.after_setting, out.steps,
-                     dict(sim.counts), wall, notes, out.checks)
+                     dict(sim.counts), wall, notes, out.checks,
+                     calibration_interval(cb.model, cb.base, responses, cb.coded_cal, cb.factors))

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 import pandas as pd
@@ -135,6 +136,7 @@ def markdown(dx: Diagnosis, figures: dict[str, Path | None]) -> str:
               "Calibrated point: " + ", ".join(f"{f.key} {float(f.to_natural(c)):.4g}"
                                                for f, c in zip(dx.factors, dx.coded_cal))
               + f" (simulated with seeds {', '.join(map(str, dx.design.seeds))}).", "",
+              *_interval_lines(dx),
               "## 2. Where the residuals lie", "",
               f"{dx.located[0].upper() + dx.located[1:]}.", "",
               f"Fitted observables: chi2 {base_chi2:.1f} on {base_dof} "
@@ -186,6 +188,20 @@ def markdown(dx: Diagnosis, figures: dict[str, Path | None]) -> str:
                   "No candidate named, so no recalibration." if dx.verdict.kind != "named" else "", ""]
     lines += _check_lines(dx)
     return "\n".join(lines).rstrip() + "\n"
+
+
+def _interval_lines(dx: Diagnosis) -> list[str]:
+    """The calibrated factors' 95 % interval, in words."""
+    ci = dx.cal_interval
+    if ci is None or not len(ci):
+        return []
+
+    def one(key: str, r) -> str:
+        if not (math.isfinite(r["low"]) and math.isfinite(r["high"])):
+            return f"{key} not bounded by the responses"
+        return f"{key} {r['low']:.4g} to {r['high']:.4g}"
+    return ["95 % interval (the responses' SE at the calibrated point carried through the linear model's slopes, "
+            "taken as exact): " + "; ".join(one(k, r) for k, r in ci.iterrows()) + ".", ""]
 
 
 def _detection_lines(dx: Diagnosis) -> list[str]:
@@ -260,6 +276,8 @@ def write_diagnosis(dx: Diagnosis) -> Path:
         "verdict": dx.verdict.kind, "candidate": dx.verdict.candidate, "text": dx.verdict.text,
         "located": dx.located, "p_base": dx.p_base, "z_bound": dx.z_bound,
         "calibrated": natural(dx.factors, dx.coded_cal),
+        "calibrated_95": ({} if dx.cal_interval is None else
+                          {k: [r["low"], r["high"]] for k, r in dx.cal_interval.iterrows()}),
         "box": {f.key: [f.low, f.high] for f in dx.factors},
         "edge": [f.key for f, c in zip(dx.factors, dx.coded_cal) if abs(c) >= 0.999],
         "after": dx.after_setting, "model_steps": dx.steps, "fit": fit_table(dx).to_dict("records"),
@@ -273,8 +291,9 @@ def write_diagnosis(dx: Diagnosis) -> Path:
 
 def diagnose_command(recording: str | Path, design_path: str | Path, out_dir: str | Path | None = None,
                      workers: int | None = None, timeout_s: float | None = None, progress: bool = True,
-                     checks: tuple[str | Path, ...] = ()):
-    """Implementation of ``ricecal diagnose``: load, run the diagnosis, write it.
+                     checks: tuple[str | Path, ...] = (), probe_all: bool = False):
+    """Implementation of ``ricecal diagnose``: load, run the diagnosis, write it (``probe_all``:
+    probe every candidate even when the base model fits).
 
     Returns
     -------
@@ -292,7 +311,8 @@ def diagnose_command(recording: str | Path, design_path: str | Path, out_dir: st
     design = load_design(design_path)
     site = load_site()
     dx = run_diagnosis(rec, design, Liggghts(site), workers or site.workers, timeout_s=timeout_s or site.timeout_s,
-                       progress=progress, out_dir=Path(out_dir) if out_dir else None, checks=check_recs)
+                       progress=progress, out_dir=Path(out_dir) if out_dir else None, checks=check_recs,
+                       probe_all=probe_all)
     return dx, write_diagnosis(dx)
 
 
@@ -323,6 +343,71 @@ INDEX_HEADER = ("| case | concealed in the recording | verdict | fitted chi2 bas
                 "|---|---|---|---|---|---|---|---|")
 #: Report folders of the independent lab's recordings (campaigns/independent) inside the docs folder.
 INDEPENDENT_PREFIX = "independent-"
+#: Report folders of the independent lab's recordings on the 16 g mid rig (campaigns/diagnose/mid.yaml).
+MID_PREFIX = "mid-"
+#: The lab's physics key (truth.json) of each calibrated factor.
+LAB_KEYS = {"friction_rr": "mu_rr", "rolling_rr": "mur_rr", "friction_rs": "mu_rs", "rolling_rs": "mur_rs"}
+MID_HEADER = ("| case | concealed in the recording | verdict | calibrated (95 % interval) | the lab's truth | fitted chi2 "
+              "base -> after | held-out chi2 base -> after | runs | LIGGGHTS wall time |\n"
+              "|---|---|---|---|---|---|---|---|---|")
+
+
+def _mid_row(case: str, link: str, truth: dict, dx: dict) -> str:
+    """A mid-rig index row: the index row's columns with the calibrated frictions beside the lab's truth."""
+    cells = _index_row(case, link, truth.get("concealed", "?"), dx).strip().strip("|").strip().split(" | ")
+    cal, ci = dx.get("calibrated", {}), dx.get("calibrated_95", {})
+
+    def interval(k: str) -> str:
+        lo, hi = (ci.get(k) or [None, None])
+        inside = ("" if lo is None or hi is None or k not in LAB_KEYS or LAB_KEYS[k] not in truth.get("physics", {})
+                  else (" (truth inside)" if lo <= truth["physics"][LAB_KEYS[k]] <= hi else " (truth outside)"))
+        span = "unbounded" if lo is None or hi is None or not (math.isfinite(lo) and math.isfinite(hi)) \
+            else f"{lo:.3g}-{hi:.3g}"
+        return f"{k} {cal[k]:.3g} ({span}){inside}"
+    phys = truth.get("physics", {})
+    lab = ", ".join(f"{k} {phys[LAB_KEYS[k]]:g}" for k in cal if LAB_KEYS.get(k) in phys)
+    return "| " + " | ".join(cells[:3] + ["; ".join(interval(k) for k in cal), lab] + cells[3:5] + cells[6:]) + " |"
+
+
+def detection_summary(docs: Path, rigs: Sequence[tuple[str, str]]) -> str:
+    """Markdown: each candidate's detection limits on each rig, from the rigs' null diagnoses.
+
+    ``rigs`` pairs a rig's name with its null report folder inside ``docs``; a rig whose null
+    diagnosis has no detection (its candidates were not probed) is said so.
+    """
+    import json
+
+    rows: dict[str, dict[str, str]] = {}
+    names, missing = [], []
+    for rig, folder in rigs:
+        f = docs / folder / "diagnosis.json"
+        det = json.loads(f.read_text()).get("detection", []) if f.is_file() else []
+        if not det:
+            missing.append(rig)
+            continue
+        names.append(rig)
+        for d in det:
+            c = CATALOGUE.get(d["candidate"])
+            if c is None:
+                continue
+
+            def lim(key: str) -> str:
+                v = d.get(key)
+                return "beyond its range" if v is None or (isinstance(v, float) and math.isnan(v)) else c.describe(v)
+            rows.setdefault(c.name, {})[rig] = (f"{lim('limit_50')} / {lim('limit_90')} (base {c.describe(d['base'])}; "
+                                                f"range to {c.describe(d['bound'])})")
+    if not names:
+        return ""
+    head = "| candidate | " + " | ".join(f"{r}: half / nine in ten" for r in names) + " |\n|---|" + "---|" * len(names)
+    body = "\n".join(f"| {c} | " + " | ".join(v.get(r, "not probed") for r in names) + " |" for c, v in rows.items())
+    return ("## What each rig can see\n\n"
+            "The size of each catalogue candidate at which the rig's base model would fail its test in half and in nine "
+            "of ten recordings like its null case (the same observables, repeats and noise; the probe's signature taken "
+            "as linear, after the calibrated frictions absorb what they can mimic), from each rig's null diagnosis "
+            "(`diagnosis.json`, `detection`). A \"no missing physics\" verdict on that rig cannot rule out a candidate "
+            "below its first size.\n\n" + head + "\n" + body + "\n"
+            + (f"\nNot measured on: {', '.join(missing)} (its null diagnosis did not probe the candidates).\n"
+               if missing else ""))
 
 
 def write_index(docs_dir: str | Path, truth_dir: str | Path, cases: list[str]) -> Path:
@@ -350,6 +435,11 @@ def write_index(docs_dir: str | Path, truth_dir: str | Path, cases: list[str]) -
         concealed = json.loads(truth.read_text()).get("concealed", "?") if truth.is_file() else "?"
         lab.append(_index_row(d.parent.name[len(INDEPENDENT_PREFIX):], d.parent.name, concealed,
                               json.loads(d.read_text())))
+    mid = [MID_HEADER]
+    for d in sorted(docs.glob(MID_PREFIX + "*/diagnosis.json"), key=lambda p: p.parent.name):
+        truth = d.parent / "truth.json"
+        mid.append(_mid_row(d.parent.name[len(MID_PREFIX):], d.parent.name,
+                            json.loads(truth.read_text()) if truth.is_file() else {}, json.loads(d.read_text())))
     out = docs / "README.md"
     atomic_write(out, "# ricecal diagnose: proof cases\n\n"
                  "Synthetic recordings (`ricecal synth campaigns/diagnose/truth-<case>.yaml`) whose physics is stated "
@@ -368,5 +458,15 @@ def write_index(docs_dir: str | Path, truth_dir: str | Path, cases: list[str]) -
                     "diagnose-independent`: `python campaigns/independent/lab.py <case> runs/independent/<case>`, "
                     "then `ricecal diagnose runs/independent/<case> --design campaigns/diagnose/design.yaml`). "
                     "Each folder holds the report and the lab's `truth.json`.\n\n"
-                    + "\n".join(lab) + "\n"))
+                    + "\n".join(lab) + "\n")
+                 + ("" if len(mid) == 1 else
+                    "\n## The 16 g mid rig, where the observables speak\n\n"
+                    "The independent lab's recordings at 16 g (a 50 mm tube, the outlet 25 mm above the plate, an 80 mm "
+                    "funnel top; its base physics friction_rr 0.5, rolling_rr 0.015, near HWR's calibrated point), "
+                    "diagnosed with `campaigns/diagnose/mid.yaml` (`make diagnose-mid`): calibrated to the AOR (12 views "
+                    "of each simulated pile) and the outlet's steady discharge rate, the profile and the start-up mass "
+                    "held out, every candidate probed at one seed. The calibrated frictions stand beside the lab's "
+                    "truth.\n\n" + "\n".join(mid) + "\n")
+                 + (lambda t: "\n" + t if t else "")(detection_summary(docs, (("bench", "null"),
+                                                                              ("mid rig", MID_PREFIX + "null")))))
     return out
