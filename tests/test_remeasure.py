@@ -200,6 +200,25 @@ def test_a_batch_that_needs_the_multiview_aor_measures_an_older_run_again_from_i
         (RECORDS / RUN / "result.json").read_text())["aor_multiview_deg"]
 
 
+def test_a_run_started_for_the_multiview_aor_resets_the_older_record_only_then(tmp_path):
+    from ricecal.sim.runner import execute
+
+    folder = _old_record(tmp_path)
+    (folder / RUN / PILE_NAME).unlink()
+    store = RunStore(folder)
+
+    class Engine:
+        def run(self, *args, **kwargs):
+            assert not (folder / RUN / "result.json").exists()      # reset when the run begins
+            raise _NoEngine.Asked
+
+    with pytest.raises(_NoEngine.Asked):
+        execute(store, _prepared_for(store), Engine(), None, (0.2, 0.8), require=("aor_multiview_deg",))
+    other = RunStore(_old_record(tmp_path / "b"))
+    rec = execute(other, _prepared_for(other), Engine(), None, (0.2, 0.8))
+    assert rec.skipped                                             # no requirement: the record is complete
+
+
 def test_a_batch_that_needs_the_multiview_aor_runs_an_older_run_without_pile_again(tmp_path):
     from ricecal.sim.runner import run_batch
 
@@ -208,7 +227,8 @@ def test_a_batch_that_needs_the_multiview_aor_runs_an_older_run_without_pile_aga
     store = RunStore(folder)
     with pytest.raises(_NoEngine.Asked):                           # LIGGGHTS is asked for: the run is redone
         run_batch([_prepared_for(store)], store, _NoEngine(), 1, progress=False, require=("aor_multiview_deg",))
-    assert not (folder / RUN / "result.json").exists()
+    # until its run starts the old record stays in the store (a status, or a session cut short, finds it)
+    assert store.load_result(RUN)["aor_deg"] == json.loads((RECORDS / RUN / "result.json").read_text())["aor_deg"]
     # without the requirement (the screening, the path) the record counts as it is
     folder = _old_record(tmp_path / "again")
     (folder / RUN / PILE_NAME).unlink()

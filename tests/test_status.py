@@ -60,6 +60,28 @@ def test_status_of_the_committed_records_is_what_their_tables_say(folder, tmp_pa
         assert f"{st.done} of {st.runs} runs done" in st.text()
 
 
+def test_a_multiview_rerun_part_way_through_the_ccd(tmp_path):
+    """The HWR records on the multi-view campaign: the path counts its older runs with their front
+    view, the CCD waits for those recorded without a pile (run again), whatever was rerun is done."""
+    import json
+
+    doc = yaml.safe_load((ROOT / "campaigns" / "multiview" / "hwr.yaml").read_text())
+    doc["output"] = str(tmp_path / "runs")
+    (tmp_path / "hwr.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
+    design = load_design(tmp_path / "hwr.yaml")
+    restore_runs(ROOT / "docs" / "calibration" / "hwr" / "runs", RunStore(design.output_dir))
+    ccd = list(dict.fromkeys(pd.read_csv(ROOT / "docs" / "calibration" / "hwr" / "ccd_runs.csv")["statepoint_hash"]))
+    for h in ccd[:2]:                                       # two CCD runs as the front-view era recorded them
+        path = design.output_dir / h / "result.json"
+        res = {k: v for k, v in json.loads(path.read_text()).items() if "multiview" not in k}
+        path.write_text(json.dumps(res))
+        (design.output_dir / h / "pile.npz").unlink(missing_ok=True)
+    have = [h for h in ccd if "aor_multiview_deg" in json.loads((design.output_dir / h / "result.json").read_text())]
+    st = status(design)
+    assert "steepest_ascent" in st.stages_done
+    assert st.stage == "ccd" and (st.done, st.runs) == (len(have), len(ccd)) and len(have) <= len(ccd) - 2
+
+
 def test_a_campaign_part_way_through_its_screening(tmp_path):
     """17 of DWR's 20 PB runs restored: 3 to go, then the whole rest of the chain and the adaptive search."""
     design = _design(tmp_path, "dwr")

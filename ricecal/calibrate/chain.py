@@ -118,9 +118,13 @@ class Chain:
     """Runs the stages of one campaign; ``self.stages`` collects what the report shows."""
 
     def __init__(self, design: Design, spec: CampaignSpec, engine: Liggghts, workers: int,
-                 timeout_s: float | None, progress: bool, stored_only: bool = False, out: Path | None = None):
+                 timeout_s: float | None, progress: bool, stored_only: bool = False, out: Path | None = None,
+                 front_fallback: bool = False):
         self.design, self.spec, self.engine, self.workers = design, spec, engine, workers
         self.timeout_s, self.progress, self.stored_only = timeout_s, progress, stored_only
+        #: With ``stored_only``: count a run recorded before the response existed with its front view in
+        #: every stage (``ricecal compare-responses``), not as a run still to be made.
+        self.front_fallback = front_fallback
         self.store = RunStore(design.output_dir)
         self.out = Path(out) if out is not None else design.output_dir / spec.folder
         #: Where rendering puts the rig's meshes (``<output>/meshes``); ``ricecal status`` renders elsewhere.
@@ -148,10 +152,11 @@ class Chain:
         that fit or verify the response (:data:`RESPONSE_STAGES`) need it measured on every run: a
         run recorded before it existed is measured again from its pile, or run again."""
         preps = prepare_all(sps, self.mesh_root, getattr(self.engine, "processors", None))
-        require = (self.spec.response,) if stage in RESPONSE_STAGES and self.spec.response != "aor_deg" else ()
+        require = (self.spec.response,) if (stage in RESPONSE_STAGES and self.spec.response != "aor_deg"
+                                            and not (self.stored_only and self.front_fallback)) else ()
         uniq = list({p.hash: p for p in preps}.values())
         if self.stored_only:
-            recs = self._stored(uniq)
+            recs = self._stored(uniq, require)
         else:
             recs = run_batch(uniq, self.store, self.engine, self.workers, self.timeout_s, self.design.post.window,
                              self.spec.retry_failed, self.progress,
@@ -167,10 +172,17 @@ class Chain:
         by = {r.prepared.hash: r for r in recs}
         return [by[p.hash] for p in preps]
 
-    def _stored(self, preps) -> list:
-        """The stored records of ``preps`` (``ricecal report``); a run not made yet has result None."""
-        return [RunRecord(p, self.store.run_dir(p.hash), self.store.load_result(p.hash), skipped=True)
-                for p in preps]
+    def _stored(self, preps, require: tuple[str, ...] = ()) -> list:
+        """The stored records of ``preps`` (``ricecal report``, ``ricecal status``); a run not made yet has
+        result None, and so has one that lacks a ``require`` field (recorded before the response existed:
+        ``ricecal run`` measures it again from its pile, or runs it again)."""
+        out = []
+        for p in preps:
+            res = self.store.load_result(p.hash)
+            if res is not None and require and res.get("status") == "ok" and any(k not in res for k in require):
+                res = None
+            out.append(RunRecord(p, self.store.run_dir(p.hash), res, skipped=True))
+        return out
 
     def run_points(self, stage: str, df: pd.DataFrame, keys: list[str], seeds: list[tuple[int, ...]],
                    strategy: str = "chain"):
@@ -746,13 +758,15 @@ def remove_stale_stage_files(out: Path, present, with_comparison: bool = True) -
 def run_campaign(design: Design, engine: Liggghts, workers: int, timeout_s: float | None = None,
                  progress: bool = True, say: Callable[[str], None] = log.info,
                  warn: Callable[[str], None] = log.warning, stored_only: bool = False,
-                 out: str | Path | None = None) -> int:
+                 out: str | Path | None = None, front_fallback: bool = False) -> int:
     """Run (or continue) the whole chain of ``design.extra['campaign']``; returns the exit code.
 
     ``say`` receives a line per stage and the closing summary, ``warn`` a stop or the problem
     count (the CLI prints them to stdout and stderr; by default they are logged).
     ``stored_only`` runs nothing: the stages are built from the runs already in the store and
-    the report stops at the first stage with a run missing (``ricecal report``). ``out`` is
+    the report stops at the first stage with a run missing (``ricecal report``), a run recorded
+    before the campaign's response existed counting as missing in the stages that fit or verify it
+    unless ``front_fallback`` (then it counts with its front view: ``ricecal compare-responses``). ``out`` is
     the folder of the report and the stage tables (default ``<output>/<campaign.folder>``); it also
     gets ``runs.csv``, one row per run of every stage (factors, seed, hash and observables).
 
@@ -763,7 +777,7 @@ def run_campaign(design: Design, engine: Liggghts, workers: int, timeout_s: floa
     from ricecal.calibrate.report import write_report
 
     spec = parse_campaign(design.extra.get("campaign"), design.source, len(design.seeds))
-    chain = Chain(design, spec, engine, workers, timeout_s, progress, stored_only, out)
+    chain = Chain(design, spec, engine, workers, timeout_s, progress, stored_only, out, front_fallback)
     stopped, fatal = None, None
     try:
         if spec.strategy in ("chain", "both"):

@@ -121,7 +121,8 @@ def ccd_on_responses(design: Design, records: str | Path, responses=tuple(RESPON
             if i == 0:
                 restore_runs(records, RunStore(d.output_dir))
             out = root / resp
-            run_campaign(d, None, 1, progress=False, stored_only=True, out=out, say=log.debug, warn=log.debug)
+            run_campaign(d, None, 1, progress=False, stored_only=True, out=out, say=log.debug, warn=log.debug,
+                         front_fallback=True)
             if i == 0:
                 try:
                     path = json.loads((out / "steepest_ascent.json").read_text())

@@ -30,7 +30,7 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from ricecal.calibrate.plan import FRONT_FALLBACK, RESPONSE_STAGES, STAGE_WORDS, STAGES
+from ricecal.calibrate.plan import STAGE_WORDS, STAGES
 from ricecal.calibrate.spec import CampaignSpec
 from ricecal.model.design import Design
 from ricecal.sim.store import LOCK_NAME, RunStore
@@ -406,8 +406,8 @@ _SO_FAR_LABEL = {"steepest_ascent": "step", "verification": "seed", "refinement"
 def so_far(stage: str, runs: pd.DataFrame | None) -> list[str]:
     """What the finished runs of ``stage`` gave: ``step 1 29.8°`` per run in the stage's order
     (``seed 10007 34.7°`` for verification replicates; a run that hung up or failed says so, by
-    its status alone where it gave no AOR; a run the stage will run again, recorded before its
-    response existed, says so)."""
+    its status alone where it gave no AOR; a run recorded before the stage's response existed is
+    not among them: the stage waits for it)."""
 
     if runs is None or "status" not in runs or not len(runs):
         return []
@@ -418,8 +418,6 @@ def so_far(stage: str, runs: pd.DataFrame | None) -> list[str]:
         aor = getattr(r, "aor_deg", None)
         has = aor is not None and np.isfinite(aor)
         value = (f"{aor:.1f}°" if has else "") + ("" if r.status == "ok" else f" ({r.status})" if has else str(r.status))
-        if getattr(r, "response_from", None) == FRONT_FALLBACK and stage in RESPONSE_STAGES:
-            value += " (its front view: recorded without a pile, it is run again)"
         label = f"{word} {getattr(r, col)}"
         if "round" in runs and word == "seed":
             label = f"round {r.round} {label}"

@@ -177,14 +177,24 @@ def ensure_fill(store: RunStore, fill: PreparedRun, engine: Liggghts, timeout_s:
         return doc, True
 
 
+def _lacks(result: dict[str, Any], require: Sequence[str]) -> bool:
+    """Whether a finished (ok) run's result lacks one of the ``require`` fields."""
+    return bool(require) and result.get("status") == "ok" and any(k not in result for k in require)
+
+
 class _Interrupted(Exception):
     """Internal: the batch is being stopped (Ctrl-C); the run is left partial, to be redone."""
 
 
 def execute(store: RunStore, prep: PreparedRun, engine: Liggghts, timeout_s: float | None,
             window: tuple[float, float], retry_failed: bool = False, wait: bool = False,
-            stop: threading.Event | None = None, views: int = DEFAULT_VIEWS) -> RunRecord:
+            stop: threading.Event | None = None, views: int = DEFAULT_VIEWS,
+            require: Sequence[str] = ()) -> RunRecord:
     """Run one prepared state point unless it is complete; never raises for a failed run.
+
+    A finished run whose result lacks one of ``require`` (measured before that field existed, and
+    not measurable again: :func:`measure_again`) is not complete: it is run again, and its old
+    record stays in the store until then.
 
     With ``wait``, a run locked by another process is waited for: its result is then
     returned (``waited``), or, if that process stopped without one, it is run here.
@@ -194,6 +204,8 @@ def execute(store: RunStore, prep: PreparedRun, engine: Liggghts, timeout_s: flo
     try:
         with store.locked(prep.hash, wait=wait, stop=stop) as d:
             done = store.load_result(prep.hash)
+            if done is not None and _lacks(done, require):
+                done = None
             done = _unless_killed_waiting(done, prep, timeout_s, say=False)  # said by run_batch
             if done is not None and (done["status"] in FINAL_STATUSES or not retry_failed):
                 return RunRecord(prep, d, done, skipped=True, waited=wait)
@@ -227,9 +239,10 @@ def execute(store: RunStore, prep: PreparedRun, engine: Liggghts, timeout_s: flo
 def measure_again(store: RunStore, sp_hash: str, window: tuple[float, float], views: int,
                   require: Sequence[str]) -> dict[str, Any] | None:
     """A finished run lacking the ``require`` fields, measured again from its ``pile.npz`` or
-    ``final.dump`` (:func:`ricecal.sim.remeasure.remeasure_run`); where it has neither, its directory
-    is reset so that the batch runs it again, and None is returned. A run another process holds is
-    left as it is."""
+    ``final.dump`` (:func:`ricecal.sim.remeasure.remeasure_run`); where it has neither, None is
+    returned so that the batch runs it again (:func:`execute` resets it when its run starts: until
+    then its old record stays, and ``ricecal status`` and a session cut short still find it). A
+    run another process holds is left as it is."""
     from ricecal.errors import ResultError
     from ricecal.sim.remeasure import remeasure_run
 
@@ -245,7 +258,6 @@ def measure_again(store: RunStore, sp_hash: str, window: tuple[float, float], vi
                 log.debug("%s: %s", sp_hash, err)
             log.warning("%s was measured before %s existed and kept no pile: it is run again (the same state "
                         "point)", sp_hash, ", ".join(require))
-            store.reset(sp_hash)
             return None
     except RunBusy:
         return store.load_result(sp_hash)
@@ -319,14 +331,15 @@ def run_batch(preps: Sequence[PreparedRun], store: RunStore, engine: Liggghts, w
     todo = []
     for i, prep in enumerate(preps):
         done = store.load_result(prep.hash)  # raises ResultError for a tampered run directory
-        if done is not None and require and done.get("status") == "ok" and any(k not in done for k in require):
+        stale = done is not None and _lacks(done, require)
+        if stale:
             done = measure_again(store, prep.hash, window, views, require)
         recorded = done
         done = _unless_killed_waiting(done, prep, timeout_s)
         if done is not None and (done["status"] in FINAL_STATUSES or not retry_failed):
             records[i] = RunRecord(prep, store.run_dir(prep.hash), done, skipped=True)
         else:
-            if recorded is None and (store.run_dir(prep.hash) / RESULT_NAME).exists():
+            if recorded is None and not stale and (store.run_dir(prep.hash) / RESULT_NAME).exists():
                 log.warning("%s is unreadable or incomplete; the run will be redone",
                             store.run_dir(prep.hash) / RESULT_NAME)
             todo.append(i)
@@ -358,8 +371,8 @@ def run_batch(preps: Sequence[PreparedRun], store: RunStore, engine: Liggghts, w
 
     if executor is not None and executor.name != "local" and todo:
         # remote workers: each task waits for a run another process holds, so nothing comes back busy
-        tasks = [partial(execute, store, preps[i], engine, timeout_s, window, retry_failed, wait=True, views=views)
-                 for i in todo]
+        tasks = [partial(execute, store, preps[i], engine, timeout_s, window, retry_failed, wait=True, views=views,
+                         require=require) for i in todo]
         try:
             for k, rec in executor.run(tasks):
                 collect_record(rec, todo[k])
@@ -370,7 +383,7 @@ def run_batch(preps: Sequence[PreparedRun], store: RunStore, engine: Liggghts, w
     pool = ThreadPoolExecutor(max_workers=max(1, min(workers, len(todo) or 1)))
     try:
         futures = {pool.submit(execute, store, preps[i], engine, timeout_s, window, retry_failed,
-                               stop=stop, views=views): i for i in todo}
+                               stop=stop, views=views, require=require): i for i in todo}
         for fut in as_completed(futures):
             collect(fut, futures[fut])
         # runs another process was running: wait for its result (or run them if it stopped without one),
@@ -380,7 +393,7 @@ def run_batch(preps: Sequence[PreparedRun], store: RunStore, engine: Liggghts, w
             log.warning("waiting for %d run(s) that another ricecal process is running (%s)", len(busy),
                         ", ".join(preps[i].hash for i in busy[:3]) + (", ..." if len(busy) > 3 else ""))
             futures = {pool.submit(execute, store, preps[i], engine, timeout_s, window, retry_failed,
-                                   wait=True, stop=stop, views=views): i for i in busy}
+                                   wait=True, stop=stop, views=views, require=require): i for i in busy}
             for fut in as_completed(futures):
                 collect(fut, futures[fut])
     except KeyboardInterrupt:
