@@ -132,10 +132,14 @@ dt-check-40g:
 proof-targets-hwr:
 	[ -f docs/proof/hwr/recording/recording.yaml ] || \
 	  ricecal synth campaigns/proof/hwr-truth.yaml docs/proof/hwr/recording --no-progress $(if $(WORKERS),-j $(WORKERS))
+	ricecal archive campaigns/proof/hwr-truth.yaml docs/proof/hwr/truth-runs
 	ricecal restore docs/calibration/hwr/runs campaigns/proof/hwr-targets.yaml
-	$(RUN) campaigns/proof/hwr-targets.yaml
-	ricecal report campaigns/proof/hwr-targets.yaml --out docs/proof/hwr/report
-	ricecal archive campaigns/proof/hwr-targets.yaml docs/calibration/hwr/runs
+	@if [ -d docs/proof/hwr/runs ]; then ricecal restore docs/proof/hwr/runs campaigns/proof/hwr-targets.yaml; fi
+	$(RUN) campaigns/proof/hwr-targets.yaml; rc=$$?; \
+	  ricecal archive campaigns/proof/hwr-targets.yaml docs/proof/hwr/runs >/dev/null; \
+	  for h in $$(ls docs/proof/hwr/runs); do [ -d docs/calibration/hwr/runs/$$h ] && rm -rf docs/proof/hwr/runs/$$h; done; \
+	  exit $$rc
+	ricecal report campaigns/proof/hwr-targets.yaml --out docs/proof/hwr/report --truth campaigns/proof/hwr-truth.yaml
 
 campaign-quick:
 	$(RUN) campaigns/quick.yaml

@@ -318,7 +318,15 @@ def _cmd_report(args: argparse.Namespace) -> int:
     if design.extra.get("campaign") is None:
         raise InputError(f"{args.design}: no campaign: section; ricecal report builds a campaign's report "
                          "(a design without one has its results.csv from ricecal run)")
-    run_campaign(design, None, 1, progress=False, say=print, warn=print, stored_only=True, out=args.out)
+    truth = None
+    if args.truth:   # a proof case: the truth design the recording was synthesised from, set beside the answer
+        tdesign = load_design(args.truth)
+        if len(tdesign.seeds) < 1 or tdesign.extra.get("campaign") is not None:
+            raise InputError(f"{args.truth}: --truth takes the truth design of ricecal synth (one set of factors), "
+                             "not a campaign")
+        truth = tdesign.factors.to_dict()
+    run_campaign(design, None, 1, progress=False, say=print, warn=print, stored_only=True, out=args.out,
+                 truth=truth)
     from ricecal.paper.settings import VARIETIES
     from ricecal.paper.statistics import write_beside
 
@@ -713,6 +721,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "(runs nothing; stops at the first stage with a run missing)")
     rp.add_argument("design", metavar="DESIGN.yaml")
     rp.add_argument("--out", default=None, help="folder for the report and tables (default: <output>/<campaign.folder>, campaign by default)")
+    rp.add_argument("--truth", metavar="TRUTH.yaml", default=None,
+                    help="a proof case: the truth design a recording was synthesised from (ricecal synth); its "
+                         "factors are set beside the calibrated answer, the joint region and the AOR alone's answer")
     rp.set_defaults(func=_cmd_report)
 
     st = sub.add_parser("status", help="where a design's runs stand: done, running (how far), waiting; for a "

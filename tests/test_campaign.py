@@ -334,6 +334,14 @@ class TestChainSynthetic:
         assert "Targets and their surfaces at the joint solution" in html and "Every target at the verification" in html
         region = pd.read_csv(out / "target.csv")
         assert {"friction_rr", "rolling_rr", "chi2"} <= set(region.columns) and len(region) > 10
+        # ricecal report --truth: the same stored runs, the truth set beside the answer (no stage sees it)
+        assert _run_campaign(design, None, 1, progress=False, stored_only=True,
+                             truth={**design.factors.to_dict(), **truth}) == 0
+        beside = json.loads((out / "target.json").read_text())
+        assert beside["natural"] == tgt["natural"] and "truth" not in tgt
+        t = beside["truth"]
+        assert t["inside_region"] and all(t["factors"][k]["inside_interval"] for k in truth)
+        assert "Beside the concealed truth" in (out / "report.html").read_text()
 
     @pytest.mark.parametrize("bias, added", [(0.0, 0), (0.03, 4)])
     def test_a_verification_straddling_the_criterion_adds_seeds_up_to_max_replicates(self, tmp_path, monkeypatch,
@@ -887,6 +895,12 @@ def test_ci_campaign_through_the_cli(tmp_path):
     assert [t["response"] for t in ver2["targets"]] == ["aor_multiview_deg", "discharge_rate_g_s"]
     assert all(t["n"] >= 1 for t in ver2["targets"]) and "targets_met" in ver2
     assert "discharge rate:" in both.stdout and "Targets and their surfaces" in (out2 / "report.html").read_text()
+    rep = subprocess.run([exe, "report", str(tmp_path / "two.yaml"), "--truth", str(tmp_path / "truth.yaml")],
+                         capture_output=True, text=True, timeout=600, stdin=subprocess.DEVNULL)
+    assert rep.returncode == 0, rep.stderr[-2000:]
+    beside = json.loads((out2 / "target.json").read_text())["truth"]
+    assert set(beside["factors"]) == set(tgt["joint"]["intervals"]) and "inside_region" in beside
+    assert "Beside the concealed truth" in (out2 / "report.html").read_text()
     assert pd.read_csv(out2 / "ccd_runs.csv")["statepoint_hash"].tolist() == \
         pd.read_csv(out / "ccd_runs.csv")["statepoint_hash"].tolist()      # the same CCD runs
     print(f"two targets: {tgt['joint']['natural']} (truth {ver['point']}), verification {ver2['targets']}")

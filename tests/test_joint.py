@@ -170,3 +170,74 @@ def test_a_recording_gives_each_repeat_and_the_targets_their_mean_and_standard_e
         parse_campaign({"targets": {"recording": "rec", "aor_deg": "recording", "discharge_end_s": "recording"}},
                        str(design))
     assert err.value.key == "campaign.targets.discharge_end_s" and "gate" in str(err.value)
+
+
+# ---------------------------------------------------------------- the concealed truth beside the answer
+def _truth_case(response_rate: bool = True):
+    from ricecal.calibrate.analysis import fit_ccd as _fit
+
+    df = _ccd()
+    fits = surfaces(df, ["X5", "X6"], ["aor_deg", "discharge_rate_g_s"])
+    aor = Target("aor_deg", _truth_value("aor_deg"), 0.05)
+    rate = Target("discharge_rate_g_s", _truth_value("discharge_rate_g_s"), 0.05)
+    spec = parse_campaign({"response": "aor_deg", "target_aor_deg": aor.value,
+                           "choose": {"closest_to": {"friction_rr": 0.45}, "solve_for": "rolling_rr"}})
+    return fits, joint_solve(fits, [aor, rate]), spec, _fit
+
+
+def test_the_truth_lies_in_the_joint_region_and_the_aor_alone_answers_elsewhere_on_its_curve():
+    from ricecal.calibrate.truth import truth_beside, truth_lines
+
+    fits, sol, spec, _ = _truth_case()
+    chosen = {"natural": sol.natural, "coded": sol.coded}
+    base = {"friction_rr": 0.5, "rolling_rr": 0.01, "density_kg_m3": 1450.0}
+    t = truth_beside({**base, **TRUTH}, fits["aor_deg"], spec, chosen, base, joint=sol)
+    assert t["in_box"] and t["inside_region"] and t["delta_chi2"] < t["threshold"] and not t["held"]
+    for k, v in TRUTH.items():
+        r = t["factors"][k]
+        assert r["truth"] == v and r["low"] <= v <= r["high"] and r["inside_interval"]
+        assert abs(r["error_box"]) < 0.03
+    # the AOR alone, chosen nearest friction_rr 0.45 (the box's low edge), meets the AOR far from the truth
+    ao = t["aor_only"]
+    assert ao["reached"] and ao["natural"]["friction_rr"] == pytest.approx(0.45, abs=1e-6)
+    assert ao["predicted"] == pytest.approx(_truth_value("aor_deg"), abs=1e-3)    # on the surface's curve
+    assert 10 + 40 * ao["natural"]["friction_rr"] + 200 * ao["natural"]["rolling_rr"] == \
+        pytest.approx(_truth_value("aor_deg"), abs=0.15)                         # and the true one's, near it
+    assert t["factors"]["friction_rr"]["aor_only_error_box"] == pytest.approx(-0.7, abs=0.01)
+    assert ao["distance_box"] > 5 * t["distance_box"]
+    text = " ".join(truth_lines(t))
+    assert "inside the joint region" in text and "the AOR alone" in text
+
+
+def test_a_truth_off_the_answer_and_a_held_factor_it_differs_in_are_said():
+    from ricecal.calibrate.truth import truth_beside, truth_lines
+
+    fits, sol, spec, _ = _truth_case()
+    far = {"friction_rr": 0.46, "rolling_rr": 0.028}     # inside the box, far from the region
+    base = {"density_kg_m3": 1450.0}
+    t = truth_beside({**far, "density_kg_m3": 1200.0}, fits["aor_deg"], spec,
+                     {"natural": sol.natural, "coded": sol.coded}, base, joint=sol)
+    assert t["in_box"] and not t["inside_region"] and t["delta_chi2"] > t["threshold"]
+    assert not t["factors"]["rolling_rr"]["inside_interval"]
+    assert t["held"] == {"density_kg_m3": {"truth": 1200.0, "held_at": 1450.0}}
+    text = " ".join(truth_lines(t))
+    assert "OUTSIDE the joint region" in text and "density_kg_m3 is held at 1450" in text
+    outside = truth_beside({"friction_rr": 0.7, "rolling_rr": 0.01}, fits["aor_deg"], spec,
+                           {"natural": sol.natural, "coded": sol.coded}, {}, joint=sol)
+    assert not outside["in_box"] and not outside["inside_region"]
+    assert "outside the CCD box" in " ".join(truth_lines(outside))
+    with pytest.raises(KeyError, match="rolling_rr"):
+        truth_beside({"friction_rr": 0.5}, fits["aor_deg"], spec, {"natural": sol.natural, "coded": sol.coded}, {})
+
+
+def test_one_target_sets_the_truth_beside_the_solved_factors_calibration_interval():
+    from ricecal.calibrate.plan import choose_point
+    from ricecal.calibrate.truth import truth_beside
+
+    fits, _, spec, _ = _truth_case()
+    ch = choose_point(fits["aor_deg"], spec)
+    ch.pop("curve")
+    t = truth_beside(TRUTH, fits["aor_deg"], spec, ch, {})
+    assert "inside_region" not in t
+    assert "low" in t["factors"]["rolling_rr"] and "low" not in t["factors"]["friction_rr"]
+    assert t["aor_only"]["natural"] == ch["natural"]

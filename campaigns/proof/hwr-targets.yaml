@@ -6,7 +6,7 @@
 # solution. `make proof-targets-hwr` synthesises the recording, runs this file and reports to
 # docs/proof/hwr/ with the truth beside the answer.
 name: proof-hwr-targets
-output: ../../runs/hwr
+output: ../../runs/proof/hwr   # its own store: the committed HWR records are restored into it, so it runs beside campaigns/multiview/hwr.yaml
 sample:
   label: HWR
   grain: {length_mm: 6.83, width_mm: 1.98, thickness_mm: 1.70}

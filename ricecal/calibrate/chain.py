@@ -105,6 +105,7 @@ from ricecal.sim.statepoint import smaller_step, statepoints
 from ricecal.fileio import atomic_write, jsonable, write_json
 from ricecal.sim.store import RunStore
 from ricecal.calibrate.joint import RESPONSE_WORDS, joint_solve, surfaces, target_verdicts
+from ricecal.calibrate.truth import truth_beside
 from ricecal.calibrate.plan import (OBSERVABLES, RESPONSE_STAGES, response_source, response_value, REPLICATE_SEED_OFFSET, RESPONSE, STAGE_WORDS, STAGES, aggregate,
                                    ascent_plan, ccd_levels, choose_point, extension, extension_limit, refinement_rounds,
                                    refit_with_runs, verification_seeds, added_verification_seeds, settled,
@@ -119,8 +120,11 @@ class Chain:
 
     def __init__(self, design: Design, spec: CampaignSpec, engine: Liggghts, workers: int,
                  timeout_s: float | None, progress: bool, stored_only: bool = False, out: Path | None = None,
-                 front_fallback: bool = False):
+                 front_fallback: bool = False, truth: Mapping[str, float] | None = None):
         self.design, self.spec, self.engine, self.workers = design, spec, engine, workers
+        #: A concealed truth's factors (``ricecal report --truth``): set beside the answer once it is
+        #: solved (:mod:`ricecal.calibrate.truth`); no stage uses it.
+        self.truth = dict(truth) if truth is not None else None
         self.timeout_s, self.progress, self.stored_only = timeout_s, progress, stored_only
         #: With ``stored_only``: count a run recorded before the response existed with its front view in
         #: every stage (``ricecal compare-responses``), not as a run still to be made.
@@ -428,6 +432,8 @@ class Chain:
             return self._joint_target(fit)
         ch = choose_point(fit, self.spec)
         curve = ch.pop("curve")
+        if self.truth is not None:
+            ch["truth"] = truth_beside(self.truth, fit, self.spec, ch, self.base.to_dict())
         table = curve if curve is not None else pd.DataFrame([{**ch["coded"], **ch["natural"],
                                                                "predicted": ch["predicted"]}])
         self._save("target", table, None, {"stage": "target", "target_aor_deg": self.spec.target, **ch})
@@ -472,6 +478,8 @@ class Chain:
               "surfaces": {r: {"r_squared": f.r_squared, "equation": f.equation(),
                                "model_p": float(f.anova.set_index("source").at["Model", "p"])}
                            for r, f in fits.items()}}
+        if self.truth is not None:
+            ch["truth"] = truth_beside(self.truth, fit, spec, ch, self.base.to_dict(), joint=sol)
         region = sol.grid[sol.grid["inside"]].drop(columns="inside")
         fl = fit.factor_levels()
         for sym in syms:
@@ -758,7 +766,8 @@ def remove_stale_stage_files(out: Path, present, with_comparison: bool = True) -
 def run_campaign(design: Design, engine: Liggghts, workers: int, timeout_s: float | None = None,
                  progress: bool = True, say: Callable[[str], None] = log.info,
                  warn: Callable[[str], None] = log.warning, stored_only: bool = False,
-                 out: str | Path | None = None, front_fallback: bool = False) -> int:
+                 out: str | Path | None = None, front_fallback: bool = False,
+                 truth: Mapping[str, float] | None = None) -> int:
     """Run (or continue) the whole chain of ``design.extra['campaign']``; returns the exit code.
 
     ``say`` receives a line per stage and the closing summary, ``warn`` a stop or the problem
@@ -769,6 +778,8 @@ def run_campaign(design: Design, engine: Liggghts, workers: int, timeout_s: floa
     unless ``front_fallback`` (then it counts with its front view: ``ricecal compare-responses``). ``out`` is
     the folder of the report and the stage tables (default ``<output>/<campaign.folder>``); it also
     gets ``runs.csv``, one row per run of every stage (factors, seed, hash and observables).
+    ``truth`` (a concealed truth's factors, natural; ``ricecal report --truth``) sets the truth
+    beside the answer in the target stage and the report (:func:`~ricecal.calibrate.truth.truth_beside`).
 
     0: the chain finished (also when the target was not reached: the report says so);
     3: it stopped (too few usable runs, runs busy in another process, or, with
@@ -777,7 +788,7 @@ def run_campaign(design: Design, engine: Liggghts, workers: int, timeout_s: floa
     from ricecal.calibrate.report import write_report
 
     spec = parse_campaign(design.extra.get("campaign"), design.source, len(design.seeds))
-    chain = Chain(design, spec, engine, workers, timeout_s, progress, stored_only, out, front_fallback)
+    chain = Chain(design, spec, engine, workers, timeout_s, progress, stored_only, out, front_fallback, truth)
     stopped, fatal = None, None
     try:
         if spec.strategy in ("chain", "both"):

@@ -27,6 +27,7 @@ from ricecal.calibrate.joint import RESPONSE_WORDS, interval_text
 from ricecal.calibrate.verdict import interval_words, replicates_to_resolve
 from ricecal.calibrate.doe import PAPER_FACTORS
 from ricecal.calibrate.spec import ADD_REPLICATES, AOR_RESPONSES
+from ricecal.calibrate.truth import truth_lines
 from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL
 from ricecal.figures import plt, save_png
 from ricecal.fileio import atomic_write
@@ -94,6 +95,8 @@ of its least (95 %, one degree of freedom per factor); a factor's interval is th
 target, the other factors at the chosen point: <b>{{ s4.interval }}</b>. The runs pin the solved factor
 no closer than this, whatever digits the solution is written with.</p>{% endif %}
 {% for n in s4.notes %}<p class="note">{{ n }}</p>{% endfor %}
+{% if s4.truth %}<h3>Beside the concealed truth</h3>{{ s4.truth.table }}
+{% for n in s4.truth.lines %}<p>{{ n }}</p>{% endfor %}{% endif %}
 {% if s3 and s3.fig %}<img src="{{ s3.fig }}" alt="response surface">{% endif %}{% endif %}
 
 {% if s5 %}<h2>5. Verification</h2>{{ s5.table }}
@@ -204,6 +207,16 @@ def _joint_context(c: dict) -> dict:
             "n": len(j["targets"])}
 
 
+def _truth_context(t: dict) -> dict:
+    """Section 4 of a proof case: each calibrated factor's truth beside the answer and the AOR alone's."""
+    rows = [{"factor": k, "truth": r["truth"], "answer": r["answer"],
+             "interval": f"{r['low']:.4g} to {r['high']:.4g}" if "low" in r else "",
+             "truth inside": ("yes" if r["inside_interval"] else "NO") if "inside_interval" in r else "",
+             "answer - truth / % of the box": 100 * r["error_box"], "the AOR alone": r["aor_only"],
+             "AOR alone - truth / % of the box": 100 * r["aor_only_error_box"]} for k, r in t["factors"].items()]
+    return {"table": _html(pd.DataFrame(rows), "The concealed truth beside the answer"), "lines": truth_lines(t)}
+
+
 def _targets_table(targets: list | None) -> Markup | None:
     """Section 5 with several targets: each target against the verification runs."""
     if not targets:
@@ -215,7 +228,7 @@ def _targets_table(targets: list | None) -> Markup | None:
 
 
 def surface_png(fit, points: pd.DataFrame, chosen: dict, curve: pd.DataFrame | None, target: float,
-                path: Path, region: pd.DataFrame | None = None) -> str:
+                path: Path, region: pd.DataFrame | None = None, truth: dict | None = None) -> str:
     fl = fit.factor_levels()
     syms = list(fit.factors)
     lin = fit.coefficients.set_index("term")["coef"]
@@ -248,6 +261,11 @@ def surface_png(fit, points: pd.DataFrame, chosen: dict, curve: pd.DataFrame | N
     ax.plot(points[fl[a].key], points[fl[b].key], "ko", ms=4, label="CCD points")
     ax.plot([chosen["natural"][fl[a].key]], [chosen["natural"][fl[b].key]], "*", color="orange", ms=16,
             mec="k", label=f"chosen (model {chosen['predicted']:.2f} deg)")
+    if truth is not None:   # a proof case's concealed truth
+        ax.plot([truth["factors"][fl[a].key]["truth"]], [truth["factors"][fl[b].key]["truth"]], "P", color="w",
+                ms=13, mec="k", label="concealed truth")
+        ao = truth["aor_only"]["natural"]
+        ax.plot([ao[fl[a].key]], [ao[fl[b].key]], "X", color="r", ms=11, mec="k", label="the AOR alone's answer")
     ax.set_xlabel(fl[a].key)
     ax.set_ylabel(fl[b].key)
     other = [s for s in syms if s not in (a, b)]
@@ -412,7 +430,7 @@ def write_report(out: Path, design, spec, stages: dict[str, dict], problems: lis
         if c and "natural" in c:
             curve = c["table"] if c["reached"] and "joint" not in c else None
             ctx["s3"]["fig"] = surface_png(fit, t, c, curve, spec.target, out / "response_surface.png",
-                                           region=c.get("region"))
+                                           region=c.get("region"), truth=c.get("truth"))
     c = stages.get("target")
     if c and "natural" in c:
         ext = ""
@@ -424,6 +442,8 @@ def write_report(out: Path, design, spec, stages: dict[str, dict], problems: lis
                      "interval": interval_words(c.get("interval"))}
         if "joint" in c:
             ctx["s4"]["joint"] = _joint_context(c)
+        if c.get("truth"):
+            ctx["s4"]["truth"] = _truth_context(c["truth"])
     s = stages.get("verification")
     if s and "mean_aor_deg" in s:
         t = s["table"]
