@@ -222,11 +222,13 @@ diagnose-independent:
 MID_CASES ?= null plate cohesion wall bouncy
 MID_LAB = --fill-g 16 --tube-mm 50 --outlet-height-mm 25 --top-mm 80 --base mu_rr=0.5 --base mur_rr=0.015
 diagnose-mid:
+	@if [ -d docs/diagnose/mid-runs ]; then ricecal restore docs/diagnose/mid-runs campaigns/diagnose/mid.yaml; fi
 	@rc=0; for c in $(MID_CASES); do echo "== mid $$c"; \
 	  $(PYTHON) campaigns/independent/lab.py $$c runs/independent/mid-$$c $(MID_LAB) >/dev/null && \
 	  ricecal diagnose runs/independent/mid-$$c --design campaigns/diagnose/mid.yaml \
 	    --out docs/diagnose/mid-$$c $(if $(WORKERS),-j $(WORKERS)) --no-progress && \
 	  cp runs/independent/mid-$$c-truth.json docs/diagnose/mid-$$c/truth.json || rc=$$?; \
+	  ricecal archive campaigns/diagnose/mid.yaml docs/diagnose/mid-runs >/dev/null; \
 	  [ $$rc -ge 128 ] && exit $$rc; done; \
 	  ricecal diagnose-index docs/diagnose campaigns/diagnose $(DIAGNOSE_CASES); exit $$rc
 
