@@ -9,7 +9,7 @@ TEST_JOBS ?= auto
 PYTEST_JOBS := $(if $(filter 0,$(TEST_JOBS)),,-n $(TEST_JOBS) --dist loadfile)
 
 .PHONY: setup setup-liggghts setup-python test test-fast campaign-single-hwr campaign-single-dwr \
-        campaign-ci campaign-quick dt-study dt-check-40g proof-targets-hwr campaign-hwr campaign-dwr campaign-multiview-hwr campaign-multiview-dwr paper-campaign paper-compare paper-table diagnose-proof bench \
+        campaign-ci campaign-quick dt-study dt-check-40g speed-check-40g proof-targets-hwr campaign-hwr campaign-dwr campaign-multiview-hwr campaign-multiview-dwr paper-campaign paper-compare paper-table diagnose-proof bench \
         bench-full speed-check calibration-records diagnose-independent diagnose-mid diagnose-detect-bench clean help
 
 help:
@@ -20,6 +20,7 @@ help:
 	@echo "make campaign-hwr / campaign-dwr    the paper's calibration chain at 40 g (~11-12 h on 2 cores)"
 	@echo "make campaign-multiview-hwr / -dwr  the same chains on the multi-view AOR (the same runs, kept with their piles)"
 	@echo "make dt-study   the 16 g rig at the HWR calibrated point at four time steps, 5 seeds each (docs/timestep/)"
+	@echo "make speed-check-40g   reuse_fill against the default deck at the DWR 40 g verification point, 5 seeds (docs/measurements/)"
 	@echo "make dt-check-40g   the 40 g HWR verification point at 0.125 and 0.25, 3 seeds (docs/timestep/40g/; ~4 core-h)"
 	@echo "make calibration-records   archive both campaigns' finished runs and their reports into"
 	@echo "                      docs/calibration/<rice>/ (runs nothing; commit them as a campaign goes;"
@@ -118,6 +119,19 @@ calibration-records:
 dt-study:
 	ricecal dt-study campaigns/timestep/hwr-16g.yaml --out docs/timestep --no-progress $(if $(WORKERS),--workers $(WORKERS)); \
 	rc=$$?; ricecal archive campaigns/timestep/hwr-16g.yaml docs/timestep/runs; exit $$rc
+
+# The speed options at 40 g on the multi-view AOR: the default deck (the DWR multi-view verification's own
+# runs, restored) against reuse_fill at five verification seeds; table and new records to docs/measurements/.
+speed-check-40g:
+	ricecal restore docs/calibration/dwr/runs campaigns/speed/verify-dwr.yaml
+	@if [ -d docs/measurements/speed-40g-runs ]; then ricecal restore docs/measurements/speed-40g-runs campaigns/speed/verify-dwr.yaml; fi
+	ricecal speed-check campaigns/speed/verify-dwr.yaml --options default "reuse fill" --ranks 1 \
+	  $(if $(WORKERS),--workers $(WORKERS)) > runs/speed/verify-dwr.txt; rc=$$?; \
+	  grep -v '^runs: ' runs/speed/verify-dwr.txt > docs/measurements/speed-check-40g-dwr.txt; \
+	  cp runs/speed/verify-dwr/speed-check.csv docs/measurements/speed-check-40g-dwr.csv 2>/dev/null; \
+	  ricecal archive campaigns/speed/verify-dwr.yaml docs/measurements/speed-40g-runs >/dev/null; \
+	  for h in $$(ls docs/measurements/speed-40g-runs); do [ -d docs/calibration/dwr/runs/$$h ] && rm -rf docs/measurements/speed-40g-runs/$$h; done; \
+	  exit $$rc
 
 # The 40 g check of the time step: the HWR verification point at 0.125 and 0.25, three seeds (the 0.25
 # runs are the state points of the committed verification runs, run again to keep their piles);

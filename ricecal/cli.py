@@ -149,7 +149,7 @@ def _cmd_speed_check(args: argparse.Namespace) -> int:
 
     site, serial, mpi = _speed_engines(args)
     design = load_design(args.design)
-    runs = speed_check(design, serial, args.workers or site.workers, mpi)
+    runs = speed_check(design, serial, args.workers or site.workers, mpi, options=args.options)
     print(speed_check_text(runs))
     out = design.output_dir / "speed-check.csv"
     atomic_write(out, runs.to_csv(index=False))
@@ -748,6 +748,9 @@ def build_parser() -> argparse.ArgumentParser:
     sc.add_argument("design", metavar="DESIGN.yaml", help="e.g. campaigns/speed/mid.yaml (three seeds)")
     sc.add_argument("--ranks", type=int, default=2, help="MPI ranks of the last check (default 2; 1: none)")
     sc.add_argument("--workers", "-j", type=int, default=None, help="serial runs at once (default: site setting)")
+    sc.add_argument("--options", nargs="+", default=None, metavar="OPTION",
+                    help="the options to check, the default deck first (default: all: 'default' 'dt auto' "
+                         "'reuse fill' 'fast')")
     sc.set_defaults(func=_cmd_speed_check)
 
     dt = sub.add_parser("dt-study", help="a design's seeds at several time steps: is the pile and the discharge "

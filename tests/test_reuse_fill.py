@@ -114,3 +114,14 @@ def test_speed_check_runs_every_option_and_mpi_on_the_ci_rig(tmp_path):
     counts = np.bincount(np.asarray(p.mol, dtype=int))
     assert set(counts[counts > 0]) == {9}                     # every clump whole after the parallel run
     assert "within scatter" in speed_check_text(runs) and len(compare_options(runs)) == len(options) + 1
+
+
+def test_speed_check_refuses_an_unknown_option_before_running_anything(tmp_path):
+    from ricecal.errors import InputError
+    from ricecal.sim.speed import speed_check
+
+    d = load_design(write_design(tmp_path, seeds=[1]))
+    for bad in (("default", "warp"), ("reuse fill",), ()):
+        with pytest.raises(InputError, match="default' first"):
+            speed_check(d, Liggghts(SiteSettings()), 1, options=bad)
+    assert not any(Path(d.output_dir).glob("*/statepoint.json")) if Path(d.output_dir).exists() else True

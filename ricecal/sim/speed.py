@@ -27,6 +27,7 @@ from typing import Any, Sequence
 import numpy as np
 import pandas as pd
 
+from ricecal.errors import InputError
 from ricecal.model.design import AUTO, Design
 from ricecal.sim.deck import FILLS_DIR
 from ricecal.sim.launcher import LOG_NAME, Liggghts
@@ -124,9 +125,20 @@ def bench_full(designs: Sequence[Design], engine: Liggghts, mpi_engine: Liggghts
 
 
 def speed_check(design: Design, engine: Liggghts, workers: int, mpi_engine: Liggghts | None = None,
-                options: Sequence[str] = tuple(OPTIONS)) -> pd.DataFrame:
+                options: Sequence[str] | None = None) -> pd.DataFrame:
     """Every option (and MPI ranks) on the design's seeds: one row per run. ``options``: a subset of
-    :data:`OPTIONS` (``default`` first)."""
+    :data:`OPTIONS`, ``default`` first (None: all).
+
+    Raises
+    ------
+    InputError
+        If an option is not in :data:`OPTIONS` or ``default`` is not the first.
+    """
+    options = tuple(OPTIONS) if options is None else tuple(options)
+    unknown = [o for o in options if o not in OPTIONS]
+    if unknown or not options or options[0] != "default":
+        raise InputError(f"speed-check --options: {', '.join(map(repr, unknown)) or repr(options)}: give "
+                         f"'default' first, then any of {', '.join(repr(o) for o in OPTIONS if o != 'default')}")
     rows = []
     for option in options:
         rows += _run([(with_option(design, option), option)], engine, workers)
