@@ -94,8 +94,7 @@ of its least (95 %, one degree of freedom per factor); a factor's interval is th
 {{ s4.joint.targets }}{{ s4.joint.intervals }}{% endif %}{% if s4.interval %}<p>Calibration interval: where the surface's 95 % confidence band of its fitted mean still holds the
 target, the other factors at the chosen point: <b>{{ s4.interval }}</b>. The runs pin the solved factor
 no closer than this, whatever digits the solution is written with.</p>{% endif %}
-{% for n in s4.notes %}<p class="note">{{ n }}</p>{% endfor %}
-{% if s4.truth %}<h3>Beside the concealed truth</h3>{{ s4.truth.table }}
+{% for n in s4.notes %}<p class="note">{{ n }}</p>{% endfor %}{% if s4.truth %}<h3>Beside the concealed truth</h3>{{ s4.truth.table }}
 {% for n in s4.truth.lines %}<p>{{ n }}</p>{% endfor %}{% endif %}
 {% if s3 and s3.fig %}<img src="{{ s3.fig }}" alt="response surface">{% endif %}{% endif %}
 

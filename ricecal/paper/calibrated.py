@@ -20,7 +20,7 @@ from typing import Mapping
 
 import pandas as pd
 
-from ricecal.calibrate.verdict import interval_words
+from ricecal.calibrate.verdict import SETTLE_MAX_RUNS, interval_words
 from ricecal.calibrate.status import CHAIN, RAN, STAGE_WORDS, spent
 from ricecal.errors import InputError
 from ricecal.fileio import update_between
@@ -207,6 +207,18 @@ def _final(folder: Path) -> dict:
     return _refined(folder) or _finished(_json(folder, "verification"))
 
 
+def _past_edges(iv: Mapping, target_deg: float, verdict: Mapping) -> str:
+    """``: 1.8° past -3 %, 2.9° past +3 %; ...``: by how much the interval of the mean reaches beyond
+    the criterion's edges, and how many seeds would settle which side of the edge the mean is on."""
+    lo, hi = target_deg * (1 - CRITERION_PCT / 100), target_deg * (1 + CRITERION_PCT / 100)
+    past = ([f"{lo - iv['ci_low']:.2f}° past −3 %"] if iv.get("ci_low") is not None and iv["ci_low"] < lo else []) + \
+           ([f"{iv['ci_high'] - hi:.2f}° past +3 %"] if iv.get("ci_high") is not None and iv["ci_high"] > hi else [])
+    n = verdict.get("runs_to_resolve")
+    more = ("" if n is None else f"; at this scatter about {n} seeds would settle it" +
+            (": more seeds alone will not, a point moved off the edge would" if n > SETTLE_MAX_RUNS else ""))
+    return (f": {', '.join(past)}" if past else "") + more
+
+
 def _column(rice: str, records: Path) -> dict[str, str]:
     """The rows of one rice's column, by row label (from :func:`calibration_folder` of its records)."""
     folder = calibration_folder(records)
@@ -233,7 +245,8 @@ def _column(rice: str, records: Path) -> dict[str, str]:
         if v.get("resolved") is False:      # how many seeds would settle it: the sentence under the table
             inside = (f", {v['edge_margin_deg']:.2f}° {'inside' if within else 'outside'} the edge"
                       if "edge_margin_deg" in v else "")
-            unresolved = f"{inside}; its 95 % interval reaches {'beyond' if within else 'back within'} ±3 %"
+            unresolved = f"{inside}; its 95 % interval reaches {'beyond' if within else 'back within'} ±3 %" + \
+                _past_edges(iv, target_deg, v)
         col["error of the mean vs physical"] = f"{err:+.2f} % ({'within' if within else 'outside'} 3 %{unresolved})"
         front = ver.get("front") or {}
         if ver.get("response") == "aor_multiview_deg" and front:
