@@ -73,13 +73,20 @@ def test_a_multiview_rerun_part_way_through_the_ccd(tmp_path):
     ccd = list(dict.fromkeys(pd.read_csv(ROOT / "docs" / "calibration" / "hwr" / "ccd_runs.csv")["statepoint_hash"]))
     for h in ccd[:2]:                                       # two CCD runs as the front-view era recorded them
         path = design.output_dir / h / "result.json"
-        res = {k: v for k, v in json.loads(path.read_text()).items() if "multiview" not in k}
+        res = {k: v for k, v in json.loads(path.read_text()).items() if "multiview" not in k and "rerun_" not in k}
         path.write_text(json.dumps(res))
         (design.output_dir / h / "pile.npz").unlink(missing_ok=True)
     have = [h for h in ccd if "aor_multiview_deg" in json.loads((design.output_dir / h / "result.json").read_text())]
     st = status(design)
     assert "steepest_ascent" in st.stages_done
     assert st.stage == "ccd" and (st.done, st.runs) == (len(have), len(ccd)) and len(have) <= len(ccd) - 2
+    # the runs made again are timed by their reruns (today's deck on this machine), spent beside the rest
+    again = [r["rerun_cpu_time_s"] for r in (json.loads(p.read_text()) for p in design.output_dir.glob("*/result.json"))
+             if "rerun_cpu_time_s" in r]
+    assert st.rerun_runs == len(again) and st.rerun_core_hours == pytest.approx(sum(again) / 3600)
+    if len(again) >= 3:
+        assert sorted(st.estimate_per_run_s) == pytest.approx(sorted(again))
+        assert f"the {len(again)} runs made again" in st.text() and "made again:" in st.text()
 
 
 def test_a_campaign_part_way_through_its_screening(tmp_path):
@@ -243,3 +250,22 @@ def test_so_far_names_path_steps_and_verification_seeds():
     assert so_far("verification", runs) == ["seed 10007 29.8°", "seed 10009 jammed"]
     assert so_far("refinement", runs.assign(round=2)) == ["round 2 seed 10007 29.8°", "round 2 seed 10009 jammed"]
     assert so_far("ccd", runs.iloc[:0]) == [] and so_far("ccd", None) == []
+
+
+def test_what_remains_of_a_campaign_measured_again_is_timed_by_its_reruns(tmp_path):
+    """DWR's multi-view records: the runs made again on today's deck time what is still to come."""
+    import json
+
+    doc = yaml.safe_load((ROOT / "campaigns" / "multiview" / "dwr.yaml").read_text())
+    doc["output"] = str(tmp_path / "runs")
+    (tmp_path / "dwr.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
+    design = load_design(tmp_path / "dwr.yaml")
+    restore_runs(ROOT / "docs" / "calibration" / "dwr" / "runs", RunStore(design.output_dir))
+    again = [r["rerun_cpu_time_s"] for r in (json.loads(p.read_text()) for p in design.output_dir.glob("*/result.json"))
+             if "rerun_cpu_time_s" in r]
+    assert len(again) >= 13                                  # the whole CCD was made again
+    st = status(design)
+    assert st.rerun_runs == len(again)
+    if st.stage is not None:                                 # still running: what remains is timed by them
+        assert sorted(st.estimate_per_run_s) == pytest.approx(sorted(again))
+    assert f"made again: {len(again)} runs, {sum(again) / 3600:.1f} core-hours" in st.text()

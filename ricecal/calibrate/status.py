@@ -296,7 +296,13 @@ class Status:
         The times the estimate of what remains scales by, s (empty: ``cpu_per_run_s``): a campaign's
         runs after its screening, once at least :data:`ESTIMATE_MIN_RUNS` have recorded it, since
         the screening's corners (high friction: grains hang up in the outlet) run longer than the
-        path, the CCD and the verification do; ``estimate_from`` says so in words.
+        path, the CCD and the verification do; ``estimate_from`` says so in words. Once at least
+        that many runs were made again on today's deck (``rerun_cpu_time_s`` in their records: a
+        campaign measured again with its piles kept), their times instead, which are what the runs
+        still to come will take on this machine.
+    rerun_runs, rerun_core_hours : int, float
+        Runs of the campaign made again (a new instrument's reruns) and their CPU time, h: spent
+        beside ``core_hours``, which counts each run's first making.
     """
 
     name: str
@@ -316,6 +322,8 @@ class Status:
     target: float | None = None
     estimate_per_run_s: list[float] = field(default_factory=list)
     estimate_from: str = ""
+    rerun_runs: int = 0
+    rerun_core_hours: float = 0.0
 
     @property
     def remaining(self) -> tuple[int, int]:
@@ -374,7 +382,9 @@ class Status:
         cpu = self.cpu_per_run_s
         per = (f" ({self.timed_by} {min(cpu) / 60:.0f}-{max(cpu) / 60:.0f} min a run, mean {np.mean(cpu) / 60:.0f}, over "
                f"the {len(cpu)} run{'s' if len(cpu) != 1 else ''} that recorded it)" if cpu else "")
-        lines.append(f"  spent: {_runs(self.spent_runs)}, {self.core_hours:.1f} core-hours{per}")
+        again = (f"; made again: {_runs(self.rerun_runs)}, {self.rerun_core_hours:.1f} core-hours"
+                 if self.rerun_runs else "")
+        lines.append(f"  spent: {_runs(self.spent_runs)}, {self.core_hours:.1f} core-hours{per}{again}")
         lo, hi = self.remaining
         if self.campaign and self.to_come:
             lines.append("  to come: " + ", ".join(t.describe() for t in self.to_come if t.high))
@@ -540,7 +550,7 @@ def status(design: Design, proc_locks: Path = PROC_LOCKS, dt_fractions: Sequence
     stages = chain.stages
     current = next((s for s, st in stages.items() if st.get("stopped")), None)
     if current is None and stopped is None:
-        return _finished(design, stages)
+        return _finished(design, stages, store)
     runs = (stages.get(current) or {}).get("runs") if current else None
     if runs is not None and "status" in runs:
         waiting_rows = runs[runs["status"] == "not run yet"]
@@ -561,11 +571,29 @@ def status(design: Design, proc_locks: Path = PROC_LOCKS, dt_fractions: Sequence
     cpu, kind = _cpu_list(all_rows)
     later, later_kind = _cpu_list(None if all_rows is None else all_rows[all_rows["stage"] != "screening"])
     use = later if len(later) >= ESTIMATE_MIN_RUNS and later_kind == kind else []
+    since = (f"the mean {kind} time of the {len(use)} runs after the screening, {np.mean(use) / 60:.0f} min"
+             if use else "")
+    again, again_kind = rerun_times(store, all_rows)
+    if len(again) >= ESTIMATE_MIN_RUNS:   # today's deck on this machine: what the runs to come will take
+        use = again
+        since = f"the mean {again_kind} time of the {len(again)} runs made again, {np.mean(again) / 60:.0f} min"
     return Status(design.name, done, total, running, n, hours, cpu, stage, done_stages,
                   to_come, None if not_run_yet else stopped, campaign=True, timed_by=kind,
                   so_far=so_far(stage, runs), target=spec.target, estimate_per_run_s=use,
-                  estimate_from=(f"the mean {kind} time of the {len(use)} runs after the screening, "
-                                 f"{np.mean(use) / 60:.0f} min" if use else ""))
+                  estimate_from=since, rerun_runs=len(again), rerun_core_hours=sum(again) / 3600)
+
+
+def rerun_times(store: RunStore, rows: pd.DataFrame | None) -> tuple[list[float], str]:
+    """CPU time of each of the campaign's runs that was made again, s (``rerun_cpu_time_s`` of its
+    record; ``rerun_wall_time_s`` and ``wall`` where no rerun recorded its CPU time), and the kind."""
+    if rows is None or not len(rows):
+        return [], "CPU"
+    records = [store.load_result(h) or {} for h in dict.fromkeys(rows["statepoint_hash"].dropna())]
+    for key, kind in (("rerun_cpu_time_s", "CPU"), ("rerun_wall_time_s", "wall")):
+        t = [float(r[key]) for r in records if isinstance(r.get(key), (int, float))]
+        if t:
+            return t, kind
+    return [], "CPU"
 
 
 def _next_stage(spec: CampaignSpec, stages: dict) -> str | None:
@@ -601,10 +629,12 @@ def _cpu_list(rows: pd.DataFrame | None) -> tuple[list[float], str]:
     return [], "CPU"
 
 
-def _finished(design: Design, stages: dict) -> Status:
+def _finished(design: Design, stages: dict, store: RunStore) -> Status:
     rows = _all_runs(stages)
     n, hours = spent(rows)
     total = int(rows["statepoint_hash"].nunique()) if rows is not None else 0
     cpu, kind = _cpu_list(rows)
+    again, _ = rerun_times(store, rows)
     return Status(design.name, total, total, [], n, hours, cpu, None,
-                  [s for s in stages if s in STAGE_WORDS], [], None, campaign=True, timed_by=kind)
+                  [s for s in stages if s in STAGE_WORDS], [], None, campaign=True, timed_by=kind,
+                  rerun_runs=len(again), rerun_core_hours=sum(again) / 3600)
