@@ -201,6 +201,7 @@ MEANING = {
     "diagnose.held_out": "Observables never fitted.",
     "diagnose.candidates": "Candidate physics to attribute the misfit to.",
     "diagnose.design_seeds": "Seeds per calibration design point.",
+    "diagnose.detection_from": "Where no candidate is probed, take what this rig can see from this diagnosis.json.",
     "diagnose.probe_seeds": "Seeds per candidate probe and modelled setting.",
     "diagnose.views": "Camera azimuths, evenly spread over 180 deg, each simulated pile is measured from; a seed's pile observables are the means over its views (1: the front view, as one photograph).",
     "diagnose.tie_seeds": "Seeds the best setting of each tied candidate is simulated at again before a tie is left.",

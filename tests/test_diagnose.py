@@ -6,6 +6,7 @@ the ranking and the verdict are checked on problems whose answer is known exactl
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -191,6 +192,47 @@ def test_a_clean_verdict_says_what_it_cannot_rule_out():
     assert "plate_friction short of rice-plate" in text and "0.31" in text
     assert "wall_friction anywhere in its range" in text and "0.95" in text
     assert "was not measured" in _cannot_rule_out({})
+
+
+def test_a_verdict_without_probes_borrows_what_the_rig_can_see_from_its_probed_null(tmp_path):
+    """diagnose.detection_from: a diagnosis.json of the same design with every candidate probed; its
+    limits stand in where this diagnosis probed nothing, and a file that cannot give them is a note."""
+    import dataclasses
+
+    from ricecal.diagnose.detection import DetectionLimit, detection_table, load_detection
+    from ricecal.diagnose.diagnosis import _cannot_rule_out, borrowed_detection
+    from ricecal.diagnose.spec import parse_diagnose
+    from ricecal.errors import ConfigError, InputError
+
+    seen = DetectionLimit("plate_friction", 0.45, 0.15, {0.5: 0.31, 0.9: 0.25}, 0.05, 0.8, 9, 1.0)
+    hidden = DetectionLimit("wall_friction", 0.45, 0.7, {0.5: None, 0.9: None}, 0.95, 0.0, 9, 0.01)
+    null = tmp_path / "null" / "diagnosis.json"
+    null.parent.mkdir()
+    null.write_text(json.dumps({"detection": detection_table([seen, hidden]).to_dict("records")}))
+    assert [d.row() for d in load_detection(null)] == [seen.row(), hidden.row()]
+    design = tmp_path / "design.yaml"
+    spec = parse_diagnose({"detection_from": "null/diagnosis.json"}, str(design), 3)
+    assert spec.detection_from == tmp_path / "null" / "diagnosis.json"
+    notes = []
+    limits, shown = borrowed_detection(spec, {}, notes)
+    assert [d.candidate for d in limits] == ["plate_friction", "wall_friction"] and shown == "null/diagnosis.json"
+    text = _cannot_rule_out({}, limits, shown)
+    assert "not probed here" in text and "null/diagnosis.json" in text and "plate_friction short of" in text
+    # probes of its own: nothing borrowed
+    assert borrowed_detection(spec, {"plate_friction": {"detection": seen}}, notes) == ([], "")
+    # a file that cannot give them: a note, and the verdict says the limits were not measured
+    for bad in ("{}", "not json", json.dumps({"detection": detection_table([seen]).to_dict("records"),
+                                              "detection_from": "null/diagnosis.json"})):
+        null.write_text(bad)
+        notes = []
+        assert borrowed_detection(spec, {}, notes) == ([], "") and "diagnose.detection_from" in notes[0]
+        with pytest.raises(InputError, match="detection_from"):
+            load_detection(null)
+    missing = dataclasses.replace(spec, detection_from=tmp_path / "none" / "diagnosis.json")
+    notes = []
+    assert borrowed_detection(missing, {}, notes) == ([], "") and "no such diagnosis.json" in notes[0]
+    with pytest.raises(ConfigError, match="diagnose.detection_from"):
+        parse_diagnose({"detection_from": 3}, str(design), 3)
 
 
 def test_signature_is_the_difference_of_means():

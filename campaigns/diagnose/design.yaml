@@ -22,3 +22,6 @@ diagnose:
   held_out: [profile]
   design_seeds: 2
   probe_seeds: 2     # the committed bench reports were made with two seeds a probe (the default is now one)
+  # where a diagnosis probes no candidate (the base model fits), what this rig can see comes from the
+  # bench's null case with every candidate probed (make diagnose-detect-bench)
+  detection_from: ../../docs/diagnose/null/diagnosis.json

@@ -25,17 +25,20 @@ catalogue's bound, is reported as not detectable in its range on this rig.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from pathlib import Path
+from typing import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 from scipy import stats
 
 from ricecal.diagnose.attribution import combined_se
+from ricecal.errors import InputError
 
-__all__ = ["DRAWS", "POWERS", "DetectionLimit", "rejection_rate", "detection_limit", "detection_table",
+__all__ = ["DRAWS", "POWERS", "DetectionLimit", "rejection_rate", "detection_limit", "detection_table", "load_detection",
            "item_se", "undetectable_words"]
 
 #: Noise draws per rejection rate.
@@ -83,6 +86,17 @@ class DetectionLimit:
     def limit(self, power: float = POWERS[0]) -> float | None:
         """The parameter value at which the base is rejected with ``power``, or None."""
         return self.limits.get(power)
+
+    @classmethod
+    def from_row(cls, row: Mapping) -> "DetectionLimit":
+        """The limit back from one row of :func:`detection_table` (a diagnosis.json's ``detection``)."""
+        def num(x):
+            return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else float(x)
+
+        return cls(str(row["candidate"]), float(row["base"]), float(row["probe"]),
+                   {p: num(row.get(f"limit_{round(100 * p)}")) for p in POWERS}, float(row["bound"]),
+                   float(row["visible_share"]), int(row["items"]),
+                   math.nan if row.get("seen_at_probe") is None else float(row["seen_at_probe"]))
 
     def row(self) -> dict:
         """One row of :func:`detection_table`."""
@@ -190,6 +204,34 @@ def detection_limit(candidate: str, signature: pd.Series, step: float, base_valu
 def detection_table(limits: Sequence[DetectionLimit]) -> pd.DataFrame:
     """One row per candidate: base, probe, the limit at each rate, bound, visible share, items."""
     return pd.DataFrame([d.row() for d in limits])
+
+
+def load_detection(path: str | Path) -> list[DetectionLimit]:
+    """The detection limits a diagnosis wrote (``diagnosis.json``, its ``detection`` rows).
+
+    Raises
+    ------
+    InputError
+        If the file is missing, is not JSON, or holds no detection limits (its candidates were not probed).
+    """
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+        rows = data.get("detection") or []
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such diagnosis.json (diagnose.detection_from); run the rig's null case "
+                         "with ricecal diagnose --probe-all to write it") from None
+    except (OSError, ValueError, AttributeError) as err:
+        raise InputError(f"{path}: not a diagnosis.json ({err}) (diagnose.detection_from)") from None
+    if data.get("detection_from"):
+        rows = []
+    if not rows:
+        raise InputError(f"{path}: its diagnosis probed no candidate, so it has no detection limits "
+                         "(diagnose.detection_from); rerun it with ricecal diagnose --probe-all")
+    try:
+        return [DetectionLimit.from_row(r) for r in rows]
+    except (KeyError, TypeError, ValueError) as err:
+        raise InputError(f"{path}: a detection row lacks {err} (diagnose.detection_from)") from None
 
 
 def undetectable_words(limits: Sequence[DetectionLimit], describe) -> str:

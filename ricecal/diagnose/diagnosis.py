@@ -60,11 +60,11 @@ from ricecal.diagnose.attribution import (MAX_MODELLED, MAX_PROBE_RUNGS, PROBE_L
 from ricecal.diagnose.base import (Calibrated, Point, Simulator, at, calibrate, design_for_recording,
                                    recorded_items, stable_step)
 from ricecal.diagnose.candidates import CATALOGUE, Candidate
-from ricecal.diagnose.detection import (DetectionLimit, detection_limit, detection_table, item_se,
+from ricecal.diagnose.detection import (DetectionLimit, detection_limit, detection_table, item_se, load_detection,
                                         undetectable_words)
 from ricecal.model.design import Design
 from ricecal.diagnose.spec import PROFILE, DiagnoseSpec, parse_diagnose
-from ricecal.errors import ConfigError
+from ricecal.errors import ConfigError, InputError
 from ricecal.measure.recording import Recording
 
 log = logging.getLogger(__name__)
@@ -267,11 +267,15 @@ class Diagnosis:
     checks: list = field(default_factory=list)  # ricecal.diagnose.checks.Check, one per check recording
     #: The calibrated factors' 95 % interval (:func:`ricecal.diagnose.attribution.calibration_interval`).
     cal_interval: pd.DataFrame | None = None
+    #: Where no candidate was probed: the rig's limits from ``diagnose.detection_from``, and that file in words.
+    borrowed_detection: list = field(default_factory=list)
+    borrowed_from: str = ""
 
     @property
     def detection(self) -> pd.DataFrame:
-        """Each probed candidate's detection limits on this rig (:func:`ricecal.diagnose.detection.detection_table`)."""
-        return detection_table(detections(self.signatures))
+        """Each probed candidate's detection limits on this rig (:func:`ricecal.diagnose.detection.detection_table`);
+        where none was probed, those of ``diagnose.detection_from`` (:attr:`borrowed_from` says so)."""
+        return detection_table(detections(self.signatures) or self.borrowed_detection)
 
     @property
     def located(self) -> str:
@@ -372,13 +376,34 @@ def detections(signatures: dict[str, dict]) -> list[DetectionLimit]:
     return [s["detection"] for s in signatures.values() if s.get("detection") is not None]
 
 
-def _cannot_rule_out(signatures: dict[str, dict]) -> str:
+def _cannot_rule_out(signatures: dict[str, dict], borrowed: Sequence[DetectionLimit] = (),
+                     borrowed_from: str = "") -> str:
     """The clause a "no missing physics" verdict adds: what it cannot rule out, or that it was not measured."""
     found = detections(signatures)
+    describe = lambda name, v: CATALOGUE[name].describe(v)  # noqa: E731
+    if not found and borrowed:
+        return (f"; the candidates were not probed here: from this rig's diagnosis with every candidate probed "
+                f"({borrowed_from}), " + undetectable_words(borrowed, describe))
     if not found:
         return ("; the candidates were not probed (diagnose.attribute_always: false), so which effects below which "
                 "sizes this recording cannot rule out was not measured")
-    return "; " + undetectable_words(found, lambda name, v: CATALOGUE[name].describe(v))
+    return "; " + undetectable_words(found, describe)
+
+
+def borrowed_detection(spec: DiagnoseSpec, signatures: dict[str, dict],
+                       notes: list[str]) -> tuple[list[DetectionLimit], str]:
+    """The detection limits of ``diagnose.detection_from`` where this diagnosis probed no candidate,
+    and where they come from in words (``null/diagnosis.json``); a file that cannot give them is a note."""
+    if detections(signatures) or spec.detection_from is None:
+        return [], ""
+    shown = f"{spec.detection_from.parent.name}/{spec.detection_from.name}"
+    try:
+        limits = load_detection(spec.detection_from)
+    except InputError as err:
+        notes.append(f"diagnose.detection_from: {str(err).split(': ', 1)[-1]} ({shown})")
+        return [], ""
+    wanted = {name for name, _ in spec.candidates}
+    return [d for d in limits if d.candidate in wanted], shown
 
 
 def probe_ladder(cb: Calibrated, cands: Sequence[Candidate], measured: dict[str, tuple[float, Point]],
@@ -449,9 +474,11 @@ class Outcome:
 
 
 def decide(cb: Calibrated, ranking: pd.DataFrame, signatures: dict[str, dict], clean: bool, p_base: float,
-           zb: float, checks: Sequence, notes: list[str]) -> Outcome:
+           zb: float, checks: Sequence, notes: list[str], borrowed: Sequence[DetectionLimit] = (),
+           borrowed_from: str = "") -> Outcome:
     """Stages 3-4: screen, simulate the contenders, confirm, rule out rivals, break a tie and judge
-    by the check recordings (:mod:`ricecal.diagnose.checks`)."""
+    by the check recordings (:mod:`ricecal.diagnose.checks`). ``borrowed``: the rig's detection
+    limits from ``diagnose.detection_from`` (:func:`borrowed_detection`) for a verdict with no probe."""
     from ricecal.diagnose.checks import break_tie, judge, run_checks
 
     spec, n_k = cb.spec, len(cb.factors)
@@ -467,7 +494,7 @@ def decide(cb: Calibrated, ranking: pd.DataFrame, signatures: dict[str, dict], c
                              if cb.widened else
                              f", but at the edge of diagnose.factors ({', '.join(edge)}), which cannot widen beyond "
                              "the factors' Table 3 range for rice: judge the calibrated values before trusting them")
-                          + _cannot_rule_out(signatures))
+                          + _cannot_rule_out(signatures, borrowed, borrowed_from))
         chosen = None
     else:
         chosen, why = screen(ranking, spec)
@@ -654,10 +681,12 @@ def run_diagnosis(recording: Recording, design: Design, engine, workers: int, ti
                      instrument=cb.instrument)
     signatures, refits = attribute(cb, notes) if (not clean or spec.attribute_always) else ({}, [])
     ranking = rank(refits, base_fit, spec.alpha)
-    out = decide(cb, ranking, signatures, clean, p_base, zb, checks, notes)
+    borrowed, borrowed_from = borrowed_detection(spec, signatures, notes)
+    out = decide(cb, ranking, signatures, clean, p_base, zb, checks, notes, borrowed, borrowed_from)
     wall = time.monotonic() - t0
     return Diagnosis(recording, base_design, spec, Path(out_dir or (design.output_dir / f"diagnose-{recording.folder.name}")),
                      responses, cb.factors, cb.fit_items, cb.held_items, cb.calibration, cb.coded_cal, cb.sd, cb.base,
                      clean, p_base, zb, signatures, ranking, out.verdict, out.after, out.after_setting, out.steps,
                      dict(sim.counts), wall, notes, out.checks,
-                     calibration_interval(cb.model, cb.base, responses, cb.coded_cal, cb.factors))
+                     calibration_interval(cb.model, cb.base, responses, cb.coded_cal, cb.factors),
+                     borrowed, borrowed_from)

@@ -21,7 +21,7 @@ import pandas as pd
 from ricecal.diagnose.candidates import CATALOGUE
 from ricecal.diagnose.attribution import MAX_PROBE_RUNGS, PROBE_LADDER, chi2, words
 from ricecal.diagnose.base import natural
-from ricecal.diagnose.diagnosis import Diagnosis
+from ricecal.diagnose.diagnosis import Diagnosis, detections
 from ricecal.figures import plt, save_png
 from ricecal.diagnose.observables_text import WORDS
 from ricecal.fileio import markdown_table, atomic_write, jsonable, write_json
@@ -221,7 +221,10 @@ def _detection_lines(dx: Diagnosis) -> list[str]:
                      "its range ends at": c.describe(d["bound"]),
                      "share the frictions cannot mimic": f"{d['visible_share']:.2f}",
                      "seen at the probe": f"{100 * d['seen_at_probe']:.0f} %"})
-    return ["### What this rig can see", "",
+    source = ([f"No candidate was probed in this diagnosis: the limits below are those of this rig's diagnosis "
+               f"with every candidate probed ({dx.borrowed_from}, diagnose.detection_from), the same design and "
+               "its own recording's repeats and noise.", ""] if dx.borrowed_from and not detections(dx.signatures) else [])
+    return ["### What this rig can see", "", *source,
             "For each probed candidate, the size at which the base model would fail its test (chi-square p < "
             f"{dx.spec.alpha:g} or one |z| beyond the Bonferroni bound) in half and in nine of ten recordings like this "
             "one (the same items, repeats and noise), from its probe's signature taken as linear, after the calibrated "
@@ -283,7 +286,8 @@ def write_diagnosis(dx: Diagnosis) -> Path:
         "after": dx.after_setting, "model_steps": dx.steps, "fit": fit_table(dx).to_dict("records"),
         "ranking": dx.ranking.to_dict("records"), "simulations": dx.counts, "wall_time_s": dx.wall_time_s,
         "notes": dx.notes, "checks": check_table(dx).to_dict("records"),
-        "detection": dx.detection.to_dict("records")}))
+        "detection": dx.detection.to_dict("records"),
+        "detection_from": dx.borrowed_from if dx.borrowed_from and not detections(dx.signatures) else None}))
     report = out / "diagnosis.md"
     atomic_write(report, markdown(dx, figs))
     return report

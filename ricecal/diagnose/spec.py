@@ -18,6 +18,9 @@
       via: photo                 # measure simulated piles as the camera sees them, or from the dump
       views: 1                   # camera azimuths over 180 deg each simulated pile is seen from
       model_steps: 2             # simulations of the recalibrated model (a secant update between them)
+      detection_from: ../../docs/diagnose/null/diagnosis.json
+                                 # where no candidate is probed, what this rig can see is taken from
+                                 # this diagnosis of the same design with every candidate probed
 
 The design's ``seeds`` (at least 2) are the simulation repeats of the calibrated point, of each
 candidate's signature and of the recalibrated model. A probe and a modelled setting run at
@@ -34,6 +37,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Mapping
 
 from ricecal.calibrate.spec import factor_ranges
@@ -49,7 +53,8 @@ DIAG_KEYS = ("aor_deg", "pile_height_mm", "base_radius_mm", "apex_excess_mm", "a
              "toe_share") + DISCHARGE_KEYS
 PROFILE = "profile"
 KEYS = {"factors", "responses", "held_out", "candidates", "design_seeds", "probe_seeds", "tie_seeds", "views",
-        "alpha", "bic_margin", "min_share", "attribute_always", "via", "model_steps", "instrument"}
+        "alpha", "bic_margin", "min_share", "attribute_always", "via", "model_steps", "instrument",
+        "detection_from"}
 #: ``diagnose.instrument``: add the measured photo-versus-silhouette disagreement to every standard
 #: error (:mod:`ricecal.diagnose.instrument`), or only the repeats' scatter and the resolution.
 INSTRUMENTS = ("measured", "none")
@@ -74,6 +79,9 @@ class DiagnoseSpec:
     probe_seeds: int = 1
     tie_seeds: int = 2
     views: int = 1
+    #: A diagnosis.json of the same design and rig with every candidate probed (path resolved against
+    #: the design file's folder): its detection limits stand in where this diagnosis probes nothing.
+    detection_from: Path | None = None
 
 
 def _factors(raw: Any, source) -> tuple[Factor, ...]:
@@ -143,6 +151,9 @@ def parse_diagnose(raw: Any, source: str | None, n_seeds: int) -> DiagnoseSpec:
          note="or a mapping {candidate: {probe: value}}")
     note("diagnose.attribute_always", "boolean", default=False)
     note("diagnose.via", "choice", choices=VIA, default="photo")
+    note("diagnose.detection_from", "path", default=None,
+         note="a diagnosis.json of this design with every candidate probed (e.g. its null case with "
+              "--probe-all): where no candidate is probed, the verdict says what the rig cannot rule out from it")
     note("diagnose.instrument", "choice", choices=INSTRUMENTS, default="measured",
          note="measured: each standard error includes how far a photo and a silhouette of one pile disagree")
     if n_seeds < 2:
@@ -181,5 +192,9 @@ def parse_diagnose(raw: Any, source: str | None, n_seeds: int) -> DiagnoseSpec:
     if instrument not in INSTRUMENTS:
         raise ConfigError("diagnose.instrument", f"must be one of {', '.join(INSTRUMENTS)}, got {instrument!r}",
                           source)
+    det = d.get("detection_from")
+    if det is not None and (not isinstance(det, str) or not det.strip()):
+        raise ConfigError("diagnose.detection_from", f"must be a path to a diagnosis.json, got {det!r}", source)
+    det_path = None if det is None else (Path(source).parent if source else Path.cwd()) / det
     return DiagnoseSpec(factors, responses, held, _candidates(d.get("candidates"), source), ds, alpha, bic,
-                        share, always, via, steps, instrument, ps, ts, views)
+                        share, always, via, steps, instrument, ps, ts, views, det_path)
