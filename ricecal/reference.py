@@ -157,7 +157,7 @@ MEANING = {
     "campaign.verification": "Verification at the chosen point.",
     "campaign.verification.replicates": "Replicates (other seeds).",
     "campaign.verification.seeds": "Their seeds.",
-    "campaign.verification.refine": "Rounds of refinement after a missed verification (beyond the paper).",
+    "campaign.verification.refine": "Rounds of refinement after a missed verification, or one whose interval its added seeds could not settle (beyond the paper).",
     "campaign.jam_retry": "Rerun a jammed design point with more taps.",
     "campaign.jam_retry.max_taps": "Taps of the retry.",
     "campaign.verification.max_replicates": "How many replicates the verification may grow to before its verdict settles.",

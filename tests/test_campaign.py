@@ -182,6 +182,24 @@ def test_replicated_points_get_their_own_seeds():
     assert seeds[8:] == [(1, 2), (1001, 1002), (2001, 2002), (3001, 3002), (4001, 4002)]
 
 
+def test_each_verification_round_takes_its_own_block_of_seeds():
+    """Round k's replicates, then the seeds it may add, in the k-th block of max_replicates seeds (or of
+    replicates where none may be added): literal primes > 10000."""
+    import dataclasses
+
+    from ricecal.calibrate.plan import added_verification_seeds, verification_seeds
+
+    primes = [10007, 10009, 10037, 10039, 10061, 10067, 10069, 10079, 10091, 10093, 10099, 10103, 10111]
+    plain = parse_campaign({"target_aor_deg": 32.38, "verification": {"replicates": 3, "refine": 2}}, "c.yaml")
+    assert [verification_seeds(plain, k) for k in (1, 2, 3)] == [primes[0:3], primes[3:6], primes[6:9]]
+    assert added_verification_seeds(plain, 1) == added_verification_seeds(plain, 2) == []
+    grown = dataclasses.replace(plain, max_replicates=6, refine=1)
+    assert verification_seeds(grown, 1) == primes[0:3] and added_verification_seeds(grown, 1) == primes[3:6]
+    assert verification_seeds(grown, 2) == primes[6:9] and added_verification_seeds(grown, 2) == primes[9:12]
+    given = dataclasses.replace(grown, ver_seeds=tuple(primes[12::-1][:12]))   # the same primes, given in reverse
+    assert verification_seeds(given, 2) == primes[6:3:-1] and added_verification_seeds(given, 2) == primes[3:0:-1]
+
+
 def test_aggregate_means_over_ok_seeds_and_keeps_status():
     pts = pd.DataFrame({"run": [1, 2, 3], "X5": [-1, 1, 0]})
     runs = pd.DataFrame({"point": [1, 1, 2, 2, 3, 3], "seed": [1, 2] * 3,
@@ -364,6 +382,30 @@ class TestChainSynthetic:
         assert f"{added} seed(s) were added to the 3 planned" in html
         n = len(batch.ran)
         assert _run_campaign(design, None, 1, progress=False) == 0 and len(batch.ran) == n   # a rerun adds nothing
+
+    def test_a_mean_within_3_pct_whose_interval_the_added_seeds_cannot_settle_is_refined(self, tmp_path,
+                                                                                          monkeypatch):
+        """With max_replicates and refine, a verification whose mean meets 3 % but whose interval still
+        reaches across an edge after every seed it may add is refined: its runs join the fit, the
+        target is solved again, and the next round (its own block of seeds) may add seeds as well."""
+        from ricecal.calibrate.doe import verification_design
+
+        def noisy(f, seed):   # round 1's seeds read 2.5 % high with scatter: the mean meets 3 %, the interval cannot
+            noise = int(hashlib.sha256(str(seed).encode()).hexdigest()[:8], 16) / 2 ** 32 - 0.5
+            return _synthetic_aor(f, seed) + ((0.025 * 25.0 + 1.5 * noise) if 10000 < seed < 10069 else 0.0)
+
+        monkeypatch.setattr(C, "run_batch", SyntheticBatch(response=noisy))
+        design = _design(tmp_path, verification={"replicates": 3, "max_replicates": 5, "refine": 1})
+        assert _run_campaign(design, None, 1, progress=False) == 0
+        out = tmp_path / "out" / "campaign"
+        ver = json.loads((out / "verification.json").read_text())
+        primes = verification_design({}, 10)["seed"].tolist()
+        assert ver["seeds"] == primes[:5] and ver["verdict"]["passed"] and not ver["settled"]
+        ref = json.loads((out / "refinement.json").read_text())
+        assert ref["because"] == "unsettled" and ref["refined_rounds"] == 1
+        assert ref["rounds"][1]["seeds"][:3] == primes[5:8] and set(ref["rounds"][1]["seeds"]) <= set(primes[5:10])
+        html = (out / "report.html").read_text()
+        assert "its 95 % interval still reached across an edge of it" in html
 
     def test_compare_responses_fits_one_ccd_on_each_response(self, tmp_path, monkeypatch):
         """``ricecal compare-responses``: the campaign rebuilt from its records on each response, the

@@ -84,7 +84,10 @@ campaign:
   # friction_rs nearest its Table 3 mean, the steel value the paper used throughout, and solves
   # for rolling_rr (set before the CCD ran).
   choose: {closest_to: {friction_rs: 0.45}, solve_for: rolling_rr}
-  verification: {replicates: 5, max_replicates: 15}
+  verification: {replicates: 5, max_replicates: 15, refine: 1}
+  # seeds are added two at a time while the 95 % interval of the mean reaches across an edge of the
+  # 3 % criterion, up to 15; if 15 leave it there (the mean near an edge), the 15 runs join the
+  # quadratic fit, the target is solved again and the new point verified the same way (beyond the paper)
   # the paper had 3; 5 narrow the interval of the mean; while its 95 % interval reaches across an
   # edge of the 3 % criterion, seeds are added two at a time up to 15
   jam_retry: {max_taps: 10}

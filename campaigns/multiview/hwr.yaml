@@ -40,8 +40,9 @@
 #   choose.closest_to     pick the solution of model = target nearest these natural values
 #                         (default: nearest the design centre); choose.solve_for: the factor solved for
 #   verification.replicates / seeds   replicates at the chosen point, other seeds (primes > 10000)
-#   verification.refine   rounds after a missed verification: its runs join the quadratic fit, the
-#                         target is solved again and verified on new seeds (beyond the paper; default 0)
+#   verification.refine   rounds after a missed verification (or one whose interval max_replicates
+#                         seeds leave across an edge): its runs join the quadratic fit, the target is
+#                         solved again and verified on new seeds (beyond the paper; default 0)
 #   jam_retry.max_taps    rerun a jammed run with this many taps (false: no retry); retry_failed
 #   retry_unstable        run a blow-up once more at half its time step (default true)
 #   folder                <output>/<folder>: the tables, figures and report (default campaign)
@@ -89,6 +90,7 @@ campaign:
   choose: {closest_to: {friction_rr: 0.5, friction_rs: 0.45}, solve_for: rolling_rr}
   verification: {replicates: 5, refine: 2, max_replicates: 15}
   # the paper had 3; 5 narrow the interval of the mean; while its 95 % interval reaches across an
-  # edge of the 3 % criterion, seeds are added two at a time up to 15; a miss is refined up to
-  # twice (beyond the paper)
+  # edge of the 3 % criterion, seeds are added two at a time up to 15; a miss, or an interval the
+  # 15 seeds leave across an edge, is refined up to twice (beyond the paper), each round on its
+  # own block of 15 seeds
   jam_retry: {max_taps: 10}

@@ -109,6 +109,7 @@ from ricecal.calibrate.truth import truth_beside
 from ricecal.calibrate.plan import (OBSERVABLES, RESPONSE_STAGES, response_source, response_value, REPLICATE_SEED_OFFSET, RESPONSE, STAGE_WORDS, STAGES, aggregate,
                                    ascent_plan, ccd_levels, choose_point, extension, extension_limit, refinement_rounds,
                                    refit_with_runs, verification_seeds, added_verification_seeds, settled,
+                                   wants_refinement,
                                    path_outside, pb_exclusion_effects, row_seeds, select_factors)
 
 log = logging.getLogger(__name__)
@@ -514,7 +515,7 @@ class Chain:
         keys = [f.key for f in PAPER_FACTORS]
         points, runs = self.run_points(stage, df, keys, [(int(s),) for s in df["seed"]])
         ok, excluded = self._usable(stage, points, 1, "a verification error")
-        extra, added = (added_verification_seeds(spec) if round_ == 1 else []), []
+        extra, added = added_verification_seeds(spec, round_), []
         self._refuse_stage_seeds(extra)
         while extra and not settled(ok[RESPONSE], spec.target):
             # the interval straddles an edge of the criterion: more seeds (campaign.verification.max_replicates)
@@ -567,7 +568,9 @@ class Chain:
             raise CampaignStop(f"refinement: cannot refit the quadratic with the verification runs: {err}") from None
 
     def refinement(self, chosen: dict, ver: dict) -> dict:
-        """Rounds after a missed verification (``campaign.verification.refine``, beyond the paper).
+        """Rounds after a verification that leaves the campaign unverified (``campaign.verification.refine``,
+        beyond the paper): its mean missed the criterion, or its interval could not be settled by the
+        seeds it may add (:func:`~ricecal.calibrate.plan.wants_refinement`; ``because`` says which).
 
         The rounds of :func:`~ricecal.calibrate.plan.refinement_rounds`: each refits the quadratic
         with every verification run so far (:meth:`refit`), solves it again for the target by
@@ -594,6 +597,7 @@ class Chain:
         last = verified[-1][1] if len(verified) > 1 else None
         rounds = [_round_row(c, v) for c, v in verified]
         summary = {**(last or {}), "stage": "refinement", "rounds": rounds, "refined_rounds": len(verified) - 1,
+                   "because": "missed" if not ver["verdict"]["passed"] else "unsettled",
                    "notes": (last or {}).get("notes", []) + notes}
         table = pd.concat(tables, ignore_index=True) if tables else pd.DataFrame()
         runs = pd.concat(runs_all, ignore_index=True) if runs_all else None
@@ -647,7 +651,7 @@ def _run_chain(chain: Chain, spec: CampaignSpec, say: Callable[[str], None]) -> 
         said = ("no usable run" if t["mean"] is None else f"{t['mean']:.4g}" + (f" ± {t['se']:.2g}" if t["se"] else ""))
         say(f"  {RESPONSE_WORDS[t['response']]}: {said} {t['unit']} against {t['value']:.4g} ± {t['uncertainty']:.2g}: "
             + ("met" if t["met"] else "NOT met") + (f" (z {t['z']:+.2f})" if t["z"] is not None else ""))
-    if spec.refine and not v["verdict"]["passed"]:    # also at a closest approach: its runs may bring the target in
+    if spec.refine and wants_refinement(spec, v):    # also at a closest approach: its runs may bring the target in
         r = chain.refinement(chosen, v)
         for row in r["rounds"][1:]:
             say(f"refinement round {row['round']}: " + ", ".join(f"{k} = {row[k]:.4g}" for k in chosen["natural"])

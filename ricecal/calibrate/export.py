@@ -105,7 +105,8 @@ def _campaign_origins(target: dict) -> dict[str, str]:
 def calibrated_factors(design: Design, records: str | Path | None = None) -> tuple[Factors, str]:
     """The factors of a finished campaign's verification, and a line saying where they came from.
 
-    Where the verification missed and a refinement round ran (``campaign.verification.refine``),
+    Where the verification missed (or could not settle its interval) and a refinement round ran
+    (``campaign.verification.refine``),
     the factors of its last round: the point a user takes.
 
     Parameters
@@ -125,8 +126,10 @@ def calibrated_factors(design: Design, records: str | Path | None = None) -> tup
     refined = _refinement(path.parent)
     if refined:
         f, line = _verified(refined)
+        after = ("missed" if refined.get("because", "missed") == "missed" else
+                 "left its interval across an edge of the 3 % criterion")
         return f, (f"Refined by ricecal's campaign ({refined['refined_rounds']} round(s) after the verification "
-                   "missed: the verification runs joined the quadratic fit and the target was solved again). "
+                   f"{after}: the verification runs joined the quadratic fit and the target was solved again). "
                    + line.replace("Calibrated by ricecal's campaign: verification", "Verification")
                    + _interval_line(path.parent))
     how = (f"`ricecal run {design.source}` to the end" if not records else

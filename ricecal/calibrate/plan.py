@@ -302,11 +302,14 @@ def refit_with_runs(ccd_points: pd.DataFrame, syms: list[str], verified) -> CCDR
 
 def refinement_rounds(spec: CampaignSpec, first: tuple[dict, dict], refit: Callable[[list], CCDResult],
                       verify: Callable[[dict, int, CCDResult], dict]) -> tuple[list[tuple[dict, dict]], list[str]]:
-    """The refinement's rounds after a missed verification (``campaign.verification.refine``).
+    """The refinement's rounds after a verification that leaves the campaign unverified
+    (``campaign.verification.refine``; :func:`wants_refinement`: a missed mean, or an interval
+    that its added seeds could not settle).
 
     Round k (2, 3, ... up to ``refine + 1``) refits the quadratic with every verification run so
     far, solves it again for the target by ``campaign.choose`` (:func:`choose_point`) and verifies
-    the new point; the rounds stop when one meets the criterion, when the refitted surface no
+    the new point (adding seeds as the first round may); the rounds stop when one meets the
+    criterion (its interval settled, where seeds may be added), when the refitted surface no
     longer reaches the target inside the CCD box, or after ``refine`` rounds. The chain runs it on
     LIGGGHTS, ``ricecal bench-refine`` on a known response: one loop for both.
 
@@ -343,20 +346,36 @@ def refinement_rounds(spec: CampaignSpec, first: tuple[dict, dict], refit: Calla
             break
         summ = verify(ch, k, fit)
         verified.append((ch, summ))
-        if summ["verdict"]["passed"]:
+        if not wants_refinement(spec, summ):
             break
     return verified, notes
 
 
-def added_verification_seeds(spec: CampaignSpec) -> list[int]:
-    """The seeds a verification may add (``campaign.verification.max_replicates``): the ones after
-    every round's (``replicates`` x (1 + ``refine``)) in ``campaign.verification.seeds`` or the primes > 10000."""
-    n = spec.replicates * (1 + spec.refine)
-    extra = (spec.max_replicates or spec.replicates) - spec.replicates
-    if extra <= 0:
+def round_block(spec: CampaignSpec) -> int:
+    """How many seeds each verification round holds in the seed list: ``max_replicates`` (the
+    round's ``replicates`` and the seeds it may add), or ``replicates`` where none may be added."""
+    return max(spec.replicates, spec.max_replicates or spec.replicates)
+
+
+def added_verification_seeds(spec: CampaignSpec, round_: int = 1) -> list[int]:
+    """The seeds verification round ``round_`` may add (``campaign.verification.max_replicates``):
+    the rest of its block of :func:`round_block` seeds in ``campaign.verification.seeds`` or the
+    primes > 10000, after its ``replicates`` (:func:`verification_seeds`)."""
+    m, n = round_block(spec), spec.replicates
+    if m <= n:
         return []
-    given = spec.ver_seeds[:n + extra] if spec.ver_seeds else None
-    return [int(x) for x in verification_design({}, n + extra, given)["seed"].tolist()[n:]]
+    given = spec.ver_seeds[:m * round_] if spec.ver_seeds else None
+    return [int(x) for x in verification_design({}, m * round_, given)["seed"].tolist()[m * (round_ - 1) + n:]]
+
+
+def wants_refinement(spec: CampaignSpec, summ: dict) -> bool:
+    """Whether a verification round leaves the campaign unverified, so that a refinement round
+    (``campaign.verification.refine``) follows: its mean misses the 3 % criterion, or, where seeds
+    may be added (``max_replicates``), its 95 % interval still reaches across an edge of the
+    criterion after them (more seeds at this point would not settle it)."""
+    if not summ["verdict"]["passed"]:
+        return True
+    return bool(spec.max_replicates) and not summ.get("settled", True)
 
 
 def settled(values, target: float, tol_pct: float = 3.0) -> bool:
@@ -371,7 +390,8 @@ def settled(values, target: float, tol_pct: float = 3.0) -> bool:
 
 def verification_seeds(spec: CampaignSpec, round_: int = 1) -> list[int]:
     """The seeds of verification round ``round_`` (1: the paper's verification, the first
-    ``replicates`` of ``campaign.verification.seeds`` or of the primes > 10000; round k the next)."""
-    n = spec.replicates
-    given = spec.ver_seeds[:n * round_] if spec.ver_seeds else None
-    return [int(x) for x in verification_design({}, n * round_, given)["seed"].tolist()[-n:]]
+    ``replicates`` of ``campaign.verification.seeds`` or of the primes > 10000; round k the first
+    ``replicates`` of the k-th block of :func:`round_block` seeds)."""
+    m, n = round_block(spec), spec.replicates
+    given = spec.ver_seeds[:m * (round_ - 1) + n] if spec.ver_seeds else None
+    return [int(x) for x in verification_design({}, m * (round_ - 1) + n, given)["seed"].tolist()[-n:]]

@@ -111,7 +111,9 @@ takes about {{ s5.needed }} runs at this scatter (sd {{ s5.sd }}&deg; a run).{% 
 {% if s5.fig %}<img src="{{ s5.fig }}" alt="verification">{% endif %}{% endif %}{% if s6 %}
 
 <h2>6. Refinement (beyond the paper)</h2>
-<p>The verification missed the 3 % criterion, so its runs joined the quadratic fit as data, the target
+<p>{% if s6.because == 'unsettled' %}The verification's mean met the 3 % criterion, but with the seeds it may add
+(<code>campaign.verification.max_replicates</code>) its 95 % interval still reached across an edge of it: more
+seeds at that point would not settle it. So its runs{% else %}The verification missed the 3 % criterion, so its runs{% endif %} joined the quadratic fit as data, the target
 was solved again inside the CCD box by the same rule and the new point verified on new seeds, up to
 {{ s6.refine }} round(s) (<code>campaign.verification.refine</code>). Round 1 is the verification above.</p>
 {{ s6.rounds }}
@@ -336,6 +338,7 @@ def _refinement_context(s: dict, spec, label: str, out: Path) -> dict:
     rounds = pd.DataFrame([{names.get(k, k): ("yes" if v else "no") if k == "passed" else v
                             for k, v in r.items() if k != "seeds"} for r in s["rounds"]])
     ctx = {"refine": spec.refine, "notes": s.get("notes", []), "n": s.get("refined_rounds", 0),
+           "because": s.get("because", "missed"),
            "rounds": _html(rounds, "Verification rounds: the point, the model's prediction there and the runs' mean")}
     t = s.get("table")
     if "mean_aor_deg" in s and t is not None and len(t):

@@ -302,10 +302,12 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     note("campaign.choose.solve_for", "choice", default="chosen by the solver", choices=KEYS_AND_SYMBOLS,
          note="the factor solved for along the target curve")
     note("campaign.verification.seeds", "list", item="integer", default="primes > 10000",
-         note="one per replicate (with refine: replicates x (1 + refine), each round the next replicates)")
+         note="one per replicate; each round takes a block of max_replicates seeds (or replicates): its "
+              "replicates first, then the ones it may add (with refine: (1 + refine) blocks)")
     note("campaign.verification.refine", "integer", default=0, lo=0, hi=5,
          note="rounds of refinement when the verification misses the 3 % criterion (at the chosen point or at "
-              "the surface's closest approach): the verification runs join the quadratic fit, the target is "
+              "the surface's closest approach), or, with max_replicates, when its 95 % interval still reaches "
+              "across an edge of the criterion after the seeds it may add: the verification runs join the quadratic fit, the target is "
               "solved again inside the CCD box by campaign.choose and the new point verified on new seeds; "
               "they stop when the refitted surface does not reach the target (beyond the paper; 0: the "
               "paper's chain)")
@@ -452,11 +454,12 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
     if "seeds" in v:
         kw["ver_seeds"] = tuple(v["seeds"]) if isinstance(v["seeds"], list) else v["seeds"]
     try:
-        n_seeds_needed = kw["replicates"] * (1 + kw["refine"]) + (kw.get("max_replicates") or kw["replicates"]) \
-            - kw["replicates"]
+        n_seeds_needed = max(kw["replicates"], kw.get("max_replicates") or kw["replicates"]) * (1 + kw["refine"])
         verification_design({}, n_seeds_needed, kw.get("ver_seeds"))
     except (InputError, TypeError, ValueError) as err:
-        more = (f" (verification.refine {kw['refine']}: {kw['replicates']} replicates x {1 + kw['refine']} rounds)"
+        block = max(kw["replicates"], kw.get("max_replicates") or kw["replicates"])
+        more = (f" (verification.refine {kw['refine']}: {block} seeds a round "
+                f"({'max_replicates' if block > kw['replicates'] else 'replicates'}) x {1 + kw['refine']} rounds)"
                 if kw["refine"] and "seeds given" in str(err) else "")
         raise ConfigError("campaign.verification.seeds", str(err) + more, source) from None
     jr = top.get("jam_retry", {})

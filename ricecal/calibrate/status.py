@@ -467,8 +467,13 @@ def _to_come(spec: CampaignSpec, design: Design, done: dict, current: str | None
         if stage == current:
             if stage == "refinement":   # this round's waiting runs, then up to the rounds left after it
                 k = int((current_record or {}).get("round", 2))          # round 1 is the verification
-                left = max(0, spec.refine + 1 - k) * spec.replicates
+                block = max(spec.replicates, spec.max_replicates or spec.replicates)
+                left = max(0, spec.refine + 1 - k) * block + block - spec.replicates
                 out.append(ToCome(stage, waiting, waiting + left, "more rounds if this one misses" if left else ""))
+                continue
+            if stage == "verification" and (spec.max_replicates or 0) > spec.replicates:
+                out.append(ToCome(stage, waiting, waiting + spec.max_replicates - spec.replicates,
+                                  "more while its interval reaches across an edge"))
                 continue
             extra = spec.extend * seeds if stage == "steepest_ascent" else 0
             out.append(ToCome(stage, waiting, waiting + extra, "more if the path is continued" if extra else ""))
@@ -488,9 +493,13 @@ def _to_come(spec: CampaignSpec, design: Design, done: dict, current: str | None
             out.append(ToCome(stage, max(0, min(sizes.values()) - CCD_ON_PATH), max(sizes.values()),
                               f"{why}; up to {CCD_ON_PATH} fewer where its points are path steps already run"))
         elif stage == "verification":
-            out.append(ToCome(stage, spec.replicates, spec.replicates))
+            most = max(spec.replicates, spec.max_replicates or spec.replicates)
+            out.append(ToCome(stage, spec.replicates, most, "more while its interval reaches across an edge"
+                              if most > spec.replicates else ""))
         elif stage == "refinement" and spec.refine:
-            out.append(ToCome(stage, 0, spec.replicates * spec.refine, "only if the verification misses"))
+            block = max(spec.replicates, spec.max_replicates or spec.replicates)
+            out.append(ToCome(stage, 0, block * spec.refine, "only if the verification misses"
+                              + (" or its interval stays across an edge" if block > spec.replicates else "")))
     if spec.strategy in ("adaptive", "both") and spec.adaptive is not None and "adaptive" not in done:
         high = max(waiting, spec.adaptive.budget - adaptive_used)
         least = (waiting if current == "adaptive_verification" else waiting + spec.replicates

@@ -96,7 +96,8 @@ def _sure(ver: Mapping, pending: bool) -> str:
         return f"**How sure**: {mean}: misses the 3 % criterion" + ("; a refinement is under way." if pending else ".")
     span = f"95 % interval {iv['ci_low']:.1f}–{iv['ci_high']:.1f}°" if "ci_low" in iv else ""
     inside = (ver.get("verdict") or {}).get("resolved") is not False
-    return f"**How sure**: {mean}, {span}, " + ("inside ±3 %." if inside else "wider than ±3 %.")
+    return f"**How sure**: {mean}, {span}, " + ("inside ±3 %." if inside else "wider than ±3 %" +
+                                                   ("; a refinement is under way." if pending else "."))
 
 
 def rice_block(rice: str, folder: Path, ver: Mapping, target: Mapping, pending: bool = False) -> str:
@@ -113,7 +114,7 @@ def rice_block(rice: str, folder: Path, ver: Mapping, target: Mapping, pending: 
     target : mapping
         ``target.json``: the factors the target moved, the rule, the solved factor's interval.
     pending : bool
-        A refinement of a missed verification is under way.
+        A refinement of the verification (missed, or its interval unsettled) is under way.
     """
     link = f"{RECORDS_LINK}/{folder.name}"
     point = ver.get("point") or {}
