@@ -10,7 +10,7 @@ PYTEST_JOBS := $(if $(filter 0,$(TEST_JOBS)),,-n $(TEST_JOBS) --dist loadfile)
 
 .PHONY: setup setup-liggghts setup-python test test-fast campaign-single-hwr campaign-single-dwr \
         campaign-ci campaign-quick dt-study dt-check-40g speed-check-40g proof-targets-hwr campaign-hwr campaign-dwr campaign-multiview-hwr campaign-multiview-dwr paper-campaign paper-compare paper-table diagnose-proof bench \
-        bench-full speed-check calibration-records diagnose-independent diagnose-mid diagnose-detect-bench clean help
+        bench-full speed-check calibration-records diagnose-independent diagnose-mid diagnose-detect-bench two-decks-clump clean help
 
 help:
 	@echo "make setup      install LIGGGHTS (Debian package 'liggghts') and ricecal"
@@ -40,6 +40,7 @@ help:
 	@echo "make diagnose-mid     the independent lab on the 16 g mid rig, diagnosed with campaigns/diagnose/mid.yaml"
 	@echo "                      (reports and the lab's truth in docs/diagnose/mid-<case>/; ~2 core-hours a case)"
 	@echo "make diagnose-detect-bench   the bench null case with every candidate probed (what the bench can see)"
+	@echo "make two-decks-clump   the lab's mid-rig null case at 5 and at 9 spheres beside ricecal's deck (~1 core-hour)"
 
 setup: setup-liggghts setup-python
 
@@ -245,6 +246,29 @@ diagnose-mid:
 	  ricecal archive campaigns/diagnose/mid.yaml docs/diagnose/mid-runs >/dev/null; \
 	  [ $$rc -ge 128 ] && exit $$rc; done; \
 	  ricecal diagnose-index docs/diagnose campaigns/diagnose $(DIAGNOSE_CASES); exit $$rc
+
+# The clump's share of a two-deck difference: the lab's null case on the mid rig at its own 5-sphere clump
+# and at ricecal's 9 spheres, each beside ricecal's deck at the same physics (friction_rr 0.5, rolling_rr
+# 0.015, where the funnel flows); the lab's recordings, truths and piles, ricecal's runs and the table
+# in docs/independent/two-decks/ (hwr-point/, lab/, runs/).
+TWO_DECKS = docs/independent/two-decks
+two-decks-clump:
+	@mkdir -p $(TWO_DECKS)/lab
+	@for c in mid-null:5 mid9-null:9; do r=$${c%%:*}; n=$${c##*:}; \
+	  if [ -f $(TWO_DECKS)/lab/$$r/recording.yaml ] && [ ! -f runs/independent/$$r/recording.yaml ]; then \
+	    mkdir -p runs/independent && cp -r $(TWO_DECKS)/lab/$$r $(TWO_DECKS)/lab/$$r-piles runs/independent/ && \
+	    cp $(TWO_DECKS)/lab/$$r-truth.json runs/independent/; fi; \
+	  [ -f runs/independent/$$r/recording.yaml ] || \
+	    $(PYTHON) campaigns/independent/lab.py null runs/independent/$$r --spheres $$n $(MID_LAB) >/dev/null || exit 1; done
+	@if [ -d $(TWO_DECKS)/runs ]; then ricecal restore $(TWO_DECKS)/runs campaigns/independent/ricecal-deck-hwr.yaml; fi
+	ricecal predict runs/independent/mid-null runs/independent/mid9-null --design campaigns/independent/ricecal-deck-hwr.yaml \
+	  --out $(TWO_DECKS)/hwr-point $(if $(WORKERS),-j $(WORKERS)) --no-progress
+	$(PYTHON) campaigns/independent/two_decks.py runs/independent/mid-null runs/independent/mid9-null \
+	  --predicted $(TWO_DECKS)/hwr-point --store runs/independent/ricecal --out $(TWO_DECKS)/hwr-point
+	ricecal archive campaigns/independent/ricecal-deck-hwr.yaml $(TWO_DECKS)/runs >/dev/null
+	for r in mid-null mid9-null; do rm -rf $(TWO_DECKS)/lab/$$r $(TWO_DECKS)/lab/$$r-piles; \
+	  cp -r runs/independent/$$r runs/independent/$$r-piles $(TWO_DECKS)/lab/ && \
+	  cp runs/independent/$$r-truth.json $(TWO_DECKS)/lab/; done
 
 # The bench rig's null case again with every candidate probed: the bench's row of what each rig can see.
 diagnose-detect-bench:
