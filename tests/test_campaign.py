@@ -382,6 +382,12 @@ class TestChainSynthetic:
         assert f"{added} seed(s) were added to the 3 planned" in html
         n = len(batch.ran)
         assert _run_campaign(design, None, 1, progress=False) == 0 and len(batch.ran) == n   # a rerun adds nothing
+        if added:   # the last added seed not in the store yet: the stage shows every run so far, not its last batch
+            runs = pd.read_csv(tmp_path / "out" / "campaign" / "verification_runs.csv")
+            (tmp_path / "out" / runs["statepoint_hash"].iloc[-1] / "result.json").unlink()
+            assert C.run_campaign(design, None, 1, progress=False, stored_only=True, out=tmp_path / "part") == 3
+            part = pd.read_csv(tmp_path / "part" / "verification_runs.csv")
+            assert part["seed"].tolist() == ver["seeds"] and (part["status"] == "not run yet").sum() == 1
 
     def test_a_mean_within_3_pct_whose_interval_the_added_seeds_cannot_settle_is_refined(self, tmp_path,
                                                                                           monkeypatch):

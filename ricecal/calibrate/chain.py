@@ -190,8 +190,12 @@ class Chain:
         return out
 
     def run_points(self, stage: str, df: pd.DataFrame, keys: list[str], seeds: list[tuple[int, ...]],
-                   strategy: str = "chain"):
+                   strategy: str = "chain", so_far: tuple[pd.DataFrame, pd.DataFrame] | None = None):
         """Run every design row x its seeds (one batch, then one batch of jam retries).
+
+        ``so_far``: the stage's design rows and runs of its earlier batches (a verification's added
+        seeds), shown with this batch's where the stage stops short of its runs (``ricecal report``,
+        ``ricecal status``).
 
         Adds to the stage's problem list (the adaptive search runs its stage in several batches; a
         continued path first forgets its previous pass, :meth:`_forget`) and charges the stage the
@@ -250,6 +254,9 @@ class Chain:
         if self.stored_only and runs["status"].isna().any():  # ricecal report: the stage is not finished
             n = int(runs["status"].isna().sum())
             runs["status"] = runs["status"].fillna("not run yet")
+            if so_far is not None:
+                df, runs = (pd.concat([so_far[0], df], ignore_index=True),
+                            pd.concat([so_far[1], runs], ignore_index=True))
             self._save(stage, aggregate(df, runs), runs, {"stage": stage, "stopped": True, "not_run": n})
             raise CampaignStop(f"{stage}: {n} of {len(runs)} runs are not in the store yet; "
                                f"`ricecal run {self.design.source}` runs them")
@@ -522,7 +529,7 @@ class Chain:
             take, extra = extra[:ADD_REPLICATES], extra[ADD_REPLICATES:]
             full = verification_design(point, len(df) + len(take), [*map(int, df["seed"]), *take])
             more = full.iloc[len(df):].reset_index(drop=True)
-            p2, r2 = self.run_points(stage, more, keys, [(int(s),) for s in more["seed"]])
+            p2, r2 = self.run_points(stage, more, keys, [(int(s),) for s in more["seed"]], so_far=(df, runs))
             points, runs = pd.concat([points, p2], ignore_index=True), pd.concat([runs, r2], ignore_index=True)
             df, added = full, [*added, *take]
             ok, excluded = self._usable(stage, points, 1, "a verification error")

@@ -472,8 +472,11 @@ def _to_come(spec: CampaignSpec, design: Design, done: dict, current: str | None
                 out.append(ToCome(stage, waiting, waiting + left, "more rounds if this one misses" if left else ""))
                 continue
             if stage == "verification" and (spec.max_replicates or 0) > spec.replicates:
-                out.append(ToCome(stage, waiting, waiting + spec.max_replicates - spec.replicates,
-                                  "more while its interval reaches across an edge"))
+                rows = (current_record or {}).get("runs")
+                total = rows["statepoint_hash"].nunique() if rows is not None and len(rows) else spec.replicates
+                more = max(0, spec.max_replicates - max(total, spec.replicates))
+                out.append(ToCome(stage, waiting, waiting + more,
+                                  f"up to {spec.max_replicates} while its interval reaches across an edge" if more else ""))
                 continue
             extra = spec.extend * seeds if stage == "steepest_ascent" else 0
             out.append(ToCome(stage, waiting, waiting + extra, "more if the path is continued" if extra else ""))
