@@ -380,8 +380,10 @@ class Status:
         if self.stopped:
             lines.append(f"  stopped: {self.stopped}")
         cpu = self.cpu_per_run_s
-        per = (f" ({self.timed_by} {min(cpu) / 60:.0f}-{max(cpu) / 60:.0f} min a run, mean {np.mean(cpu) / 60:.0f}, over "
-               f"the {len(cpu)} run{'s' if len(cpu) != 1 else ''} that recorded it)" if cpu else "")
+        span = (f"{min(cpu) / 60:.0f}-{max(cpu) / 60:.0f} min a run, mean {np.mean(cpu) / 60:.0f}" if len(cpu) > 1
+                else f"{cpu[0] / 60:.0f} min" if cpu else "")
+        per = (f" ({self.timed_by} {span}, over the {len(cpu)} run{'s' if len(cpu) != 1 else ''} that recorded it)"
+               if cpu else "")
         again = (f"; made again: {_runs(self.rerun_runs)}, {self.rerun_core_hours:.1f} core-hours"
                  if self.rerun_runs else "")
         lines.append(f"  spent: {_runs(self.spent_runs)}, {self.core_hours:.1f} core-hours{per}{again}")
