@@ -233,13 +233,20 @@ diagnose-independent:
 
 # The independent lab on the 16 g mid rig, where the pile stands at ~25 deg and the outlet flows steadily:
 # its base physics near HWR's calibration (friction_rr 0.5, rolling_rr 0.015), each case diagnosed with
-# campaigns/diagnose/mid.yaml (every candidate probed); reports and the lab's truth in docs/diagnose/mid-<case>.
+# campaigns/diagnose/mid.yaml (every candidate probed); reports and the lab's truth in docs/diagnose/mid-<case>,
+# the lab's recordings (photos, balance curves) in docs/diagnose/mid-recordings/ (restored from there, not run again).
 MID_CASES ?= null plate cohesion wall bouncy
 MID_LAB = --fill-g 16 --tube-mm 50 --outlet-height-mm 25 --top-mm 80 --base mu_rr=0.5 --base mur_rr=0.015
 diagnose-mid:
 	@if [ -d docs/diagnose/mid-runs ]; then ricecal restore docs/diagnose/mid-runs campaigns/diagnose/mid.yaml; fi
-	@rc=0; for c in $(MID_CASES); do echo "== mid $$c"; \
-	  $(PYTHON) campaigns/independent/lab.py $$c runs/independent/mid-$$c $(MID_LAB) >/dev/null && \
+	@rc=0; for c in $(MID_CASES); do echo "== mid $$c"; rec=docs/diagnose/mid-recordings; \
+	  if [ -f $$rec/$$c/recording.yaml ] && [ ! -f runs/independent/mid-$$c/recording.yaml ]; then \
+	    mkdir -p runs/independent && cp -r $$rec/$$c runs/independent/mid-$$c && \
+	    cp $$rec/$$c-truth.json runs/independent/mid-$$c-truth.json; fi; \
+	  { [ -f runs/independent/mid-$$c/recording.yaml ] || \
+	    $(PYTHON) campaigns/independent/lab.py $$c runs/independent/mid-$$c $(MID_LAB) >/dev/null; } && \
+	  mkdir -p $$rec && rm -rf $$rec/$$c && cp -r runs/independent/mid-$$c $$rec/$$c && \
+	  cp runs/independent/mid-$$c-truth.json $$rec/$$c-truth.json && \
 	  ricecal diagnose runs/independent/mid-$$c --design campaigns/diagnose/mid.yaml \
 	    --out docs/diagnose/mid-$$c $(if $(WORKERS),-j $(WORKERS)) --no-progress && \
 	  cp runs/independent/mid-$$c-truth.json docs/diagnose/mid-$$c/truth.json || rc=$$?; \
