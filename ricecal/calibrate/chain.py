@@ -100,7 +100,7 @@ from ricecal.errors import CampaignStop, ConfigError, InputError
 from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL, Factors
 from ricecal.model.numbers import canonical_number
 from ricecal.sim.launcher import Liggghts
-from ricecal.sim.runner import RunRecord, prepare_all, run_batch
+from ricecal.sim.runner import RunRecord, lacks, prepare_all, run_batch
 from ricecal.sim.statepoint import smaller_step, statepoints
 from ricecal.fileio import atomic_write, jsonable, write_json
 from ricecal.sim.store import RunStore
@@ -184,7 +184,7 @@ class Chain:
         out = []
         for p in preps:
             res = self.store.load_result(p.hash)
-            if res is not None and require and res.get("status") == "ok" and any(k not in res for k in require):
+            if res is not None and lacks(res, require):
                 res = None
             out.append(RunRecord(p, self.store.run_dir(p.hash), res, skipped=True))
         return out

@@ -453,11 +453,10 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
                                             integer=True, bounds="[replicates, 50]")
     if "seeds" in v:
         kw["ver_seeds"] = tuple(v["seeds"]) if isinstance(v["seeds"], list) else v["seeds"]
+    block = max(kw["replicates"], kw.get("max_replicates") or kw["replicates"])   # plan.round_block, before the spec exists
     try:
-        n_seeds_needed = max(kw["replicates"], kw.get("max_replicates") or kw["replicates"]) * (1 + kw["refine"])
-        verification_design({}, n_seeds_needed, kw.get("ver_seeds"))
+        verification_design({}, block * (1 + kw["refine"]), kw.get("ver_seeds"))
     except (InputError, TypeError, ValueError) as err:
-        block = max(kw["replicates"], kw.get("max_replicates") or kw["replicates"])
         more = (f" (verification.refine {kw['refine']}: {block} seeds a round "
                 f"({'max_replicates' if block > kw['replicates'] else 'replicates'}) x {1 + kw['refine']} rounds)"
                 if kw["refine"] and "seeds given" in str(err) else "")

@@ -30,7 +30,7 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from ricecal.calibrate.plan import STAGE_WORDS, STAGES
+from ricecal.calibrate.plan import STAGE_WORDS, STAGES, round_block
 from ricecal.calibrate.spec import CampaignSpec
 from ricecal.model.design import Design
 from ricecal.sim.store import LOCK_NAME, RunStore
@@ -469,14 +469,14 @@ def _to_come(spec: CampaignSpec, design: Design, done: dict, current: str | None
         if stage == current:
             if stage == "refinement":   # this round's waiting runs, then up to the rounds left after it
                 k = int((current_record or {}).get("round", 2))          # round 1 is the verification
-                block = max(spec.replicates, spec.max_replicates or spec.replicates)
+                block = round_block(spec)
                 left = max(0, spec.refine + 1 - k) * block + block - spec.replicates
                 out.append(ToCome(stage, waiting, waiting + left, "more rounds if this one misses" if left else ""))
                 continue
-            if stage == "verification" and (spec.max_replicates or 0) > spec.replicates:
+            if stage == "verification" and round_block(spec) > spec.replicates:
                 rows = (current_record or {}).get("runs")
                 total = rows["statepoint_hash"].nunique() if rows is not None and len(rows) else spec.replicates
-                more = max(0, spec.max_replicates - max(total, spec.replicates))
+                more = max(0, round_block(spec) - max(total, spec.replicates))
                 out.append(ToCome(stage, waiting, waiting + more,
                                   f"up to {spec.max_replicates} while its interval reaches across an edge" if more else ""))
                 continue
@@ -498,11 +498,11 @@ def _to_come(spec: CampaignSpec, design: Design, done: dict, current: str | None
             out.append(ToCome(stage, max(0, min(sizes.values()) - CCD_ON_PATH), max(sizes.values()),
                               f"{why}; up to {CCD_ON_PATH} fewer where its points are path steps already run"))
         elif stage == "verification":
-            most = max(spec.replicates, spec.max_replicates or spec.replicates)
+            most = round_block(spec)
             out.append(ToCome(stage, spec.replicates, most, "more while its interval reaches across an edge"
                               if most > spec.replicates else ""))
         elif stage == "refinement" and spec.refine:
-            block = max(spec.replicates, spec.max_replicates or spec.replicates)
+            block = round_block(spec)
             out.append(ToCome(stage, 0, block * spec.refine, "only if the verification misses"
                               + (" or its interval stays across an edge" if block > spec.replicates else "")))
     if spec.strategy in ("adaptive", "both") and spec.adaptive is not None and "adaptive" not in done:

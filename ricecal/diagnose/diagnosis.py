@@ -267,7 +267,8 @@ class Diagnosis:
     checks: list = field(default_factory=list)  # ricecal.diagnose.checks.Check, one per check recording
     #: The calibrated factors' 95 % interval (:func:`ricecal.diagnose.attribution.calibration_interval`).
     cal_interval: pd.DataFrame | None = None
-    #: Where no candidate was probed: the rig's limits from ``diagnose.detection_from``, and that file in words.
+    #: Only where no candidate was probed (:func:`borrowed_detection`): the rig's limits from
+    #: ``diagnose.detection_from``, and that file in words ("" otherwise).
     borrowed_detection: list = field(default_factory=list)
     borrowed_from: str = ""
 

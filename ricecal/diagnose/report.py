@@ -21,7 +21,7 @@ import pandas as pd
 from ricecal.diagnose.candidates import CATALOGUE
 from ricecal.diagnose.attribution import MAX_PROBE_RUNGS, PROBE_LADDER, chi2, words
 from ricecal.diagnose.base import natural
-from ricecal.diagnose.diagnosis import Diagnosis, detections
+from ricecal.diagnose.diagnosis import Diagnosis
 from ricecal.figures import plt, save_png
 from ricecal.diagnose.observables_text import WORDS
 from ricecal.fileio import markdown_table, atomic_write, jsonable, write_json
@@ -223,7 +223,7 @@ def _detection_lines(dx: Diagnosis) -> list[str]:
                      "seen at the probe": f"{100 * d['seen_at_probe']:.0f} %"})
     source = ([f"No candidate was probed in this diagnosis: the limits below are those of this rig's diagnosis "
                f"with every candidate probed ({dx.borrowed_from}, diagnose.detection_from), the same design and "
-               "its own recording's repeats and noise.", ""] if dx.borrowed_from and not detections(dx.signatures) else [])
+               "its own recording's repeats and noise.", ""] if dx.borrowed_from else [])
     return ["### What this rig can see", "", *source,
             "For each probed candidate, the size at which the base model would fail its test (chi-square p < "
             f"{dx.spec.alpha:g} or one |z| beyond the Bonferroni bound) in half and in nine of ten recordings like this "
@@ -287,7 +287,7 @@ def write_diagnosis(dx: Diagnosis) -> Path:
         "ranking": dx.ranking.to_dict("records"), "simulations": dx.counts, "wall_time_s": dx.wall_time_s,
         "notes": dx.notes, "checks": check_table(dx).to_dict("records"),
         "detection": dx.detection.to_dict("records"),
-        "detection_from": dx.borrowed_from if dx.borrowed_from and not detections(dx.signatures) else None}))
+        "detection_from": dx.borrowed_from or None}))
     report = out / "diagnosis.md"
     atomic_write(report, markdown(dx, figs))
     return report

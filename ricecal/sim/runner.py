@@ -177,8 +177,9 @@ def ensure_fill(store: RunStore, fill: PreparedRun, engine: Liggghts, timeout_s:
         return doc, True
 
 
-def _lacks(result: dict[str, Any], require: Sequence[str]) -> bool:
-    """Whether a finished (ok) run's result lacks one of the ``require`` fields."""
+def lacks(result: dict[str, Any], require: Sequence[str]) -> bool:
+    """Whether a finished (ok) run's result lacks one of the ``require`` fields (it was measured
+    before they existed)."""
     return bool(require) and result.get("status") == "ok" and any(k not in result for k in require)
 
 
@@ -204,7 +205,7 @@ def execute(store: RunStore, prep: PreparedRun, engine: Liggghts, timeout_s: flo
     try:
         with store.locked(prep.hash, wait=wait, stop=stop) as d:
             done = store.load_result(prep.hash)
-            if done is not None and _lacks(done, require):
+            if done is not None and lacks(done, require):
                 done = None
             done = _unless_killed_waiting(done, prep, timeout_s, say=False)  # said by run_batch
             if done is not None and (done["status"] in FINAL_STATUSES or not retry_failed):
@@ -331,7 +332,7 @@ def run_batch(preps: Sequence[PreparedRun], store: RunStore, engine: Liggghts, w
     todo = []
     for i, prep in enumerate(preps):
         done = store.load_result(prep.hash)  # raises ResultError for a tampered run directory
-        stale = done is not None and _lacks(done, require)
+        stale = done is not None and lacks(done, require)
         if stale:
             done = measure_again(store, prep.hash, window, views, require)
         recorded = done
