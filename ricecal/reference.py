@@ -161,6 +161,7 @@ MEANING = {
     "campaign.jam_retry": "Rerun a jammed design point with more taps.",
     "campaign.jam_retry.max_taps": "Taps of the retry.",
     "campaign.verification.max_replicates": "How many replicates the verification may grow to before its verdict settles.",
+    "campaign.verification.futility": "Stop adding seeds when those left are unlikely to settle the interval.",
     "campaign.targets": "The lab's measurements to calibrate against together (AOR, balance, pile height).",
     "campaign.targets.recording": "The recording whose repeats give the targets marked recording.",
     "campaign.targets.aor_deg": "The lab's angle of repose (front photographs).",

@@ -447,3 +447,29 @@ def test_verification_verdict_runs_to_resolve_follow_the_scatter():
     # a tight pair: the t interval of 2 or 3 runs is wide, so it takes more than the pair
     assert V.replicates_to_resolve(0.49, 1.0038) == 4
     assert V.verification_verdict([33.0], 33.46, 33.46)["runs_to_resolve"] is None
+
+
+def test_settle_chance_is_the_conditional_power_of_the_seeds_left():
+    """verdict.settle_chance: the chance that the interval at n_max runs lies on one side of each edge
+    of ±3 %, the final mean drawn about today's mean with today's sd; checked against a Monte Carlo of
+    exactly that, and at its limits."""
+    target, lo = 33.46, 33.46 * 0.97
+    # the DWR multi-view verification's first five seeds: mean 32.66 deg, 0.20 deg above the -3 % edge
+    first5 = [34.84, 33.24, 30.92, 32.16, 32.13]
+    c = V.settle_chance(first5, target, 15)
+    rng = np.random.default_rng(7)
+    m, sd, n, big = np.mean(first5), np.std(first5, ddof=1), 5, 400_000
+    final = (n * m + rng.normal(m, sd, (big, 10)).sum(axis=1)) / 15
+    half = stats.t.ppf(0.975, 14) * sd / np.sqrt(15)
+    mc = np.mean((np.abs(final - lo) > half) & (np.abs(final - target * 1.03) > half))
+    assert c == pytest.approx(mc, abs=0.003) and 0.01 < c < 0.05
+    # a mean on the target settles inside almost surely; one far outside settles outside
+    assert V.settle_chance([33.2, 33.5, 33.7, 33.4, 33.5], target, 15) > 0.999
+    assert V.settle_chance([40.1, 40.6, 39.8], target, 15) > 0.999
+    # nothing left to add: 1 if the interval is settled now, 0 if not; no sd yet: NaN
+    assert V.settle_chance([33.4, 33.5, 33.6], target, 3) == 1.0
+    assert V.settle_chance(first5, target, 5) == 0.0
+    assert np.isnan(V.settle_chance([33.0], target, 15))
+    # more seeds left, a better chance for the same runs so far (a mean 0.6 deg inside the edge)
+    some = [31.2, 34.9, 33.0, 32.1, 34.1]
+    assert V.settle_chance(some, target, 7) < V.settle_chance(some, target, 15) < V.settle_chance(some, target, 41)

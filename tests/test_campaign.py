@@ -372,7 +372,7 @@ class TestChainSynthetic:
 
         batch = SyntheticBatch(response=noisy)
         monkeypatch.setattr(C, "run_batch", batch)
-        design = _design(tmp_path, verification={"replicates": 3, "max_replicates": 7})
+        design = _design(tmp_path, verification={"replicates": 3, "max_replicates": 7, "futility": 0})
         assert _run_campaign(design, None, 1, progress=False) == 0
         ver = json.loads((tmp_path / "out" / "campaign" / "verification.json").read_text())
         assert len(ver["seeds_added"]) == added and len(ver["seeds"]) == 3 + added == len(ver["aor_deg"])
@@ -389,6 +389,33 @@ class TestChainSynthetic:
             part = pd.read_csv(tmp_path / "part" / "verification_runs.csv")
             assert part["seed"].tolist() == ver["seeds"] and (part["status"] == "not run yet").sum() == 1
 
+    def test_seeds_unlikely_to_settle_the_interval_are_not_run_and_the_round_is_refined(self, tmp_path,
+                                                                                        monkeypatch):
+        """campaign.verification.futility (default 0.1): a mean on the criterion's edge, whose interval
+        the seeds left could hardly settle, adds none of them; the round counts as unsettled and is
+        refined at once on its own block of seeds. A mean far inside still settles without them."""
+        from ricecal.calibrate.doe import verification_design
+
+        def noisy(f, seed):   # round 1's seeds read 2.7 % high (0.3 points inside the edge), scattered by 0.8 deg
+            noise = int(hashlib.sha256(str(seed).encode()).hexdigest()[:8], 16) / 2 ** 32 - 0.5
+            return _synthetic_aor(f, seed) + ((0.027 * 25.0 + 0.8 * noise) if 10000 < seed < 10069 else 0.0)
+
+        batch = SyntheticBatch(response=noisy)
+        monkeypatch.setattr(C, "run_batch", batch)
+        design = _design(tmp_path, verification={"replicates": 3, "max_replicates": 7, "refine": 1})
+        assert _run_campaign(design, None, 1, progress=False) == 0
+        out = tmp_path / "out" / "campaign"
+        ver = json.loads((out / "verification.json").read_text())
+        primes = verification_design({}, 14)["seed"].tolist()
+        assert ver["seeds"] == primes[:3] and ver["seeds_added"] == [] and not ver["settled"]
+        assert ver["verdict"]["passed"]
+        assert ver["seeds_left"] == 4 and ver["settle_chance"] < ver["futility"] == 0.1
+        assert pd.read_csv(out / "verification_runs.csv")["seed"].tolist() == primes[:3]   # none of the 4 left ran
+        ref = json.loads((out / "refinement.json").read_text())
+        assert ref["because"] == "unsettled" and ref["rounds"][1]["seeds"][:3] == primes[7:10]
+        html = (out / "report.html").read_text()
+        assert "so they were not run" in html and "0 seed(s) were added to the 3 planned" in html
+
     def test_a_mean_within_3_pct_whose_interval_the_added_seeds_cannot_settle_is_refined(self, tmp_path,
                                                                                           monkeypatch):
         """With max_replicates and refine, a verification whose mean meets 3 % but whose interval still
@@ -401,7 +428,7 @@ class TestChainSynthetic:
             return _synthetic_aor(f, seed) + ((0.025 * 25.0 + 1.5 * noise) if 10000 < seed < 10069 else 0.0)
 
         monkeypatch.setattr(C, "run_batch", SyntheticBatch(response=noisy))
-        design = _design(tmp_path, verification={"replicates": 3, "max_replicates": 5, "refine": 1})
+        design = _design(tmp_path, verification={"replicates": 3, "max_replicates": 5, "refine": 1, "futility": 0})
         assert _run_campaign(design, None, 1, progress=False) == 0
         out = tmp_path / "out" / "campaign"
         ver = json.loads((out / "verification.json").read_text())

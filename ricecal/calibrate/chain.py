@@ -90,7 +90,7 @@ import pandas as pd
 
 from ricecal.calibrate.analysis import (analyze_pb, fit_ccd, monotone_centre, relative_error,
                                        steepest_ascent_bracket)
-from ricecal.calibrate.verdict import mean_interval, verification_verdict
+from ricecal.calibrate.verdict import mean_interval, settle_chance, verification_verdict
 from ricecal.calibrate.spec import (ADD_REPLICATES, SECOND_RESPONSES, CampaignSpec, check_engine_limits,
                             parse_campaign)
 from ricecal.model.design import Design, with_runs
@@ -108,7 +108,7 @@ from ricecal.calibrate.joint import RESPONSE_WORDS, joint_solve, surfaces, targe
 from ricecal.calibrate.truth import truth_beside
 from ricecal.calibrate.plan import (OBSERVABLES, RESPONSE_STAGES, response_source, response_value, REPLICATE_SEED_OFFSET, RESPONSE, STAGE_WORDS, STAGES, aggregate,
                                    ascent_plan, ccd_levels, choose_point, extension, extension_limit, refinement_rounds,
-                                   refit_with_runs, verification_seeds, added_verification_seeds, settled,
+                                   refit_with_runs, verification_seeds, added_verification_seeds, settled, keep_adding, interval_clause,
                                    wants_refinement,
                                    path_outside, pb_exclusion_effects, row_seeds, select_factors)
 
@@ -524,7 +524,7 @@ class Chain:
         ok, excluded = self._usable(stage, points, 1, "a verification error")
         extra, added = added_verification_seeds(spec, round_), []
         self._refuse_stage_seeds(extra)
-        while extra and not settled(ok[RESPONSE], spec.target):
+        while keep_adding(ok[RESPONSE], spec, len(extra)):
             # the interval straddles an edge of the criterion: more seeds (campaign.verification.max_replicates)
             take, extra = extra[:ADD_REPLICATES], extra[ADD_REPLICATES:]
             full = verification_design(point, len(df) + len(take), [*map(int, df["seed"]), *take])
@@ -534,6 +534,7 @@ class Chain:
             df, added = full, [*added, *take]
             ok, excluded = self._usable(stage, points, 1, "a verification error")
         points["rel_error_pct"] = relative_error(points[RESPONSE], spec.target) * 100
+        chance = settle_chance(ok[RESPONSE], spec.target, len(ok) + len(extra))
         rel = ok[RESPONSE].map(lambda b: relative_error(b, spec.target) * 100)
         summ = {"stage": stage, **({"round": round_, "coded": dict(chosen.get("coded") or {})} if round_ > 1 else {}),
                 "point": point, "seeds": df["seed"].tolist(),
@@ -547,7 +548,9 @@ class Chain:
                 "azimuthal": mean_interval(runs.loc[runs["status"] == "ok", "aor_azimuthal_deg"]),
                 "excluded_runs": excluded,
                 **({"seeds_added": added, "max_replicates": spec.max_replicates,
-                    "settled": settled(ok[RESPONSE], spec.target)} if spec.max_replicates else {}),
+                    "settled": settled(ok[RESPONSE], spec.target), "futility": spec.futility,
+                    "settle_chance": float(chance) if np.isfinite(chance) else None,
+                    "seeds_left": len(extra)} if spec.max_replicates else {}),
                 "verdict": verification_verdict(ok[RESPONSE], spec.target, chosen["predicted"], chosen["reached"]),
                 "notes": [f"replicates {excluded} gave no AOR"] if excluded else []}
         if spec.joint:   # every target: the verification runs' mean against the lab's value, within both uncertainties
@@ -653,7 +656,7 @@ def _run_chain(chain: Chain, spec: CampaignSpec, say: Callable[[str], None]) -> 
     if v.get("max_replicates"):
         say(f"  {len(v['seeds_added'])} seed(s) added to the {spec.replicates} planned (up to "
             f"{v['max_replicates']}): {len(v['seeds'])} runs; the 95 % interval "
-            + ("lies on one side of each edge of the criterion" if v["settled"] else "still reaches across an edge"))
+            + interval_clause(v))
     for t in v.get("targets", []):
         said = ("no usable run" if t["mean"] is None else f"{t['mean']:.4g}" + (f" ± {t['se']:.2g}" if t["se"] else ""))
         say(f"  {RESPONSE_WORDS[t['response']]}: {said} {t['unit']} against {t['value']:.4g} ± {t['uncertainty']:.2g}: "

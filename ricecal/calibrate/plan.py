@@ -15,7 +15,7 @@ from ricecal.calibrate.analysis import CCDResult, fit_ccd
 from ricecal.calibrate.target import calibration_interval, solve_target
 from ricecal.calibrate.doe import PAPER_FACTORS, path_value, verification_design
 from ricecal.calibrate.spec import CampaignSpec
-from ricecal.calibrate.verdict import mean_interval
+from ricecal.calibrate.verdict import mean_interval, settle_chance
 from ricecal.errors import CampaignStop, ConfigError, InputError
 from ricecal.model.factors import FACTOR_BY_KEY, FACTOR_BY_SYMBOL
 
@@ -386,6 +386,32 @@ def settled(values, target: float, tol_pct: float = 3.0) -> bool:
         return False
     lo, hi = target * (1 - tol_pct / 100), target * (1 + tol_pct / 100)
     return bool((lo <= iv["ci_low"] and iv["ci_high"] <= hi) or iv["ci_high"] < lo or iv["ci_low"] > hi)
+
+
+def keep_adding(values, spec: CampaignSpec, n_added_left: int) -> bool:
+    """Whether a verification round adds its next seeds: its interval is not settled
+    (:func:`settled`), seeds are left (``n_added_left``), and the chance that they settle it
+    (:func:`~ricecal.calibrate.verdict.settle_chance` at the round's size with all of them) is
+    not below ``campaign.verification.futility``."""
+    if n_added_left <= 0 or settled(values, spec.target):
+        return False
+    n = int(np.isfinite(np.asarray(values, dtype=float)).sum())
+    chance = settle_chance(values, spec.target, n + n_added_left)
+    return not (spec.futility > 0 and np.isfinite(chance) and chance < spec.futility)
+
+
+def interval_clause(summ: dict) -> str:
+    """How a verification round that may add seeds left its 95 % interval, in words: settled, or
+    still across an edge (and, where it stopped short of ``max_replicates``, why)."""
+    if summ.get("settled"):
+        return "lies on one side of each edge of the criterion"
+    left, chance = summ.get("seeds_left", 0), summ.get("settle_chance")
+    if left and chance is not None:
+        pct = "under 1 %" if chance < 0.005 else f"{100 * chance:.0f} %"
+        return (f"still reaches across an edge; the {left} seed(s) left would settle it with a chance of "
+                f"{pct} at the mean and scatter so far (below campaign.verification.futility "
+                f"{summ.get('futility', 0):g}), so they were not run")
+    return "still reaches across an edge"
 
 
 def verification_seeds(spec: CampaignSpec, round_: int = 1) -> list[int]:

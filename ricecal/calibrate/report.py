@@ -24,6 +24,7 @@ from scipy import stats
 from ricecal import __version__
 from ricecal.calibrate.analysis import format_p, monotone_fit
 from ricecal.calibrate.joint import RESPONSE_WORDS, interval_text
+from ricecal.calibrate.plan import interval_clause
 from ricecal.calibrate.verdict import interval_words, replicates_to_resolve
 from ricecal.calibrate.doe import PAPER_FACTORS
 from ricecal.calibrate.spec import ADD_REPLICATES, AOR_RESPONSES
@@ -112,8 +113,8 @@ takes about {{ s5.needed }} runs at this scatter (sd {{ s5.sd }}&deg; a run).{% 
 
 <h2>6. Refinement (beyond the paper)</h2>
 <p>{% if s6.because == 'unsettled' %}The verification's mean met the 3 % criterion, but with the seeds it may add
-(<code>campaign.verification.max_replicates</code>) its 95 % interval still reached across an edge of it: more
-seeds at that point would not settle it. So its runs{% else %}The verification missed the 3 % criterion, so its runs{% endif %} joined the quadratic fit as data, the target
+(<code>campaign.verification.max_replicates</code>, <code>futility</code>) its 95 % interval still reached across an edge of it: more
+seeds at that point would not settle it, or were unlikely to. So its runs{% else %}The verification missed the 3 % criterion, so its runs{% endif %} joined the quadratic fit as data, the target
 was solved again inside the CCD box by the same rule and the new point verified on new seeds, up to
 {{ s6.refine }} round(s) (<code>campaign.verification.refine</code>). Round 1 is the verification above.</p>
 {{ s6.rounds }}
@@ -465,7 +466,7 @@ def write_report(out: Path, design, spec, stages: dict[str, dict], problems: lis
                       f"(campaign.verification.max_replicates {s['max_replicates']}, {ADD_REPLICATES} at a time while "
                       "the 95 % interval of the mean reached across an edge of the criterion): "
                       f"{len(s['seeds'])} runs in all; the interval "
-                      + ("now lies on one side of each edge." if s["settled"] else "still reaches across an edge.")),
+                      + interval_clause(s) + "."),
                      "fig": verification_png(t, spec.target, design.sample.label, out / "verification.png")}
     s = stages.get("refinement")
     if s and "rounds" in s:

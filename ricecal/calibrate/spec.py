@@ -60,6 +60,9 @@ class CampaignSpec:
     #: Replicates the verification may grow to while its interval of the mean straddles the criterion's
     #: edge (None: ``replicates``, no seed added).
     max_replicates: int | None = None
+    #: Stop adding seeds once the chance that those left settle the interval falls below this
+    #: (:func:`~ricecal.calibrate.verdict.settle_chance`); 0: add them up to ``max_replicates``.
+    futility: float = 0.1
     jam_retry_taps: int | None = 10
     retry_failed: bool = False
     retry_unstable: bool = True
@@ -444,13 +447,18 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
          note="while the 95 % interval of the verification mean reaches across an edge of the 3 % criterion, "
               f"add {ADD_REPLICATES} seeds at a time up to this many replicates (the report says how many it took)")
     v = check_mapping(top.get("verification"), "campaign.verification", {"replicates", "seeds", "refine",
-                                                                           "max_replicates"}, source)
+                                                                           "max_replicates", "futility"}, source)
     kw["replicates"] = check_option(v, "replicates", 3, "campaign.verification.replicates", source, 1, 50, integer=True)
     kw["refine"] = check_option(v, "refine", 0, "campaign.verification.refine", source, 0, 5, integer=True)
     if "max_replicates" in v:
         kw["max_replicates"] = check_option(v, "max_replicates", kw["replicates"],
                                             "campaign.verification.max_replicates", source, kw["replicates"], 50,
                                             integer=True, bounds="[replicates, 50]")
+    note("campaign.verification.futility", "number", default=0.1, lo=0.0, hi=0.5,
+         note="with max_replicates: stop adding seeds once the chance that the seeds left settle the 95 % interval "
+              "(conditional power at the mean and scatter so far) falls below this; the round then counts as "
+              "unsettled (refined where refine allows); 0: add seeds up to max_replicates while it is unsettled")
+    kw["futility"] = check_option(v, "futility", 0.1, "campaign.verification.futility", source, 0.0, 0.5)
     if "seeds" in v:
         kw["ver_seeds"] = tuple(v["seeds"]) if isinstance(v["seeds"], list) else v["seeds"]
     block = max(kw["replicates"], kw.get("max_replicates") or kw["replicates"])   # plan.round_block, before the spec exists

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import stats
 
-__all__ = ["mean_interval", "replicates_to_resolve", "settle_clause", "verification_verdict", "SETTLE_MAX_RUNS"]
+__all__ = ["mean_interval", "replicates_to_resolve", "settle_chance", "settle_clause", "verification_verdict", "SETTLE_MAX_RUNS"]
 
 
 def mean_interval(values, level: float = 0.95) -> dict[str, float]:
@@ -74,6 +74,65 @@ def replicates_to_resolve(sd: float, tol: float, level: float = 0.95) -> int | N
     while stats.t.ppf(q, n - 1) * sd / np.sqrt(n) > tol:
         n += 1
     return n
+
+
+def settle_chance(values, target: float, n_max: int, tol_pct: float = 3.0, level: float = 0.95) -> float:
+    """The chance that replicates added up to ``n_max`` settle the verification's interval.
+
+    Settled means the Student-t interval of the mean (:func:`mean_interval`) lies on one side of
+    each edge of the ±``tol_pct`` % criterion: inside it, or wholly outside. The chance is the
+    conditional power of a sequential test: the mean of all ``n_max`` runs is drawn from the
+    current mean with the current sd (the runs to come scatter as those so far did, about the same
+    expectation), and the interval at ``n_max`` runs is taken at the current sd. Where the mean
+    sits closer to an edge than that interval's half-width, the chance is small: the seeds left
+    cannot be expected to settle it.
+
+    Parameters
+    ----------
+    values : array_like
+        The replicates so far (deg); NaN are dropped.
+    target : float
+        The physical AOR (deg).
+    n_max : int
+        Replicates the verification may grow to.
+    tol_pct : float
+        The criterion, % of ``target``.
+    level : float
+        Confidence level of the interval.
+
+    Returns
+    -------
+    float
+        Between 0 and 1; 1.0 or 0.0 where no replicate may be added (settled or not), NaN with
+        fewer than 2 values (no sd yet).
+
+    Examples
+    --------
+    >>> round(settle_chance([32.0, 33.0, 34.0], 33.0, 15), 2)   # mean on the target: settles inside
+    0.94
+    >>> settle_chance([32.1, 32.5, 32.9], 33.46, 15) < 0.1       # mean 0.04 deg from the -3 % edge
+    True
+    """
+    iv = mean_interval(values, level)
+    n = iv["n"]
+    if n < 2:
+        return float("nan")
+    lo, hi = target * (1 - tol_pct / 100), target * (1 + tol_pct / 100)
+    if n_max <= n:
+        inside = lo <= iv["ci_low"] and iv["ci_high"] <= hi
+        return float(inside or iv["ci_high"] < lo or iv["ci_low"] > hi)
+    sd = iv["sd"]
+    half = stats.t.ppf(0.5 + level / 2, n_max - 1) * sd / np.sqrt(n_max)
+    spread = sd * np.sqrt(n_max - n) / n_max          # sd of the mean of all n_max runs about today's mean
+    if spread == 0:
+        m = iv["mean"]
+        return float(abs(m - lo) > half and abs(m - hi) > half)
+    # the final mean leaves the interval unsettled inside (edge - half, edge + half) of either edge
+    bands = sorted([(lo - half, lo + half), (hi - half, hi + half)])
+    if bands[1][0] <= bands[0][1]:
+        bands = [(bands[0][0], max(bands[0][1], bands[1][1]))]
+    miss = sum(stats.norm.cdf(b, iv["mean"], spread) - stats.norm.cdf(a, iv["mean"], spread) for a, b in bands)
+    return float(min(1.0, max(0.0, 1.0 - miss)))
 
 
 #: Above this many replicates :func:`verification_verdict` says replicates alone would hardly
