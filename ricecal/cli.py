@@ -389,6 +389,20 @@ def _cmd_bench_refine(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_futility(args: argparse.Namespace) -> int:
+    from ricecal.calibrate.bench_futility import compare_futility, futility_summary, futility_text
+    from ricecal.fileio import atomic_write
+
+    table = compare_futility(tuple(args.true_error), args.noise_sd, args.replicates, args.max_replicates,
+                             tuple(args.futility), args.realisations, args.target, args.seed)
+    summary = futility_summary(table)
+    print(futility_text(summary, args.noise_sd, args.replicates, args.max_replicates, args.realisations, args.target))
+    if args.out:
+        atomic_write(args.out, summary.to_csv(index=False))
+        print(f"summary: {args.out}")
+    return 0
+
+
 def _cmd_bench_centre(args: argparse.Namespace) -> int:
     from ricecal.calibrate.bench_centre import centre_summary, centre_text, compare_centres
     from ricecal.fileio import atomic_write
@@ -649,6 +663,22 @@ def build_parser() -> argparse.ArgumentParser:
     br.add_argument("--out", default=None, metavar="CSV", help="write one row per campaign here")
     br.add_argument("--no-progress", action="store_true", help="no progress bar")
     br.set_defaults(func=_cmd_bench_refine)
+
+    bf = sub.add_parser("bench-futility", help="a verification that adds seeds, with and without stopping when those "
+                        "left are unlikely to settle it: runs spent and verdicts lost (no LIGGGHTS; ~1 min)")
+    bf.add_argument("--true-error", type=float, nargs="+", default=[-4.0, -3.5, -2.5, -2.0, -1.0, 0.0],
+                    metavar="PCT", help="the verified point's true error, %% of the target (default -4 -3.5 -2.5 -2 -1 0)")
+    bf.add_argument("--noise-sd", type=float, default=1.04,
+                    help="one run's seed scatter, deg (default 1.04, the DWR multi-view verification's)")
+    bf.add_argument("--replicates", type=int, default=5, help="seeds before any is added (default 5)")
+    bf.add_argument("--max-replicates", type=int, default=15, help="seeds a round may grow to (default 15)")
+    bf.add_argument("--futility", type=float, nargs="+", default=[0.0, 0.05], metavar="P",
+                    help="the rules compared, campaign.verification.futility (default 0 0.05; the first is the base)")
+    bf.add_argument("--realisations", type=int, default=2000, help="rounds per true error (default 2000)")
+    bf.add_argument("--target", type=float, default=33.46, help="the physical AOR, deg (default 33.46, DWR)")
+    bf.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    bf.add_argument("--out", default=None, metavar="CSV", help="write the summary (one row per true error and rule) here")
+    bf.set_defaults(func=_cmd_bench_futility)
 
     bc = sub.add_parser("bench-centre", help="how often the CCD's box holds the target on a scattered path, with the "
                         "paper's least-error centre and the monotone fit's (no LIGGGHTS; a few seconds)")

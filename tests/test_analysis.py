@@ -449,27 +449,29 @@ def test_verification_verdict_runs_to_resolve_follow_the_scatter():
     assert V.verification_verdict([33.0], 33.46, 33.46)["runs_to_resolve"] is None
 
 
-def test_settle_chance_is_the_conditional_power_of_the_seeds_left():
+def test_settle_chance_is_the_predictive_probability_of_the_seeds_left():
     """verdict.settle_chance: the chance that the interval at n_max runs lies on one side of each edge
-    of ±3 %, the final mean drawn about today's mean with today's sd; checked against a Monte Carlo of
-    exactly that, and at its limits."""
-    target, lo = 33.46, 33.46 * 0.97
+    of ±3 %, under the posterior of the sd and the mean given the runs so far; checked against a Monte
+    Carlo of exactly that draw, and at its limits."""
+    target, lo, hi = 33.46, 33.46 * 0.97, 33.46 * 1.03
     # the DWR multi-view verification's first five seeds: mean 32.66 deg, 0.20 deg above the -3 % edge
     first5 = [34.84, 33.24, 30.92, 32.16, 32.13]
     c = V.settle_chance(first5, target, 15)
     rng = np.random.default_rng(7)
-    m, sd, n, big = np.mean(first5), np.std(first5, ddof=1), 5, 400_000
-    final = (n * m + rng.normal(m, sd, (big, 10)).sum(axis=1)) / 15
-    half = stats.t.ppf(0.975, 14) * sd / np.sqrt(15)
-    mc = np.mean((np.abs(final - lo) > half) & (np.abs(final - target * 1.03) > half))
-    assert c == pytest.approx(mc, abs=0.003) and 0.01 < c < 0.05
-    # a mean on the target settles inside almost surely; one far outside settles outside
-    assert V.settle_chance([33.2, 33.5, 33.7, 33.4, 33.5], target, 15) > 0.999
-    assert V.settle_chance([40.1, 40.6, 39.8], target, 15) > 0.999
+    m, s, n, big = np.mean(first5), np.std(first5, ddof=1), 5, 400_000
+    sigma = s * np.sqrt((n - 1) / rng.chisquare(n - 1, big))
+    mu = rng.normal(m, sigma / np.sqrt(n))
+    final = (n * m + rng.normal(mu, sigma / np.sqrt(10)) * 10) / 15      # the 10 runs left, their mean
+    half = stats.t.ppf(0.975, 14) * sigma / np.sqrt(15)
+    mc = np.mean((np.abs(final - lo) > half) & (np.abs(final - hi) > half))
+    assert c == pytest.approx(mc, abs=0.005) and 0.08 < c < 0.12
+    # a mean on the target settles inside almost surely when the runs agree; one far outside, outside
+    assert V.settle_chance([33.2, 33.5, 33.7, 33.4, 33.5], target, 15) > 0.99
+    assert V.settle_chance([40.1, 40.6, 39.8, 40.3, 40.0], target, 15) > 0.99
     # nothing left to add: 1 if the interval is settled now, 0 if not; no sd yet: NaN
     assert V.settle_chance([33.4, 33.5, 33.6], target, 3) == 1.0
     assert V.settle_chance(first5, target, 5) == 0.0
     assert np.isnan(V.settle_chance([33.0], target, 15))
-    # more seeds left, a better chance for the same runs so far (a mean 0.6 deg inside the edge)
+    # more seeds left, a better chance for the same runs so far (a mean 0.4 deg inside the edge)
     some = [31.2, 34.9, 33.0, 32.1, 34.1]
     assert V.settle_chance(some, target, 7) < V.settle_chance(some, target, 15) < V.settle_chance(some, target, 41)

@@ -391,9 +391,9 @@ class TestChainSynthetic:
 
     def test_seeds_unlikely_to_settle_the_interval_are_not_run_and_the_round_is_refined(self, tmp_path,
                                                                                         monkeypatch):
-        """campaign.verification.futility (default 0.1): a mean on the criterion's edge, whose interval
-        the seeds left could hardly settle, adds none of them; the round counts as unsettled and is
-        refined at once on its own block of seeds. A mean far inside still settles without them."""
+        """campaign.verification.futility (default 0.05): a mean near the criterion's edge adds seeds while
+        those left may still settle its interval, then stops short of max_replicates; the round counts
+        as unsettled and is refined at once on its own block of seeds."""
         from ricecal.calibrate.doe import verification_design
 
         def noisy(f, seed):   # round 1's seeds read 2.7 % high (0.3 points inside the edge), scattered by 0.8 deg
@@ -407,14 +407,14 @@ class TestChainSynthetic:
         out = tmp_path / "out" / "campaign"
         ver = json.loads((out / "verification.json").read_text())
         primes = verification_design({}, 14)["seed"].tolist()
-        assert ver["seeds"] == primes[:3] and ver["seeds_added"] == [] and not ver["settled"]
+        assert ver["seeds"] == primes[:5] and ver["seeds_added"] == primes[3:5] and not ver["settled"]
         assert ver["verdict"]["passed"]
-        assert ver["seeds_left"] == 4 and ver["settle_chance"] < ver["futility"] == 0.1
-        assert pd.read_csv(out / "verification_runs.csv")["seed"].tolist() == primes[:3]   # none of the 4 left ran
+        assert ver["seeds_left"] == 2 and ver["settle_chance"] < ver["futility"] == 0.05
+        assert pd.read_csv(out / "verification_runs.csv")["seed"].tolist() == primes[:5]   # the 2 left never ran
         ref = json.loads((out / "refinement.json").read_text())
         assert ref["because"] == "unsettled" and ref["rounds"][1]["seeds"][:3] == primes[7:10]
         html = (out / "report.html").read_text()
-        assert "so they were not run" in html and "0 seed(s) were added to the 3 planned" in html
+        assert "so they were not run" in html and "2 seed(s) were added to the 3 planned" in html
 
     def test_a_mean_within_3_pct_whose_interval_the_added_seeds_cannot_settle_is_refined(self, tmp_path,
                                                                                           monkeypatch):

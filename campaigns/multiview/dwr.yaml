@@ -86,7 +86,7 @@ campaign:
   choose: {closest_to: {friction_rs: 0.45}, solve_for: rolling_rr}
   verification: {replicates: 5, max_replicates: 15, refine: 1, futility: 0}
   # futility 0: its rounds ran before campaigns stopped adding seeds that could hardly settle the
-  # interval (the default 0.1 would have stopped round 1 at 5 seeds, chance 2 %, and moved round 2's
+  # interval (the default 0.05 would have stopped round 1 at 7 seeds, chance 4 %, and moved round 2's
   # point): they keep adding up to 15, so the runs on record are this file's
   # seeds are added two at a time while the 95 % interval of the mean reaches across an edge of the
   # 3 % criterion, up to 15; if 15 leave it there (the mean near an edge), the 15 runs join the

@@ -88,10 +88,10 @@ campaign:
   # steel value the paper used throughout). A rule naming a factor the CCD does not vary is
   # ignored and the report says so.
   choose: {closest_to: {friction_rr: 0.5, friction_rs: 0.45}, solve_for: rolling_rr}
-  verification: {replicates: 5, refine: 2, max_replicates: 15, futility: 0.1}
+  verification: {replicates: 5, refine: 2, max_replicates: 15, futility: 0.05}
   # the paper had 3; 5 narrow the interval of the mean; while its 95 % interval reaches across an
   # edge of the 3 % criterion, seeds are added two at a time up to 15, unless the chance that the
-  # seeds left settle it is below 10 % (the mean too near an edge: the DWR rounds added 10 seeds
-  # each where that chance was 2 %); a miss, or an interval left across an edge, is refined up to
-  # twice (beyond the paper), each round on its own block of 15 seeds
+  # seeds left settle it is below 5 % (the mean too near an edge: the DWR verification added 8
+  # seeds after that chance had fallen to 4 %); a miss, or an interval left across an edge, is
+  # refined up to twice (beyond the paper), each round on its own block of 15 seeds
   jam_retry: {max_taps: 10}

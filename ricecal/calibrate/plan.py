@@ -409,7 +409,7 @@ def interval_clause(summ: dict) -> str:
     if left and chance is not None:
         pct = "under 1 %" if chance < 0.005 else f"{100 * chance:.0f} %"
         return (f"still reaches across an edge; the {left} seed(s) left would settle it with a chance of "
-                f"{pct} at the mean and scatter so far (below campaign.verification.futility "
+                f"{pct} given the runs so far (below campaign.verification.futility "
                 f"{summ.get('futility', 0):g}), so they were not run")
     return "still reaches across an edge"
 

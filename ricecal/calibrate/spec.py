@@ -62,7 +62,7 @@ class CampaignSpec:
     max_replicates: int | None = None
     #: Stop adding seeds once the chance that those left settle the interval falls below this
     #: (:func:`~ricecal.calibrate.verdict.settle_chance`); 0: add them up to ``max_replicates``.
-    futility: float = 0.1
+    futility: float = 0.05
     jam_retry_taps: int | None = 10
     retry_failed: bool = False
     retry_unstable: bool = True
@@ -454,11 +454,11 @@ def parse_campaign(raw: Any, source: str | None = None, n_seeds: int = 1) -> Cam
         kw["max_replicates"] = check_option(v, "max_replicates", kw["replicates"],
                                             "campaign.verification.max_replicates", source, kw["replicates"], 50,
                                             integer=True, bounds="[replicates, 50]")
-    note("campaign.verification.futility", "number", default=0.1, lo=0.0, hi=0.5,
+    note("campaign.verification.futility", "number", default=0.05, lo=0.0, hi=0.5,
          note="with max_replicates: stop adding seeds once the chance that the seeds left settle the 95 % interval "
-              "(conditional power at the mean and scatter so far) falls below this; the round then counts as "
+              "(the predictive probability given the runs so far) falls below this; the round then counts as "
               "unsettled (refined where refine allows); 0: add seeds up to max_replicates while it is unsettled")
-    kw["futility"] = check_option(v, "futility", 0.1, "campaign.verification.futility", source, 0.0, 0.5)
+    kw["futility"] = check_option(v, "futility", 0.05, "campaign.verification.futility", source, 0.0, 0.5)
     if "seeds" in v:
         kw["ver_seeds"] = tuple(v["seeds"]) if isinstance(v["seeds"], list) else v["seeds"]
     block = max(kw["replicates"], kw.get("max_replicates") or kw["replicates"])   # plan.round_block, before the spec exists

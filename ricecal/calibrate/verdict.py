@@ -76,16 +76,22 @@ def replicates_to_resolve(sd: float, tol: float, level: float = 0.95) -> int | N
     return n
 
 
+#: Points of the quadrature over the run-to-run sd in :func:`settle_chance` (its posterior's quantiles).
+SD_QUADRATURE = 64
+
+
 def settle_chance(values, target: float, n_max: int, tol_pct: float = 3.0, level: float = 0.95) -> float:
     """The chance that replicates added up to ``n_max`` settle the verification's interval.
 
     Settled means the Student-t interval of the mean (:func:`mean_interval`) lies on one side of
     each edge of the ±``tol_pct`` % criterion: inside it, or wholly outside. The chance is the
-    conditional power of a sequential test: the mean of all ``n_max`` runs is drawn from the
-    current mean with the current sd (the runs to come scatter as those so far did, about the same
-    expectation), and the interval at ``n_max`` runs is taken at the current sd. Where the mean
-    sits closer to an edge than that interval's half-width, the chance is small: the seeds left
-    cannot be expected to settle it.
+    predictive probability of a sequential test (Spiegelhalter, Freedman & Blackburn 1986): the
+    runs so far give the run-to-run sd σ its posterior, ``(n - 1) s² / χ²(n - 1)``, and the
+    expectation a normal about today's mean with sd ``σ / √n`` (flat priors); the mean of all
+    ``n_max`` runs then scatters about today's mean by ``σ √((n_max - n) / (n_max n))``, and the
+    interval at ``n_max`` runs is taken at σ. Averaged over σ (:data:`SD_QUADRATURE` quantiles of
+    its posterior). Where the mean sits closer to an edge than that interval's half-width, the
+    chance is small: the seeds left cannot be expected to settle it. Deterministic.
 
     Parameters
     ----------
@@ -108,10 +114,10 @@ def settle_chance(values, target: float, n_max: int, tol_pct: float = 3.0, level
 
     Examples
     --------
-    >>> round(settle_chance([32.0, 33.0, 34.0], 33.0, 15), 2)   # mean on the target: settles inside
-    0.94
-    >>> settle_chance([32.1, 32.5, 32.9], 33.46, 15) < 0.1       # mean 0.04 deg from the -3 % edge
-    True
+    >>> round(settle_chance([32.0, 32.5, 33.0, 33.5, 34.0], 33.0, 15), 2)   # mean on the target
+    0.75
+    >>> round(settle_chance([34.84, 33.24, 30.92, 32.16, 32.13], 33.46, 15), 2)   # 0.2 deg inside -3 %
+    0.1
     """
     iv = mean_interval(values, level)
     n = iv["n"]
@@ -121,18 +127,19 @@ def settle_chance(values, target: float, n_max: int, tol_pct: float = 3.0, level
     if n_max <= n:
         inside = lo <= iv["ci_low"] and iv["ci_high"] <= hi
         return float(inside or iv["ci_high"] < lo or iv["ci_low"] > hi)
-    sd = iv["sd"]
-    half = stats.t.ppf(0.5 + level / 2, n_max - 1) * sd / np.sqrt(n_max)
-    spread = sd * np.sqrt(n_max - n) / n_max          # sd of the mean of all n_max runs about today's mean
-    if spread == 0:
-        m = iv["mean"]
-        return float(abs(m - lo) > half and abs(m - hi) > half)
-    # the final mean leaves the interval unsettled inside (edge - half, edge + half) of either edge
-    bands = sorted([(lo - half, lo + half), (hi - half, hi + half)])
-    if bands[1][0] <= bands[0][1]:
-        bands = [(bands[0][0], max(bands[0][1], bands[1][1]))]
-    miss = sum(stats.norm.cdf(b, iv["mean"], spread) - stats.norm.cdf(a, iv["mean"], spread) for a, b in bands)
-    return float(min(1.0, max(0.0, 1.0 - miss)))
+    m, s = iv["mean"], iv["sd"]
+    if s == 0:
+        return float(abs(m - lo) > 0 and abs(m - hi) > 0)
+    q = (np.arange(SD_QUADRATURE) + 0.5) / SD_QUADRATURE
+    sigma = s * np.sqrt((n - 1) / stats.chi2.ppf(q, n - 1))
+    half = stats.t.ppf(0.5 + level / 2, n_max - 1) * sigma / np.sqrt(n_max)
+    spread = sigma * np.sqrt((n_max - n) / (n_max * n))   # the final mean about today's
+    cdf = lambda x: stats.norm.cdf(x, m, spread)  # noqa: E731
+    # the final mean leaves the interval unsettled within a half-width of either edge
+    apart = cdf(lo + half) - cdf(lo - half) + cdf(hi + half) - cdf(hi - half)
+    merged = cdf(hi + half) - cdf(lo - half)              # the two bands overlap: one band
+    miss = np.where(2 * half >= hi - lo, merged, apart)
+    return float(np.clip(1.0 - miss.mean(), 0.0, 1.0))
 
 
 #: Above this many replicates :func:`verification_verdict` says replicates alone would hardly
