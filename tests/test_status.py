@@ -269,3 +269,30 @@ def test_what_remains_of_a_campaign_measured_again_is_timed_by_its_reruns(tmp_pa
     if st.stage is not None:                                 # still running: what remains is timed by them
         assert sorted(st.estimate_per_run_s) == pytest.approx(sorted(again))
     assert f"made again: {len(again)} runs, {sum(again) / 3600:.1f} core-hours" in st.text()
+
+
+def test_a_verification_that_adds_seeds_shows_its_interval_and_the_chance_the_rest_settle_it():
+    """status.verification_progress: the current round's mean and 95 % interval against the target,
+    and the chance (verdict.settle_chance) that the runs it may grow to settle it."""
+    from ricecal.calibrate.spec import parse_campaign
+    from ricecal.calibrate.status import verification_progress
+    from ricecal.calibrate.verdict import settle_chance
+
+    spec = parse_campaign({"target_aor_deg": 33.46, "verification": {"replicates": 5, "max_replicates": 15}}, "x.yaml")
+    edge = [34.84, 33.24, 30.92, 32.16, 32.13, 32.58, 31.56]            # the DWR round's first seven
+    runs = pd.DataFrame({"seed": range(9), "aor_deg": edge + [float("nan")] * 2,
+                         "status": ["ok"] * 7 + ["not run yet"] * 2})
+    text = verification_progress("verification", runs, spec)
+    assert text.startswith("mean 32.49° (-2.90 %), 95 % interval") and "7 runs" in text
+    assert f"the chance that 15 runs settle it {100 * settle_chance(edge, 33.46, 15):.0f} %" in text
+    assert "no more seeds" not in text                    # two are still running: the rule judges after them
+    done = runs.iloc[:7]
+    assert text.split("%")[0] == verification_progress("verification", done, spec).split("%")[0]
+    assert "below campaign.verification.futility 0.05: no more seeds" in verification_progress("verification", done, spec)
+    calm = pd.DataFrame({"aor_deg": [33.4, 33.5, 33.6, 33.3, 33.5], "status": ["ok"] * 5})
+    assert verification_progress("verification", calm, spec).endswith("on one side of each edge of 3 %: no seed added")
+    # a later round: its own runs only; other stages, and rounds that add no seeds, say nothing
+    rounds = pd.concat([runs.assign(round=1), calm.assign(round=2)], ignore_index=True)
+    assert "5 runs" in verification_progress("refinement", rounds, spec)
+    assert verification_progress("ccd", runs, spec) == ""
+    assert verification_progress("verification", runs, parse_campaign({"target_aor_deg": 33.46}, "x.yaml")) == ""

@@ -30,7 +30,8 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from ricecal.calibrate.plan import STAGE_WORDS, STAGES, round_block
+from ricecal.calibrate.plan import STAGE_WORDS, STAGES, round_block, settled
+from ricecal.calibrate.verdict import mean_interval, settle_chance
 from ricecal.calibrate.spec import CampaignSpec
 from ricecal.model.design import Design
 from ricecal.sim.store import LOCK_NAME, RunStore
@@ -303,6 +304,9 @@ class Status:
     rerun_runs, rerun_core_hours : int, float
         Runs of the campaign made again (a new instrument's reruns) and their CPU time, h: spent
         beside ``core_hours``, which counts each run's first making.
+    interval : str
+        A verification round that may add seeds: its mean and 95 % interval so far and the chance
+        that the seeds it may still add settle it (:func:`verification_progress`); else empty.
     """
 
     name: str
@@ -324,6 +328,7 @@ class Status:
     estimate_from: str = ""
     rerun_runs: int = 0
     rerun_core_hours: float = 0.0
+    interval: str = ""
 
     @property
     def remaining(self) -> tuple[int, int]:
@@ -376,6 +381,8 @@ class Status:
             more = f"{len(self.so_far) - len(shown)} earlier, " if len(self.so_far) > len(shown) else ""
             aim = f" (target {self.target:.2f}°)" if self.target is not None else ""
             lines.append(f"  so far{aim}: {more}{', '.join(shown)}")
+        if self.interval:
+            lines.append(f"  interval so far: {self.interval}")
         lines += [f"  running: {r.describe()}" for r in self.running]
         if self.stopped:
             lines.append(f"  stopped: {self.stopped}")
@@ -435,6 +442,34 @@ def so_far(stage: str, runs: pd.DataFrame | None) -> list[str]:
             label = f"round {r.round} {label}"
         out.append(f"{label} {value}")
     return out
+
+
+def verification_progress(stage: str | None, runs: pd.DataFrame | None, spec: CampaignSpec) -> str:
+    """A verification round that may add seeds (``max_replicates``), in words: the mean of its
+    finished runs and its 95 % interval against the target, and whether it is settled or, if not,
+    the chance that the runs it may grow to settle it (:func:`~ricecal.calibrate.verdict.settle_chance`;
+    below ``campaign.verification.futility`` it adds no more). Empty for other stages, or before
+    two of its runs gave the response."""
+    if stage not in ("verification", "refinement") or not spec.max_replicates or runs is None \
+            or not len(runs) or not {"status", "aor_deg"} <= set(runs.columns):
+        return ""
+    rows = runs[runs["round"] == runs["round"].max()] if "round" in runs else runs
+    vals = pd.to_numeric(rows.loc[rows["status"] == "ok", "aor_deg"], errors="coerce").dropna().to_numpy()
+    if len(vals) < 2:
+        return ""
+    iv, t = mean_interval(vals), spec.target
+    pct = lambda x: (x / t - 1) * 100  # noqa: E731
+    text = (f"mean {iv['mean']:.2f}° ({pct(iv['mean']):+.2f} %), 95 % interval {iv['ci_low']:.2f}-{iv['ci_high']:.2f}° "
+            f"({pct(iv['ci_low']):+.2f} to {pct(iv['ci_high']):+.2f} %), {len(vals)} runs")
+    block = round_block(spec)
+    if settled(vals, t):
+        return text + "; on one side of each edge of 3 %: no seed added"
+    if len(vals) >= block:
+        return text + f"; across an edge of 3 % after all {block} runs"
+    chance = settle_chance(vals, t, block)
+    stop = (f", below campaign.verification.futility {spec.futility:g}: no more seeds"
+            if spec.futility > 0 and chance < spec.futility and len(rows) <= len(vals) else "")
+    return text + f"; the chance that {block} runs settle it {100 * chance:.0f} %{stop}"
 
 
 def _runs(n: int) -> str:
@@ -594,7 +629,8 @@ def status(design: Design, proc_locks: Path = PROC_LOCKS, dt_fractions: Sequence
     return Status(design.name, done, total, running, n, hours, cpu, stage, done_stages,
                   to_come, None if not_run_yet else stopped, campaign=True, timed_by=kind,
                   so_far=so_far(stage, runs), target=spec.target, estimate_per_run_s=use,
-                  estimate_from=since, rerun_runs=len(again), rerun_core_hours=sum(again) / 3600)
+                  estimate_from=since, rerun_runs=len(again), rerun_core_hours=sum(again) / 3600,
+                  interval=verification_progress(stage, runs, spec))
 
 
 def rerun_times(store: RunStore, rows: pd.DataFrame | None) -> tuple[list[float], str]:
