@@ -231,3 +231,30 @@ def test_the_values_come_from_the_multiview_calibration_once_it_is_verified(tmp_
     assert calibration_folder(rice) == rice / "multiview"
     (rice / "multiview" / "refinement.json").write_text(json.dumps({"stopped": True}))
     assert calibration_folder(rice) == rice                      # its refinement is under way
+
+
+def test_a_refined_calibration_shows_the_point_it_verified_with_its_signed_error():
+    """The DWR multi-view calibration was refined once: its column shows the refined round (the point
+    a user takes) with the error's sign, the front view and the azimuthal profile of the same runs,
+    and the round before it in a row of its own; the multi-view rows follow the factor rows."""
+    from ricecal.paper.calibrated import _refined, section
+
+    folder = ROOT / "docs" / "calibration" / "dwr"
+    ref = _refined(folder / "multiview")
+    ver = json.loads((folder / "multiview" / "verification.json").read_text())
+    assert ref, "the committed DWR multi-view records hold a finished refinement"
+    md = section({"DWR": folder})
+    rows = {ln.split(" | ")[0].strip("| "): ln.split(" | ")[1].rstrip(" |") for ln in md.splitlines()[2:]
+            if ln.startswith("| ")}
+    iv, err = ref["interval"], ref["verdict"]["error_pct"]
+    assert rows["verification AOR, multi-view"] == (f"{ref['mean_aor_deg']:.2f}° [{iv['ci_low']:.2f}, "
+                                                    f"{iv['ci_high']:.2f}] (95 %, {iv['n']} seeds)")
+    assert rows["error of the mean vs physical"].startswith(f"{err:+.2f} % (within 3 %")
+    assert rows["verification AOR, front (mean of L and R)"].startswith(f"{ref['front']['mean']:.2f}° [")
+    assert rows["verification AOR, azimuthal mean"] == f"{ref['azimuthal']['mean']:.2f}°"
+    before = rows["before the refinement (beyond the paper)"]
+    assert f"{ver['mean_aor_deg']:.2f}°" in before and f"{ver['verdict']['error_pct']:+.2f} %" in before
+    assert f"rolling_rr {ver['point']['rolling_rr']:.4g}" in before
+    assert f"({err:+.1f} %, {iv['n']} seeds)" in md                    # How sure: the sign kept
+    order = list(rows)
+    assert order.index("rolling_rr (X6)") < order.index("calibrated on") < order.index("verification AOR, multi-view")

@@ -89,15 +89,26 @@ def _fixes(target: Mapping) -> str:
 
 
 def _sure(ver: Mapping, pending: bool) -> str:
-    iv, err, n = ver.get("interval") or {}, ver["rel_error_of_mean_pct"], (ver.get("interval") or {}).get("n")
+    iv, n = ver.get("interval") or {}, (ver.get("interval") or {}).get("n")
+    err = (ver.get("verdict") or {}).get("error_pct", ver["rel_error_of_mean_pct"])   # signed where known
     which = "multi-view " if ver.get("response") == "aor_multiview_deg" else ""
     mean = f"{which}verification mean {ver['mean_aor_deg']:.1f}° ({err:+.1f} %, {n} seeds)"
     if abs(err) > CRITERION_PCT:
         return f"**How sure**: {mean}: misses the 3 % criterion" + ("; a refinement is under way." if pending else ".")
     span = f"95 % interval {iv['ci_low']:.1f}–{iv['ci_high']:.1f}°" if "ci_low" in iv else ""
     inside = (ver.get("verdict") or {}).get("resolved") is not False
-    return f"**How sure**: {mean}, {span}, " + ("inside ±3 %." if inside else "wider than ±3 %" +
+    return f"**How sure**: {mean}, {span}, " + ("inside ±3 %." if inside else _beyond(iv, ver["mean_aor_deg"], err) +
                                                    ("; a refinement is under way." if pending else "."))
+
+
+def _beyond(iv: Mapping, mean: float, err_pct: float) -> str:
+    """``0.07° past −3 %``: where an interval of the mean crosses one edge of the criterion (``wider
+    than ±3 %`` where it crosses both)."""
+    target = mean / (1 + err_pct / 100)
+    lo, hi = target * (1 - CRITERION_PCT / 100), target * (1 + CRITERION_PCT / 100)
+    past = ([f"{lo - iv['ci_low']:.2f}° past −3 %"] if iv.get("ci_low", lo) < lo else []) + \
+           ([f"{iv['ci_high'] - hi:.2f}° past +3 %"] if iv.get("ci_high", hi) > hi else [])
+    return past[0] if len(past) == 1 else "wider than ±3 %"
 
 
 def rice_block(rice: str, folder: Path, ver: Mapping, target: Mapping, pending: bool = False) -> str:

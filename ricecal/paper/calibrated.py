@@ -219,6 +219,50 @@ def _past_edges(iv: Mapping, target_deg: float, verdict: Mapping) -> str:
     return (f": {', '.join(past)}" if past else "") + more
 
 
+def _signed_error(ver: Mapping, target_deg: float) -> float:
+    """The signed error of a verification's mean, % (``rel_error_of_mean_pct`` is its magnitude)."""
+    return (ver.get("verdict") or {}).get("error_pct", (ver["mean_aor_deg"] - target_deg) / target_deg * 100)
+
+
+def _verification_rows(ver: Mapping, target_deg: float) -> dict[str, str]:
+    """The rows of the verification a user takes (the refinement's last round where one ran): its
+    response's mean and interval, its error with how settled it is, the front view and the
+    azimuthal profile beside it."""
+    rows, iv, az = {}, ver.get("interval") or {}, ver.get("azimuthal") or {}
+    v, err = ver.get("verdict") or {}, _signed_error(ver, target_deg)
+    multiview = ver.get("response") == "aor_multiview_deg"
+    rows["verification AOR, multi-view" if multiview else "verification AOR, front (mean of L and R)"] = (
+        f"{ver['mean_aor_deg']:.2f}° [{_num(iv.get('ci_low'), '.2f')}, {_num(iv.get('ci_high'), '.2f')}] "
+        f"(95 %, {iv.get('n', len(ver.get('aor_deg', [])))} seeds)")
+    unresolved, within = "", abs(err) <= CRITERION_PCT
+    if v.get("resolved") is False:      # how many seeds would settle it: the sentence under the table
+        inside = (f", {v['edge_margin_deg']:.2f}° {'inside' if within else 'outside'} the edge"
+                  if "edge_margin_deg" in v else "")
+        unresolved = f"{inside}; its 95 % interval reaches {'beyond' if within else 'back within'} ±3 %" + \
+            _past_edges(iv, target_deg, v)
+    rows["error of the mean vs physical"] = f"{err:+.2f} % ({'within' if within else 'outside'} 3 %{unresolved})"
+    front = ver.get("front") or {}
+    if multiview and front:
+        fv = (ver.get("front_verdict") or {}).get("error_pct")
+        rows["verification AOR, front (mean of L and R)"] = (
+            f"{front['mean']:.2f}° [{_num(front.get('ci_low'), '.2f')}, {_num(front.get('ci_high'), '.2f')}] "
+            f"(95 %, {front.get('n', '?')} seeds)" + (f", {fv:+.2f} %" if fv is not None else ""))
+    rows["verification AOR, azimuthal mean"] = f"{_num(az.get('mean'), '.2f')}°"
+    return rows
+
+
+def _before_refinement(ver: Mapping, ref: Mapping, target: Mapping, target_deg: float) -> str:
+    """The paper's verification (round 1) beside the refined point the table shows."""
+    iv, err = ver.get("interval") or {}, _signed_error(ver, target_deg)
+    point = ", ".join(f"{k} {ver['point'][k]:.4g}" for k in target.get("natural", {}) if k in ver.get("point", {}))
+    why = ("its mean missed 3 %" if abs(err) > CRITERION_PCT
+           else "its mean met 3 % but its 95 % interval reached across an edge")
+    return (f"the verification at {point}: {ver['mean_aor_deg']:.2f}° [{_num(iv.get('ci_low'), '.2f')}, "
+            f"{_num(iv.get('ci_high'), '.2f')}] (95 %, {iv.get('n', len(ver.get('aor_deg', [])))} seeds), "
+            f"{err:+.2f} %: {why}, so its runs joined the fit and the target was solved again "
+            f"({ref['refined_rounds']} round(s))")
+
+
 def _column(rice: str, records: Path) -> dict[str, str]:
     """The rows of one rice's column, by row label (from :func:`calibration_folder` of its records)."""
     folder = calibration_folder(records)
@@ -231,40 +275,14 @@ def _column(rice: str, records: Path) -> dict[str, str]:
         calibrated = {k: ref["point"][k] for k in calibrated if k in ref.get("point", {})}
     col.update(_factor_rows(rice, folder, calibrated, _value_note(folder)))
     col["calibration interval of the solved factor"] = _interval_cell(target)
-    iv, az = ver.get("interval") or {}, ver.get("azimuthal") or {}
     if ver:
-        v = ver.get("verdict") or {}
-        err = v.get("error_pct", (ver["mean_aor_deg"] - target_deg) / target_deg * 100)   # signed
         if folder != records:   # the multi-view calibration: its response, and the front view beside it
             col["calibrated on"] = "the multi-view AOR (12 camera azimuths a pile)"
-        col[("verification AOR, multi-view" if ver.get("response") == "aor_multiview_deg"
-             else "verification AOR, front (mean of L and R)")] = (
-            f"{ver['mean_aor_deg']:.2f}° [{_num(iv.get('ci_low'), '.2f')}, {_num(iv.get('ci_high'), '.2f')}] "
-            f"(95 %, {iv.get('n', len(ver.get('aor_deg', [])))} seeds)")
-        unresolved, within = "", abs(err) <= CRITERION_PCT
-        if v.get("resolved") is False:      # how many seeds would settle it: the sentence under the table
-            inside = (f", {v['edge_margin_deg']:.2f}° {'inside' if within else 'outside'} the edge"
-                      if "edge_margin_deg" in v else "")
-            unresolved = f"{inside}; its 95 % interval reaches {'beyond' if within else 'back within'} ±3 %" + \
-                _past_edges(iv, target_deg, v)
-        col["error of the mean vs physical"] = f"{err:+.2f} % ({'within' if within else 'outside'} 3 %{unresolved})"
-        front = ver.get("front") or {}
-        if ver.get("response") == "aor_multiview_deg" and front:
-            fv = (ver.get("front_verdict") or {}).get("error_pct")
-            col["verification AOR, front (mean of L and R)"] = (
-                f"{front['mean']:.2f}° [{_num(front.get('ci_low'), '.2f')}, {_num(front.get('ci_high'), '.2f')}]"
-                + (f", {fv:+.2f} %" if fv is not None else ""))
-        col["verification AOR, azimuthal mean"] = f"{_num(az.get('mean'), '.2f')}°"
+        col.update(_verification_rows(ref or ver, target_deg))   # the verification a user takes
         if folder != records:
             col["the front-view calibration (one camera)"] = _front_view_cell(records)
         if ref:
-            riv, rv = ref.get("interval") or {}, ref.get("verdict") or {}
-            rerr = rv.get("error_pct", (ref["mean_aor_deg"] - target_deg) / target_deg * 100)
-            col["refined verification (beyond the paper), front"] = (
-                f"{ref['mean_aor_deg']:.2f}° [{_num(riv.get('ci_low'), '.2f')}, {_num(riv.get('ci_high'), '.2f')}] "
-                f"(95 %, {riv.get('n', len(ref.get('aor_deg', [])))} seeds), {rerr:+.2f} % "
-                f"({'within' if abs(rerr) <= CRITERION_PCT else 'outside'} 3 %) after {ref['refined_rounds']} "
-                "round(s): the verification runs joined the fit and the target was solved again")
+            col["before the refinement (beyond the paper)"] = _before_refinement(ver, ref, target, target_deg)
     else:
         col["verification AOR, front (mean of L and R)"] = "—"
         col["error of the mean vs physical"] = "—"
@@ -293,7 +311,7 @@ def _column(rice: str, records: Path) -> dict[str, str]:
         strat = strat[~strat["strategy"].astype(str).str.startswith("chain + refinement")]
     if strat is not None and len(strat) > 1:
         col["adaptive: simulations, error of the mean"] = ", ".join(_strategy_cell(r) for r in strat.itertuples())
-    col.update(_second_rows(folder))
+    col.update(_second_rows(folder, folder / "runs" if (folder / "runs").is_dir() else records / "runs"))
     mine = _ran(folder)
     n, hours = spent(mine)
     col["runs, core-hours"] = f"{n}, {hours:.1f}"
@@ -310,9 +328,10 @@ def _column(rice: str, records: Path) -> dict[str, str]:
 SECOND_LINK = "docs/calibration/second-measurement.md"
 
 
-def _second_rows(folder: Path) -> dict[str, str]:
+def _second_rows(folder: Path, runs: Path) -> dict[str, str]:
     """What the AOR pins and what a second measurement would (:mod:`ricecal.calibrate.second`), where
-    the records hold a finished CCD and target."""
+    the records hold a finished CCD and target; ``runs``: the archived runs (the multi-view
+    calibration's are its rice's)."""
     from ricecal.calibrate.second import second_measurement, sensitivity
 
     if not all((folder / n).is_file() for n in ("ccd.csv", "target.json", "campaign.json")):
@@ -329,9 +348,9 @@ def _second_rows(folder: Path) -> dict[str, str]:
         return ", ".join(f"{r.factor} {r.box_share_pct:.0f} %" for r in rows.itertuples())
     out = {"joint 95 % interval, share of the CCD box: AOR alone": shares("AOR"),
            "the same with the pile height and a balance": shares("AOR + discharge rate + pile height")}
-    if (folder / "runs").is_dir():
+    if runs.is_dir():
         a = t.attrs
-        sens = sensitivity(folder / "runs", list(a["levels"]), {r: v["sd"] for r, v in a["lab"].items()}, a["levels"])
+        sens = sensitivity(runs, list(a["levels"]), {r: v["sd"] for r, v in a["lab"].items()}, a["levels"])
         seen = sens[(sens["response"] != "aor_deg") & (sens["box_share_pct"] <= 100.0)]
         words = {"pile_height_mm": "pile height", "discharge_rate_g_s": "balance"}
         cells = [f"{words[resp]}: " + ", ".join(f"{r.factor} to {r.resolution:.2g}" for r in g.itertuples())
@@ -376,7 +395,15 @@ def section(folders: Mapping[str, str | Path]) -> str:
         if rice not in PHYSICAL_AOR_DEG:
             raise InputError(f"{rice}: not one of the paper's rices ({', '.join(PHYSICAL_AOR_DEG)})")
     cols = {r: _column(r, f) for r, f in folders.items()}
-    keys = list(dict.fromkeys(k for c in cols.values() for k in c))
+    keys: list[str] = []
+    for c in cols.values():   # a row only one column has goes after the row it follows there
+        at = 0
+        for k in c:
+            if k in keys:
+                at = keys.index(k) + 1
+            else:
+                keys.insert(at, k)
+                at += 1
     is_factor = [k.split(" (")[0] in FACTOR_BY_KEY for k in keys]
     first = is_factor.index(True) if any(is_factor) else len(keys)
     rows = ([k for k, f in zip(keys, is_factor) if not f][:first] + [k for k, f in zip(keys, is_factor) if f]
