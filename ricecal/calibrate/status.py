@@ -30,7 +30,7 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from ricecal.calibrate.plan import STAGE_WORDS, STAGES, round_block, settled
+from ricecal.calibrate.plan import STAGE_WORDS, STAGES, keep_adding, round_block, settled
 from ricecal.calibrate.verdict import mean_interval, settle_chance
 from ricecal.calibrate.spec import CampaignSpec
 from ricecal.model.design import Design
@@ -468,7 +468,7 @@ def verification_progress(stage: str | None, runs: pd.DataFrame | None, spec: Ca
         return text + f"; across an edge of 3 % after all {block} runs"
     chance = settle_chance(vals, t, block)
     stop = (f", below campaign.verification.futility {spec.futility:g}: no more seeds"
-            if spec.futility > 0 and chance < spec.futility and len(rows) <= len(vals) else "")
+            if len(rows) <= len(vals) and not keep_adding(vals, spec, block - len(vals)) else "")
     return text + f"; the chance that {block} runs settle it {100 * chance:.0f} %{stop}"
 
 

@@ -101,13 +101,18 @@ def _sure(ver: Mapping, pending: bool) -> str:
                                                    ("; a refinement is under way." if pending else "."))
 
 
+def edges_past(iv: Mapping, target_deg: float) -> list[str]:
+    """``["0.07° past −3 %"]``: by how much an interval of the mean (``ci_low``, ``ci_high``, deg)
+    reaches beyond each edge of the ±3 % criterion around ``target_deg``; empty inside it."""
+    lo, hi = target_deg * (1 - CRITERION_PCT / 100), target_deg * (1 + CRITERION_PCT / 100)
+    return ([f"{lo - iv['ci_low']:.2f}° past −3 %"] if iv.get("ci_low") is not None and iv["ci_low"] < lo else []) + \
+           ([f"{iv['ci_high'] - hi:.2f}° past +3 %"] if iv.get("ci_high") is not None and iv["ci_high"] > hi else [])
+
+
 def _beyond(iv: Mapping, mean: float, err_pct: float) -> str:
     """``0.07° past −3 %``: where an interval of the mean crosses one edge of the criterion (``wider
     than ±3 %`` where it crosses both)."""
-    target = mean / (1 + err_pct / 100)
-    lo, hi = target * (1 - CRITERION_PCT / 100), target * (1 + CRITERION_PCT / 100)
-    past = ([f"{lo - iv['ci_low']:.2f}° past −3 %"] if iv.get("ci_low", lo) < lo else []) + \
-           ([f"{iv['ci_high'] - hi:.2f}° past +3 %"] if iv.get("ci_high", hi) > hi else [])
+    past = edges_past(iv, mean / (1 + err_pct / 100))
     return past[0] if len(past) == 1 else "wider than ±3 %"
 
 

@@ -25,7 +25,8 @@ from ricecal.calibrate.status import CHAIN, RAN, STAGE_WORDS, spent
 from ricecal.errors import InputError
 from ricecal.fileio import update_between
 from ricecal.model.factors import FACTOR_BY_KEY
-from ricecal.paper.advice import CRITERION_PCT, PAPER_CALIBRATED, RECORDS_LINK, edem_point, rice_block, shared_caveat
+from ricecal.paper.advice import (CRITERION_PCT, PAPER_CALIBRATED, RECORDS_LINK, edem_point, edges_past, rice_block,
+                                  shared_caveat)
 from ricecal.paper.settings import PHYSICAL_AOR_DEG, VERIFICATION_AOR_DEG
 from ricecal.paper.statistics import packaged
 
@@ -210,9 +211,7 @@ def _final(folder: Path) -> dict:
 def _past_edges(iv: Mapping, target_deg: float, verdict: Mapping) -> str:
     """``: 1.8° past -3 %, 2.9° past +3 %; ...``: by how much the interval of the mean reaches beyond
     the criterion's edges, and how many seeds would settle which side of the edge the mean is on."""
-    lo, hi = target_deg * (1 - CRITERION_PCT / 100), target_deg * (1 + CRITERION_PCT / 100)
-    past = ([f"{lo - iv['ci_low']:.2f}° past −3 %"] if iv.get("ci_low") is not None and iv["ci_low"] < lo else []) + \
-           ([f"{iv['ci_high'] - hi:.2f}° past +3 %"] if iv.get("ci_high") is not None and iv["ci_high"] > hi else [])
+    past = edges_past(iv, target_deg)
     n = verdict.get("runs_to_resolve")
     more = ("" if n is None else f"; at this scatter about {n} seeds would settle it" +
             (": more seeds alone will not, a point moved off the edge would" if n > SETTLE_MAX_RUNS else ""))
